@@ -1,0 +1,98 @@
+"""The command-line entry point ``python -m analysis <command>``.
+
+Every command module (see :data:`COMMANDS`) exposes
+
+* ``cli_arguments(parser: argparse.ArgumentParser) -> None`` -- its own options;
+* ``cli_run(args, config) -> CommandOutput`` -- the work, returning the JSON
+  document and the human-readable text.
+
+``--json`` prints exactly one JSON document on stdout; without it the text is
+printed.  Progress goes to stderr.  Invalid input (a :class:`ValueError`, such
+as :class:`analysis.config.ConfigError`) prints one line ``error: ...`` on
+stderr and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from analysis import config as config_mod
+from analysis.registry import to_jsonable
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "audit": ("analysis.audit", "check the paper's printed model equations against the derivation"),
+    "simulate": ("analysis.simulate", "simulate the closed loop"),
+    "lyapunov": ("analysis.lyapunov", "check the Lyapunov/LaSalle claims"),
+    "lqr": ("analysis.lqr", "linearise at the upright equilibrium and design the LQR catch"),
+    "roa": ("analysis.roa", "estimate and certify the LQR region of attraction"),
+    "floquet": ("analysis.floquet", "Floquet analysis of the 1-D limit (51)"),
+    "sweep": ("analysis.sweep", "sweeps, basins of attraction and tuning"),
+    "report": ("reports.build", "build reports/latest (HTML, JSON, figures)"),
+}
+
+
+@dataclass
+class CommandOutput:
+    """What a command produces: a JSON-able document and a text rendering."""
+
+    json: Any
+    text: str
+    exit_code: int = 0
+
+
+def progress(msg: str) -> None:
+    """Write a progress line to stderr (never stdout)."""
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _load_module(name: str):
+    modname = COMMANDS[name][0]
+    try:
+        return importlib.import_module(modname)
+    except ModuleNotFoundError as exc:
+        if exc.name == modname:
+            return None
+        raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m analysis", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (_, helptext) in COMMANDS.items():
+        mod = _load_module(name)
+        p = sub.add_parser(name, help=helptext + ("" if mod else " (not implemented yet)"))
+        p.add_argument("--config", default=None, metavar="FILE.toml",
+                       help="configuration file (default: configs/paper.toml)")
+        p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+        if mod is not None and hasattr(mod, "cli_arguments"):
+            mod.cli_arguments(p)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help()
+        return 2
+    mod = _load_module(args.command)
+    if mod is None:
+        print(f"error: command {args.command!r} is not implemented yet", file=sys.stderr)
+        return 2
+    try:
+        cfg = config_mod.load(args.config)
+        out: CommandOutput = mod.cli_run(args, cfg)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        sys.stdout.write(json.dumps(to_jsonable(out.json), indent=2) + "\n")
+    else:
+        sys.stdout.write(out.text.rstrip("\n") + "\n")
+    return out.exit_code

@@ -1,0 +1,226 @@
+"""Run configuration: loading and validating TOML files.
+
+A config has the sections ``[params]`` (M, m, J, l, g), ``[gains]`` (k_E, k_p,
+k_v, k_psi, k_psidot), ``[initial_state]`` (x, y, psi, xdot, ydot, psidot,
+theta, thetadot) and ``[simulation]`` (t_final, and optionally rtol, atol).
+Further optional sections are declared in :data:`OPTIONAL_SECTIONS` by the
+analyses that use them.
+
+Numbers may be written as TOML numbers or as strings of a tiny arithmetic
+grammar with ``pi`` (``"pi/4"``, ``"-2*pi"``).  Every rule violation raises
+:class:`ConfigError` (a ``ValueError``) naming the field and the rule.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from models.parameters import ParameterError, ReducedParams
+
+CONSTRAINT_TOL = 1e-9
+"""Largest allowed |-xdot sin psi + ydot cos psi| of an initial state [m/s]."""
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+PAPER_CONFIG = PROJECT_ROOT / "configs" / "paper.toml"
+
+
+class ConfigError(ValueError):
+    """A configuration file or value breaks a rule; the message names field and rule."""
+
+
+REQUIRED_SECTIONS: dict[str, tuple[str, ...]] = {
+    "params": ("M", "m", "J", "l", "g"),
+    "gains": ("k_E", "k_p", "k_v", "k_psi", "k_psidot"),
+    "initial_state": ("x", "y", "psi", "xdot", "ydot", "psidot", "theta", "thetadot"),
+    "simulation": ("t_final",),
+}
+SIMULATION_OPTIONAL = {"rtol": 1e-10, "atol": 1e-10}
+
+# optional sections: name -> {key: default}; analyses extend this at import time
+OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
+    "audit": {"n_samples": 200, "seed": 20261213, "tolerance": 1e-9},
+}
+_META_KEYS = {"title", "description"}
+
+
+_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+        ast.Div: operator.truediv, ast.USub: operator.neg, ast.UAdd: operator.pos,
+        ast.Pow: operator.pow}
+
+
+def parse_number(value: Any, where: str) -> float:
+    """A finite float from a TOML number or an arithmetic string with ``pi``."""
+    if isinstance(value, bool):
+        raise ConfigError(f"{where}: must be a number, got boolean {value!r}")
+    if isinstance(value, (int, float)):
+        out = float(value)
+    elif isinstance(value, str):
+        try:
+            out = float(_eval(ast.parse(value, mode="eval").body))
+        except (SyntaxError, ValueError, ZeroDivisionError, TypeError) as exc:
+            raise ConfigError(
+                f"{where}: {value!r} is not a number or an expression of numbers and pi "
+                f"({exc})") from None
+    else:
+        raise ConfigError(f"{where}: must be a number, got {type(value).__name__} {value!r}")
+    if not math.isfinite(out):
+        raise ConfigError(f"{where}: must be finite, got {out!r}")
+    return out
+
+
+def _eval(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+        return node.value
+    if isinstance(node, ast.Name) and node.id == "pi":
+        return math.pi
+    if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_eval(node.left), _eval(node.right))
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_eval(node.operand))
+    raise ValueError(f"unsupported element {ast.dump(node)}")
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated configuration.
+
+    Attributes
+    ----------
+    params : ReducedParams
+    gains : dict[str, float]
+    initial_state : numpy.ndarray
+        Paper 8-state ``[x, y, psi, xdot, ydot, psidot, theta, thetadot]``.
+    simulation : dict[str, float]
+    sections : dict[str, dict]
+        The optional sections, with defaults filled in.
+    source : str
+        Path of the file (or ``"<dict>"``).
+    raw : dict
+        The parsed TOML as given.
+    """
+
+    params: ReducedParams
+    gains: dict[str, float]
+    initial_state: np.ndarray
+    simulation: dict[str, float]
+    sections: dict[str, dict[str, Any]] = field(default_factory=dict)
+    source: str = "<dict>"
+    raw: dict[str, Any] = field(default_factory=dict)
+
+    def section(self, name: str) -> dict[str, Any]:
+        return self.sections[name]
+
+    def initial_state_dict(self) -> dict[str, float]:
+        return dict(zip(REQUIRED_SECTIONS["initial_state"], self.initial_state.tolist(),
+                        strict=True))
+
+
+def validate(raw: dict[str, Any], source: str = "<dict>") -> Config:
+    """Validate a parsed config mapping; raises :class:`ConfigError`."""
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source}: top level must be a table")
+    allowed = set(REQUIRED_SECTIONS) | set(OPTIONAL_SECTIONS) | _META_KEYS
+    for key in raw:
+        if key not in allowed:
+            raise ConfigError(f"{key}: unknown config key; allowed sections are "
+                              f"{sorted(allowed - _META_KEYS)}")
+    values: dict[str, dict[str, float]] = {}
+    for sec, keys in REQUIRED_SECTIONS.items():
+        if sec not in raw:
+            raise ConfigError(f"{sec}: missing required section [{sec}] with keys {list(keys)}")
+        table = raw[sec]
+        if not isinstance(table, dict):
+            raise ConfigError(f"{sec}: must be a table [{sec}]")
+        optional = SIMULATION_OPTIONAL if sec == "simulation" else {}
+        for k in table:
+            if k not in keys and k not in optional:
+                raise ConfigError(f"{sec}.{k}: unknown config key; allowed keys are "
+                                  f"{list(keys) + list(optional)}")
+        for k in keys:
+            if k not in table:
+                raise ConfigError(f"{sec}.{k}: missing required key")
+        values[sec] = {k: parse_number(table[k], f"{sec}.{k}") for k in table}
+        for k, default in optional.items():
+            values[sec].setdefault(k, default)
+    try:
+        params = ReducedParams(**values["params"])
+    except ParameterError as exc:
+        raise ConfigError(str(exc)) from None
+    for k, val in values["gains"].items():
+        if val < 0:
+            raise ConfigError(f"gains.{k}: must be >= 0 (allowed range [0, inf)), got {val!r}")
+    sim = values["simulation"]
+    if sim["t_final"] <= 0:
+        raise ConfigError(f"simulation.t_final: must be > 0 s, got {sim['t_final']!r}")
+    for k in ("rtol", "atol"):
+        if not 0 < sim[k] < 1:
+            raise ConfigError(f"simulation.{k}: must be in (0, 1), got {sim[k]!r}")
+    st = values["initial_state"]
+    x0 = np.array([st[k] for k in REQUIRED_SECTIONS["initial_state"]], dtype=float)
+    check_initial_state(x0)
+    sections: dict[str, dict[str, Any]] = {}
+    for name, defaults in OPTIONAL_SECTIONS.items():
+        given = raw.get(name, {})
+        if not isinstance(given, dict):
+            raise ConfigError(f"{name}: must be a table [{name}]")
+        for k in given:
+            if k not in defaults:
+                raise ConfigError(f"{name}.{k}: unknown config key; allowed keys are "
+                                  f"{sorted(defaults)}")
+        merged = dict(defaults)
+        for k, val in given.items():
+            dv = defaults[k]
+            if isinstance(dv, bool):
+                if not isinstance(val, bool):
+                    raise ConfigError(f"{name}.{k}: must be true or false, got {val!r}")
+                merged[k] = val
+            elif isinstance(dv, int):
+                if isinstance(val, bool) or not isinstance(val, int):
+                    raise ConfigError(f"{name}.{k}: must be an integer, got {val!r}")
+                merged[k] = val
+            elif isinstance(dv, float):
+                merged[k] = parse_number(val, f"{name}.{k}")
+            elif isinstance(dv, (list, tuple)):
+                if not isinstance(val, list):
+                    raise ConfigError(f"{name}.{k}: must be a list, got {val!r}")
+                merged[k] = [parse_number(v, f"{name}.{k}[{i}]") for i, v in enumerate(val)]
+            else:
+                merged[k] = val
+        sections[name] = merged
+    return Config(params, values["gains"], x0, sim, sections, source, raw)
+
+
+def check_initial_state(x8: np.ndarray, tol: float = CONSTRAINT_TOL) -> None:
+    """Raise :class:`ConfigError` if an 8-state violates the constraint (9)."""
+    x8 = np.asarray(x8, dtype=float)
+    if x8.shape != (8,):
+        raise ConfigError(f"initial_state: must have 8 entries, got shape {x8.shape}")
+    if not np.all(np.isfinite(x8)):
+        raise ConfigError("initial_state: all entries must be finite")
+    psi, xd, yd = x8[2], x8[3], x8[4]
+    w = -xd * math.sin(psi) + yd * math.cos(psi)
+    if abs(w) > tol:
+        raise ConfigError(
+            f"initial_state: violates the nonholonomic constraint (9): "
+            f"-xdot sin(psi) + ydot cos(psi) = {w:.3e} m/s, allowed |.| <= {tol:g} m/s "
+            f"(the velocity must point along the heading psi)")
+
+
+def load(path: str | Path | None = None) -> Config:
+    """Load and validate a TOML config (default: ``configs/paper.toml``)."""
+    p = Path(path) if path is not None else PAPER_CONFIG
+    if not p.is_file():
+        raise ConfigError(f"--config: file {str(p)!r} does not exist")
+    try:
+        raw = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
+    return validate(raw, str(p))
