@@ -1,0 +1,316 @@
+"""Generic LaSalle finder: the largest invariant subset of a set ``{s(x) = 0}``.
+
+For a vector field ``f`` and a set ``Z = {x : s(x) = 0}`` (typically
+``s = Vdot``, or the factor that the paper says vanishes), LaSalle's invariance
+principle needs the largest invariant subset of ``Z``.  It is estimated here in
+two ways:
+
+1. the equilibria (``f(x) = 0``) in a box, from many seeds
+   (``scipy.optimize.root`` with the CasADi Jacobian), deduplicated (angles
+   compared modulo ``2 pi``), and which of them lie in ``Z``;
+2. trajectories started on ``Z`` (seeds projected onto ``Z`` by Gauss--Newton
+   steps on ``s``): do they leave ``Z``, and how fast?  The time to leave the
+   band ``|s(x)| <= band`` is located by an integrator event
+   (``solve_ivp`` with a terminal event), never by fixed steps.
+
+Non-equilibrium starts that stay in the band up to ``t_max`` are reported as
+evidence of a non-trivial invariant subset.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy import optimize
+from scipy.integrate import solve_ivp
+
+from analysis.signcheck import Box, SignCheckError, _symbol_for, evaluate
+
+
+class LaSalleError(ValueError):
+    """Invalid input to the LaSalle finder."""
+
+
+@dataclass
+class LeaveRecord:
+    """One trajectory started on the set.
+
+    Attributes
+    ----------
+    start : dict
+        Start state (named fields).
+    s0 : float
+        ``s`` at the start.
+    is_equilibrium : bool
+        ``|f(start)|_inf <= eq_tol``.
+    t_leave : float or None
+        Time [s] at which ``|s|`` first reaches ``band`` (None: stayed until ``t_max``).
+    """
+
+    start: dict[str, float]
+    s0: float
+    is_equilibrium: bool
+    t_leave: float | None
+
+
+@dataclass
+class LaSalleResult:
+    """Outcome of :func:`largest_invariant_subset`.
+
+    Attributes
+    ----------
+    equilibria : list of dict
+        Distinct equilibria found in the box (named fields), with ``residual``
+        and ``in_set``.
+    n_equilibria, n_equilibria_in_set : int
+    n_seeds : int
+        Root-finding seeds.
+    n_on_set : int
+        Starts successfully projected onto the set.
+    n_left : int
+        Non-equilibrium starts that left the band before ``t_max``.
+    n_stayed : int
+        Non-equilibrium starts that stayed in the band up to ``t_max``.
+    fraction_left : float
+        ``n_left / (n_left + n_stayed)`` (nan when no non-equilibrium start).
+    t_leave_median, t_leave_max : float
+        Over the starts that left [s].
+    stayed : list of dict
+        Up to 10 non-equilibrium starts that stayed (evidence of invariance).
+    largest_invariant : str
+        Plain-words estimate of the largest invariant subset.
+    band, t_max, eq_tol, set_tol : float
+    records : list of LeaveRecord
+    """
+
+    equilibria: list[dict[str, float]]
+    n_equilibria: int
+    n_equilibria_in_set: int
+    n_seeds: int
+    n_on_set: int
+    n_left: int
+    n_stayed: int
+    fraction_left: float
+    t_leave_median: float
+    t_leave_max: float
+    stayed: list[dict[str, float]]
+    largest_invariant: str
+    band: float
+    t_max: float
+    eq_tol: float
+    set_tol: float
+    records: list[LeaveRecord] = field(default_factory=list)
+
+    @property
+    def only_equilibria(self) -> bool:
+        """True when every non-equilibrium start left the set."""
+        return self.n_stayed == 0
+
+
+def _wrap(x: np.ndarray, periodic_idx: Sequence[int]) -> np.ndarray:
+    x = np.array(x, dtype=float)
+    for i in periodic_idx:
+        x[..., i] = (x[..., i] + np.pi) % (2 * np.pi) - np.pi
+    return x
+
+
+def _distance(a: np.ndarray, b: np.ndarray, periodic_idx: Sequence[int],
+              scale: np.ndarray) -> float:
+    d = np.abs(a - b)
+    for i in periodic_idx:
+        d[i] = min(d[i] % (2 * np.pi), 2 * np.pi - d[i] % (2 * np.pi))
+    return float(np.max(d / scale))
+
+
+def _into_box(x: np.ndarray, box: Box, periodic_idx: Sequence[int]) -> np.ndarray | None:
+    """Shift periodic coordinates by multiples of 2 pi into the box; None if impossible."""
+    x = np.array(x, dtype=float)
+    for i in periodic_idx:
+        lo, hi = box.lower[i], box.upper[i]
+        k = math.ceil((lo - x[i]) / (2 * np.pi) - 1e-12)
+        x[i] += 2 * np.pi * k
+        if x[i] > hi + 1e-9:
+            return None
+    return x if box.contains(x, tol=1e-9) else None
+
+
+def find_equilibria(field_fun: ca.Function, box: Box, *, n_seeds: int = 64, seed: int = 0,
+                    eq_tol: float = 1e-9, dedup_tol: float = 1e-6,
+                    periodic: Sequence[str] = ()) -> list[tuple[np.ndarray, float]]:
+    """Distinct equilibria ``f(x) = 0`` in ``box`` from Sobol seeds (Levenberg--Marquardt).
+
+    Returns a list of ``(state, residual)`` with ``residual = |f(state)|_inf``.
+    """
+    n = box.dim
+    if field_fun.size1_in(0) != n or field_fun.size1_out(0) != n:
+        raise LaSalleError(f"field must map R^{n} -> R^{n} (box has {n} coordinates)")
+    x = _symbol_for(n, field_fun)
+    fx = field_fun(x)
+    free = box.free
+    xf = ca.Function("fJ", [x], [fx, ca.jacobian(fx, x)])
+    pidx = [box.names.index(p) for p in periodic]
+    scale = np.where(free, box.upper - box.lower, 1.0)
+    found: list[tuple[np.ndarray, float]] = []
+    seeds = box.sample(n_seeds, seed)
+
+    def fun(z):
+        full = box.lower.copy()
+        full[free] = z
+        f, J = xf(full)
+        return np.asarray(f).ravel(), np.asarray(J)[:, free]
+
+    for x0 in seeds:
+        r = optimize.root(fun, x0[free], jac=True, method="lm",
+                          options={"xtol": 1e-14, "ftol": 1e-14, "maxiter": 400})
+        full = box.lower.copy()
+        full[free] = r.x
+        res = float(np.max(np.abs(np.asarray(field_fun(full)).ravel())))
+        if not (math.isfinite(res) and res <= eq_tol):
+            continue
+        xb = _into_box(full, box, pidx)
+        if xb is None:
+            continue
+        if all(_distance(xb, e, pidx, scale) > dedup_tol for e, _ in found):
+            found.append((xb, res))
+    return found
+
+
+def project_onto_set(set_fun: ca.Function, x0: np.ndarray, box: Box, *, set_tol: float = 1e-10,
+                     maxiter: int = 80) -> np.ndarray | None:
+    """Gauss--Newton projection of ``x0`` onto ``{s(x) = 0}`` (free coordinates only)."""
+    n = box.dim
+    x = _symbol_for(n, set_fun)
+    sx = set_fun(x)
+    sg = ca.Function("sg", [x], [sx, ca.gradient(sx, x)])
+    z = np.array(x0, dtype=float)
+    free = box.free
+    for _ in range(maxiter):
+        s, g = sg(z)
+        s = float(s)
+        g = np.asarray(g, dtype=float).ravel() * free
+        if not math.isfinite(s):
+            return None
+        if abs(s) <= set_tol:
+            return z if box.contains(z, tol=1e-9) else None
+        gg = float(g @ g)
+        if gg == 0.0 or not math.isfinite(gg):
+            return None
+        z = z - s * g / gg
+    return None
+
+
+def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: Box, *,
+                             n_seeds: int = 64, n_starts: int = 32, seed: int = 0,
+                             eq_tol: float = 1e-9, set_tol: float = 1e-10, band: float = 1e-6,
+                             t_max: float = 5.0, periodic: Sequence[str] = (),
+                             rtol: float = 1e-9, atol: float = 1e-12,
+                             starts: np.ndarray | None = None) -> LaSalleResult:
+    """Estimate the largest invariant subset of ``{s(x) = 0}`` for ``xdot = f(x)``.
+
+    Parameters
+    ----------
+    field_fun : casadi.Function
+        ``x -> xdot``.
+    set_fun : casadi.Function
+        ``x -> s`` (scalar); the set is ``{s = 0}``.
+    box : Box
+        Where equilibria and starts are sought.
+    n_seeds : int
+        Root-finding seeds for the equilibria.
+    n_starts : int
+        Sobol seeds projected onto the set and integrated.
+    seed : int
+        Seed of both Sobol sequences (the starts use ``seed + 1``).
+    eq_tol : float
+        ``|f|_inf`` below which a state is an equilibrium.
+    set_tol : float
+        ``|s|`` below which a state is on the set (projection target).
+    band : float
+        A trajectory has left the set when ``|s(x(t))| = band``.
+    t_max : float
+        Integration horizon [s].
+    periodic : sequence of str
+        Angle coordinates (compared modulo 2 pi).
+    rtol, atol : float
+        Integrator tolerances (``solve_ivp``, DOP853).
+    starts : array, optional
+        Explicit start states (rows), projected onto the set, in addition to the seeds.
+
+    Returns
+    -------
+    LaSalleResult
+    """
+    if band <= set_tol:
+        raise LaSalleError(f"band: must exceed set_tol ({set_tol:g}), got {band:g}")
+    if t_max <= 0:
+        raise LaSalleError(f"t_max: must be > 0 s, got {t_max}")
+    try:
+        eqs = find_equilibria(field_fun, box, n_seeds=n_seeds, seed=seed, eq_tol=eq_tol,
+                              periodic=periodic)
+    except SignCheckError as exc:
+        raise LaSalleError(str(exc)) from None
+    s_eq = evaluate(set_fun, np.array([e for e, _ in eqs])) if eqs else np.array([])
+    equilibria = []
+    for (e, res), sv in zip(eqs, np.atleast_1d(s_eq), strict=True):
+        d = box.named(e)
+        d["residual"] = res
+        d["in_set"] = bool(abs(sv) <= max(set_tol, band))
+        equilibria.append(d)
+
+    cand = box.sample(n_starts, seed + 1) if n_starts > 0 else np.zeros((0, box.dim))
+    if starts is not None:
+        cand = np.vstack([cand, np.atleast_2d(np.asarray(starts, dtype=float))])
+    n = box.dim
+    x = _symbol_for(n, field_fun, set_fun)
+    f_np = ca.Function("f", [x], [field_fun(x)])
+    s_np = ca.Function("s", [x], [set_fun(x)])
+
+    def rhs(_t, z):
+        return np.asarray(f_np(z)).ravel()
+
+    def leave(_t, z):
+        return float(s_np(z)) ** 2 - band ** 2
+
+    leave.terminal = True
+    leave.direction = 1.0
+    records: list[LeaveRecord] = []
+    for c in cand:
+        z0 = project_onto_set(set_fun, c, box, set_tol=set_tol)
+        if z0 is None:
+            continue
+        is_eq = bool(np.max(np.abs(rhs(0.0, z0))) <= eq_tol)
+        t_leave = None
+        if not is_eq:
+            sol = solve_ivp(rhs, (0.0, t_max), z0, method="DOP853", rtol=rtol, atol=atol,
+                            events=leave)
+            if sol.t_events[0].size:
+                t_leave = float(sol.t_events[0][0])
+            elif sol.status == -1:  # integration failure: the state left any band
+                t_leave = float(sol.t[-1])
+        records.append(LeaveRecord(box.named(z0), float(s_np(z0)), is_eq, t_leave))
+    moving = [r for r in records if not r.is_equilibrium]
+    left = [r for r in moving if r.t_leave is not None]
+    stayed = [r for r in moving if r.t_leave is None]
+    tl = np.array([r.t_leave for r in left]) if left else np.array([])
+    t_med = float(np.median(tl)) if tl.size else float("nan")
+    t_mx = float(np.max(tl)) if tl.size else float("nan")
+    n_in = sum(1 for e in equilibria if e["in_set"])
+    if not stayed:
+        desc = (f"only equilibria: all {len(left)} non-equilibrium starts on the set left the "
+                f"band |s| <= {band:g} (median {t_med:.3g} s, max "
+                f"{t_mx:.3g} s); {n_in} distinct equilibria lie in the set")
+    else:
+        desc = (f"more than equilibria: {len(stayed)} of {len(moving)} non-equilibrium starts "
+                f"stayed in the band |s| <= {band:g} for {t_max:g} s (a non-trivial invariant "
+                f"subset); {n_in} distinct equilibria lie in the set")
+    return LaSalleResult(
+        equilibria=equilibria, n_equilibria=len(equilibria), n_equilibria_in_set=n_in,
+        n_seeds=n_seeds, n_on_set=len(records), n_left=len(left), n_stayed=len(stayed),
+        fraction_left=(len(left) / len(moving)) if moving else float("nan"),
+        t_leave_median=t_med, t_leave_max=t_mx,
+        stayed=[r.start for r in stayed[:10]], largest_invariant=desc, band=band, t_max=t_max,
+        eq_tol=eq_tol, set_tol=set_tol, records=records)
