@@ -47,6 +47,14 @@ SIMULATION_OPTIONAL = {"rtol": 1e-10, "atol": 1e-10}
 # optional sections: name -> {key: default}; analyses extend this at import time
 OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
     "audit": {"n_samples": 200, "seed": 20261213, "tolerance": 1e-9},
+    # stability claims (analysis.lyapunov): Sobol box of minimal states, SI units
+    "lyapunov": {"n_samples": 131072, "quick_samples": 4096, "seed": 20261214,
+                 "tolerance": 1e-9, "local_starts": 8,
+                 "box_x": [-30.0, 30.0], "box_y": [-30.0, 30.0],
+                 "box_psi": [-3.141592653589793, 3.141592653589793],
+                 "box_theta": [-3.141592653589793, 3.141592653589793],
+                 "box_v": [-3.0, 3.0], "box_psid": [-3.0, 3.0], "box_thetad": [-3.0, 3.0],
+                 "lasalle_starts": 48, "lasalle_t_max": 3.0, "lasalle_band": 1e-6},
 }
 _META_KEYS = {"title", "description"}
 
