@@ -55,6 +55,19 @@ OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
                  "box_theta": [-3.141592653589793, 3.141592653589793],
                  "box_v": [-3.0, 3.0], "box_psid": [-3.0, 3.0], "box_thetad": [-3.0, 3.0],
                  "lasalle_starts": 48, "lasalle_t_max": 3.0, "lasalle_band": 1e-6},
+    # catch phase (analysis.lqr): Q on z = (p, e_psi, theta, v, psid, thetad), R on (F, tau)
+    "lqr": {"heading": 0.0, "Q": [1.0, 1.0, 10.0, 1.0, 1.0, 1.0], "R": [1.0, 1.0],
+            "headings": [0.0, 0.5235987755982988, 1.5707963267948966, 2.356194490192345,
+                         3.141592653589793, -1.0471975511965976],
+            "param_error": 0.2, "fd_step": 1e-6},
+    # region of attraction (analysis.roa); SOS degrees are Gram-basis degrees
+    "roa": {"n_samples": 100000, "quick_samples": 20000, "seed": 20261215,
+            "n_sim": 200, "quick_sim": 40, "t_sim": 20.0, "sos_degree": 2,
+            "multiplier_degree": 1, "bisection_tol": 1e-3, "theta_bound": 1.2,
+            "psd_tol": 1e-8, "residual_tol": 1e-7, "margin": 1e-4},
+    # hybrid swing-up/catch (analysis.hybrid): levels of V; <= 0 means "from the ROA"
+    "hybrid": {"law": "corrected", "rho_in": 0.0, "rho_out": 0.0, "rho_fraction": 0.5,
+               "hysteresis": 2.0, "max_switches": 20},
 }
 _META_KEYS = {"title", "description"}
 
