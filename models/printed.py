@@ -213,3 +213,152 @@ ALL: tuple[PrintedEquation, ...] = (
     EQ16, EQ17, EQ18, EQ19, EQ_LAMBDA, EQ22, EQ_INPUT_MAP,
 )
 BY_KEY: dict[str, PrintedEquation] = {e.key: e for e in ALL}
+
+
+# ================================================================ Control laws as printed
+# Section 3 of the paper: the swing-up energy (20), the energy-rate claims (23)-(27), the
+# forward force (30) with the PD terms (40)-(42), the desired heading (31)-(33), the heading
+# errors (34)-(35), the heading Lyapunov function (36)-(37) and the heading torque (38).
+# Transcribed exactly as printed (typos included).  These records are NOT part of ``ALL``
+# (the model audit); the controller code (analysis/laws.py) evaluates them in order, each
+# record defining one atom (a plain symbol) from the state, the parameters, the gains and
+# the atoms defined before it.
+
+k_E, k_p, k_v, k_psi, k_psidot = sp.symbols("k_E k_p k_v k_psi k_psidot", real=True)
+GAIN_SYMBOLS = (k_E, k_p, k_v, k_psi, k_psidot)
+E_sw = sp.Symbol("E", real=True)              # swing-up energy (20), an atom of the law
+Edot_s = sp.Symbol("Edot", real=True)
+VE_dot_s = sp.Symbol("V_E_dot", real=True)
+a_l_s = sp.Symbol("a_l", real=True)           # forward acceleration xdd cos psi + ydd sin psi
+a_d_s, nu_1_s = sp.symbols("a_d nu_1", real=True)
+e_v_s, e_p_s = sp.symbols("e_v e_p", real=True)
+psi_d_s, psi_d_dot_s, psi_d_ddot_s = sp.symbols("psi_d psi_d_dot psi_d_ddot", real=True)
+e_psi_s, e_psidot_s = sp.symbols("e_psi e_psidot", real=True)
+V_psi_s, V_psi_dot_s = sp.symbols("V_psi V_psi_dot", real=True)
+
+
+@dataclass(frozen=True)
+class PrintedLawEquation:
+    """One printed equation of the control design: ``defines = expr``.
+
+    Attributes
+    ----------
+    key : str
+        Identifier (``"30.a_d"``, ``"38"``...).
+    equations : tuple of str
+        The paper's equation numbers.
+    title : str
+    defines : sympy.Symbol
+        The atom the equation defines.
+    expr : sympy.Expr
+        Right-hand side in the symbols of :mod:`models.symbols`, the gain symbols
+        :data:`GAIN_SYMBOLS` and atoms defined by earlier records.
+    text : str
+        The transcription in plain ASCII.
+    note : str
+        How the transcription reads an ambiguous print (empty if none).
+    """
+
+    key: str
+    equations: tuple[str, ...]
+    title: str
+    defines: sp.Symbol
+    expr: sp.Expr
+    text: str
+    note: str = ""
+
+
+LAW20 = PrintedLawEquation(
+    "20", ("20",), "swing-up energy", E_sw,
+    half * m * l**2 * thetad**2 - m * g * l * (1 - cos(theta)),
+    "E = 1/2 m l^2 thetadot^2 - m g l (1 - cos theta)")
+LAW23 = PrintedLawEquation(
+    "23", ("23",), "swing-up energy rate after substituting (18) and (22)", Edot_s,
+    m * l * (a_l_s - l * psid**2 * sin(theta)) * cos(theta) * thetad,
+    "Edot = m l [(xddot cos psi + yddot sin psi) - l psidot^2 sin theta] cos theta thetadot",
+    "a_l = xddot cos psi + yddot sin psi (the text names it so after (23))")
+LAW24 = PrintedLawEquation(
+    "24", ("24",), "commanded forward acceleration", a_l_s,
+    l * psid**2 * sin(theta) * cos(theta) - k_E * thetad * cos(theta) * E_sw,
+    "a_l = l psidot^2 sin theta cos theta - k_E thetadot cos theta E")
+LAW25 = PrintedLawEquation(
+    "25", ("25",), "closed-form swing-up energy rate", Edot_s,
+    -m * l * k_E * thetad**2 * cos(theta)**2,
+    "Edot = -m l k_E thetadot^2 cos^2 theta   [sic: no factor E]")
+LAW26 = PrintedLawEquation(
+    "26", ("26",), "energy Lyapunov function", sp.Symbol("V_E", real=True),
+    half * E_sw**2, "V_E = 1/2 E^2")
+LAW27 = PrintedLawEquation(
+    "27", ("27",), "rate of the energy Lyapunov function", VE_dot_s,
+    -m * l * k_E * E_sw**2 * thetad**2 * cos(theta)**2,
+    "V_E dot = E Edot = -m l k_E E^2 thetadot^2 cos^2 theta")
+LAW30_AD = PrintedLawEquation(
+    "30.a_d", ("30",), "desired forward acceleration a_d", a_d_s,
+    l * psid**2 * sin(theta) * cos(theta) - k_E * thetad * cos(theta) * E_sw,
+    "a_d = l psidot^2 sin theta cos theta - k_E thetadot cos theta E")
+LAW30_NU1 = PrintedLawEquation(
+    "30.nu_1", ("30",), "force offset nu_1", nu_1_s,
+    (m * g * sin(theta) * cos(theta) + m * l * psid**2 * sin(theta) * cos(theta)**2
+     - m * l * thetad**2 * sin(theta)),
+    "nu_1 = m g sin theta cos theta + m l psidot^2 sin theta cos^2 theta "
+    "- m l thetadot^2 sin theta")
+LAW30_F = PrintedLawEquation(
+    "30.F", ("30",), "forward force without the PD terms", F,
+    (M + m * sin(theta)**2) * a_d_s + nu_1_s,
+    "F = (M + m sin^2 theta) a_d + nu_1")
+LAW31 = PrintedLawEquation(
+    "31", ("31",), "desired heading", psi_d_s, sp.atan2(y, x),
+    "tan(psi_d) = y/x",
+    "read as psi_d = atan2(y, x): the heading that points away from the origin, as the "
+    "text says ('the orientation of WMR is always aiming away from the origin')")
+LAW32 = PrintedLawEquation(
+    "32", ("32",), "desired heading rate", psi_d_dot_s,
+    (x * yd - y * xd) / (x**2 + y**2),
+    "psi_d dot = (x ydot - y xdot)/(x^2 + y^2)")
+LAW33 = PrintedLawEquation(
+    "33", ("33",), "desired heading acceleration", psi_d_ddot_s,
+    ((x**2 + y**2) * (x * ydd - y * xdd) - (x * yd - y * xd) * (2 * x * xd + 2 * y * yd))
+    / (x**2 + y**2)**2,
+    "psi_d ddot = [(x^2+y^2)(x yddot - y xddot) - (x ydot - y xdot)(2 x xdot + 2 y ydot)]"
+    "/(x^2+y^2)^2")
+LAW34 = PrintedLawEquation(
+    "34", ("34",), "heading error", e_psi_s, psi - psi_d_s, "e_psi = psi - psi_d")
+LAW35 = PrintedLawEquation(
+    "35", ("35",), "heading-rate error", e_psidot_s, psid - psi_d_dot_s,
+    "e_psidot = psidot - psi_d dot")
+LAW36 = PrintedLawEquation(
+    "36", ("36",), "heading Lyapunov function", V_psi_s,
+    half * k_psi * e_psi_s**2 + half * k_psidot * e_psidot_s**2,
+    "V_psi = 1/2 k_psi (psi - psi_d)^2 + 1/2 k_psidot (psidot - psi_d dot)^2")
+LAW37 = PrintedLawEquation(
+    "37", ("37",), "rate of the heading Lyapunov function", V_psi_dot_s,
+    k_psi * e_psidot_s * e_psi_s + (psidd - psi_d_ddot_s) * e_psidot_s,
+    "V_psi dot = k_psi (psidot - psi_d dot)(psi - psi_d) "
+    "+ (psiddot - psi_d ddot)(psidot - psi_d dot)")
+LAW38 = PrintedLawEquation(
+    "38", ("38",), "heading torque", tau,
+    (m * l**2 * thetad * psid * sin(2 * theta)
+     + (J + m * l**2 * sin(theta)**2) * (-k_psi * e_psi_s - k_psidot * e_psidot_s)),
+    "tau = m l^2 thetadot psidot sin(2 theta) "
+    "+ (J + m l^2 sin^2 theta)(-k_psi e_psi - k_psidot e_psidot)")
+LAW40 = PrintedLawEquation(
+    "40", ("40",), "forward force with the PD terms", F,
+    (M + m * sin(theta)**2) * a_d_s + nu_1_s - k_v * e_v_s - k_p * e_p_s,
+    "F = (M + m sin^2 theta) a_d + nu_1 - k_v e_v - k_p e_p")
+LAW41 = PrintedLawEquation(
+    "41", ("41",), "velocity-like error", e_v_s, xd * cos(psi) + yd * sin(psi),
+    "e_v = xdot cos psi + ydot sin psi")
+LAW42 = PrintedLawEquation(
+    "42", ("42",), "position-like error", e_p_s, x * cos(psi) + y * sin(psi),
+    "e_p = x cos psi + y sin psi")
+
+LAWS_PRINTED: tuple[PrintedLawEquation, ...] = (
+    LAW20, LAW23, LAW24, LAW25, LAW26, LAW27, LAW30_AD, LAW30_NU1, LAW30_F, LAW31, LAW32,
+    LAW33, LAW34, LAW35, LAW36, LAW37, LAW38, LAW40, LAW41, LAW42,
+)
+LAWS_PRINTED_BY_KEY: dict[str, PrintedLawEquation] = {e.key: e for e in LAWS_PRINTED}
+PRINTED_CONTROLLER: tuple[str, ...] = (
+    "20", "30.a_d", "30.nu_1", "41", "42", "40", "31", "32", "34", "35", "38",
+)
+"""Keys of :data:`LAWS_PRINTED` that make up the printed controller, in evaluation order
+(the forward force (40) includes (30); the heading torque (38) uses (31), (32), (34), (35))."""
