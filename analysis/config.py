@@ -68,6 +68,16 @@ OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
     # hybrid swing-up/catch (analysis.hybrid): levels of V; <= 0 means "from the ROA"
     "hybrid": {"law": "corrected", "rho_in": 0.0, "rho_out": 0.0, "rho_fraction": 0.5,
                "hysteresis": 2.0, "max_switches": 20},
+    # wheel geometry for the wheel torques (analysis.simulate); the paper gives none:
+    # assumed half track d [m] and wheel radius R [m]
+    "wheels": {"d": 0.2, "R": 0.05},
+    # closed-loop simulation (analysis.simulate): event bounds (SI), output sampling,
+    # verdict tolerances, robustness factor (tighter run: rtol, atol times tight_factor)
+    "simulate": {"singular_radius": 0.01, "position_bound": 1000.0, "speed_bound": 100.0,
+                 "rate_bound": 100.0, "force_bound": 10000.0, "torque_bound": 10000.0,
+                 "n_out": 1501, "max_rhs_evals": 3000000, "tight_factor": 0.1,
+                 "energy_tol": 0.01, "upright_tol": 0.05, "rest_tol": 0.05,
+                 "origin_tol": 0.1, "quick_t_final": 10.0},
 }
 _META_KEYS = {"title", "description"}
 
