@@ -162,6 +162,23 @@ def reduced_model() -> ConstrainedModel:
                             residual, S, mass, rhs)
 
 
+def full_kinematics() -> dict[str, sp.Matrix]:
+    """Positions of the chassis centre, the wheels and the bob (inertial frame).
+
+    The chassis centre is at height ``-h`` below the pivot; constant heights do
+    not enter the motion.
+    """
+    side = sp.Matrix([sp.sin(s.psi), -sp.cos(s.psi), 0])  # unit vector to the right
+    rc = sp.Matrix([s.x, s.y, -s.h])
+    return {"cm": rc, "right_wheel": rc + s.d * side, "left_wheel": rc - s.d * side,
+            "bob": _bob_position(s.x, s.y, s.psi, s.theta, s.l)}
+
+
+def full_velocities() -> dict[str, sp.Matrix]:
+    """Velocities of the bodies of :func:`full_kinematics` (by the chain rule)."""
+    return {k: _velocity(r, s.Q_FULL, s.QD_FULL) for k, r in full_kinematics().items()}
+
+
 @lru_cache(maxsize=1)
 def full_model() -> ConstrainedModel:
     """The differential-drive model, ``q = (x, y, psi, phi_r, phi_l, theta)``.
@@ -173,11 +190,8 @@ def full_model() -> ConstrainedModel:
     ``tau_r``, ``tau_l`` act on ``phi_r``, ``phi_l``.
     """
     q, qd, qdd = s.Q_FULL, s.QD_FULL, s.QDD_FULL
-    side = sp.Matrix([sp.sin(s.psi), -sp.cos(s.psi), 0])  # unit vector to the right
-    rc = sp.Matrix([s.x, s.y, -s.h])
-    r_right = rc + s.d * side
-    r_left = rc - s.d * side
-    rb = _bob_position(s.x, s.y, s.psi, s.theta, s.l)
+    kin = full_kinematics()
+    rc, r_right, r_left, rb = kin["cm"], kin["right_wheel"], kin["left_wheel"], kin["bob"]
     half = sp.Rational(1, 2)
 
     def ke_point(mass, r):

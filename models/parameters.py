@@ -66,7 +66,8 @@ class ReducedParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            object.__setattr__(self, f.name, _check_positive("params", f.name, getattr(self, f.name)))
+            value = _check_positive("params", f.name, getattr(self, f.name))
+            object.__setattr__(self, f.name, value)
 
     def as_tuple(self) -> tuple[float, float, float, float, float]:
         """Return ``(M, m, J, l, g)``, the order used by the CasADi functions."""
