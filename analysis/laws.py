@@ -202,12 +202,40 @@ class CorrectedDerivation:
     unchanged: dict[str, sp.Expr]
 
 
-def _simp(e: sp.Expr) -> sp.Expr:
-    """Simplify a small expression (used for the law's terms, not for big residuals)."""
-    return sp.simplify(sp.expand(sp.expand_trig(e)))
-
-
 _ST, _CT, _SP, _CP = sp.symbols("s_theta c_theta s_psi c_psi", real=True)
+_TRIG = {sp.sin(s.theta): _ST, sp.cos(s.theta): _CT, sp.sin(s.psi): _SP, sp.cos(s.psi): _CP}
+_UNTRIG = {v: k for k, v in _TRIG.items()}
+
+
+def _simp(e: sp.Expr) -> sp.Expr:
+    """Normalise a law term: one fraction, ``cos^2 -> 1 - sin^2`` in numerator and denominator.
+
+    Cheap and exact (no heuristic ``simplify``): trig functions of ``theta``
+    and ``psi`` become symbols, the fraction is cancelled, and both parts are
+    reduced modulo ``s^2 + c^2 - 1`` in the cosines.
+    """
+    e = sp.expand_trig(e).subs(_TRIG)
+    num, den = sp.fraction(sp.cancel(sp.together(e)))
+    parts = []
+    for part in (num, den):
+        part = sp.expand(part)
+        for sn, cs in ((_ST, _CT), (_SP, _CP)):
+            if part.has(cs):
+                part = sp.rem(part, cs**2 + sn**2 - 1, cs)
+        parts.append(sp.expand(part))
+    out = sp.cancel(parts[0] / parts[1]).subs(_UNTRIG)
+    return sp.factor_terms(out)
+
+
+def _solve_linear(eqs: list, unknowns: list) -> list:
+    """Solve equations that are linear in ``unknowns`` (checked); exact, no heuristics."""
+    A = sp.Matrix([[sp.diff(e, u) for u in unknowns] for e in eqs])
+    if any(sp.diff(a, u) != 0 for a in A for u in unknowns):
+        raise RuntimeError(f"equations are not linear in {unknowns}")
+    b = -sp.Matrix([e.subs({u: 0 for u in unknowns}) for e in eqs])
+    if sp.cancel(A.det()) == 0:
+        raise RuntimeError(f"equations do not determine {unknowns} uniquely")
+    return list(A.LUsolve(b))
 
 
 def reduce_trig(expr: sp.Expr) -> sp.Expr:
@@ -255,7 +283,7 @@ def derive_corrected() -> CorrectedDerivation:
     vd, psidd, thdd = s.NUD
     nud = sp.Matrix(s.NUD)
     rows = [(Mn[i, :] * nud)[0] - rn[i] for i in range(3)]
-    block_decoupled = all(sp.simplify(Mn[i, j]) == 0 for i, j in ((0, 1), (1, 0), (1, 2), (2, 1)))
+    block_decoupled = all(sp.cancel(Mn[i, j]) == 0 for i, j in ((0, 1), (1, 0), (1, 2), (2, 1)))
     if not block_decoupled:
         raise RuntimeError("mass_nu couples yaw to the forward/pendulum block; "
                            "psi_d ddot would depend on tau")
@@ -266,28 +294,19 @@ def derive_corrected() -> CorrectedDerivation:
     th, thd = s.theta, s.thetad
 
     # forward/pendulum block: accelerations for a given F
-    sol_F = sp.solve([rows[0], rows[2]], [vd, thdd], dict=True)
-    if len(sol_F) != 1:
-        raise RuntimeError(f"forward/pendulum block not uniquely solvable: {sol_F}")
-    vd_of_F, thdd_of_F = _simp(sol_F[0][vd]), _simp(sol_F[0][thdd])
+    vd_F, thdd_F = _solve_linear([rows[0], rows[2]], [vd, thdd])
+    vd_of_F, thdd_of_F = _simp(vd_F), _simp(thdd_F)
 
     # Edot along the derived dynamics as a function of the forward acceleration a
-    thdd_of_a = sp.solve(rows[2].subs(vd, a), thdd, dict=True)
-    if len(thdd_of_a) != 1:
-        raise RuntimeError("pendulum equation not solvable for thetadd")
-    thdd_a = thdd_of_a[0][thdd]
+    (thdd_a,) = _solve_linear([rows[2].subs(vd, a)], [thdd])
     Edot_a = sp.diff(E_expr, th) * thd + sp.diff(E_expr, thd) * thdd_a
     target = -s.m * s.l * k_E * E * thd**2 * sp.cos(th)**2
-    sol_a = sp.solve(sp.expand(Edot_a - target), a, dict=True)
-    if len(sol_a) != 1:
-        raise RuntimeError(f"a_d not uniquely determined by the energy identity: {sol_a}")
-    a_d = _simp(sol_a[0][a])
+    (a_sol,) = _solve_linear([sp.expand(Edot_a - target)], [a])
+    a_d = _simp(a_sol)
 
     # the force that realises vd = a
-    sol_force = sp.solve(rows[0].subs({vd: a, thdd: thdd_a}), s.F, dict=True)
-    if len(sol_force) != 1:
-        raise RuntimeError("forward equation not solvable for F")
-    F_a = sp.expand(sol_force[0][s.F])
+    (F_a,) = _solve_linear([rows[0].subs({vd: a, thdd: thdd_a})], [s.F])
+    F_a = sp.expand(F_a)
     coef = _simp(sp.diff(F_a, a))
     nu_1 = _simp(F_a.subs(a, 0))
     if reduce_trig(F_a - coef * a - nu_1) != 0:
@@ -303,10 +322,7 @@ def derive_corrected() -> CorrectedDerivation:
 
     # yaw: torque that makes psidd = psi_d_ddot - k_psi e - k_psidot e'
     yaw_cmd = pr.psi_d_ddot_s - k_psi * pr.e_psi_s - k_psidot * pr.e_psidot_s
-    sol_tau = sp.solve(rows[1].subs(psidd, yaw_cmd), s.tau, dict=True)
-    if len(sol_tau) != 1:
-        raise RuntimeError("yaw equation not solvable for tau")
-    tau_solved = sol_tau[0][s.tau]
+    (tau_solved,) = _solve_linear([rows[1].subs(psidd, yaw_cmd)], [s.tau])
     J_eff = Mn[1, 1]
     tau_rest = sp.expand(_simp(tau_solved - J_eff * yaw_cmd))  # terms not scaling with J_eff
     tau_law = tau_rest + sp.Mul(J_eff, yaw_cmd, evaluate=False)
