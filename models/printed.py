@@ -362,3 +362,110 @@ PRINTED_CONTROLLER: tuple[str, ...] = (
 )
 """Keys of :data:`LAWS_PRINTED` that make up the printed controller, in evaluation order
 (the forward force (40) includes (30); the heading torque (38) uses (31), (32), (34), (35))."""
+
+
+# ================================================================ Stability statements as printed
+# Sections 3 and 5 of the paper: the domain D (28), the LaSalle sets S (29) and S^1 (39), the
+# steady-state argument (43)-(50) and the one-dimensional equation (51), transcribed as printed.
+# The closed forms (23), (25), (27), (36), (37) are the records LAW23 ... LAW37 above; the typo
+# / error hypotheses about them are collected in STABILITY_CORRECTIONS (each one is checked by
+# analysis/lyapunov.py, never assumed).  Sets are sympy Boolean conditions on the state
+# (theta = (2n+1) pi is written cos(theta) = -1, theta = (2p+1) pi/2 as cos(theta) = 0).
+# Not part of ``ALL`` (the model audit).
+
+k_ray = sp.Symbol("k", real=True)             # slope of the ray y = k x, (47)-(50)
+
+
+@dataclass(frozen=True)
+class PrintedStatement:
+    """One printed stability statement.
+
+    Attributes
+    ----------
+    key : str
+    equations : tuple of str
+    title : str
+    form : {"set", "residual"}
+        ``set``: a sympy Boolean condition (membership); ``residual``: ``LHS - RHS``.
+    expr : sympy expression or Boolean
+    text : str
+        The transcription, in plain ASCII.
+    corrections : tuple of Correction
+    """
+
+    key: str
+    equations: tuple[str, ...]
+    title: str
+    form: str
+    expr: object
+    text: str
+    corrections: tuple[Correction, ...] = field(default_factory=tuple)
+
+
+STAB28 = PrintedStatement(
+    "28", ("28",), "domain D of feasible initial conditions of the swing-up law", "set",
+    sp.And(sp.Ne(thetad, 0), sp.Ne(cos(theta), -1)),
+    "D = {(theta, thetadot) | thetadot != 0 and theta != (2n+1) pi, n in Z}")
+STAB29 = PrintedStatement(
+    "29", ("29",), "LaSalle set S = {V_E dot = 0}, claimed S subset of D", "set",
+    sp.Or(sp.Eq(thetad, 0), sp.Eq(cos(theta), 0)),
+    "S = {(theta, thetadot) | V_E dot = 0} = {thetadot = 0 or theta = (2p+1) pi/2, p in Z}",
+    corrections=(Correction("add the factor E of (27): V_E dot = 0 also on E = 0",
+                            sp.Or(sp.Eq(thetad, 0), sp.Eq(cos(theta), 0), sp.Eq(E_sw, 0))),))
+STAB39 = PrintedStatement(
+    "39", ("39",), "LaSalle set S^1 = {V_psi dot = 0}", "set",
+    sp.Eq(psid, psi_d_dot_s),
+    "S^1 = {(psi, psidot) | V_psi dot = 0} = {(psi, psidot) | psidot = psi_d dot}")
+STAB43 = PrintedStatement(
+    "43", ("43",), "heading from the nonholonomic constraint", "residual",
+    sin(psi) * xd - cos(psi) * yd, "tan psi = ydot/xdot   (cross-multiplied)")
+STAB44 = PrintedStatement(
+    "44", ("44",), "heading after convergence", "residual",
+    sin(psi) * x - cos(psi) * y, "tan psi = tan psi_d = y/x   (cross-multiplied)")
+STAB45 = PrintedStatement(
+    "45", ("45",), "ray condition", "residual", y * xd - x * yd,
+    "y/x = ydot/xdot   (cross-multiplied)")
+STAB46 = PrintedStatement(
+    "46", ("46",), "ray condition rearranged", "residual", xd * y - yd * x,
+    "xdot y - ydot x = 0")
+STAB47_50 = PrintedStatement(
+    "47-50", ("47", "48", "49", "50"), "motion on the ray y = k x", "residual",
+    sp.Matrix([y - k_ray * x, yd - k_ray * xd, ydd - k_ray * xdd, k_ray - sp.tan(psi)]),
+    "y = k x,  ydot = k xdot,  yddot = k xddot,  k = tan psi")
+_M_eff = M + m * sin(theta)**2
+_ray51 = (xdd + k_v * xd + k_p * x) * sp.sqrt(k_ray**2 + 1) + E_sw * thetad * cos(theta) / _M_eff
+
+
+def _ray51_derived(sigma: int) -> sp.Expr:
+    return (sp.sign(x) * sp.sqrt(k_ray**2 + 1) * (xdd + (k_v * xd + k_p * x) / _M_eff)
+            - sigma * k_E * E_sw * thetad * cos(theta))
+
+
+STAB51 = PrintedStatement(
+    "51", ("51",), "one-dimensional steady-state equation on the ray", "residual", _ray51,
+    "(xddot + k_v xdot + k_p x) sqrt(k^2+1) = - E thetadot cos(theta) / (M + m sin^2 theta)",
+    corrections=(
+        Correction("printed law's a_d (energy term -k_E thetadot cos theta E): gains divided "
+                   "by M + m sin^2 theta, factor k_E kept, E term not divided, sign(x) for "
+                   "psi = atan2(y, x)", _ray51_derived(-1)),
+        Correction("corrected law's a_d (energy term +k_E thetadot cos theta E): as above "
+                   "with the opposite energy sign", _ray51_derived(+1)),
+    ))
+
+STABILITY_STATEMENTS: tuple[PrintedStatement, ...] = (
+    STAB28, STAB29, STAB39, STAB43, STAB44, STAB45, STAB46, STAB47_50, STAB51,
+)
+STABILITY_BY_KEY: dict[str, PrintedStatement] = {e.key: e for e in STABILITY_STATEMENTS}
+STABILITY_CORRECTIONS: dict[str, tuple[Correction, ...]] = {
+    "23": (Correction("overall sign: Edot = -m l [a_l - l psidot^2 sin theta] cos theta "
+                      "thetadot (what (18) gives)", -LAW23.expr),),
+    "25": (Correction("factor E, as (27) V_E dot = E Edot implies: "
+                      "Edot = -m l k_E E thetadot^2 cos^2 theta", E_sw * LAW25.expr),),
+    "36": (Correction("unit weight on the rate error, the function whose derivative (37) is: "
+                      "V_psi = 1/2 k_psi e_psi^2 + 1/2 e_psidot^2",
+                      half * k_psi * e_psi_s**2 + half * e_psidot_s**2),),
+    "37": (Correction("derivative of (36) as printed: the second term weighted by k_psidot",
+                      k_psi * e_psidot_s * e_psi_s
+                      + k_psidot * (psidd - psi_d_ddot_s) * e_psidot_s),),
+}
+"""Typo / error hypotheses about the printed closed forms LAW23, LAW25, LAW36, LAW37."""
