@@ -469,3 +469,37 @@ STABILITY_CORRECTIONS: dict[str, tuple[Correction, ...]] = {
                       + k_psidot * (psidd - psi_d_ddot_s) * e_psidot_s),),
 }
 """Typo / error hypotheses about the printed closed forms LAW23, LAW25, LAW36, LAW37."""
+
+
+# ================================================================ (51) as printed
+# Section 5: after the heading has converged, (47)-(50) put the robot on the ray y = k x,
+# k = tan psi, and the control law is said to reduce to the 1-D equation (51).  Transcribed
+# exactly as printed: no k_E, the factor 1/(M + m sin^2 theta) under the energy term, the
+# Cartesian x with sqrt(k^2 + 1) (so x sqrt(k^2 + 1) = s sign(cos psi) for the distance s
+# along the heading).  (51) gives the cart equation only; the pendulum equation on the ray
+# is (18) with psidot = 0.  The atom E is the swing-up energy (20) (E - e_ref when an
+# energy reference is used).  NOT part of ``ALL``; used by analysis/floquet.py, which
+# checks (51) and the hypotheses below against the suite's own reduction of the closed loop.
+k_ray = sp.Symbol("k", real=True)  # (50): k = tan psi
+_coef51 = M + m * sin(theta)**2
+EQ51 = PrintedEquation(
+    "51", ("51",), "steady-state 1-D equation on the ray y = k x", "residual",
+    ((xdd + k_v * xd + k_p * x) * sp.sqrt(k_ray**2 + 1)
+     + E_sw * thetad * cos(theta) / _coef51),
+    "(xddot + k_v xdot + k_p x) sqrt(k^2 + 1) = - E thetadot cos(theta) / (M + m sin^2 theta)",
+    lead=xdd,
+    corrections=(
+        Correction("under the printed law (40): k_E inserted and 1/(M + m sin^2 theta) moved "
+                   "from the energy term to the PD terms",
+                   ((xdd + (k_v * xd + k_p * x) / _coef51) * sp.sqrt(k_ray**2 + 1)
+                    + k_E * E_sw * thetad * cos(theta))),
+        Correction("under the corrected law (energy term of a_d with the opposite sign): as "
+                   "the first hypothesis with + k_E E thetadot cos(theta) on the right",
+                   ((xdd + (k_v * xd + k_p * x) / _coef51) * sp.sqrt(k_ray**2 + 1)
+                    - k_E * E_sw * thetad * cos(theta))),
+    ))
+EQ51_PENDULUM = PrintedEquation(
+    "51.pendulum", ("18", "51"), "pendulum equation on the ray: (18) with psidot = 0",
+    "residual", EQ18.expr.subs(psid, 0),
+    "m l^2 thetaddot + m l cos(theta) (xddot cos(psi) + yddot sin(psi)) - m g l sin(theta) = 0",
+    lead=thetadd)
