@@ -32,12 +32,62 @@ derived by matching the constrained kinetic energy and the virtual work.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import pickle
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, wraps
+from pathlib import Path
 
 import sympy as sp
 
 from models import symbols as s
+
+CACHE_ENV = "WMR_DERIVATION_CACHE"
+"""Environment variable: a folder for the derivation cache, or ``off`` to disable it."""
+
+
+def _cache_path(name: str) -> Path | None:
+    """Where the pickled result of derivation step ``name`` is cached (None: disabled).
+
+    The key hashes this module's and :mod:`models.symbols`' source and the sympy
+    version, so any change to the derivation invalidates the cache.
+    """
+    setting = os.environ.get(CACHE_ENV, "")
+    if setting.lower() == "off":
+        return None
+    base = Path(setting) if setting else Path.home() / ".cache" / "wmr-pendulum-audit"
+    h = hashlib.sha256()
+    for mod_file in (__file__, s.__file__):
+        h.update(Path(mod_file).read_bytes())
+    h.update(sp.__version__.encode())
+    return base / f"derivation-{name}-{h.hexdigest()[:16]}.pkl"
+
+
+def disk_cached(fn):
+    """Cache a derivation step on disk (pickle), keyed by the source hash; then in memory."""
+
+    @lru_cache(maxsize=1)
+    @wraps(fn)
+    def wrapper():
+        path = _cache_path(fn.__name__)
+        if path is not None and path.is_file():
+            try:
+                return pickle.loads(path.read_bytes())
+            except Exception:  # a corrupt cache is rebuilt, never trusted
+                pass
+        out = fn()
+        if path is not None:
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                tmp.write_bytes(pickle.dumps(out))
+                tmp.replace(path)
+            except OSError:
+                pass
+        return out
+
+    return wrapper
 
 
 @dataclass(frozen=True)
@@ -138,7 +188,7 @@ def _velocity(r: sp.Matrix, q: list, qd: list) -> sp.Matrix:
     return r.jacobian(sp.Matrix(q)) * sp.Matrix(qd)
 
 
-@lru_cache(maxsize=1)
+@disk_cached
 def reduced_model() -> ConstrainedModel:
     """The knife-edge-with-pendulum model, ``q = (x, y, psi, theta)``.
 
@@ -179,7 +229,7 @@ def full_velocities() -> dict[str, sp.Matrix]:
     return {k: _velocity(r, s.Q_FULL, s.QD_FULL) for k, r in full_kinematics().items()}
 
 
-@lru_cache(maxsize=1)
+@disk_cached
 def full_model() -> ConstrainedModel:
     """The differential-drive model, ``q = (x, y, psi, phi_r, phi_l, theta)``.
 
@@ -223,7 +273,7 @@ def full_model() -> ConstrainedModel:
                             S, mass, rhs)
 
 
-@lru_cache(maxsize=1)
+@disk_cached
 def wheel_to_reduced_map() -> tuple[sp.Expr, sp.Expr]:
     """Effective ``(M, J)`` of the reduced model in wheel-level parameters.
 
@@ -250,7 +300,7 @@ def wheel_to_reduced_map() -> tuple[sp.Expr, sp.Expr]:
     return M_expr, J_expr
 
 
-@lru_cache(maxsize=1)
+@disk_cached
 def input_map() -> tuple[sp.Expr, sp.Expr]:
     """``(F, tau)`` as functions of the wheel torques, from the virtual work.
 
@@ -273,7 +323,7 @@ def wheel_torques_from_inputs() -> tuple[sp.Expr, sp.Expr]:
     return sp.simplify(sol[s.tau_l]), sp.simplify(sol[s.tau_r])
 
 
-@lru_cache(maxsize=1)
+@disk_cached
 def reduction_difference() -> sp.Matrix:
     """Full projected equations minus reduced ones, after the derived maps.
 
@@ -291,7 +341,7 @@ def reduction_difference() -> sp.Matrix:
     return (lhs_full - lhs_red).applyfunc(lambda e: sp.simplify(sp.expand(e)))
 
 
-@lru_cache(maxsize=1)
+@disk_cached
 def reduced_lambda() -> sp.Expr:
     """The lateral constraint force of the reduced model on the constraint manifold.
 

@@ -146,3 +146,22 @@ def test_parameter_validation_names_the_field(field, value):
 def test_parameters_are_immutable():
     with pytest.raises(AttributeError):
         PAPER_PARAMS.M = 2.0  # type: ignore[misc]
+
+
+def test_disk_cache_equals_a_fresh_derivation(root, tmp_path):
+    """The pickled derivation cache reproduces a derivation done from scratch."""
+    import subprocess
+    import sys
+
+    code = ("from models import derivation as d; r = d.reduced_model(); "
+            "print(repr((str(r.mass_nu), str(r.rhs_nu), str(d.reduced_lambda()))))")
+    env_off = {"WMR_DERIVATION_CACHE": "off", "PATH": "/usr/bin:/bin"}
+    fresh = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True,
+                           env=env_off, timeout=300)
+    env_cache = {"WMR_DERIVATION_CACHE": str(tmp_path), "PATH": "/usr/bin:/bin"}
+    for _ in range(2):  # first run writes the cache, second reads it
+        cached = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
+                                text=True, env=env_cache, timeout=300)
+        assert cached.returncode == 0, cached.stderr
+        assert cached.stdout == fresh.stdout
+    assert list(tmp_path.glob("derivation-reduced_model-*.pkl"))
