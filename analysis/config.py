@@ -75,7 +75,7 @@ OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
     # verdict tolerances, robustness factor (tighter run: rtol, atol times tight_factor)
     "simulate": {"singular_radius": 0.01, "position_bound": 1000.0, "speed_bound": 100.0,
                  "rate_bound": 100.0, "force_bound": 10000.0, "torque_bound": 10000.0,
-                 "n_out": 1501, "max_rhs_evals": 3000000, "tight_factor": 0.1,
+                 "n_out": 1501, "max_rhs_evals": 1000000, "tight_factor": 0.1,
                  "energy_tol": 0.01, "upright_tol": 0.05, "rest_tol": 0.05,
                  "origin_tol": 0.1, "quick_t_final": 10.0},
 }
