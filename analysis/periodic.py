@@ -1,7 +1,9 @@
 """Periodic orbits, monodromy matrices and Floquet multipliers (generic machinery).
 
 The vector field is a CasADi :class:`casadi.Function` ``f(x) -> xdot``
-(autonomous) or ``f(t, x) -> xdot`` (non-autonomous, period known).  A
+(autonomous) or ``f(t, x) -> xdot`` (non-autonomous, period known), optionally
+with a trailing parameter vector ``q`` (``f(x, q)``, ``f(t, x, q)``) so that one
+:class:`Flow` serves a whole parameter sweep.  A
 :class:`Flow` wraps it once: time is rescaled to ``tau = (t - t0)/T`` in
 ``[0, 1]`` so that the period ``T`` is a parameter of the integration, and the
 variational equations
@@ -57,7 +59,7 @@ class Flow:
     ----------
     f : casadi.Function
         ``f(x) -> xdot`` (autonomous) or ``f(t, x) -> xdot``; ``x`` a column of
-        length ``n``.
+        length ``n``; with ``params=True`` a last input ``q`` (parameters).
     rtol, atol : float
         CVODES relative and absolute tolerances (default 1e-12).
     max_num_steps : int
@@ -68,31 +70,37 @@ class Flow:
         ``jac(x)`` (or ``jac(t, x)``) -> ``df/dx`` used in the variational
         equations; default (and normal use): the exact AD Jacobian of ``f``.
         Supplying one is meant for mutation tests of the cross-checks.
+    params : bool
+        Whether ``f`` (and ``jac``) take a trailing parameter input ``q``; every
+        method then takes ``q=...``.
     """
 
     def __init__(self, f: ca.Function, rtol: float = 1e-12, atol: float = 1e-12,
                  max_num_steps: int = 200000, name: str = "f",
-                 jac: ca.Function | None = None) -> None:
+                 jac: ca.Function | None = None, params: bool = False) -> None:
         if not isinstance(f, ca.Function):
             raise TypeError(f"f: must be a casadi.Function, got {type(f).__name__}")
-        if f.n_in() not in (1, 2) or f.n_out() != 1:
-            raise ValueError(f"f: must map (x) or (t, x) to xdot, got {f.n_in()} inputs "
-                             f"and {f.n_out()} outputs")
+        n_state_in = f.n_in() - int(params)
+        if n_state_in not in (1, 2) or f.n_out() != 1:
+            raise ValueError(f"f: must map (x) or (t, x){' plus q' if params else ''} to xdot, "
+                             f"got {f.n_in()} inputs and {f.n_out()} outputs")
         if not (0 < rtol < 1 and 0 < atol < 1):
             raise ValueError(f"rtol, atol: must be in (0, 1), got {rtol!r}, {atol!r}")
-        self.autonomous = f.n_in() == 1
+        self.autonomous = n_state_in == 1
         self.n = int(f.size1_in(0 if self.autonomous else 1))
+        self.n_params = int(f.size1_in(f.n_in() - 1)) if params else 0
         self.rtol, self.atol, self.name = float(rtol), float(atol), name
         self._opts = {"abstol": self.atol, "reltol": self.rtol,
                       "max_num_steps": int(max_num_steps), "show_eval_warnings": False}
         n = self.n
         x = ca.SX.sym("x", n)
         tau = ca.SX.sym("tau")
-        pT = ca.SX.sym("pT", 2)  # (T, t0)
+        pT = ca.SX.sym("pT", 2 + self.n_params)  # (T, t0, q)
         T, t0 = pT[0], pT[1]
+        qs = [pT[2:]] if params else []
         if f.is_a("MXFunction"):
             f = f.expand()
-        targs = [x] if self.autonomous else [t0 + T * tau, x]
+        targs = ([x] if self.autonomous else [t0 + T * tau, x]) + qs
         fx_t = ca.SX(f(*targs))
         if jac is None:
             jac = ca.jacobian(fx_t, x)
@@ -112,18 +120,29 @@ class Flow:
         self._maps: dict[int, ca.Function] = {}
 
     # -- evaluation helpers -------------------------------------------------
-    def rhs(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """``f(t, x)`` as a flat array."""
-        return np.asarray(self._f(0.0, np.asarray(x, float), [1.0, t])).ravel()
+    def _p(self, T: float, t0: float, q) -> np.ndarray:
+        if self.n_params == 0:
+            if q is not None and np.size(q):
+                raise ValueError("q: this flow has no parameters")
+            return np.array([T, t0], float)
+        qa = np.asarray(q, float).ravel() if q is not None else np.zeros(0)
+        if qa.shape != (self.n_params,) or not np.all(np.isfinite(qa)):
+            raise ValueError(f"q: must be {self.n_params} finite numbers, got {q!r}")
+        return np.concatenate([[T, t0], qa])
 
-    def jacobian(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
+    def rhs(self, x: np.ndarray, t: float = 0.0, q=None) -> np.ndarray:
+        """``f(t, x, q)`` as a flat array."""
+        return np.asarray(self._f(0.0, np.asarray(x, float), self._p(1.0, t, q))).ravel()
+
+    def jacobian(self, x: np.ndarray, t: float = 0.0, q=None) -> np.ndarray:
         """Exact ``df/dx`` at ``(t, x)``."""
-        return np.asarray(self._jac(0.0, np.asarray(x, float), [1.0, t]))
+        return np.asarray(self._jac(0.0, np.asarray(x, float), self._p(1.0, t, q)))
 
-    def flow(self, x0: np.ndarray, T: float, t0: float = 0.0) -> np.ndarray:
+    def flow(self, x0: np.ndarray, T: float, t0: float = 0.0, q=None) -> np.ndarray:
         """``phi_T(x0)``: the state after time ``T`` from ``x0`` at ``t0``."""
+        pp = self._p(T, t0, q)
         try:
-            r = self._plain(x0=np.asarray(x0, float), p=[T, t0])
+            r = self._plain(x0=np.asarray(x0, float), p=pp)
         except RuntimeError as exc:
             raise IntegrationError(f"integration of {self.name} failed from x0={_fmt(x0)} "
                                    f"over T={T:.6g}: {str(exc).splitlines()[-1][:160]}") from None
@@ -132,26 +151,28 @@ class Flow:
             raise IntegrationError(f"integration of {self.name} gave non-finite values")
         return out
 
-    def flow_many(self, x0s: np.ndarray, T: float, t0: float = 0.0) -> np.ndarray:
+    def flow_many(self, x0s: np.ndarray, T: float, t0: float = 0.0, q=None) -> np.ndarray:
         """``phi_T`` of many initial states (columns of ``x0s``, shape (n, N)), in bulk."""
         x0s = np.asarray(x0s, float)
         N = x0s.shape[1]
         if N not in self._maps:
             self._maps[N] = self._plain.map(N)
+        pp = self._p(T, t0, q)
         try:
-            r = self._maps[N](x0=x0s, p=np.tile(np.array([[T], [t0]]), (1, N)))
+            r = self._maps[N](x0=x0s, p=np.tile(pp[:, None], (1, N)))
         except RuntimeError as exc:
             raise IntegrationError(f"bulk integration of {self.name} failed: "
                                    f"{str(exc).splitlines()[-1][:160]}") from None
         return np.asarray(r["xf"])
 
-    def variational(self, x0: np.ndarray, T: float,
-                    t0: float = 0.0) -> tuple[np.ndarray, np.ndarray, float]:
+    def variational(self, x0: np.ndarray, T: float, t0: float = 0.0,
+                    q=None) -> tuple[np.ndarray, np.ndarray, float]:
         """``(phi_T(x0), Phi(T), int_0^T tr J dt)`` from the variational equations."""
         n = self.n
         z0 = np.concatenate([np.asarray(x0, float).ravel(), np.eye(n).ravel(order="F"), [0.0]])
+        pp = self._p(T, t0, q)
         try:
-            r = self._var(x0=z0, p=[T, t0])
+            r = self._var(x0=z0, p=pp)
         except RuntimeError as exc:
             raise IntegrationError(f"variational integration of {self.name} failed from "
                                    f"x0={_fmt(x0)} over T={T:.6g}: "
@@ -162,8 +183,39 @@ class Flow:
                                    f"values")
         return z[:n], z[n:n + n * n].reshape((n, n), order="F"), float(z[-1])
 
+    def variational_many(self, x0s: np.ndarray, T: float, t0s=None,
+                         q=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Variational integrations of many segments in bulk (one ``map`` call).
+
+        ``x0s`` has shape (N, n) (segment start points), each integrated over ``T``
+        from its start time ``t0s[i]`` (default 0).  Returns ``(ends (N, n),
+        Phis (N, n, n), trace_integrals (N,))``.
+        """
+        n = self.n
+        x0s = np.atleast_2d(np.asarray(x0s, float))
+        N = x0s.shape[0]
+        t0s = np.zeros(N) if t0s is None else np.asarray(t0s, float).ravel()
+        key = -N
+        if key not in self._maps:
+            self._maps[key] = self._var.map(N)
+        Z0 = np.vstack([x0s.T, np.tile(np.eye(n).ravel(order="F")[:, None], (1, N)),
+                        np.zeros((1, N))])
+        PP = np.column_stack([self._p(T, t, q) for t in t0s])
+        try:
+            r = self._maps[key](x0=Z0, p=PP)
+        except RuntimeError as exc:
+            raise IntegrationError(f"variational integration of {self.name} failed: "
+                                   f"{str(exc).splitlines()[-1][:160]}") from None
+        Z = np.asarray(r["xf"])
+        if not np.all(np.isfinite(Z)):
+            raise IntegrationError(f"variational integration of {self.name} gave non-finite "
+                                   f"values")
+        ends = Z[:n].T
+        phis = np.stack([Z[n:n + n * n, i].reshape((n, n), order="F") for i in range(N)])
+        return ends, phis, Z[-1].copy()
+
     def trajectory(self, x0: np.ndarray, T: float, n_points: int = 201,
-                   t0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                   t0: float = 0.0, q=None) -> tuple[np.ndarray, np.ndarray]:
         """States on a uniform time grid of ``n_points`` over ``[t0, t0 + T]``.
 
         Returns ``(t, X)`` with ``X`` of shape ``(n, n_points)``.
@@ -174,7 +226,7 @@ class Flow:
                                                   self._plain_dae, 0.0, grid[1:].tolist(),
                                                   self._opts)
         try:
-            r = self._grids[n_points](x0=np.asarray(x0, float), p=[T, t0])
+            r = self._grids[n_points](x0=np.asarray(x0, float), p=self._p(T, t0, q))
         except RuntimeError as exc:
             raise IntegrationError(f"integration of {self.name} failed: "
                                    f"{str(exc).splitlines()[-1][:160]}") from None
@@ -197,10 +249,17 @@ class PeriodicOrbit:
         The point of the orbit on the phase condition.
     period : float
         The period [time units of ``f``].
+    points : numpy.ndarray
+        Shape (segments, n): the start points of the shooting segments
+        (``points[0] = x0``; segment ``i`` starts at ``i T / segments``).
+    segments : int
+        Number of shooting segments (1: single shooting).
     residual : float
-        ``max |phi_T(x0) - x0|`` and phase/extra conditions at the solution.
+        ``max |residual|`` of the shooting equations at the solution.
     closure : float
-        ``|phi_T(x0) - x0 - shift|`` (2-norm).
+        ``|phi_T(x0) - x0 - shift|`` of one integration over the whole period
+        (2-norm; near a homoclinic orbit it includes the amplified integration
+        error, which multiple shooting avoids in the residual).
     guess_x0, guess_period : numpy.ndarray, float
         The stated initial guess.
     phase : str
@@ -210,7 +269,7 @@ class PeriodicOrbit:
     method : str
         :func:`scipy.optimize.root` method.
     tol : float
-        Shooting tolerance the residual was checked against.
+        Shooting tolerance the residual was checked against (times ``1 + max|x|``).
     rtol, atol : float
         Integration tolerances.
     min_return_ratio : float
@@ -220,11 +279,15 @@ class PeriodicOrbit:
     period_multiple : bool
     shift : numpy.ndarray
         The lattice vector of the periodicity (zeros for closed orbits).
+    q : numpy.ndarray or None
+        Parameters of the flow.
     notes : list of str
     """
 
     x0: np.ndarray
     period: float
+    points: np.ndarray
+    segments: int
     residual: float
     closure: float
     guess_x0: np.ndarray
@@ -238,6 +301,7 @@ class PeriodicOrbit:
     min_return_ratio: float = float("nan")
     period_multiple: bool = False
     shift: np.ndarray | None = None
+    q: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
 
 
@@ -248,13 +312,17 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
                         min_period: float | None = None,
                         max_period: float | None = None,
                         max_distance: float | None = None,
-                        shift=None) -> PeriodicOrbit:
-    """Find a periodic orbit of an autonomous flow by shooting from a stated guess.
+                        shift=None, q=None, segments: int = 1) -> PeriodicOrbit:
+    """Find a periodic orbit of an autonomous flow by (multiple) shooting from a stated guess.
 
-    Unknowns ``(x0, T)``; equations ``phi_T(x0) - x0 = 0`` plus a phase condition
-    (and optional extra conditions ``extra(x0) = 0``, e.g. an energy level that
-    selects one orbit of a conservative family).  The Jacobian is exact:
-    ``[Phi(T) - I, f(phi_T(x0))]`` from the variational equations.
+    Unknowns: the segment start points ``X_0 .. X_{m-1}`` and the period ``T``;
+    equations ``phi_{T/m}(X_i) - X_{i+1} = 0`` (``X_m = X_0 + shift``), a phase
+    condition on ``X_0`` and optional extra conditions ``extra(X_0) = 0`` (e.g.
+    an energy level that selects one orbit of a conservative family).  The
+    Jacobian is exact: blocks ``Phi_i(T/m)``, ``-I`` and ``f(phi(X_i))/m`` from the
+    variational equations.  ``segments = 1`` is single shooting; several
+    segments keep each flow map well conditioned (near a homoclinic orbit the
+    one-period map amplifies integration errors by ~1/|E - E_homoclinic|).
 
     Parameters
     ----------
@@ -271,7 +339,7 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
     extra : casadi.Function, optional
         ``g(x) -> r`` (column); appended conditions ``g(x0) = 0``.
     tol : float
-        Required ``max |residual|`` (scaled by ``1 + max|x0|``).
+        Required ``max |residual|`` (scaled by ``1 + max|x_guess|``).
     method : str
         :func:`scipy.optimize.root` method: ``"lm"`` (Levenberg-Marquardt, also
         for rank-deficient families and extra conditions) or ``"hybr"``.
@@ -283,6 +351,11 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
     shift : array_like, optional
         Periodicity modulo a lattice vector: solve ``phi_T(x0) = x0 + shift``
         (e.g. ``2 pi`` in an angle for rotating orbits).  Default 0.
+    q : array_like, optional
+        Parameters of a parametrised flow.
+    segments : int
+        Number of shooting segments (>= 1); the initial segment points are the
+        guess integrated forward over ``period_guess / segments`` steps.
 
     Returns
     -------
@@ -306,12 +379,15 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
         raise ValueError(f"period_guess: must be > 0, got {period_guess!r}")
     if method not in ("lm", "hybr"):
         raise ValueError(f"method: must be 'lm' or 'hybr', got {method!r}")
+    if isinstance(segments, bool) or not isinstance(segments, (int, np.integer)) or segments < 1:
+        raise ValueError(f"segments: must be an integer >= 1, got {segments!r}")
+    m = int(segments)
     sh = np.zeros(n) if shift is None else np.asarray(shift, float).ravel()
     if sh.shape != (n,) or not np.all(np.isfinite(sh)):
         raise ValueError(f"shift: must be {n} finite numbers, got {shift!r}")
     t_lo = 0.05 * period_guess if min_period is None else float(min_period)
     t_hi = 20.0 * period_guess if max_period is None else float(max_period)
-    f_guess = flow.rhs(xg)
+    f_guess = flow.rhs(xg, q=q)
     if phase_index is None:
         nrm = f_guess / max(np.linalg.norm(f_guess), 1e-300)
         phase_desc = "Poincare section through the guess, normal to f(x_guess)"
@@ -338,46 +414,64 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
     if method == "hybr" and n_extra:
         raise ValueError("method: 'hybr' needs a square system; use 'lm' with extra conditions")
     scale = 1.0 + float(np.max(np.abs(xg)))
+    where = f"near the guess x0={_fmt(xg)}, T={period_guess:.6g}"
+    n_rows, n_cols = m * n + 1 + n_extra, m * n + 1
     count = {"n": 0}
     last: dict[str, Any] = {}
+    times = np.arange(m) / m  # segment start times in units of T (autonomous: unused)
 
     def fun(z):
         count["n"] += 1
-        x0, T = z[:n], float(z[n])
-        if not (t_lo <= T <= t_hi) or not np.all(np.isfinite(x0)):
+        X = z[:m * n].reshape(m, n)
+        T = float(z[-1])
+        if not (t_lo <= T <= t_hi) or not np.all(np.isfinite(X)):
             # outside the admissible range: a large residual pushing back
             pen = 1e3 * scale * (1.0 + abs(T - np.clip(T, t_lo, t_hi)))
-            r = np.full(n + 1 + n_extra, pen)
-            jac = last.get("jac", np.eye(n + 1 + n_extra, n + 1))
-            return r, jac
+            return np.full(n_rows, pen), last.get("jac", np.eye(n_rows, n_cols))
         try:
-            xT, Phi, _ = flow.variational(x0, T)
+            ends, phis, _ = flow.variational_many(X, T / m, times * T, q=q)
         except IntegrationError:
-            r = np.full(n + 1 + n_extra, 1e3 * scale)
-            return r, last.get("jac", np.eye(n + 1 + n_extra, n + 1))
-        ph, dph = phase(x0)
-        rows = [np.concatenate([xT - x0 - sh, [ph]])]
-        jac = np.zeros((n + 1 + n_extra, n + 1))
-        jac[:n, :n] = Phi - np.eye(n)
-        jac[:n, n] = flow.rhs(xT)
-        jac[n, :n] = dph
+            return np.full(n_rows, 1e3 * scale), last.get("jac", np.eye(n_rows, n_cols))
+        r = np.empty(n_rows)
+        jac = np.zeros((n_rows, n_cols))
+        for i in range(m):
+            j = (i + 1) % m
+            target = X[j] + (sh if i == m - 1 else 0.0)
+            r[i * n:(i + 1) * n] = ends[i] - target
+            jac[i * n:(i + 1) * n, i * n:(i + 1) * n] += phis[i]
+            jac[i * n:(i + 1) * n, j * n:(j + 1) * n] -= np.eye(n)
+            jac[i * n:(i + 1) * n, -1] = flow.rhs(ends[i], q=q) / m
+        ph, dph = phase(X[0])
+        r[m * n] = ph
+        jac[m * n, :n] = dph
         if extra_jac is not None:
-            gv, gj = extra_jac(x0)
-            rows.append(np.asarray(gv).ravel())
-            jac[n + 1:, :n] = np.asarray(gj)
-        r = np.concatenate(rows)
+            gv, gj = extra_jac(X[0])
+            r[m * n + 1:] = np.asarray(gv).ravel()
+            jac[m * n + 1:, :n] = np.asarray(gj)
         last["jac"] = jac
         return r, jac
 
-    z0 = np.concatenate([xg, [period_guess]])
+    # initial segment points: the guess integrated forward
+    X0 = np.empty((m, n))
+    X0[0] = xg
+    try:
+        for i in range(1, m):
+            X0[i] = flow.flow(X0[i - 1], period_guess / m, q=q)
+    except IntegrationError as exc:
+        raise NoPeriodicOrbitError(f"no periodic orbit found {where}: the guess cannot be "
+                                   f"integrated over one period ({exc})") from None
+    z0 = np.concatenate([X0.ravel(), [period_guess]])
     if method == "lm":
-        opts = {"xtol": 1e-15, "ftol": 1e-15, "gtol": 0.0, "maxiter": max_evaluations}
+        # factor = 0.1: a small initial step bound keeps Levenberg-Marquardt from
+        # jumping out of the basin of the orbit on its first step
+        opts = {"xtol": 1e-15, "ftol": 1e-15, "gtol": 0.0, "maxiter": max_evaluations,
+                "factor": 0.1}
     else:
         opts = {"xtol": 1e-14, "maxfev": max_evaluations}
     sol = scipy.optimize.root(fun, z0, jac=True, method=method, options=opts)
     z = np.asarray(sol.x, float)
-    x0, T = z[:n], float(z[n])
-    where = (f"near the guess x0={_fmt(xg)}, T={period_guess:.6g}")
+    X = z[:m * n].reshape(m, n)
+    x0, T = X[0].copy(), float(z[-1])
     if not (t_lo <= T <= t_hi) or not np.all(np.isfinite(z)):
         raise NoPeriodicOrbitError(
             f"no periodic orbit found {where}: the period left the admissible range "
@@ -394,27 +488,26 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
         raise NoPeriodicOrbitError(
             f"no periodic orbit found {where}: the solution ran away from the guess "
             f"(max |x0 - x_guess| = {dist:.3e} > {dmax:.3e}; ended at x0={_fmt(x0)})")
-    speed = float(np.linalg.norm(flow.rhs(x0)))
+    speed = float(np.linalg.norm(flow.rhs(x0, q=q)))
     if speed <= 1e-8 * scale:
         raise NoPeriodicOrbitError(
             f"no periodic orbit found {where}: converged to an equilibrium x={_fmt(x0)} "
             f"(|f| = {speed:.2e}), not a periodic orbit")
-    _, X = flow.trajectory(x0, T, 401)
-    diam = float(np.max(np.linalg.norm(X - X.mean(axis=1, keepdims=True), axis=0)))
+    _, Y = flow.trajectory(x0, T, 401, q=q)
+    diam = float(np.max(np.linalg.norm(Y - Y.mean(axis=1, keepdims=True), axis=0)))
     if not diam >= max(1e3 * res, 1e-6 * scale):
         raise NoPeriodicOrbitError(
             f"no periodic orbit found {where}: the closed trajectory found at x0={_fmt(x0)} "
             f"has size {diam:.2e}, not distinguishable from an equilibrium (residual "
             f"{res:.1e})")
-    xT = flow.flow(x0, T)
-    orbit = PeriodicOrbit(x0=x0, period=T, residual=res,
-                          closure=float(np.linalg.norm(xT - x0 - sh)),
+    orbit = PeriodicOrbit(x0=x0, period=T, points=X.copy(), segments=m, residual=res,
+                          closure=float(np.linalg.norm(Y[:, -1] - x0 - sh)),
                           guess_x0=xg, guess_period=float(period_guess), phase=phase_desc,
                           iterations=count["n"], method=method, tol=tol, rtol=flow.rtol,
-                          atol=flow.atol)
-    inner = X[:, 20:381]
+                          atol=flow.atol, shift=sh,
+                          q=None if q is None else np.asarray(q, float).ravel())
+    inner = Y[:, 20:381]
     ratio = float(np.min(np.linalg.norm(inner - x0[:, None], axis=0)) / max(diam, 1e-300))
-    orbit.shift = sh
     orbit.min_return_ratio = ratio
     if ratio < 1e-3:
         orbit.period_multiple = True
@@ -435,11 +528,16 @@ class Monodromy:
     period : float
     t0 : float
     matrix : numpy.ndarray
-        ``Phi(t0 + T, t0)``, shape (n, n), from the variational equations.
+        ``Phi(t0 + T, t0)``, shape (n, n): the product of the segment matrices
+        from the variational equations.
     x_end : numpy.ndarray
-        ``phi_T(x0)``.
+        End of the last segment (``phi_T(x0)`` for one segment).
     trace_integral : float
-        ``int_{t0}^{t0+T} tr(df/dx) dt``.
+        ``int_{t0}^{t0+T} tr(df/dx) dt`` (sum over the segments).
+    points : numpy.ndarray
+        Segment start points, shape (segments, n).
+    segment_matrices : numpy.ndarray
+        Shape (segments, n, n).
     rtol, atol : float
     """
 
@@ -449,23 +547,62 @@ class Monodromy:
     matrix: np.ndarray
     x_end: np.ndarray
     trace_integral: float
+    points: np.ndarray
+    segment_matrices: np.ndarray
     rtol: float
     atol: float
 
 
-def monodromy(flow: Flow, x0, period: float, t0: float = 0.0) -> Monodromy:
-    """Monodromy matrix ``Phi(T)`` and integrated trace from the variational equations."""
+def _segment_points(flow: Flow, x0: np.ndarray, period: float, t0: float, segments: int,
+                    q) -> np.ndarray:
+    P = np.empty((segments, flow.n))
+    P[0] = x0
+    for i in range(1, segments):
+        P[i] = flow.flow(P[i - 1], period / segments, t0 + (i - 1) * period / segments, q)
+    return P
+
+
+def monodromy(flow: Flow, x0, period: float, t0: float = 0.0, q=None, *,
+              points=None, segments: int = 1) -> Monodromy:
+    """Monodromy matrix ``Phi(T)`` and integrated trace from the variational equations.
+
+    Parameters
+    ----------
+    flow : Flow
+    x0 : array_like
+    period : float
+    t0 : float
+    q : array_like, optional
+    points : array_like, optional
+        Segment start points (e.g. :attr:`PeriodicOrbit.points`); otherwise
+        ``segments`` points are generated by integrating from ``x0``.
+    segments : int
+        The period is split into this many segments (ignored with ``points``);
+        ``Phi = Phi_{m-1} ... Phi_0``.
+    """
     x0 = np.asarray(x0, float).ravel()
     if x0.shape != (flow.n,):
         raise ValueError(f"x0: must have {flow.n} entries, got shape {x0.shape}")
     if not (math.isfinite(period) and period > 0):
         raise ValueError(f"period: must be > 0, got {period!r}")
-    xT, Phi, itr = flow.variational(x0, period, t0)
-    return Monodromy(x0, float(period), float(t0), Phi, xT, itr, flow.rtol, flow.atol)
+    if points is None:
+        P = _segment_points(flow, x0, period, t0, max(1, int(segments)), q)
+    else:
+        P = np.atleast_2d(np.asarray(points, float))
+        if P.shape[1] != flow.n or np.max(np.abs(P[0] - x0)) > 1e-12 * (1 + np.max(np.abs(x0))):
+            raise ValueError("points: must have n columns and start at x0")
+    m = P.shape[0]
+    starts = t0 + np.arange(m) * period / m
+    ends, phis, itr = flow.variational_many(P, period / m, starts, q)
+    Phi = np.eye(flow.n)
+    for i in range(m):
+        Phi = phis[i] @ Phi
+    return Monodromy(x0, float(period), float(t0), Phi, ends[-1], float(np.sum(itr)), P, phis,
+                     flow.rtol, flow.atol)
 
 
 def fd_monodromy(flow: Flow, x0, period: float, t0: float = 0.0,
-                 step: float = 1e-5) -> np.ndarray:
+                 step: float = 1e-5, q=None) -> np.ndarray:
     """Central finite differences of the flow map, ``(phi(x0 + h e_j) - phi(x0 - h e_j))/2h``.
 
     Step ``h_j = step * (1 + |x0_j|)``; all ``2n`` integrations run in bulk.
@@ -474,7 +611,7 @@ def fd_monodromy(flow: Flow, x0, period: float, t0: float = 0.0,
     n = flow.n
     h = step * (1.0 + np.abs(x0))
     X = np.hstack([x0[:, None] + np.diag(h), x0[:, None] - np.diag(h)])
-    Y = flow.flow_many(X, period, t0)
+    Y = flow.flow_many(X, period, t0, q)
     return (Y[:, :n] - Y[:, n:]) / (2.0 * h[None, :])
 
 
@@ -482,22 +619,37 @@ def fd_monodromy(flow: Flow, x0, period: float, t0: float = 0.0,
 class FloquetResult:
     """Floquet multipliers of a periodic orbit with accuracy checks and a verdict.
 
+    The multipliers are the eigenvalues of the monodromy matrix.  For an
+    autonomous flow the trivial one is the eigenvalue whose eigenvector is best
+    aligned with ``f(x0)``.  As a cross-check of the eigenvalue computation the
+    matrix is also deflated with that known eigenvector: in the orthonormal
+    basis ``B = [f0/|f0|, Q]``, ``B^T Phi B = [[mu_t, r^T], [c, D]]``, where ``c``
+    is the invariance defect (0 in exact arithmetic) and ``D`` the Jacobian of
+    the Poincare map on the section normal to ``f0``; the eigenvalues of ``D``
+    are the deflated nontrivial multipliers.  Near a homoclinic orbit the shear
+    ``r`` (the period's sensitivity to the energy) is large and both eigenvalue
+    computations lose accuracy like ``|r| |dPhi|``; their discrepancy is part of
+    the error estimate.
+
     Attributes
     ----------
     multipliers : numpy.ndarray (complex)
         Eigenvalues of the monodromy matrix, by decreasing modulus.
     trivial_index : int or None
-        Index (into ``multipliers``) of the trivial multiplier (autonomous
-        systems): the one whose eigenvector is best aligned with ``f(x0)``.
+        Index (into ``multipliers``) of the trivial multiplier (autonomous flows).
     trivial_multiplier : complex or None
     trivial_defect : float
-        ``|mu_trivial - 1|`` (nan for non-autonomous systems).
+        ``|mu_trivial - 1|`` (nan for non-autonomous flows).
     trivial_alignment : float
-        ``|cos|`` of the angle between that eigenvector and ``f(x0)``.
-    flow_defect : float
+        ``|cos|`` of the angle between the trivial eigenvector and ``f(x0)``.
+    invariance_defect : float
         ``|Phi f(x0) - f(x_end)| / |f(x0)|`` (autonomous).
     nontrivial : numpy.ndarray (complex)
-        The other multipliers.
+        The other multipliers, by decreasing modulus.
+    deflated_nontrivial : numpy.ndarray (complex)
+        Eigenvalues of the Poincare-map Jacobian ``D`` (autonomous).
+    deflation_discrepancy : float
+        ``max_i min_j |deflated_i - nontrivial_j|``.
     max_nontrivial_modulus : float
     trace_integral : float
         ``int tr J dt`` over the period.
@@ -506,20 +658,20 @@ class FloquetResult:
     liouville_residual : float
         ``|prod(mu) / exp(int tr J dt) - 1|``.
     fd_error : float
-        ``max |Phi_FD - Phi| / max(1, max |Phi|)`` (nan if not computed).
+        Finite-difference cross-check of the (segment) monodromy matrices:
+        ``max_i max |Phi_i,FD - Phi_i| / max(1, max |Phi_i|)``, the smallest over
+        the tried steps (nan if not computed).
     fd_step : float
+        The relative step that gave ``fd_error``.
     error_estimate : float
-        The largest of the accuracy measures above.
+        The largest of the accuracy measures (trivial, Liouville, FD, deflation).
     margin : float
-        Required distance of ``max |mu_nontrivial|`` from 1 (beyond
-        ``10 * error_estimate``).
     verdict : str
         ``stable`` / ``unstable`` / ``inconclusive``.
     reasons : list of str
-        Why the verdict.
     monodromy : Monodromy
     tolerances : dict
-        The thresholds used for the accuracy checks.
+        Thresholds of the accuracy checks (``trivial``, ``liouville``, ``fd``).
     """
 
     multipliers: np.ndarray
@@ -527,8 +679,10 @@ class FloquetResult:
     trivial_multiplier: complex | None
     trivial_defect: float
     trivial_alignment: float
-    flow_defect: float
+    invariance_defect: float
     nontrivial: np.ndarray
+    deflated_nontrivial: np.ndarray
+    deflation_discrepancy: float
     max_nontrivial_modulus: float
     trace_integral: float
     log_abs_product: float
@@ -561,9 +715,14 @@ def liouville_residual(multipliers: np.ndarray, trace_integral: float) -> tuple[
     return float(abs(ratio - 1.0)), log_abs
 
 
+def _by_modulus(w: np.ndarray) -> np.ndarray:
+    return w[np.argsort(-np.abs(w), kind="stable")]
+
+
 def floquet(flow: Flow, x0, period: float, *, t0: float = 0.0, fd_check: bool = True,
-            fd_step: float = 1e-5, margin: float = 1e-4,
-            tolerances: dict[str, float] | None = None) -> FloquetResult:
+            fd_step: float = 1e-5, fd_levels: int = 3, margin: float = 1e-4,
+            tolerances: dict[str, float] | None = None, q=None, points=None,
+            segments: int = 1) -> FloquetResult:
     """Floquet multipliers of the periodic trajectory through ``x0`` with period ``period``.
 
     Parameters
@@ -576,9 +735,13 @@ def floquet(flow: Flow, x0, period: float, *, t0: float = 0.0, fd_check: bool = 
     t0 : float
         Initial time (non-autonomous systems).
     fd_check : bool
-        Cross-check the monodromy against central finite differences.
+        Cross-check the segment monodromy matrices against central finite
+        differences.
     fd_step : float
-        Relative finite-difference step.
+        Largest relative finite-difference step; ``fd_levels`` steps
+        ``fd_step * 10**-j`` are tried (the truncation error falls with the step
+        until integration noise dominates) and the smallest discrepancy is kept.
+    fd_levels : int
     margin : float
         Stability margin: stable needs ``max |mu_nt| < 1 - max(margin, 10 err)``,
         unstable ``> 1 + max(margin, 10 err)``, where ``err`` is
@@ -587,6 +750,11 @@ def floquet(flow: Flow, x0, period: float, *, t0: float = 0.0, fd_check: bool = 
         Thresholds ``trivial``, ``liouville``, ``fd`` of the accuracy checks
         (default :data:`DEFAULT_TOLERANCES`); a failed check makes the verdict
         ``inconclusive``.
+    q : array_like, optional
+        Parameters of a parametrised flow.
+    points, segments :
+        Segment start points (:attr:`PeriodicOrbit.points`) or their number, see
+        :func:`monodromy`.
 
     Returns
     -------
@@ -598,20 +766,20 @@ def floquet(flow: Flow, x0, period: float, *, t0: float = 0.0, fd_check: bool = 
         if unknown:
             raise ValueError(f"tolerances: unknown keys {sorted(unknown)}; allowed {sorted(tol)}")
         tol.update({k: float(v) for k, v in tolerances.items()})
-    mono = monodromy(flow, x0, period, t0)
+    mono = monodromy(flow, x0, period, t0, q, points=points, segments=segments)
     Phi = mono.matrix
+    n = flow.n
     w, V = np.linalg.eig(Phi)
     order = np.argsort(-np.abs(w), kind="stable")
-    w, V = w[order], V[:, order]
+    w, V = w[order].astype(complex), V[:, order]
     reasons: list[str] = []
     triv_idx: int | None = None
     triv_mu: complex | None = None
-    triv_defect = float("nan")
-    align = float("nan")
-    flow_defect = float("nan")
+    triv_defect = align = inv_defect = defl_disc = float("nan")
+    deflated = np.zeros(0, complex)
     if flow.autonomous:
-        f0 = flow.rhs(mono.x0)
-        fT = flow.rhs(mono.x_end)
+        f0 = flow.rhs(mono.x0, q=q)
+        fT = flow.rhs(mono.x_end, q=q)
         nf = float(np.linalg.norm(f0))
         if nf == 0:
             raise ValueError("x0: is an equilibrium (f(x0) = 0); it has no trivial multiplier")
@@ -620,15 +788,32 @@ def floquet(flow: Flow, x0, period: float, *, t0: float = 0.0, fd_check: bool = 
         align = float(cos[triv_idx])
         triv_mu = complex(w[triv_idx])
         triv_defect = float(abs(triv_mu - 1.0))
-        flow_defect = float(np.linalg.norm(Phi @ f0 - fT) / nf)
+        inv_defect = float(np.linalg.norm(Phi @ f0 - fT) / nf)
         nontriv = np.delete(w, triv_idx)
+        # deflation with the known eigenvector f0 (cross-check of the eigenvalues)
+        B, _ = np.linalg.qr(np.column_stack([f0 / nf, np.eye(n)]))
+        B = B[:, :n]
+        C = B.T @ Phi @ B
+        deflated = _by_modulus(np.linalg.eigvals(C[1:, 1:]).astype(complex))
+        if nontriv.size:
+            defl_disc = float(max(np.min(np.abs(nontriv - d)) for d in deflated))
     else:
         nontriv = w.copy()
-    lres, log_abs = liouville_residual(w, mono.trace_integral)
+    mult = w
+    lres, log_abs = liouville_residual(mult, mono.trace_integral)
     fd_err = float("nan")
+    fd_used = float("nan")
     if fd_check:
-        Pfd = fd_monodromy(flow, mono.x0, period, t0, fd_step)
-        fd_err = float(np.max(np.abs(Pfd - Phi)) / max(1.0, float(np.max(np.abs(Phi)))))
+        m = mono.points.shape[0]
+        for j in range(max(1, int(fd_levels))):
+            h = fd_step * 10.0 ** (-j)
+            e = 0.0
+            for i in range(m):
+                Pi = mono.segment_matrices[i]
+                Pfd = fd_monodromy(flow, mono.points[i], period / m, t0 + i * period / m, h, q)
+                e = max(e, float(np.max(np.abs(Pfd - Pi)) / max(1.0, float(np.max(np.abs(Pi))))))
+            if not e >= fd_err:  # also replaces the initial nan
+                fd_err, fd_used = e, h
     checks = {"trivial": triv_defect, "liouville": lres, "fd": fd_err}
     ok = True
     for k, v in checks.items():
@@ -637,7 +822,7 @@ def floquet(flow: Flow, x0, period: float, *, t0: float = 0.0, fd_check: bool = 
         if not v <= tol[k]:
             ok = False
             reasons.append(f"accuracy check '{k}' failed: {v:.2e} > {tol[k]:.0e}")
-    err = max([v for v in checks.values() if not math.isnan(v)] + [0.0])
+    err = max([v for v in (*checks.values(), defl_disc) if not math.isnan(v)] + [0.0])
     rho = float(np.max(np.abs(nontriv))) if nontriv.size else float("nan")
     need = max(margin, 10.0 * err)
     if not ok:
@@ -656,9 +841,10 @@ def floquet(flow: Flow, x0, period: float, *, t0: float = 0.0, fd_check: bool = 
         reasons.append(f"max |mu_nontrivial| = {rho:.6g} is within {need:.1e} of 1 "
                        f"(margin below the error)")
     return FloquetResult(
-        multipliers=w, trivial_index=triv_idx, trivial_multiplier=triv_mu,
-        trivial_defect=triv_defect, trivial_alignment=align, flow_defect=flow_defect,
-        nontrivial=nontriv, max_nontrivial_modulus=rho, trace_integral=mono.trace_integral,
-        log_abs_product=log_abs, liouville_residual=lres, fd_error=fd_err, fd_step=fd_step,
+        multipliers=mult, trivial_index=triv_idx, trivial_multiplier=triv_mu,
+        trivial_defect=triv_defect, trivial_alignment=align, invariance_defect=inv_defect,
+        nontrivial=nontriv, deflated_nontrivial=deflated, deflation_discrepancy=defl_disc,
+        max_nontrivial_modulus=rho, trace_integral=mono.trace_integral,
+        log_abs_product=log_abs, liouville_residual=lres, fd_error=fd_err, fd_step=fd_used,
         error_estimate=err, margin=margin, verdict=verdict, reasons=reasons, monodromy=mono,
         tolerances=tol)

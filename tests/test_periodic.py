@@ -102,6 +102,8 @@ def test_vdp_multipliers_liouville_and_trivial(vdp_flow, vdp_orbit):
     res = floquet(vdp_flow, vdp_orbit.x0, vdp_orbit.period)
     assert res.trivial_defect < 1e-9
     assert res.trivial_alignment > 1 - 1e-9
+    assert res.invariance_defect < 1e-9
+    assert res.deflation_discrepancy < 1e-9  # Poincare-map Jacobian agrees
     (mu_nt,) = res.nontrivial
     assert abs(mu_nt - math.exp(res.trace_integral)) < 1e-9
     assert res.liouville_residual < 1e-9
@@ -197,9 +199,9 @@ def test_pendulum_period_is_the_elliptic_period(e_rel):
         exact = 2 / math.sqrt(gl * k2) * ellipk(1 / k2)
         guess, shift = [math.pi, math.sqrt(2 * (e_ref + 2 * gl))], [2 * math.pi, 0.0]
     orb = find_periodic_orbit(flow, guess, 1.2 * exact, phase_index=0, extra=level,
-                              shift=shift)
+                              shift=shift, segments=4)
     assert orb.period == pytest.approx(exact, rel=1e-10)
-    res = floquet(flow, orb.x0, orb.period)
+    res = floquet(flow, orb.x0, orb.period, points=orb.points)
     assert res.liouville_residual < 1e-9  # area preserving: det = 1 = exp(0)
     assert abs(res.trace_integral) < 1e-12
 
@@ -209,3 +211,30 @@ def test_liouville_residual_in_logs():
     assert r < 1e-12 and la == pytest.approx(-400 * math.log(10))
     r, _ = liouville_residual(np.array([-2.0, 0.5]), 0.0)
     assert r == pytest.approx(2.0)  # product -1 vs exp(0) = 1
+
+
+def test_parametrised_flow_matches_fixed_one():
+    """One Flow for a sweep: f(x, q) with q = mu gives the mu = 1 period at q = 1."""
+    x = ca.SX.sym("x", 2)
+    q = ca.SX.sym("q", 1)
+    f = ca.Function("vdp_q", [x, q], [ca.vertcat(x[1], q[0] * (1 - x[0] ** 2) * x[1] - x[0])])
+    flow = Flow(f, rtol=TOL, atol=TOL, params=True)
+    orb = find_periodic_orbit(flow, [2.0, 0.0], 6.5, phase_index=1, q=[1.0])
+    assert abs(orb.period - VDP_PERIOD) < 1e-8
+    orb2 = find_periodic_orbit(flow, [2.0, 0.0], 7.0, phase_index=1, q=[2.0])
+    assert orb2.period == pytest.approx(7.62987, abs=1e-4)  # van der Pol, mu = 2
+    with pytest.raises(ValueError, match="q: must be 1 finite"):
+        flow.flow([2.0, 0.0], 1.0)
+
+
+def test_multiple_shooting_agrees_with_single_shooting(vdp_flow, vdp_orbit):
+    multi = find_periodic_orbit(vdp_flow, [2.0, 0.0], 6.5, phase_index=1, segments=5)
+    assert multi.points.shape == (5, 2) and multi.segments == 5
+    assert abs(multi.period - VDP_PERIOD) < 1e-8
+    assert np.max(np.abs(multi.x0 - vdp_orbit.x0)) < 1e-8
+    one = monodromy(vdp_flow, vdp_orbit.x0, vdp_orbit.period)
+    five = monodromy(vdp_flow, multi.x0, multi.period, points=multi.points)
+    assert np.max(np.abs(one.matrix - five.matrix)) < 1e-8
+    assert five.trace_integral == pytest.approx(one.trace_integral, abs=1e-10)
+    res = floquet(vdp_flow, multi.x0, multi.period, points=multi.points)
+    assert res.trivial_defect < 1e-9 and res.verdict == "stable"
