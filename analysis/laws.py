@@ -676,6 +676,23 @@ def _check_functions(name: str) -> ca.Function:
                        ["x", "p", "k", "e_ref"], list(out))
 
 
+@lru_cache(maxsize=16)
+def printed_expression(key: str) -> ca.Function:
+    """A printed law record (e.g. ``"25"``) as ``(x[7], p, k, e_ref) -> value``.
+
+    The atom ``E`` is the swing-up energy (20) minus ``e_ref``; other atoms are
+    not substituted (only records in the state, parameters, gains and ``E``).
+    """
+    rec = pr.LAWS_PRINTED_BY_KEY[key]
+    X = ca.SX.sym("x", 7)
+    P = ca.SX.sym("p", 5)
+    K = ca.SX.sym("k", 5)
+    EREF = ca.SX.sym("e_ref")
+    vals = _evaluate_chain([pr.LAW20], _base_map(X, P, K), EREF)
+    return ca.Function(f"printed_{key}", [X, P, K, EREF], [_cas(rec.expr, vals)],
+                       ["x", "p", "k", "e_ref"], ["value"])
+
+
 def random_states(n: int = CHECK_STATES, seed: int = CHECK_SEED) -> np.ndarray:
     """Seeded random minimal states away from the heading singularity (shape (n, 7)).
 
@@ -816,6 +833,9 @@ def _law_changes_cached(p: tuple, k: tuple, n: int, seed: int) -> tuple:
     R0 = {law: identity_residuals(law, X, p, k_nopd) for law in LAW_NAMES}
     RE = {law: identity_residuals(law, X, p, k_noE) for law in LAW_NAMES}
 
+    f25 = printed_expression("25").map(X.shape[0])
+    res25 = R0["corrected"]["Edot"] - np.asarray(f25(X.T, p, k_nopd, 0.0)).ravel()
+
     def mx(a):
         return float(np.max(np.abs(a)))
 
@@ -906,8 +926,9 @@ def _law_changes_cached(p: tuple, k: tuple, n: int, seed: int) -> tuple:
             pr.LAW25.text, "Edot = -m l k_E E thetadot^2 cos^2 theta",
             "(25) drops the factor E; (27), V_E dot = E Edot = -m l k_E E^2 ..., implies it.",
             "Edot + m l k_E E thetadot^2 cos^2(theta) = 0 along the derived closed loop, "
-            "k_p = k_v = 0 (corrected law)", idn["energy_rate"],
-            mx(R0["corrected"]["energy_rate"]), float("nan"), {}),
+            "k_p = k_v = 0 (corrected law); printed residual: Edot - (25)", idn["energy_rate"],
+            mx(R0["corrected"]["energy_rate"]), mx(res25),
+            _witness(X, res25, R0["corrected"]["energy_rate"])),
     ]
     return tuple(changes)
 

@@ -681,6 +681,17 @@ class Assessment:
                 "energy_monotone": self.energy_monotone}
 
 
+def energy_monotonicity(E, e_ref: float = 0.0, tol: float = 0.01) -> tuple[bool, float]:
+    """Is ``|E - e_ref|`` non-increasing along samples (``V_E = 1/2 (E - e_ref)^2``)?
+
+    Returns ``(monotone, max_rise)`` where ``max_rise`` is the largest rise of
+    ``|E - e_ref|`` above its running minimum [J]; monotone if ``max_rise <= tol``.
+    """
+    dev = np.abs(np.asarray(E, dtype=float) - e_ref)
+    rise = float(np.max(dev - np.minimum.accumulate(dev))) if dev.size else 0.0
+    return rise <= tol, rise
+
+
 def assess(res: SimulationResult) -> Assessment:
     """Evaluate a run against the paper's claims (tolerances from ``res.settings``)."""
     st = res.settings
@@ -695,8 +706,7 @@ def assess(res: SimulationResult) -> Assessment:
     else:
         t_conv = None
     converged = completed and t_conv is not None
-    running_min = np.minimum.accumulate(dev)
-    monotone = bool(np.all(dev - running_min <= tol))
+    monotone, _ = energy_monotonicity(res.E, res.e_ref, tol)
     i_ext = int(np.argmax(dev))
     m, g, l_ = res.params["m"], res.params["g"], res.params["l"]
     e_bottom = -2 * m * g * l_
@@ -872,8 +882,12 @@ def claims_for_experiment(config: Config, rr: RobustRun, experiment: str,
         statement="Section 3/4: the closed loop stays bounded, avoids the heading singularity "
                   "at the origin, and the heading converges to psi_d",
         verdict=_verdict(ok and a.heading_converged, rr, ("status", "heading_converged")),
-        summary=(f"{end_txt}: {res.message}; final heading psi = {a.final_heading:.4g} rad, "
-                 f"heading error e_psi = {a.final_heading_error:.3g} rad"),
+        summary=(f"{end_txt}: {res.message}"
+                 + ("; the run ends within 1 m of the origin, i.e. at the heading "
+                    "singularity of (31)-(33)" if a.status != "completed"
+                    and a.final_distance < 1.0 else "")
+                 + f"; final heading psi = {a.final_heading:.4g} rad, heading error e_psi = "
+                   f"{a.final_heading_error:.3g} rad"),
         numbers={**common, "final_heading": a.final_heading,
                  "final_heading_error": a.final_heading_error,
                  "heading_converged": a.heading_converged,
@@ -1145,6 +1159,8 @@ def cli_run(args, config: Config) -> CommandOutput:
                          f"{c['residual_corrected']:.3g}, symbolic {c['residual_symbolic']}"
                          for c in doc["changes"])
         return CommandOutput(doc, text)
+    laws.check_law(args.law)
+    laws.check_plant(args.plant)
     progress(f"[simulate] {args.law} law, {args.plant} plant, {args.form} form")
     res = simulate(config, law=args.law, plant=args.plant, form=args.form,
                    t_final=args.t_final, e_ref=args.e_ref)
