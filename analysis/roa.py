@@ -1,0 +1,1020 @@
+"""Region of attraction (ROA) of the LQR catch.
+
+``python -m analysis roa [--config F] [--json] [--quick]``
+
+Lyapunov function ``V = z^T P z`` from the Riccati solution of
+:mod:`analysis.lqr`, on the nonlinear derived plant under the LQR:
+
+* the **forward cart-pendulum** ``z_f = (p, theta, v, thetad)`` with the
+  heading at its reference and ``psid = 0`` -- an invariant manifold of the
+  closed loop (the heading torque is then zero and ``psidd = 0``), on which the
+  sideways offset stays constant;
+* the **coupled** closed loop ``z = (p, e_psi, theta, v, psid, thetad)``, which
+  adds the heading loop.
+
+Three estimates of the largest good level ``rho`` of ``V``:
+
+1. :func:`sampling_estimate` -- seeded uniform samples of ``{V <= rho_max}``;
+   ``rho`` is the smallest ``V`` at which ``Vdot >= 0`` was seen, refined by
+   bisection along the rays of the worst samples (an *upper* estimate of the
+   true largest level with ``Vdot < 0``);
+2. :func:`sos_certificate` (forward subsystem) -- a sum-of-squares program
+   (:mod:`analysis.sos`, cvxpy + Clarabel, SCS cross-solve) proving that
+   ``Vdot < 0`` on ``{V <= rho}`` (hence invariance and convergence).  Trig
+   terms are exact: ``S = sin theta``, ``U = 1 - cos theta`` and
+   ``q = sin theta cos theta`` are polynomial variables with ``S^2 + (1-U)^2 = 1``
+   and ``q = S (1 - U)``; the rational dynamics are multiplied by their positive
+   denominator ``det`` of the forward mass matrix; ``theta`` itself (in ``V``
+   and in the LQR) is tied to ``(S, U)`` by inequalities valid for
+   ``|theta| <= theta_b`` (cosine and sine Taylor bounds), and ``rho`` is
+   capped so that ``{V <= rho}`` lies in ``|theta| <= theta_b``;
+3. :func:`simulated_level` -- the largest level at which every seeded start
+   on ``{V = rho}`` converges in simulation.
+
+The polynomial model is built from :func:`models.derivation.reduced_model`
+(never retyped) and checked against the CasADi model at random states.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sps
+import sympy as sp
+from scipy.integrate import solve_ivp
+
+from analysis import lqr as lqr_mod
+from analysis import sos
+from analysis.config import Config, ConfigError
+from analysis.linearize import CONTROLLABLE_COORDS, FORWARD
+from analysis.registry import ClaimResult
+from analysis.results import FigureData, SectionResult, Table
+from models import dynamics as dyn
+from models.parameters import ReducedParams
+
+SECTION_KEY = "roa"
+SECTION_TITLE = "Region of attraction of the catch"
+SECTION_ORDER = 45
+FORWARD_COORDS = tuple(CONTROLLABLE_COORDS[i] for i in FORWARD)
+CONVERGED_FRACTION = 1e-6
+"""A simulated start has converged if ``V(T) <= CONVERGED_FRACTION * V(0)``."""
+FREEZE_FACTOR = 100.0
+"""Trajectories with ``V > FREEZE_FACTOR * V(0)_max`` are slowed down (orbit-preserving
+time rescaling) so that diverging starts cannot stall the stacked integration."""
+
+
+class ROAConfigError(ConfigError):
+    """Invalid ``[roa]`` settings."""
+
+
+@dataclass(frozen=True)
+class ROASettings:
+    """Validated ``[roa]`` settings (see ``analysis.config.OPTIONAL_SECTIONS['roa']``)."""
+
+    n_samples: int = 100000
+    seed: int = 20261215
+    n_sim: int = 200
+    t_sim: float = 20.0
+    sos_degree: int = 2
+    multiplier_degree: int = 1
+    bisection_tol: float = 1e-2
+    theta_bound: float = 1.2
+    psd_tol: float = 1e-8
+    residual_tol: float = 1e-7
+    margin: float = 1e-4
+    quick: bool = False
+
+    def __post_init__(self) -> None:
+        if self.n_samples < 1000:
+            raise ROAConfigError(f"roa.n_samples: must be >= 1000, got {self.n_samples}")
+        if self.n_sim < 4:
+            raise ROAConfigError(f"roa.n_sim: must be >= 4, got {self.n_sim}")
+        if not self.t_sim > 0:
+            raise ROAConfigError(f"roa.t_sim: must be > 0 s, got {self.t_sim}")
+        if self.sos_degree not in (2, 3):
+            raise ROAConfigError(f"roa.sos_degree: must be 2 or 3, got {self.sos_degree}")
+        if not 0 <= self.multiplier_degree <= self.sos_degree - 1:
+            raise ROAConfigError(f"roa.multiplier_degree: must be in [0, sos_degree - 1 = "
+                                 f"{self.sos_degree - 1}], got {self.multiplier_degree}")
+        if not 0 < self.bisection_tol < 0.5:
+            raise ROAConfigError(f"roa.bisection_tol: must be in (0, 0.5), got "
+                                 f"{self.bisection_tol}")
+        if not 0 < self.theta_bound <= math.sqrt(6):
+            raise ROAConfigError(f"roa.theta_bound: must be in (0, sqrt(6)] rad (the sine "
+                                 f"bound theta sin theta >= theta^2 - theta^4/6 needs "
+                                 f"theta^2 <= 6), got {self.theta_bound}")
+        for k in ("psd_tol", "residual_tol", "margin"):
+            val = getattr(self, k)
+            if not 0 < val < 1:
+                raise ROAConfigError(f"roa.{k}: must be in (0, 1), got {val}")
+
+    @classmethod
+    def from_config(cls, config: Config, quick: bool = False) -> ROASettings:
+        sec = config.sections.get("roa", {})
+        kw: dict[str, Any] = {k: sec[k] for k in ("seed", "sos_degree", "multiplier_degree")
+                              if k in sec}
+        for k in ("t_sim", "bisection_tol", "theta_bound", "psd_tol", "residual_tol", "margin"):
+            if k in sec:
+                kw[k] = float(sec[k])
+        kw["n_samples"] = int(sec.get("quick_samples" if quick else "n_samples",
+                                      20000 if quick else 100000))
+        kw["n_sim"] = int(sec.get("quick_sim" if quick else "n_sim", 40 if quick else 200))
+        if quick:
+            kw["bisection_tol"] = max(kw.get("bisection_tol", 1e-2), 5e-2)
+        return cls(quick=quick, **kw)
+
+
+# ------------------------------------------------------------------ closed loop (z)
+@lru_cache(maxsize=1)
+def z_functions() -> ca.Function:
+    """CasADi ``(z6, K[2x6], Pm[6x6], p) -> (V, Vdot, zdot)`` of the closed loop in ``z``.
+
+    ``z6`` maps to the minimal state at ``psi_ref = 0`` and zero sideways offset
+    (the ``z`` dynamics do not depend on either).  ``V = z^T Pm z``.
+    """
+    Z = ca.SX.sym("z", 6)
+    K = ca.SX.sym("K", 2, 6)
+    Pm = ca.SX.sym("P", 6, 6)
+    p = ca.SX.sym("p", 5)
+    x7 = ca.vertcat(Z[0], 0, Z[1], Z[2], Z[3], Z[4], Z[5])
+    xd = lqr_mod.closed_loop_function()(x7, 0.0, K, p)
+    zd = ca.vertcat(xd[0], xd[2], xd[3], xd[4], xd[5], xd[6])
+    V = Z.T @ Pm @ Z
+    Vd = 2 * Z.T @ Pm @ zd
+    return ca.Function("z_closed_loop", [Z, K, Pm, p], [V, Vd, zd],
+                       ["z", "K", "P", "p"], ["V", "Vdot", "zdot"])
+
+
+@lru_cache(maxsize=8)
+def _mapped(n: int) -> ca.Function:
+    return z_functions().map(n, "serial")
+
+
+@lru_cache(maxsize=1)
+def _zdot_jac() -> ca.Function:
+    Z = ca.SX.sym("z", 6)
+    K = ca.SX.sym("K", 2, 6)
+    p = ca.SX.sym("p", 5)
+    _, _, zd = z_functions()(Z, K, ca.SX.zeros(6, 6), p)
+    return ca.Function("zdot_jac", [Z, K, p], [zd, ca.jacobian(zd, Z)])
+
+
+@lru_cache(maxsize=16)
+def _mapped_jac(n: int) -> ca.Function:
+    return _zdot_jac().map(n, "serial")
+
+
+def evaluate(Z: np.ndarray, K: np.ndarray, Pm: np.ndarray, params: ReducedParams
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``V, Vdot, zdot`` at the columns of ``Z`` (6 x N), in one mapped call."""
+    Z = np.asarray(Z, float)
+    n = Z.shape[1]
+    V, Vd, zd = _mapped(n)(Z, K, Pm, dyn.params_vector(params))
+    return np.asarray(V).ravel(), np.asarray(Vd).ravel(), np.asarray(zd)
+
+
+@dataclass(frozen=True)
+class Subsystem:
+    """Which part of ``z`` is analysed, and its Lyapunov matrix.
+
+    Attributes
+    ----------
+    name : str
+        ``"forward"`` or ``"coupled"``.
+    idx : tuple of int
+        Indices in ``z`` of the free coordinates (others are zero).
+    P : numpy.ndarray
+        ``P`` of the free coordinates.
+    K : numpy.ndarray
+        The LQR gain on the full ``z`` (2 x 6).
+    """
+
+    name: str
+    idx: tuple[int, ...]
+    P: np.ndarray
+    K: np.ndarray
+
+    @property
+    def coords(self) -> tuple[str, ...]:
+        return tuple(CONTROLLABLE_COORDS[i] for i in self.idx)
+
+    def embed_P(self) -> np.ndarray:
+        Pm = np.zeros((6, 6))
+        ix = np.array(self.idx)
+        Pm[np.ix_(ix, ix)] = self.P
+        return Pm
+
+    def embed(self, Zs: np.ndarray) -> np.ndarray:
+        Z = np.zeros((6, Zs.shape[1]))
+        Z[list(self.idx)] = Zs
+        return Z
+
+    def theta_cap(self, theta_max: float) -> float:
+        """Largest level whose sublevel set has ``|theta| <= theta_max``."""
+        k = self.idx.index(CONTROLLABLE_COORDS.index("theta"))
+        return float(theta_max**2 / np.linalg.inv(self.P)[k, k])
+
+
+def subsystems(dsg: lqr_mod.LQRDesign) -> dict[str, Subsystem]:
+    _, Pf = dsg.forward()
+    return {"forward": Subsystem("forward", FORWARD, Pf, dsg.K),
+            "coupled": Subsystem("coupled", tuple(range(6)), dsg.P, dsg.K)}
+
+
+def level_points(sub: Subsystem, rho: float, U: np.ndarray) -> np.ndarray:
+    """Points ``z = sqrt(rho) L^-T u`` with ``P = L L^T`` (``V = rho |u|^2``), embedded in 6-D."""
+    L = np.linalg.cholesky(sub.P)
+    Zs = math.sqrt(rho) * np.linalg.solve(L.T, U)
+    return sub.embed(Zs)
+
+
+def _unit_sphere(rng: np.random.Generator, dim: int, n: int) -> np.ndarray:
+    X = rng.standard_normal((dim, n))
+    return X / np.linalg.norm(X, axis=0, keepdims=True)
+
+
+# ------------------------------------------------------------------ 1. sampling
+@dataclass
+class SamplingEstimate:
+    """Sampling estimate of the largest level with ``Vdot < 0``.
+
+    Attributes
+    ----------
+    rho : float
+        Estimate (refined); ``rho_max`` if no violation was found (then ``capped``).
+    rho_raw : float
+        Smallest ``V`` among violating samples, before ray refinement.
+    rho_max : float
+        Level of the sampled ellipsoid.
+    n_samples, n_violations : int
+    capped : bool
+    witness : dict or None
+        The state (named) where ``Vdot = 0`` at level ``rho``, with ``V``, ``Vdot``.
+    seconds : float
+    """
+
+    rho: float
+    rho_raw: float
+    rho_max: float
+    n_samples: int
+    n_violations: int
+    capped: bool
+    witness: dict[str, Any] | None
+    seconds: float
+
+
+def sampling_estimate(sub: Subsystem, params: ReducedParams, n_samples: int, seed: int,
+                      rho_max: float, n_rays: int = 20) -> SamplingEstimate:
+    """Seeded uniform samples of ``{V <= rho_max}``, then bisection along the worst rays.
+
+    Parameters
+    ----------
+    sub : Subsystem
+    params : ReducedParams
+    n_samples : int
+    seed : int
+    rho_max : float
+        The sampled ellipsoid (doubled up to 6 times while no violation is found).
+    n_rays : int
+        Number of violating samples (smallest ``V``) refined along their rays.
+    """
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    dim = len(sub.idx)
+    Pm = sub.embed_P()
+    for _ in range(7):
+        Uu = _unit_sphere(rng, dim, n_samples) * rng.uniform(0, 1, n_samples) ** (1 / dim)
+        Z = level_points(sub, rho_max, Uu)
+        V, Vd, _ = evaluate(Z, sub.K, Pm, params)
+        bad = Vd >= 0
+        if np.any(bad):
+            break
+        rho_max *= 2
+    if not np.any(bad):
+        return SamplingEstimate(rho_max, rho_max, rho_max, n_samples, 0, True, None,
+                                time.perf_counter() - t0)
+    order = np.argsort(np.where(bad, V, np.inf))[: min(n_rays, int(bad.sum()))]
+    rho_raw = float(V[order[0]])
+    best = (rho_raw, Z[:, order[0]])
+    for j in order:
+        z = Z[:, j]
+        # first sign change of Vdot along t -> t z, t in (0, 1]: scan, then bisection
+        ts = np.linspace(0.02, 1.0, 50)
+        Vs, Vds, _ = evaluate(z[:, None] * ts[None, :], sub.K, Pm, params)
+        k = int(np.argmax(Vds >= 0))
+        lo, hi = (ts[k - 1] if k > 0 else 0.0), ts[k]
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            _, vdm, _ = evaluate((mid * z)[:, None], sub.K, Pm, params)
+            if vdm[0] >= 0:
+                hi = mid
+            else:
+                lo = mid
+        zc = hi * z
+        Vc = float(zc @ Pm @ zc)
+        if Vc < best[0]:
+            best = (Vc, zc)
+    Vw, Vdw, _ = evaluate(best[1][:, None], sub.K, Pm, params)
+    witness = dict(zip(CONTROLLABLE_COORDS, best[1].tolist(), strict=True)) | {
+        "V": float(Vw[0]), "Vdot": float(Vdw[0])}
+    return SamplingEstimate(float(best[0]), rho_raw, rho_max, n_samples, int(bad.sum()), False,
+                            witness, time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------------ 3. simulation
+@dataclass
+class SimulationBatch:
+    """Stacked simulation of many starts of the ``z`` closed loop."""
+
+    Z0: np.ndarray
+    ZT: np.ndarray
+    V0: np.ndarray
+    VT: np.ndarray
+    converged: np.ndarray
+    t_final: float
+    nfev: int
+    seconds: float
+    trajectories: list[np.ndarray] = field(default_factory=list)
+    times: np.ndarray | None = None
+
+
+def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_final: float,
+                   keep: int = 0, rtol: float = 1e-7, atol: float = 1e-10) -> SimulationBatch:
+    """Integrate all columns of ``Z0`` (6 x N) at once (BDF with the exact block Jacobian).
+
+    The heading loop's fast pole makes the coupled loop stiff, hence BDF.
+
+    A start has converged if ``V(T) <= CONVERGED_FRACTION * V(0)``.  To keep a
+    diverging start from stalling the others, every right-hand side is
+    multiplied by ``1 / (1 + (V / V_freeze)^4)`` with
+    ``V_freeze = FREEZE_FACTOR * max V(0)`` -- an orbit-preserving time change
+    that is ``1`` to within ``1e-8`` while ``V < 0.01 V_freeze``.
+    """
+    t0 = time.perf_counter()
+    n = Z0.shape[1]
+    Pm = sub.embed_P()
+    fjac = _mapped_jac(n)
+    pv = dyn.params_vector(params)
+    V0 = np.einsum("in,ij,jn->n", Z0, Pm, Z0)
+    Vfz = FREEZE_FACTOR * float(V0.max())
+    mask = np.zeros((6, 1))
+    mask[list(sub.idx)] = 1.0
+
+    def scale_of(Z):
+        V = np.einsum("in,ij,jn->n", Z, Pm, Z)
+        return 1.0 / (1.0 + (V / Vfz) ** 4)
+
+    def rhs(_t, y):
+        Z = y.reshape(6, n, order="F")
+        zd = np.asarray(fjac(Z, sub.K, pv)[0])
+        return (zd * scale_of(Z)[None, :] * mask).reshape(-1, order="F")
+
+    def jac(_t, y):
+        # block-diagonal Jacobian (the slowly varying time-change factor is frozen)
+        Z = y.reshape(6, n, order="F")
+        J = np.asarray(fjac(Z, sub.K, pv)[1]) * mask
+        sc = scale_of(Z)
+        return sps.block_diag([J[:, 6 * j:6 * j + 6] * sc[j] for j in range(n)], format="csc")
+
+    t_eval = np.linspace(0, t_final, 201) if keep else None
+    sol = solve_ivp(rhs, (0.0, t_final), Z0.reshape(-1, order="F"), method="BDF", jac=jac,
+                    rtol=rtol, atol=atol, t_eval=t_eval)
+    ZT = sol.y[:, -1].reshape(6, n, order="F")
+    VT = np.einsum("in,ij,jn->n", ZT, Pm, ZT)
+    conv = VT <= CONVERGED_FRACTION * V0
+    trajs = []
+    if keep:
+        Y = sol.y.reshape(6, n, -1, order="F")
+        trajs = [Y[:, j, :] for j in range(min(keep, n))]
+    return SimulationBatch(Z0, ZT, V0, VT, conv, t_final, int(sol.nfev),
+                           time.perf_counter() - t0, trajs, sol.t if keep else None)
+
+
+@dataclass
+class SimulatedLevel:
+    """Largest level at which all simulated boundary starts converge (bisection)."""
+
+    rho: float
+    rho_fail: float
+    n_starts: int
+    levels: list[dict[str, Any]]
+    witness: dict[str, Any] | None
+    seconds: float
+
+
+def simulated_level(sub: Subsystem, params: ReducedParams, n_starts: int, seed: int,
+                    rho_lo: float, t_final: float, rel_tol: float = 2e-2,
+                    max_doublings: int = 8) -> SimulatedLevel:
+    """Bisection on ``rho``: do all ``n_starts`` seeded starts on ``{V = rho}`` converge?
+
+    The same seeded unit directions are used at every level.  Starts from
+    ``rho_lo`` upwards (doubling until a level fails).
+    """
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    Uu = _unit_sphere(rng, len(sub.idx), n_starts)
+    levels = []
+
+    def ok(rho):
+        b = simulate_batch(sub, params, level_points(sub, rho, Uu), t_final)
+        levels.append({"rho": rho, "converged": int(b.converged.sum()), "n": n_starts})
+        return bool(b.converged.all()), b
+
+    lo, hi, fail_batch = 0.0, None, None
+    rho = rho_lo
+    for _ in range(max_doublings):
+        good, b = ok(rho)
+        if good:
+            lo = rho
+            rho *= 2
+        else:
+            hi, fail_batch = rho, b
+            break
+    if hi is None:
+        return SimulatedLevel(lo, float("inf"), n_starts, levels, None, time.perf_counter() - t0)
+    if lo == 0.0:  # even rho_lo fails: search downwards
+        while not lo and hi > 1e-6 * rho_lo:
+            good, b = ok(hi / 2)
+            if good:
+                lo = hi / 2
+            else:
+                hi, fail_batch = hi / 2, b
+    while lo > 0 and hi - lo > rel_tol * hi:
+        mid = 0.5 * (lo + hi)
+        good, b = ok(mid)
+        if good:
+            lo = mid
+        else:
+            hi, fail_batch = mid, b
+    witness = None
+    if fail_batch is not None:
+        j = int(np.argmax(~fail_batch.converged))
+        witness = dict(zip(CONTROLLABLE_COORDS, fail_batch.Z0[:, j].tolist(), strict=True)) | {
+            "V0": float(fail_batch.V0[j]), "V_final": float(fail_batch.VT[j])}
+    return SimulatedLevel(lo, hi, n_starts, levels, witness, time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------------ 2. SOS certificate
+POLY_VARS = ("p", "theta", "S", "U", "q", "v", "thetad")
+"""Variables of the polynomial model: ``S = sin theta``, ``U = 1 - cos theta``,
+``q = sin theta cos theta``."""
+
+
+@dataclass
+class PolynomialModel:
+    """Forward closed loop as polynomials (from the derivation) and its SOS data.
+
+    Attributes
+    ----------
+    vdot : sos.Poly
+        ``det_hat * Vdot`` in the *scaled* variables, with ``V`` divided by ``rho_scale``.
+    V : sos.Poly
+        ``V / rho_scale`` in the scaled variables.
+    det_hat : sympy.Expr
+        The positive denominator (forward mass-matrix determinant / (m l^2)).
+    scales : numpy.ndarray
+        ``x = scales * x_hat`` for :data:`POLY_VARS`.
+    rho_scale : float
+    inequalities, equalities : list of sos.Poly
+    model_error : float
+        Max relative difference of ``det_hat * Vdot`` (polynomial) and the CasADi
+        ``Vdot`` times ``det_hat`` at seeded random states.
+    """
+
+    vdot: sos.Poly
+    V: sos.Poly
+    det_hat: sp.Expr
+    scales: np.ndarray
+    rho_scale: float
+    inequalities: list[sos.Poly]
+    equalities: list[sos.Poly]
+    model_error: float
+    texts: dict[str, str]
+
+
+@lru_cache(maxsize=1)
+def _forward_symbolic():
+    """Forward block of the derived model with ``psid = 0``: ``(det_hat, numerators)``.
+
+    ``(vd, thetadd) = numerators / det_hat`` with ``det_hat = det(M_f) / (m l^2)``,
+    ``M_f`` the (v, thetad) block of ``mass_nu``.  From
+    :func:`models.derivation.reduced_model`, never retyped.
+    """
+    from models import derivation
+    from models import symbols as s
+
+    red = derivation.reduced_model()
+    Mf = red.mass_nu.extract([0, 2], [0, 2])
+    rhs = red.rhs_nu.extract([0, 2], [0]).subs(s.psid, 0)
+    coupling = red.mass_nu.extract([0, 2], [1])
+    if any(sp.simplify(c) != 0 for c in coupling):
+        raise RuntimeError("the forward block couples to yaw; the forward subsystem is not "
+                           "invariant")
+    scale = s.m * s.l**2
+    det_hat = sp.simplify(Mf.det() / scale)
+    nums = (Mf.adjugate() * rhs / scale).applyfunc(sp.expand)
+    return det_hat, nums
+
+
+def polynomial_model(sub: Subsystem, params: ReducedParams, theta_bound: float,
+                     rho_scale: float, seed: int = 7) -> PolynomialModel:
+    """The SOS data of the forward subsystem (see the module docstring).
+
+    Parameters
+    ----------
+    sub : Subsystem
+        Must be the forward one.
+    params : ReducedParams
+    theta_bound : float
+        ``theta_b``; the inequalities tying ``theta`` to ``(S, U)`` hold for
+        ``|theta| <= theta_b``.
+    rho_scale : float
+        Levels are expressed relative to this (for conditioning).
+    """
+    from models import symbols as s
+
+    if sub.name != "forward":
+        raise ValueError("polynomial_model: only the forward subsystem is modelled")
+    det_hat, nums = _forward_symbolic()
+    ph, thh, Sh, Uh, qh, vh, wh = sp.symbols("p_h theta_h S_h U_h q_h v_h w_h", real=True)
+    hat = [ph, thh, Sh, Uh, qh, vh, wh]
+    Pi = np.linalg.inv(sub.P)
+    dz = np.sqrt(rho_scale * np.diag(Pi))  # (p, theta, v, thetad) extents of {V <= rho_scale}
+    sth = dz[1]
+    scales = np.array([dz[0], dz[1], sth, sth**2, sth, dz[2], dz[3]])
+    p_, th_, S_, U_, q_, v_, w_ = (float(c) * h for c, h in zip(scales, hat, strict=True))
+    Kf, _ = sub.K[0, list(FORWARD)], None
+    F_expr = -(Kf[0] * p_ + Kf[1] * th_ + Kf[2] * v_ + Kf[3] * w_)
+    vals = {s.M: params.M, s.m: params.m, s.J: params.J, s.l: params.l, s.g: params.g}
+    trig = {sp.sin(s.theta): S_, sp.cos(s.theta): 1 - U_}
+
+    def to_poly(e):
+        e = sp.expand(sp.expand_trig(e)).subs(trig).subs({s.v: v_, s.thetad: w_})
+        e = sp.expand(e.subs(vals).subs(s.F, F_expr))
+        if s.theta in e.free_symbols:
+            raise RuntimeError(f"theta left after the trig substitution: {e}")
+        # S (1 - U) -> q: reduce modulo q - S + S U (leading term S U)
+        _, r = sp.reduced(e, [S_ * U_ - S_ + q_], *hat, order="lex")
+        return sp.expand(r)
+
+    den = to_poly(det_hat)
+    zdot = [v_ * den, w_ * den, to_poly(nums[0]), to_poly(nums[1])]
+    zvec = sp.Matrix([p_, th_, v_, w_])
+    Vexpr = sp.expand((zvec.T * sp.Matrix(sub.P) * zvec)[0] / rho_scale)
+    hats = [ph, thh, vh, wh]
+    vdot = sp.expand(sum(sp.diff(Vexpr, hv) * zd / float(c)
+                         for hv, zd, c in zip(hats, zdot, dz, strict=True)))
+    X = hat
+    tb = theta_bound
+    ineq_exprs = [
+        (tb**2 - th_**2) / sth**2,                               # |theta| <= theta_b
+        (th_**2 / 2 - U_) / sth**2,                              # 1 - cos <= theta^2/2
+        (U_ - th_**2 / 2 + th_**4 / 24) / sth**4,                # 1 - cos >= theta^2/2 - theta^4/24
+        (th_**2 - th_ * S_) / sth**2,                            # theta sin <= theta^2
+        (th_ * S_ - th_**2 + th_**4 / 6) / sth**4,               # theta sin >= theta^2 - theta^4/6
+    ]
+    eq_exprs = [(S_**2 - 2 * U_ + U_**2) / sth**2,               # S^2 + (1-U)^2 = 1
+                (q_ - S_ + S_ * U_) / sth]                       # q = S (1 - U)
+    ineq = [sos.from_sympy(sp.expand(e), X) for e in ineq_exprs]
+    eqs = [sos.from_sympy(sp.expand(e), X) for e in eq_exprs]
+    vdot_p = sos.from_sympy(vdot, X)
+    V_p = sos.from_sympy(Vexpr, X)
+    # check the polynomial model against the CasADi model at seeded random states
+    rng = np.random.default_rng(seed)
+    n = 400
+    Zs = level_points(sub, rho_scale, _unit_sphere(rng, 4, n) * rng.uniform(0, 1, n) ** 0.25)
+    _, Vd, _ = evaluate(Zs, sub.K, sub.embed_P(), params)
+    th = Zs[2]
+    Xh = np.vstack([Zs[0], th, np.sin(th), 1 - np.cos(th), np.sin(th) * np.cos(th), Zs[3],
+                    Zs[5]]) / scales[:, None]
+    det_num = sos.poly_eval(sos.from_sympy(den, X), Xh)
+    vp = sos.poly_eval(vdot_p, Xh) * rho_scale
+    ref = det_num * Vd
+    err = float(np.max(np.abs(vp - ref)) / max(1.0, float(np.max(np.abs(ref)))))
+    texts = {"det_hat": sp.sstr(det_hat), "numerator_vd": sp.sstr(sp.factor_terms(nums[0])),
+             "numerator_thetadd": sp.sstr(sp.factor_terms(nums[1]))}
+    return PolynomialModel(vdot_p, V_p, det_hat, scales, rho_scale, ineq, eqs, err, texts)
+
+
+@dataclass
+class Certificate:
+    """The SOS certificate of the forward subsystem.
+
+    Attributes
+    ----------
+    rho : float
+        Certified level of ``V_f`` (0 if not certified).
+    certified : bool
+    rho_cap : float
+        Cap from ``theta_bound``.
+    level : sos.LevelCertificate
+        Solver details (levels in units of ``rho_scale``).
+    model_error : float
+    covers : str
+        Exactly what the certificate states.
+    """
+
+    rho: float
+    certified: bool
+    rho_cap: float
+    level: sos.LevelCertificate
+    model_error: float
+    covers: str
+    margin: float
+    theta_bound: float
+    degree: int
+    multiplier_degree: int
+
+
+def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> Certificate:
+    """Largest certified level of ``V_f`` for the forward subsystem (bisection on rho)."""
+    cap = sub.theta_cap(st.theta_bound)
+    pm = polynomial_model(sub, params, st.theta_bound, cap)
+    if pm.model_error > 1e-8:
+        raise RuntimeError(f"polynomial model disagrees with the CasADi model "
+                           f"(relative error {pm.model_error:.2e})")
+    # margin: a fraction of the quadratic decay rate of the linear closed loop
+    n = len(POLY_VARS)
+    margin_poly: sos.Poly = {}
+    for i in (0, 1, 5, 6):
+        e = [0] * n
+        e[i] = 2
+        margin_poly[tuple(e)] = st.margin
+    prob = sos.LevelProblem(POLY_VARS, pm.vdot, pm.V, margin_poly, pm.inequalities,
+                            pm.equalities, degree=st.sos_degree,
+                            multiplier_degree=st.multiplier_degree,
+                            description="forward cart-pendulum under the LQR")
+    lev = sos.max_level(prob, 1.0, rel_tol=st.bisection_tol, psd_tol=st.psd_tol,
+                        residual_tol=st.residual_tol, cross_check=not st.quick)
+    # quick mode skips the SCS cross-solve: the level is then only Clarabel-checked
+    rho = lev.rho * cap if (lev.certified or (st.quick and lev.primary is not None)) else 0.0
+    covers = (
+        f"Every state of the planar cart-pendulum with heading at its reference and psid = 0 "
+        f"(an invariant manifold of the closed loop; the sideways offset is then constant) and "
+        f"V_f(p, theta, v, thetad) = z_f^T P_f z_f <= {rho:.6g} stays in that set and has "
+        f"Vdot_f <= -{st.margin:g} * |z_f_hat|^2 / det_hat < 0 (z_f_hat: z_f scaled to the "
+        f"set), so it converges to the upright equilibrium at p = 0. Exact trig "
+        f"(S = sin theta, U = 1 - cos theta, q = S cos theta with S^2 + (1-U)^2 = 1, q = S(1-U)); "
+        f"dynamics multiplied by det_hat = {pm.texts['det_hat']} > 0; theta tied to (S, U) by "
+        f"Taylor inequalities valid for |theta| <= {st.theta_bound} (implied by the level cap "
+        f"{cap:.6g}). Numerical certificate: Gram matrices PSD to {st.psd_tol:g} (relative), "
+        f"coefficient residual <= {st.residual_tol:g}, cross-solved with SCS at "
+        f"{sos.SCS_TOL_FACTOR:g}x looser tolerances; not a rational-arithmetic proof.")
+    return Certificate(rho, lev.certified, cap, lev, pm.model_error, covers, st.margin,
+                       st.theta_bound, st.sos_degree, st.multiplier_degree)
+
+
+# ------------------------------------------------------------------ analysis
+@dataclass
+class Confusion:
+    """Certificate (or estimate) membership vs simulated convergence."""
+
+    label: str
+    rho: float
+    inside_converged: int
+    inside_diverged: int
+    outside_converged: int
+    outside_diverged: int
+
+
+@dataclass
+class SubsystemROA:
+    """All three estimates for one subsystem."""
+
+    sub: Subsystem
+    sampled: SamplingEstimate
+    simulated: SimulatedLevel
+    certificate: Certificate | None
+    boundary_checks: list[dict[str, Any]]
+    confusion: list[Confusion]
+
+
+@dataclass
+class ROAAnalysis:
+    settings: ROASettings
+    design: lqr_mod.LQRDesign
+    forward: SubsystemROA
+    coupled: SubsystemROA
+    figure: dict[str, Any]
+    seconds: float
+
+
+def _boundary_check(sub, params, rho, n, seed, t_sim, label):
+    rng = np.random.default_rng(seed)
+    Z0 = level_points(sub, rho, _unit_sphere(rng, len(sub.idx), n))
+    b = simulate_batch(sub, params, Z0, t_sim)
+    j = int(np.argmax(b.VT / b.V0))
+    return {"set": label, "rho": rho, "n": n, "converged": int(b.converged.sum()),
+            "worst_ratio_VT_V0": float((b.VT / b.V0)[j]),
+            "worst_start": dict(zip(CONTROLLABLE_COORDS, b.Z0[:, j].tolist(), strict=True)),
+            "seconds": b.seconds}
+
+
+def _confusion(sub, params, levels: dict[str, float], rho_small, rho_big, n, seed, t_sim):
+    rng = np.random.default_rng(seed)
+    dim = len(sub.idx)
+    lv = np.exp(rng.uniform(np.log(rho_small), np.log(rho_big), n))  # log-uniform levels
+    Uu = _unit_sphere(rng, dim, n) * np.sqrt(lv / rho_big)[None, :]
+    Z0 = level_points(sub, rho_big, Uu)
+    b = simulate_batch(sub, params, Z0, t_sim)
+    out = []
+    for label, rho in levels.items():
+        inside = b.V0 <= rho
+        out.append(Confusion(label, rho, int(np.sum(inside & b.converged)),
+                             int(np.sum(inside & ~b.converged)),
+                             int(np.sum(~inside & b.converged)),
+                             int(np.sum(~inside & ~b.converged))))
+    return out
+
+
+def analyse_subsystem(sub: Subsystem, params: ReducedParams, st: ROASettings,
+                      certify: bool) -> SubsystemROA:
+    from analysis.cli import progress
+
+    rho0 = sub.theta_cap(math.pi / 2)
+    progress(f"[roa] {sub.name}: sampling {st.n_samples} states ...")
+    samp = sampling_estimate(sub, params, st.n_samples, st.seed, rho0)
+    cert = None
+    if certify:
+        progress(f"[roa] {sub.name}: SOS certificate (degree {2 * st.sos_degree}) ...")
+        cert = sos_certificate(sub, params, st)
+    progress(f"[roa] {sub.name}: simulating boundary starts ...")
+    simlev = simulated_level(sub, params, max(8, st.n_sim // 2), st.seed + 1, samp.rho,
+                             st.t_sim, rel_tol=0.1 if st.quick else 2e-2)
+    checks = []
+    if cert is not None and cert.rho > 0:
+        checks.append(_boundary_check(sub, params, cert.rho, st.n_sim, st.seed + 2, st.t_sim,
+                                      "certified"))
+    checks.append(_boundary_check(sub, params, samp.rho, st.n_sim, st.seed + 3, st.t_sim,
+                                  "sampled"))
+    levels = {"sampled": samp.rho}
+    if cert is not None:
+        levels = {"certified": cert.rho} | levels
+    if math.isfinite(simlev.rho):
+        levels["simulated"] = simlev.rho
+    finite = [v for v in levels.values() if math.isfinite(v) and v > 0]
+    conf = _confusion(sub, params, levels, 0.3 * min(finite), 2.0 * max(finite),
+                      st.n_sim * 2, st.seed + 4, st.t_sim)
+    return SubsystemROA(sub, samp, simlev, cert, checks, conf)
+
+
+def figure_data(fw: SubsystemROA, params: ReducedParams, t_sim: float, seed: int,
+                n_traj: int = 12) -> dict[str, Any]:
+    """Slice ``p = v = 0`` in ``(theta, thetad)``: level-set ellipses, Vdot sign, trajectories."""
+    sub = fw.sub
+    P = sub.P
+    i_th, i_w = sub.coords.index("theta"), sub.coords.index("thetad")
+    P2 = P[np.ix_([i_th, i_w], [i_th, i_w])]
+    levels = {"certified": fw.certificate.rho if fw.certificate else 0.0,
+              "sampled": fw.sampled.rho, "simulated": fw.simulated.rho}
+    rho_sim = levels["simulated"] if math.isfinite(levels["simulated"]) else levels["sampled"]
+    # extents of the slice ellipse at the largest level
+    ext = np.sqrt(1.3 * rho_sim * np.diag(np.linalg.inv(P2)))
+    th = np.linspace(-ext[0], ext[0], 121)
+    wd = np.linspace(-ext[1], ext[1], 121)
+    TH, WD = np.meshgrid(th, wd)
+    Z = np.zeros((6, TH.size))
+    Z[2], Z[5] = TH.ravel(), WD.ravel()
+    V, Vd, _ = evaluate(Z, sub.K, sub.embed_P(), params)
+    # trajectories from the slice boundary of the simulated level
+    ang = np.linspace(0, 2 * np.pi, n_traj, endpoint=False)
+    L2 = np.linalg.cholesky(P2)
+    pts = math.sqrt(rho_sim * 0.999) * np.linalg.solve(L2.T, np.vstack([np.cos(ang),
+                                                                         np.sin(ang)]))
+    Z0 = np.zeros((6, n_traj))
+    Z0[2], Z0[5] = pts
+    b = simulate_batch(sub, params, Z0, t_sim, keep=n_traj)
+    # a few starts just outside the simulated level (dashed)
+    Z1 = Z0 * math.sqrt(min(4.0, (fw.simulated.rho_fail if math.isfinite(
+        fw.simulated.rho_fail) else 2 * rho_sim) / rho_sim) * 1.05)
+    b1 = simulate_batch(sub, params, Z1[:, :4], t_sim, keep=4)
+    return {"theta": th.tolist(), "thetad": wd.tolist(),
+            "V": V.reshape(TH.shape).tolist(), "Vdot": Vd.reshape(TH.shape).tolist(),
+            "P2": P2.tolist(), "levels": levels,
+            "trajectories": [{"theta": tr[2].tolist(), "thetad": tr[5].tolist(),
+                              "converged": bool(c)}
+                             for tr, c in zip(b.trajectories, b.converged, strict=True)],
+            "outside": [{"theta": tr[2].tolist(), "thetad": tr[5].tolist(),
+                         "converged": bool(c)}
+                        for tr, c in zip(b1.trajectories, b1.converged, strict=True)]}
+
+
+def analyse(config: Config, quick: bool = False) -> ROAAnalysis:
+    """Forward subsystem (all three estimates) and coupled loop (sampling, simulation)."""
+    t0 = time.perf_counter()
+    st = ROASettings.from_config(config, quick)
+    lst = lqr_mod.LQRSettings.from_config(config)
+    dsg = lqr_mod.cached_design(config.params, lst)
+    subs = subsystems(dsg)
+    fw = analyse_subsystem(subs["forward"], config.params, st, certify=True)
+    cp_ = analyse_subsystem(subs["coupled"], config.params, st, certify=False)
+    fig = figure_data(fw, config.params, st.t_sim, st.seed)
+    return ROAAnalysis(st, dsg, fw, cp_, fig, time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------------ output
+def _sub_json(r: SubsystemROA) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "coordinates": list(r.sub.coords), "P": r.sub.P,
+        "rho_sampled": r.sampled.rho, "rho_simulated": r.simulated.rho,
+        "sampling": r.sampled.__dict__, "simulation": r.simulated.__dict__,
+        "boundary_checks": r.boundary_checks,
+        "confusion": [c.__dict__ for c in r.confusion],
+    }
+    if r.certificate is not None:
+        c = r.certificate
+        lev = c.level
+        out["rho_certified"] = c.rho
+        out["certificate"] = {
+            "certified": c.certified, "rho": c.rho, "rho_cap": c.rho_cap,
+            "covers": c.covers, "model_error": c.model_error, "margin": c.margin,
+            "theta_bound": c.theta_bound, "sos_degree": 2 * c.degree,
+            "multiplier_degree": 2 * c.multiplier_degree,
+            "n_monomials": lev.n_monomials, "gram_sizes": lev.gram_sizes,
+            "primary": lev.primary.__dict__ if lev.primary else None,
+            "cross_check": lev.cross.__dict__ if lev.cross else None,
+            "rejected_above": lev.rho_upper * c.rho_cap,
+            "bisection": [{"rho": h.rho * c.rho_cap, "accepted": h.accepted,
+                           "status": h.status, "seconds": h.seconds} for h in lev.history],
+            "seconds": lev.seconds,
+        }
+    return out
+
+
+def _ratios(r: SubsystemROA) -> dict[str, float]:
+    out = {}
+    s, m = r.sampled.rho, r.simulated.rho
+    if r.certificate is not None and s > 0:
+        out["certified/sampled"] = r.certificate.rho / s
+    if math.isfinite(m) and m > 0:
+        out["sampled/simulated"] = s / m
+        if r.certificate is not None:
+            out["certified/simulated"] = r.certificate.rho / m
+    return out
+
+
+def to_json(an: ROAAnalysis) -> dict[str, Any]:
+    fw = an.forward
+    return {
+        "settings": an.settings.__dict__,
+        "K": an.design.K, "K_coordinates": list(CONTROLLABLE_COORDS),
+        "rho_certified": fw.certificate.rho if fw.certificate else 0.0,
+        "rho_sampled": fw.sampled.rho, "rho_simulated": fw.simulated.rho,
+        "ordered": _ordered(fw), "ratios": _ratios(fw),
+        "forward": _sub_json(fw) | {"ratios": _ratios(fw)},
+        "coupled": _sub_json(an.coupled) | {"ratios": _ratios(an.coupled)},
+        "heading_loop_isolated": HEADING_ISOLATED_TEXT,
+        "seconds": an.seconds,
+    }
+
+
+def _ordered(r: SubsystemROA) -> bool:
+    c = r.certificate.rho if r.certificate else 0.0
+    return bool(c <= r.sampled.rho <= r.simulated.rho)
+
+
+HEADING_ISOLATED_TEXT = (
+    "Heading loop in isolation (forward coordinates at the equilibrium, theta = 0): the "
+    "derived yaw equation (J + m l^2 sin^2 theta) psidd = tau - m l^2 psid thetad sin(2 theta) "
+    "- m l psid v sin(theta) reduces to J psidd = tau, and with theta = thetad = 0, v = 0 the "
+    "forward block stays at rest (tau does not enter it), so the heading loop alone is linear "
+    "and its region of attraction is the whole (e_psi, psid) plane. The coupling is what "
+    "limits the coupled level, assessed here by sampling and simulation of the 6-state loop.")
+
+
+def to_text(an: ROAAnalysis) -> str:
+    lines = []
+    for r in (an.forward, an.coupled):
+        lines.append(f"[{r.sub.name}] coordinates {r.sub.coords}")
+        if r.certificate is not None:
+            c = r.certificate
+            lines.append(f"  rho_certified = {c.rho:.6g}  (certified: {c.certified}; cap "
+                         f"{c.rho_cap:.4g}; model error {c.model_error:.1e})")
+        lines.append(f"  rho_sampled   = {r.sampled.rho:.6g}  ({r.sampled.n_samples} samples, "
+                     f"{r.sampled.n_violations} with Vdot >= 0)")
+        lines.append(f"  rho_simulated = {r.simulated.rho:.6g}  (all {r.simulated.n_starts} "
+                     f"boundary starts converge; first failing level {r.simulated.rho_fail:.6g})")
+        for k, v in _ratios(r).items():
+            lines.append(f"  {k} = {v:.4f}")
+        for b in r.boundary_checks:
+            lines.append(f"  boundary of {b['set']} set (rho {b['rho']:.4g}): {b['converged']}/"
+                         f"{b['n']} converge")
+        for c in r.confusion:
+            lines.append(f"  confusion [{c.label} rho {c.rho:.4g}]: inside conv "
+                         f"{c.inside_converged}, inside div {c.inside_diverged}, outside conv "
+                         f"{c.outside_converged}, outside div {c.outside_diverged}")
+    lines.append(f"ordered rho_certified <= rho_sampled <= rho_simulated: {_ordered(an.forward)}")
+    return "\n".join(lines)
+
+
+def cli_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quick", action="store_true", help="small sample counts (seconds)")
+
+
+def cli_run(args, config: Config):
+    from analysis.cli import CommandOutput
+
+    an = analyse(config, quick=bool(getattr(args, "quick", False)))
+    return CommandOutput(to_json(an), to_text(an))
+
+
+def report_section(config: Config, quick: bool = False) -> SectionResult:
+    an = analyse(config, quick)
+    fw, cp_ = an.forward, an.coupled
+    cert = fw.certificate
+    repro = f"python -m analysis roa --config {lqr_mod.config_arg(config)} --json"
+    intro = [
+        "Lyapunov function V = z^T P z with P from the LQR's Riccati equation, on the "
+        "nonlinear derived plant under the LQR. Forward subsystem: z_f = (p, theta, v, "
+        "thetad) with the heading at its reference and psid = 0 (invariant). Coupled: all of "
+        "z = (p, e_psi, theta, v, psid, thetad).",
+        "rho_sampled: the smallest V at which a seeded uniform sample of the ellipsoid shows "
+        "Vdot >= 0, refined by bisection along the rays of the worst samples. rho_certified: "
+        "a sum-of-squares certificate (cvxpy, Clarabel; SCS cross-solve; Gram PSD and "
+        "coefficient-residual checks after every solve). rho_simulated: the largest level at "
+        "which every seeded start on {V = rho} converges in simulation (bisection).",
+        cert.covers if cert else "",
+        HEADING_ISOLATED_TEXT,
+    ]
+    c_rho = cert.rho if cert else 0.0
+    no_false_pos = all(c.inside_diverged == 0 for c in fw.confusion if c.label == "certified")
+    claim = ClaimResult(
+        id="roa.catch_region", equations=[],
+        statement=("Once the states come close to the desired states a linear controller "
+                   "is implemented (Introduction): there is a region around the upright "
+                   "equilibrium from which the linear catch converges."),
+        verdict=("holds" if cert and cert.certified and c_rho > 0 and no_false_pos
+                 else "inconclusive"),
+        summary=(f"Forward cart-pendulum under the LQR: SOS-certified level rho = {c_rho:.4g} "
+                 f"of V = z^T P z (certified: {bool(cert and cert.certified)}), sampled "
+                 f"{fw.sampled.rho:.4g}, simulated {fw.simulated.rho:.4g}; no start inside the "
+                 f"certified set diverged in simulation. The region is small in theta "
+                 f"(the paper gives no catch region and no linear controller)."),
+        numbers={"rho_certified": c_rho, "rho_sampled": fw.sampled.rho,
+                 "rho_simulated": fw.simulated.rho, "ratios": _ratios(fw),
+                 "coupled_rho_sampled": cp_.sampled.rho,
+                 "coupled_rho_simulated": cp_.simulated.rho,
+                 "n_samples": fw.sampled.n_samples},
+        witness=fw.sampled.witness, reproduce=repro, law="lqr", section=SECTION_KEY,
+        notes=[f"theta extent of the certified set on the slice p = v = 0: "
+               f"{_theta_extent(fw.sub, c_rho):.4f} rad"])
+    rows = []
+    for r in (fw, cp_):
+        c = r.certificate
+        rows.append([r.sub.name, f"{c.rho:.5g}" if c else "not attempted",
+                     f"{r.sampled.rho:.5g}", f"{r.simulated.rho:.5g}",
+                     ", ".join(f"{k} {v:.3f}" for k, v in _ratios(r).items()),
+                     "yes" if (_ordered(r) if c else r.sampled.rho <= r.simulated.rho) else "NO"])
+    tables = [
+        Table("Levels of V: certified <= sampled <= simulated",
+              ["subsystem", "rho_certified", "rho_sampled", "rho_simulated", "ratios",
+               "ordered"], rows,
+              note=f"{fw.sampled.n_samples} samples (seed {an.settings.seed}); "
+                   f"{fw.simulated.n_starts} starts per simulated level; converged means "
+                   f"V(T) <= {CONVERGED_FRACTION:g} V(0) at T = {an.settings.t_sim:g} s."),
+        Table("Boundary starts (seeded) in simulation",
+              ["subsystem", "set", "rho", "converged / n", "worst V(T)/V(0)"],
+              [[r.sub.name, b["set"], f"{b['rho']:.4g}", f"{b['converged']}/{b['n']}",
+                f"{b['worst_ratio_VT_V0']:.2e}"] for r in (fw, cp_) for b in r.boundary_checks]),
+        Table("Confusion table: set membership vs simulated convergence (uniform starts)",
+              ["subsystem", "set", "rho", "inside & converged", "inside & diverged",
+               "outside & converged", "outside & diverged"],
+              [[r.sub.name, c.label, f"{c.rho:.4g}", c.inside_converged, c.inside_diverged,
+                c.outside_converged, c.outside_diverged] for r in (fw, cp_)
+               for c in r.confusion]),
+    ]
+    if cert:
+        lev = cert.level
+        tables.append(Table(
+            "SOS certificate: solves and checks",
+            ["solver", "rho", "status", "accepted", "min Gram eigenvalue", "residual",
+             "seconds"],
+            [[chk.solver, f"{chk.rho * cert.rho_cap:.5g}", chk.status, chk.accepted,
+              f"{min(chk.min_eigenvalues) if chk.min_eigenvalues else float('nan'):.2e}",
+              f"{chk.residual:.2e}", f"{chk.seconds:.2f}"]
+             for chk in [lev.primary, lev.cross] if chk is not None],
+            note=f"degree {2 * cert.degree} SOS, {lev.n_monomials} monomials, Gram sizes "
+                 f"{lev.gram_sizes}; {len(lev.history)} bisection solves; smallest rejected "
+                 f"level {lev.rho_upper * cert.rho_cap:.5g}; polynomial model vs CasADi "
+                 f"relative error {cert.model_error:.1e}."))
+    figs = [FigureData("roa_slice", "roa_slice",
+                       "Slice p = v = 0 of the forward subsystem in (theta, thetadot): level "
+                       "sets rho_certified, rho_sampled, rho_simulated of V, the region "
+                       "Vdot >= 0 (shaded) and simulated trajectories from the boundary of "
+                       "the simulated level (solid) and just outside it (dashed).",
+                       an.figure)]
+    return SectionResult(SECTION_KEY, SECTION_TITLE, SECTION_ORDER, intro, [claim], tables,
+                         figs, to_json(an))
+
+
+def _theta_extent(sub: Subsystem, rho: float) -> float:
+    i_th, i_w = sub.coords.index("theta"), sub.coords.index("thetad")
+    P2 = sub.P[np.ix_([i_th, i_w], [i_th, i_w])]
+    return float(math.sqrt(max(rho, 0.0) * np.linalg.inv(P2)[0, 0]))

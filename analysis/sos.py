@@ -1,0 +1,483 @@
+"""Sum-of-squares (SOS) certificates of Lyapunov sublevel sets, with cvxpy.
+
+No SOS library is used: the Gram matrices are built here.  A polynomial is a
+``dict`` mapping exponent tuples to float coefficients (:func:`from_sympy`
+converts sympy expressions).
+
+The program (:class:`LevelProblem`) certifies, for a level ``rho``, that
+
+    ``q(x) := vdot(x) <= -margin(x)``  on
+    ``{x : V(x) <= rho, g_i(x) >= 0, h_j(x) = 0}``
+
+by the S-procedure identity
+
+    ``-vdot - margin = sigma_0 + L (rho - V) + sum_i sigma_i g_i + sum_j mu_j h_j``
+
+with ``sigma_0, L, sigma_i`` SOS (positive semidefinite Gram matrices) and
+``mu_j`` free polynomials.  ``vdot`` may be a Lie derivative multiplied by a
+positive denominator (rational dynamics); the caller states what it is.
+``rho`` is a cvxpy :class:`~cvxpy.Parameter`, so the program is compiled once
+and re-solved along the bisection (:func:`max_level`).
+
+Every accepted solve is *checked* on the returned numbers, independently of
+the solver's status: the smallest eigenvalue of every Gram matrix must be
+``>= -psd_tol * max(1, lambda_max)`` and the coefficient-matching residual
+``|A x - t|_inf <= residual_tol * max(1, |t|_inf)``.  A solve that fails a
+check counts as infeasible.  :func:`max_level` cross-solves the final level
+with SCS; the result's :attr:`LevelCertificate.certified` is true only if
+both solvers pass.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+import scipy.sparse as sps
+import sympy as sp
+
+Poly = dict[tuple[int, ...], float]
+PSD_TOL = 1e-8
+RESIDUAL_TOL = 1e-7
+SCS_TOL_FACTOR = 100.0
+"""SCS (first order) is checked with tolerances this many times looser."""
+SCS_OPTIONS = {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 50000}
+
+
+class SOSError(ValueError):
+    """Invalid SOS problem data (degrees, variables, levels)."""
+
+
+# ------------------------------------------------------------------ polynomials
+def from_sympy(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> Poly:
+    """A sympy polynomial in ``variables`` as ``{exponents: coefficient}``.
+
+    Raises :class:`SOSError` if ``expr`` is not polynomial in ``variables``
+    with numeric coefficients.
+    """
+    try:
+        P = sp.Poly(sp.expand(expr), *variables)
+    except sp.PolynomialError as exc:
+        raise SOSError(f"not a polynomial in {list(variables)}: {exc}") from None
+    out: Poly = {}
+    for mon, c in P.as_dict().items():
+        if not c.is_number:
+            raise SOSError(f"coefficient {c} of {mon} is not numeric (free symbols "
+                           f"{sorted(map(str, c.free_symbols))})")
+        val = float(c)
+        if val != 0.0:
+            out[tuple(int(e) for e in mon)] = val
+    return out
+
+
+def degree(p: Poly) -> int:
+    return max((sum(m) for m in p), default=0)
+
+
+def poly_mul(a: Poly, b: Poly) -> Poly:
+    out: Poly = {}
+    for ma, ca in a.items():
+        for mb, cb in b.items():
+            k = tuple(x + y for x, y in zip(ma, mb, strict=True))
+            out[k] = out.get(k, 0.0) + ca * cb
+    return out
+
+
+def poly_eval(p: Poly, X: np.ndarray) -> np.ndarray:
+    """Evaluate at the columns of ``X`` (shape (n, N))."""
+    X = np.atleast_2d(np.asarray(X, float))
+    out = np.zeros(X.shape[1])
+    for m, c in p.items():
+        term = np.full(X.shape[1], c)
+        for i, e in enumerate(m):
+            if e:
+                term = term * X[i] ** e
+        out += term
+    return out
+
+
+def monomial_basis(n: int, max_degree: int, min_degree: int = 0) -> list[tuple[int, ...]]:
+    """All exponent tuples in ``n`` variables with ``min_degree <= degree <= max_degree``."""
+    out = []
+    for d in range(min_degree, max_degree + 1):
+        for combo in itertools.combinations_with_replacement(range(n), d):
+            e = [0] * n
+            for i in combo:
+                e[i] += 1
+            out.append(tuple(e))
+    return out
+
+
+# ------------------------------------------------------------------ the program
+@dataclass
+class LevelProblem:
+    """Data of the level-set certificate (see the module docstring).
+
+    Attributes
+    ----------
+    variables : tuple of str
+        Names of the polynomial variables (``n``).
+    vdot : Poly
+        The polynomial that must be negative (e.g. ``den * dV/dx . f``).
+    V : Poly
+        The Lyapunov function (sublevel set ``V <= rho``).
+    margin : Poly
+        Nonnegative polynomial required below ``-vdot`` (strictness).
+    inequalities : list of Poly
+        ``g_i >= 0`` known to hold on the set of interest.
+    equalities : list of Poly
+        ``h_j = 0`` known to hold.
+    degree : int
+        Half degree of ``sigma_0`` (its Gram basis has degrees 1..degree: the
+        identity vanishes at the origin).
+    multiplier_degree : int or None
+        Half degree of ``L`` (default ``degree - 1``).
+    description : str
+        What the certificate covers, in words.
+    """
+
+    variables: tuple[str, ...]
+    vdot: Poly
+    V: Poly
+    margin: Poly
+    inequalities: list[Poly] = field(default_factory=list)
+    equalities: list[Poly] = field(default_factory=list)
+    degree: int = 2
+    multiplier_degree: int | None = None
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        n = len(self.variables)
+        for name, p in [("vdot", self.vdot), ("V", self.V), ("margin", self.margin)] + [
+                (f"inequalities[{i}]", g) for i, g in enumerate(self.inequalities)] + [
+                (f"equalities[{j}]", h) for j, h in enumerate(self.equalities)]:
+            for m in p:
+                if len(m) != n:
+                    raise SOSError(f"{name}: monomial {m} has {len(m)} exponents, "
+                                   f"expected {n} (one per variable)")
+        if self.degree < 1:
+            raise SOSError(f"degree: must be >= 1, got {self.degree}")
+        top = 2 * self.degree
+        if degree(self.vdot) > top or degree(self.margin) > top:
+            raise SOSError(f"degree: 2*degree = {top} is below deg(vdot) = "
+                           f"{degree(self.vdot)} / deg(margin) = {degree(self.margin)}")
+
+
+@dataclass
+class SolveCheck:
+    """Outcome of one solve at one level, with the independent checks."""
+
+    rho: float
+    solver: str
+    status: str
+    accepted: bool
+    min_eigenvalues: list[float]
+    psd_ok: bool
+    residual: float
+    residual_ok: bool
+    seconds: float
+    reason: str = ""
+
+
+@dataclass
+class _Block:
+    name: str
+    var: Any
+    size: int
+    A: sps.csr_matrix
+    gram: bool
+
+
+class CompiledLevel:
+    """The SOS program of a :class:`LevelProblem`, compiled once, ``rho`` a parameter."""
+
+    def __init__(self, problem: LevelProblem) -> None:
+        self.problem = problem
+        n = len(problem.variables)
+        d0 = problem.degree
+        top = 2 * d0
+        dL = problem.multiplier_degree if problem.multiplier_degree is not None else d0 - 1
+        if 2 * dL + degree(problem.V) > top:
+            raise SOSError(f"multiplier_degree: 2*{dL} + deg V > {top}")
+        self.index: dict[tuple[int, ...], int] = {}
+        for m in monomial_basis(n, top):
+            self.index[m] = len(self.index)
+        self.rho = cp.Parameter(nonneg=True, name="rho")
+        blocks: list[_Block] = []
+        one = {tuple([0] * n): 1.0}
+        basis0 = monomial_basis(n, d0, 1)
+        blocks.append(self._gram_block("sigma0", basis0, one))
+        basisL = monomial_basis(n, dL, 0)
+        self.L_one = self._gram_block("L", basisL, one)
+        negV = {m: -c for m, c in problem.V.items()}
+        self.L_V = _Block("L*(-V)", self.L_one.var, self.L_one.size,
+                          self._gram_matrix(basisL, negV), True)
+        for i, g in enumerate(problem.inequalities):
+            dg = degree(g)
+            di = (top - dg) // 2
+            if di < 0:
+                raise SOSError(f"inequalities[{i}]: degree {dg} exceeds {top}")
+            blocks.append(self._gram_block(f"sigma_g{i}", monomial_basis(n, di, 0), g))
+        for j, h in enumerate(problem.equalities):
+            dh = degree(h)
+            mons = monomial_basis(n, top - dh, 0)
+            var = cp.Variable(len(mons), name=f"mu{j}")
+            A = self._free_matrix(mons, h)
+            blocks.append(_Block(f"mu{j}", var, len(mons), A, False))
+        self.blocks = blocks
+        target: Poly = {}
+        for m, c in problem.vdot.items():
+            target[m] = target.get(m, 0.0) - c
+        for m, c in problem.margin.items():
+            target[m] = target.get(m, 0.0) - c
+        self.t = np.zeros(len(self.index))
+        for m, c in target.items():
+            self.t[self.index[m]] += c
+        expr = self.rho * (self.L_one.A @ self._vec(self.L_one)) + self.L_V.A @ self._vec(
+            self.L_V)
+        for b in blocks:
+            expr = expr + b.A @ self._vec(b)
+        cons = [expr == self.t]
+        self.cvx = cp.Problem(cp.Minimize(0), cons)
+        self.n_monomials = len(self.index)
+        self.gram_sizes = {b.name: b.size for b in blocks + [self.L_one] if b.gram}
+
+    # -- assembly helpers
+    @staticmethod
+    def _vec(b: _Block):
+        return cp.vec(b.var, order="F") if b.gram else b.var
+
+    def _gram_matrix(self, basis, q: Poly) -> sps.csr_matrix:
+        nb = len(basis)
+        rows, cols, vals = [], [], []
+        for i, bi in enumerate(basis):
+            for j, bj in enumerate(basis):
+                for mq, cq in q.items():
+                    e = tuple(a + b + c for a, b, c in zip(bi, bj, mq, strict=True))
+                    rows.append(self.index[e])
+                    cols.append(i + j * nb)
+                    vals.append(cq)
+        return sps.csr_matrix((vals, (rows, cols)), shape=(len(self.index), nb * nb))
+
+    def _gram_block(self, name, basis, q: Poly) -> _Block:
+        nb = len(basis)
+        var = cp.Variable((nb, nb), PSD=True, name=name)
+        return _Block(name, var, nb, self._gram_matrix(basis, q), True)
+
+    def _free_matrix(self, mons, h: Poly) -> sps.csr_matrix:
+        rows, cols, vals = [], [], []
+        for k, mk in enumerate(mons):
+            for mh, ch in h.items():
+                e = tuple(a + b for a, b in zip(mk, mh, strict=True))
+                rows.append(self.index[e])
+                cols.append(k)
+                vals.append(ch)
+        return sps.csr_matrix((vals, (rows, cols)), shape=(len(self.index), len(mons)))
+
+    # -- solve and check
+    def solve(self, rho: float, solver: str = "CLARABEL", psd_tol: float = PSD_TOL,
+              residual_tol: float = RESIDUAL_TOL, **solver_opts) -> SolveCheck:
+        """Solve at level ``rho`` and check the returned Gram matrices and residual."""
+        if not np.isfinite(rho) or rho < 0:
+            raise SOSError(f"rho: must be finite and >= 0, got {rho!r}")
+        self.rho.value = float(rho)
+        t0 = time.perf_counter()
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                self.cvx.solve(solver=solver, **solver_opts)
+            status = str(self.cvx.status)
+        except cp.error.SolverError as exc:
+            status = f"solver_error: {exc}"
+        secs = time.perf_counter() - t0
+        if status not in ("optimal", "optimal_inaccurate"):
+            return SolveCheck(rho, solver, status, False, [], False, float("inf"), False, secs,
+                              "solver did not return a feasible point")
+        return self._check(rho, solver, status, psd_tol, residual_tol, secs)
+
+    def _check(self, rho, solver, status, psd_tol, residual_tol, secs) -> SolveCheck:
+        r = -self.t.copy()
+        mins, psd_ok = [], True
+        for b in self.blocks + [self.L_one]:
+            val = b.var.value
+            if val is None:
+                return SolveCheck(rho, solver, status, False, [], False, float("inf"), False,
+                                  secs, "no values returned")
+            if b.gram:
+                G = 0.5 * (val + val.T)
+                ev = np.linalg.eigvalsh(G)
+                mins.append(float(ev[0]))
+                if ev[0] < -psd_tol * max(1.0, float(ev[-1])):
+                    psd_ok = False
+                x = G.reshape(-1, order="F")
+                r = r + (rho * b.A @ x if b is self.L_one else b.A @ x)
+                if b is self.L_one:
+                    r = r + self.L_V.A @ x
+            else:
+                r = r + b.A @ val
+        res = float(np.max(np.abs(r)))
+        res_ok = res <= residual_tol * max(1.0, float(np.max(np.abs(self.t))))
+        reason = "" if (psd_ok and res_ok) else (
+            ("Gram matrix not PSD within tolerance; " if not psd_ok else "")
+            + ("coefficient residual too large" if not res_ok else ""))
+        return SolveCheck(rho, solver, status, psd_ok and res_ok, mins, psd_ok, res, res_ok,
+                          secs, reason)
+
+
+@dataclass
+class LevelCertificate:
+    """Result of :func:`max_level`.
+
+    Attributes
+    ----------
+    rho : float
+        Largest level accepted by the primary solver (Clarabel) with the checks
+        passing, within the bisection tolerance; 0 if none.
+    certified : bool
+        ``rho > 0`` and the SCS cross-solve at ``rho`` is accepted too (false
+        when ``cross_check`` is off: the level is then only Clarabel-checked).
+    rho_upper : float
+        Smallest level rejected (``inf`` if the cap was accepted).
+    rho_cap : float
+        The upper end of the search.
+    capped : bool
+        The cap itself was accepted (the true certified level may be larger).
+    primary, cross : SolveCheck or None
+        Checks at the final ``rho``.
+    history : list of SolveCheck
+    n_monomials : int
+    gram_sizes : dict
+    seconds : float
+    description : str
+    """
+
+    rho: float
+    certified: bool
+    rho_upper: float
+    rho_cap: float
+    capped: bool
+    primary: SolveCheck | None
+    cross: SolveCheck | None
+    history: list[SolveCheck]
+    n_monomials: int
+    gram_sizes: dict[str, int]
+    seconds: float
+    description: str = ""
+
+
+def max_level(problem: LevelProblem, rho_cap: float, rel_tol: float = 1e-3,
+              psd_tol: float = PSD_TOL, residual_tol: float = RESIDUAL_TOL,
+              cross_check: bool = True, max_iter: int = 60,
+              compiled: CompiledLevel | None = None) -> LevelCertificate:
+    """Largest certified level by bisection on ``rho`` in ``(0, rho_cap]``.
+
+    Parameters
+    ----------
+    problem : LevelProblem
+    rho_cap : float
+        Upper end of the search (> 0).
+    rel_tol : float
+        Stop when ``hi - lo <= rel_tol * hi``.
+    psd_tol, residual_tol : float
+        Tolerances of the post-solve checks (Clarabel); SCS is checked with
+        tolerances :data:`SCS_TOL_FACTOR` times looser.
+    cross_check : bool
+        Re-solve the final level with SCS.
+    compiled : CompiledLevel, optional
+        Reuse a compiled program.
+
+    Returns
+    -------
+    LevelCertificate
+    """
+    if not (np.isfinite(rho_cap) and rho_cap > 0):
+        raise SOSError(f"rho_cap: must be finite and > 0, got {rho_cap!r}")
+    if not 0 < rel_tol < 1:
+        raise SOSError(f"rel_tol: must be in (0, 1), got {rel_tol!r}")
+    t0 = time.perf_counter()
+    prog = compiled or CompiledLevel(problem)
+    hist: list[SolveCheck] = []
+
+    def attempt(rho):
+        chk = prog.solve(rho, "CLARABEL", psd_tol, residual_tol)
+        hist.append(chk)
+        return chk
+
+    best: SolveCheck | None = None
+    top = attempt(rho_cap)
+    if top.accepted:
+        best, lo, hi, capped = top, rho_cap, float("inf"), True
+    else:
+        capped = False
+        lo, hi = 0.0, rho_cap
+        for _ in range(max_iter):
+            if lo > 0 and hi - lo <= rel_tol * hi:
+                break
+            if lo == 0 and hi < 1e-8 * rho_cap:
+                break
+            mid = 0.5 * (lo + hi)
+            chk = attempt(mid)
+            if chk.accepted:
+                best, lo = chk, mid
+            else:
+                hi = mid
+    cross = None
+    certified = False
+    if best is not None and cross_check:
+        # SCS is first order: cross-solve at the final level, and once at 90 % of it
+        for factor in (1.0, 0.9):
+            chk = prog.solve(best.rho * factor, "SCS", psd_tol * SCS_TOL_FACTOR,
+                             residual_tol * SCS_TOL_FACTOR, **SCS_OPTIONS)
+            cross = chk
+            if chk.accepted:
+                break
+        certified = bool(cross is not None and cross.accepted)
+        if certified and cross.rho < best.rho:  # the primary solver must pass there too
+            again = prog.solve(cross.rho, "CLARABEL", psd_tol, residual_tol)
+            hist.append(again)
+            certified = again.accepted
+            if certified:
+                best = again
+    elif best is not None:
+        prog.solve(best.rho, "CLARABEL", psd_tol, residual_tol)
+    rho = best.rho if best is not None else 0.0
+    return LevelCertificate(rho, certified, hi, rho_cap, capped, best, cross, hist,
+                            prog.n_monomials, prog.gram_sizes, time.perf_counter() - t0,
+                            problem.description)
+
+
+def lie_derivative(V: Poly, f: Sequence[Poly]) -> Poly:
+    """``sum_i dV/dx_i * f_i`` for polynomial ``V`` and vector field ``f``."""
+    out: Poly = {}
+    for i, fi in enumerate(f):
+        dV: Poly = {}
+        for m, c in V.items():
+            if m[i] > 0:
+                k = list(m)
+                k[i] -= 1
+                dV[tuple(k)] = dV.get(tuple(k), 0.0) + c * m[i]
+        for k, c in poly_mul(dV, fi).items():
+            out[k] = out.get(k, 0.0) + c
+    return {k: c for k, c in out.items() if c != 0.0}
+
+
+def quadratic(P: np.ndarray, n: int | None = None, idx: Sequence[int] | None = None) -> Poly:
+    """``x[idx]^T P x[idx]`` as a polynomial in ``n`` variables."""
+    P = np.asarray(P, float)
+    k = P.shape[0]
+    n = n if n is not None else k
+    idx = list(idx) if idx is not None else list(range(k))
+    out: Poly = {}
+    for a in range(k):
+        for b in range(k):
+            e = [0] * n
+            e[idx[a]] += 1
+            e[idx[b]] += 1
+            out[tuple(e)] = out.get(tuple(e), 0.0) + P[a, b]
+    return out
