@@ -489,13 +489,18 @@ EQ51 = PrintedEquation(
     "(xddot + k_v xdot + k_p x) sqrt(k^2 + 1) = - E thetadot cos(theta) / (M + m sin^2 theta)",
     lead=xdd,
     corrections=(
-        Correction("under the printed law (40): k_E inserted and 1/(M + m sin^2 theta) moved "
-                   "from the energy term to the PD terms",
+        Correction("printed law (40), cos(psi) > 0: k_E inserted and 1/(M + m sin^2 theta) "
+                   "moved from the energy term to the PD terms",
                    ((xdd + (k_v * xd + k_p * x) / _coef51) * sp.sqrt(k_ray**2 + 1)
                     + k_E * E_sw * thetad * cos(theta))),
-        Correction("under the corrected law (energy term of a_d with the opposite sign): as "
-                   "the first hypothesis with + k_E E thetadot cos(theta) on the right",
-                   ((xdd + (k_v * xd + k_p * x) / _coef51) * sp.sqrt(k_ray**2 + 1)
+        Correction("printed law (40), any heading: as the first hypothesis with sqrt(k^2 + 1) "
+                   "read as 1/cos(psi) (the two agree only for cos(psi) > 0; x sqrt(k^2 + 1) "
+                   "is the distance along the heading times sign(cos psi))",
+                   ((xdd + (k_v * xd + k_p * x) / _coef51) / cos(psi)
+                    + k_E * E_sw * thetad * cos(theta))),
+        Correction("corrected law (energy term of a_d with the opposite sign), any heading: as "
+                   "the second hypothesis with + k_E E thetadot cos(theta) on the right",
+                   ((xdd + (k_v * xd + k_p * x) / _coef51) / cos(psi)
                     - k_E * E_sw * thetad * cos(theta))),
     ))
 EQ51_PENDULUM = PrintedEquation(
