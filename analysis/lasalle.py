@@ -6,7 +6,8 @@ principle needs the largest invariant subset of ``Z``.  It is estimated here in
 two ways:
 
 1. the equilibria (``f(x) = 0``) in a box, from many seeds
-   (``scipy.optimize.root`` with the CasADi Jacobian), deduplicated (angles
+   (``scipy.optimize.least_squares`` inside the box, with the CasADi
+   Jacobian; the ``scipy.optimize.root`` family may leave the box), deduplicated (angles
    compared modulo ``2 pi``), and which of them lie in ``Z``;
 2. trajectories started on ``Z`` (seeds projected onto ``Z`` by Gauss--Newton
    steps on ``s``): do they leave ``Z``, and how fast?  The time to leave the
@@ -14,7 +15,10 @@ two ways:
    (``solve_ivp`` with a terminal event), never by fixed steps.
 
 Non-equilibrium starts that stay in the band up to ``t_max`` are reported as
-evidence of a non-trivial invariant subset.
+evidence of a non-trivial invariant subset.  An optional ``region`` function
+``c(x)`` stops a trajectory (second terminal event) when it reaches
+``c = 0`` -- e.g. a singular set of the vector field; such runs count neither
+as leaving nor as staying.
 """
 
 from __future__ import annotations
@@ -49,12 +53,15 @@ class LeaveRecord:
         ``|f(start)|_inf <= eq_tol``.
     t_leave : float or None
         Time [s] at which ``|s|`` first reaches ``band`` (None: stayed until ``t_max``).
+    t_exit_region : float or None
+        Time [s] at which the run reached ``region = 0`` while still in the band.
     """
 
     start: dict[str, float]
     s0: float
     is_equilibrium: bool
     t_leave: float | None
+    t_exit_region: float | None = None
 
 
 @dataclass
@@ -75,6 +82,8 @@ class LaSalleResult:
         Non-equilibrium starts that left the band before ``t_max``.
     n_stayed : int
         Non-equilibrium starts that stayed in the band up to ``t_max``.
+    n_exited_region : int
+        Starts stopped by the ``region`` event while in the band (not counted).
     fraction_left : float
         ``n_left / (n_left + n_stayed)`` (nan when no non-equilibrium start).
     t_leave_median, t_leave_max : float
@@ -104,6 +113,7 @@ class LaSalleResult:
     eq_tol: float
     set_tol: float
     records: list[LeaveRecord] = field(default_factory=list)
+    n_exited_region: int = 0
 
     @property
     def only_equilibria(self) -> bool:
@@ -141,7 +151,7 @@ def _into_box(x: np.ndarray, box: Box, periodic_idx: Sequence[int]) -> np.ndarra
 def find_equilibria(field_fun: ca.Function, box: Box, *, n_seeds: int = 64, seed: int = 0,
                     eq_tol: float = 1e-9, dedup_tol: float = 1e-6,
                     periodic: Sequence[str] = ()) -> list[tuple[np.ndarray, float]]:
-    """Distinct equilibria ``f(x) = 0`` in ``box`` from Sobol seeds (Levenberg--Marquardt).
+    """Distinct equilibria ``f(x) = 0`` in ``box`` from Sobol seeds (bounded least squares).
 
     Returns a list of ``(state, residual)`` with ``residual = |f(state)|_inf``.
     """
@@ -157,15 +167,22 @@ def find_equilibria(field_fun: ca.Function, box: Box, *, n_seeds: int = 64, seed
     found: list[tuple[np.ndarray, float]] = []
     seeds = box.sample(n_seeds, seed)
 
+    lo, hi = box.lower[free], box.upper[free]
+
     def fun(z):
         full = box.lower.copy()
         full[free] = z
-        f, J = xf(full)
-        return np.asarray(f).ravel(), np.asarray(J)[:, free]
+        return np.asarray(xf(full)[0]).ravel()
+
+    def jac(z):
+        full = box.lower.copy()
+        full[free] = z
+        return np.asarray(xf(full)[1])[:, free]
 
     for x0 in seeds:
-        r = optimize.root(fun, x0[free], jac=True, method="lm",
-                          options={"xtol": 1e-14, "ftol": 1e-14, "maxiter": 400})
+        with np.errstate(all="ignore"):
+            r = optimize.least_squares(fun, x0[free], jac=jac, bounds=(lo, hi), method="trf",
+                                       xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400)
         full = box.lower.copy()
         full[free] = r.x
         res = float(np.max(np.abs(np.asarray(field_fun(full)).ravel())))
@@ -208,7 +225,8 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
                              eq_tol: float = 1e-9, set_tol: float = 1e-10, band: float = 1e-6,
                              t_max: float = 5.0, periodic: Sequence[str] = (),
                              rtol: float = 1e-9, atol: float = 1e-12,
-                             starts: np.ndarray | None = None) -> LaSalleResult:
+                             starts: np.ndarray | None = None,
+                             region: ca.Function | None = None) -> LaSalleResult:
     """Estimate the largest invariant subset of ``{s(x) = 0}`` for ``xdot = f(x)``.
 
     Parameters
@@ -239,6 +257,9 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
         Integrator tolerances (``solve_ivp``, DOP853).
     starts : array, optional
         Explicit start states (rows), projected onto the set, in addition to the seeds.
+    region : casadi.Function, optional
+        ``x -> c``; a run that reaches ``c = 0`` (from ``c > 0``) is stopped and not
+        counted (``n_exited_region``); starts with ``c < 0`` are skipped.
 
     Returns
     -------
@@ -250,7 +271,7 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
         raise LaSalleError(f"t_max: must be > 0 s, got {t_max}")
     try:
         eqs = find_equilibria(field_fun, box, n_seeds=n_seeds, seed=seed, eq_tol=eq_tol,
-                              periodic=periodic)
+                              periodic=periodic) if n_seeds > 0 else []
     except SignCheckError as exc:
         raise LaSalleError(str(exc)) from None
     s_eq = evaluate(set_fun, np.array([e for e, _ in eqs])) if eqs else np.array([])
@@ -277,24 +298,37 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
 
     leave.terminal = True
     leave.direction = 1.0
+    events = [leave]
+    if region is not None:
+        c_np = ca.Function("c", [x], [region(x)])
+
+        def exit_region(_t, z):
+            return float(c_np(z))
+
+        exit_region.terminal = True
+        exit_region.direction = -1.0
+        events.append(exit_region)
     records: list[LeaveRecord] = []
     for c in cand:
         z0 = project_onto_set(set_fun, c, box, set_tol=set_tol)
-        if z0 is None:
+        if z0 is None or (region is not None and float(c_np(z0)) <= 0):
             continue
         is_eq = bool(np.max(np.abs(rhs(0.0, z0))) <= eq_tol)
-        t_leave = None
+        t_leave = t_exit = None
         if not is_eq:
             sol = solve_ivp(rhs, (0.0, t_max), z0, method="DOP853", rtol=rtol, atol=atol,
-                            events=leave)
+                            events=events)
             if sol.t_events[0].size:
                 t_leave = float(sol.t_events[0][0])
+            elif region is not None and sol.t_events[1].size:
+                t_exit = float(sol.t_events[1][0])
             elif sol.status == -1:  # integration failure: the state left any band
                 t_leave = float(sol.t[-1])
-        records.append(LeaveRecord(box.named(z0), float(s_np(z0)), is_eq, t_leave))
+        records.append(LeaveRecord(box.named(z0), float(s_np(z0)), is_eq, t_leave, t_exit))
     moving = [r for r in records if not r.is_equilibrium]
     left = [r for r in moving if r.t_leave is not None]
-    stayed = [r for r in moving if r.t_leave is None]
+    stayed = [r for r in moving if r.t_leave is None and r.t_exit_region is None]
+    exited = [r for r in moving if r.t_exit_region is not None]
     tl = np.array([r.t_leave for r in left]) if left else np.array([])
     t_med = float(np.median(tl)) if tl.size else float("nan")
     t_mx = float(np.max(tl)) if tl.size else float("nan")
@@ -303,14 +337,21 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
         desc = (f"only equilibria: all {len(left)} non-equilibrium starts on the set left the "
                 f"band |s| <= {band:g} (median {t_med:.3g} s, max "
                 f"{t_mx:.3g} s); {n_in} distinct equilibria lie in the set")
+        if not left:
+            desc = f"undecided: no non-equilibrium start left or stayed; {n_in} distinct " \
+                   f"equilibria lie in the set"
     else:
-        desc = (f"more than equilibria: {len(stayed)} of {len(moving)} non-equilibrium starts "
+        desc = (f"more than equilibria: {len(stayed)} of {len(left) + len(stayed)} "
+                f"non-equilibrium starts "
                 f"stayed in the band |s| <= {band:g} for {t_max:g} s (a non-trivial invariant "
                 f"subset); {n_in} distinct equilibria lie in the set")
+    if exited:
+        desc += f"; {len(exited)} runs reached the region boundary first (not counted)"
     return LaSalleResult(
         equilibria=equilibria, n_equilibria=len(equilibria), n_equilibria_in_set=n_in,
         n_seeds=n_seeds, n_on_set=len(records), n_left=len(left), n_stayed=len(stayed),
-        fraction_left=(len(left) / len(moving)) if moving else float("nan"),
+        fraction_left=(len(left) / (len(left) + len(stayed))) if (left or stayed)
+        else float("nan"),
         t_leave_median=t_med, t_leave_max=t_mx,
         stayed=[r.start for r in stayed[:10]], largest_invariant=desc, band=band, t_max=t_max,
-        eq_tol=eq_tol, set_tol=set_tol, records=records)
+        eq_tol=eq_tol, set_tol=set_tol, records=records, n_exited_region=len(exited))

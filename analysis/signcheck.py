@@ -242,6 +242,7 @@ class SignCheckResult:
         Fraction of samples with a violation larger than ``tolerance``
         (non-finite values count as violations).
     n_violations, n_nonfinite, n_samples : int
+        ``n_samples`` counts the samples that satisfy the constraint.
     seed : int
     tolerance : float
         Violation threshold (same units as the quantity).
@@ -262,6 +263,8 @@ class SignCheckResult:
         Number of local maximisations run.
     symbolic : bool
         Whether the verdict rests on a symbolic identity.
+    constraint : str
+        The region constraint in words (empty: the whole box).
     """
 
     claim: str
@@ -284,6 +287,7 @@ class SignCheckResult:
     box: dict[str, list[float]] = field(default_factory=dict)
     local_starts: int = 0
     symbolic: bool = False
+    constraint: str = ""
 
     @property
     def holds(self) -> bool:
@@ -305,7 +309,8 @@ def sign_check(quantity: ca.Function, box: Box, *, n_samples: int = 1 << 17, see
                tolerance: float = 1e-9, sense: str = "<=0", V: ca.Function | None = None,
                terms: Mapping[str, ca.Function] | None = None, local_starts: int = 8,
                claim: str | None = None, try_symbolic: bool = False,
-               maxiter: int = 200) -> SignCheckResult:
+               maxiter: int = 200, constraint: ca.Function | None = None,
+               constraint_text: str = "") -> SignCheckResult:
     """Check ``quantity(x) <= 0`` (or ``>= 0`` / ``== 0``) on a box of states.
 
     Parameters
@@ -336,6 +341,12 @@ def sign_check(quantity: ca.Function, box: Box, *, n_samples: int = 1 << 17, see
         ``==0``, and for the one-sided senses).
     maxiter : int
         Iterations per local maximisation.
+    constraint : casadi.Function, optional
+        ``x -> c``; only states with ``c(x) >= 0`` are searched (samples with
+        ``c < 0`` are dropped, the local maximisation runs SLSQP with the
+        constraint).  Used to keep away from singular sets.
+    constraint_text : str
+        The constraint in words (reported).
 
     Returns
     -------
@@ -350,6 +361,10 @@ def sign_check(quantity: ca.Function, box: Box, *, n_samples: int = 1 << 17, see
     if quantity.size1_in(0) != box.dim:
         raise SignCheckError(f"quantity takes {quantity.size1_in(0)} states, box has {box.dim}")
     X = box.sample(n_samples, seed)
+    if constraint is not None:
+        X = X[evaluate(constraint, X) >= 0]
+        if X.shape[0] == 0:
+            raise SignCheckError("constraint: no sample of the box satisfies it")
     q = evaluate(quantity, X)
     d = _directed(q, sense)
     finite = np.isfinite(d)
@@ -389,12 +404,24 @@ def sign_check(quantity: ca.Function, box: Box, *, n_samples: int = 1 << 17, see
             g[~free] = 0.0
             return -o, -g
 
+        cons = ()
+        if constraint is not None:
+            cx = constraint(x_sym)
+            cf = ca.Function("cg", [x_sym], [cx, ca.gradient(cx, x_sym)])
+            cons = ({"type": "ineq", "fun": lambda z: float(cf(z)[0]),
+                     "jac": lambda z: np.asarray(cf(z)[1], dtype=float).ravel() * free},)
         for x0 in starts:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                r = optimize.minimize(neg, x0, jac=True, method="L-BFGS-B", bounds=bounds,
-                                      options={"maxiter": maxiter})
+                if cons:
+                    r = optimize.minimize(neg, x0, jac=True, method="SLSQP", bounds=bounds,
+                                          constraints=cons, options={"maxiter": maxiter})
+                else:
+                    r = optimize.minimize(neg, x0, jac=True, method="L-BFGS-B", bounds=bounds,
+                                          options={"maxiter": maxiter})
             xs = np.clip(r.x, box.lower, box.upper)
+            if constraint is not None and float(constraint(xs)) < -1e-9:
+                continue
             val = float(_directed(np.array([float(quantity(xs))]), sense)[0])
             if math.isfinite(val) and (not math.isfinite(best) or val > best):
                 best, best_x = val, xs
@@ -414,10 +441,10 @@ def sign_check(quantity: ca.Function, box: Box, *, n_samples: int = 1 << 17, see
         sense=sense, verdict=verdict, max_vdot=float(best), sampled_max=sampled_max,
         min_vdot=float(np.min(np.where(np.isfinite(q), q, np.inf))),
         violation_fraction=float(viol.mean()), n_violations=int(viol.sum()),
-        n_nonfinite=n_nonfinite, n_samples=n_samples, seed=seed, tolerance=tolerance,
+        n_nonfinite=n_nonfinite, n_samples=int(X.shape[0]), seed=seed, tolerance=tolerance,
         counterexample=box.named(best_x), V=None if V is None else float(V(best_x)),
         vdot=qv, terms=tvals, positive_terms=pos, box=box.as_dict(),
-        local_starts=local_starts, symbolic=symbolic)
+        local_starts=local_starts, symbolic=symbolic, constraint=constraint_text)
 
 
 def decompose(q_value: float, x: np.ndarray, terms: Mapping[str, ca.Function] | None,

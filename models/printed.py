@@ -365,8 +365,8 @@ PRINTED_CONTROLLER: tuple[str, ...] = (
 
 
 # ================================================================ Stability statements as printed
-# Sections 3 and 5 of the paper: the domain D (28), the LaSalle sets S (29) and S^1 (39), the
-# steady-state argument (43)-(50) and the one-dimensional equation (51), transcribed as printed.
+# Sections 3 and 5 of the paper: the domain D (28), the LaSalle sets S (29) and S^1 (39) and the
+# steady-state argument (43)-(50), transcribed as printed ((51) is EQ51 in the next section).
 # The closed forms (23), (25), (27), (36), (37) are the records LAW23 ... LAW37 above; the typo
 # / error hypotheses about them are collected in STABILITY_CORRECTIONS (each one is checked by
 # analysis/lyapunov.py, never assumed).  Sets are sympy Boolean conditions on the state
@@ -432,29 +432,10 @@ STAB47_50 = PrintedStatement(
     "47-50", ("47", "48", "49", "50"), "motion on the ray y = k x", "residual",
     sp.Matrix([y - k_ray * x, yd - k_ray * xd, ydd - k_ray * xdd, k_ray - sp.tan(psi)]),
     "y = k x,  ydot = k xdot,  yddot = k xddot,  k = tan psi")
-_M_eff = M + m * sin(theta)**2
-_ray51 = (xdd + k_v * xd + k_p * x) * sp.sqrt(k_ray**2 + 1) + E_sw * thetad * cos(theta) / _M_eff
-
-
-def _ray51_derived(sigma: int) -> sp.Expr:
-    return (sp.sign(x) * sp.sqrt(k_ray**2 + 1) * (xdd + (k_v * xd + k_p * x) / _M_eff)
-            - sigma * k_E * E_sw * thetad * cos(theta))
-
-
-STAB51 = PrintedStatement(
-    "51", ("51",), "one-dimensional steady-state equation on the ray", "residual", _ray51,
-    "(xddot + k_v xdot + k_p x) sqrt(k^2+1) = - E thetadot cos(theta) / (M + m sin^2 theta)",
-    corrections=(
-        Correction("printed law's a_d (energy term -k_E thetadot cos theta E): gains divided "
-                   "by M + m sin^2 theta, factor k_E kept, E term not divided, sign(x) for "
-                   "psi = atan2(y, x)", _ray51_derived(-1)),
-        Correction("corrected law's a_d (energy term +k_E thetadot cos theta E): as above "
-                   "with the opposite energy sign", _ray51_derived(+1)),
-    ))
-
 STABILITY_STATEMENTS: tuple[PrintedStatement, ...] = (
-    STAB28, STAB29, STAB39, STAB43, STAB44, STAB45, STAB46, STAB47_50, STAB51,
+    STAB28, STAB29, STAB39, STAB43, STAB44, STAB45, STAB46, STAB47_50,
 )
+# (51) itself, with its hypotheses, is EQ51 below (shared with analysis/floquet.py).
 STABILITY_BY_KEY: dict[str, PrintedStatement] = {e.key: e for e in STABILITY_STATEMENTS}
 STABILITY_CORRECTIONS: dict[str, tuple[Correction, ...]] = {
     "23": (Correction("overall sign: Edot = -m l [a_l - l psidot^2 sin theta] cos theta "
