@@ -1040,7 +1040,7 @@ def run_experiment(config: Config, quick: bool = False) -> ExperimentResult:
 
 # ---------------------------------------------------------------- registry
 def _registered(experiment: str, law: str, kind: str):
-    def check(config: Config | None = None, quick: bool = True, **_: Any) -> ClaimResult:
+    def check(config: Config | None = None, quick: bool = False, **_: Any) -> ClaimResult:
         from analysis.config import load
 
         cfg = config or load()

@@ -258,3 +258,18 @@ def test_report_section_quick():
     by_id = {c.id: c for c in sec.claims}
     assert by_id["simulate.swing_up_only.corrected.energy"].verdict == "holds"
     assert by_id["simulate.swing_up_only.printed.energy"].verdict == "fails"
+
+
+def test_registered_checks_run(capsys):
+    c = registry.REGISTRY["simulate.pd_gains.damping"].check(config=PAPER)
+    assert c.verdict == "fails" and c.numbers["zeta_range"][1] < 1  # k_v = 0.16 underdamped
+    over = _cfg(gains={"k_v": 3.0})
+    assert registry.REGISTRY["simulate.pd_gains.damping"].check(config=over).verdict == "holds"
+    c = registry.REGISTRY["simulate.law_change.tau.coupling"].check(config=PAPER)
+    assert c.verdict == "holds-after-correction" and c.witness["state"]
+    c = registry.REGISTRY["simulate.section4.corrected.well_posed"].check(config=PAPER,
+                                                                           quick=True)
+    assert c.verdict == "fails" and c.numbers["status"] in ("diverged", "singular")
+    assert cli.main(["simulate", "--law-changes", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["changes"]) == 7 and doc["corrected_law"][-1]["key"] == "38"
