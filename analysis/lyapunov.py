@@ -60,8 +60,10 @@ MIN_RADIUS = 1.0
 """Heading claims exclude ``x^2 + y^2 < MIN_RADIUS^2`` [m] (``psi_d`` is singular at 0)."""
 RAY_STATES = 4096
 """Random states on the ray for the steady-state claims."""
-E_BLOWUP = 1e3
-"""[J] |E| at which a closed-loop run is declared to escape (stopped by an event)."""
+TRAJ_POINTS = 1201
+"""Times along the Section 4 run at which AD and finite differences are compared."""
+TRAJ_TOL = 1e-4
+"""Allowed relative difference between AD Vdot and the finite differences along the run."""
 
 
 # --------------------------------------------------------------------------- settings
@@ -984,7 +986,7 @@ def claim_eq43_46(config: Config, law: str, quick: bool = False) -> ClaimResult:
     if traj is not None:
         summary += (f" Section 4 run ({law}): |e_psi| = {traj['final']['abs_e_psi']:.2e} rad, "
                     f"|xdot y - ydot x| = {traj['final']['abs_cross']:.2e} m^2/s at "
-                    f"t = {traj['t'][-1]:.4g} s (stop: {traj['stop']}).")
+                    f"t = {traj['t'][-1]:.4g} s ({traj['stop']}).")
     return _result(
         ctx, "lyapunov.eq43_46", "holds" if ok else "fails", summary,
         {"residual_43": r43, "residual_44": r44, "residual_46": r46,
@@ -1059,22 +1061,41 @@ STMT_TRAJ = ("Consistency (suite): along the Section 4 trajectory the AD derivat
 
 
 def trajectory(ctx: Context) -> dict[str, Any] | None:
-    """The Section 4 run of this law: V, Vdot (AD) and FD along it (cached)."""
+    """The Section 4 run of this law: V, Vdot (AD) and finite differences along it (cached).
+
+    The run is :func:`analysis.simulate.simulate` (the config's horizon; it stops where that
+    module's bounds stop it).  For the finite differences the same closed loop is integrated
+    again up to the same end time with dense output (DOP853, the config's tolerances), and
+    ``dV/dt`` is the central difference ``(V(x(t+h)) - V(x(t-h)))/2h`` on it; the largest
+    state difference between the two integrations is reported.
+    """
     def make():
+        from analysis import simulate as sim
+
         t_final = min(10.0, float(ctx.config.simulation["t_final"])) if ctx.st.quick else \
             float(ctx.config.simulation["t_final"])
+        gains = dict(zip(("k_E", "k_p", "k_v", "k_psi", "k_psidot"), ctx.k.tolist(),
+                         strict=True))
+        run = sim.simulate(ctx.config, ctx.law, t_final=t_final, gains=gains)
         f = ctx.fn("field")
-        x0 = np.asarray(model_functions().paper_to_min(ctx.config.initial_state)).ravel()
-        sol = _simulate(ctx, f, x0, t_final)
-        if sol is None:
+        sol = solve_ivp(lambda t, z: np.asarray(f(z)).ravel(), (0.0, run.t_end), run.x_min[0],
+                        method="DOP853", rtol=run.rtol, atol=run.atol, dense_output=True)
+        if sol.sol is None or run.t.size < 3:
             return None
-        t_eval = np.linspace(0.0, sol["t_end"], 401 if ctx.st.quick else 1201)
-        out: dict[str, Any] = {"t": t_eval, "law": ctx.law, "source": sol["source"],
-                               "stop": sol["stop"], "t_requested": t_final}
-        Xt = np.asarray(sol["dense"](t_eval)).T
+        scale = 1.0 + np.max(np.abs(run.x_min), axis=0)
+        agree = float(np.max(np.abs(np.asarray(sol.sol(run.t)).T - run.x_min) / scale))
+        n = TRAJ_POINTS // 4 if ctx.st.quick else TRAJ_POINTS
+        t_eval = np.linspace(0.0, float(sol.t[-1]), n)
+        Xt = np.asarray(sol.sol(t_eval)).T
+        out: dict[str, Any] = {"t": t_eval, "law": ctx.law, "status": run.status,
+                               "stop": run.message, "t_requested": t_final,
+                               "source": f"analysis.simulate.simulate (law {ctx.law}, derived "
+                                         f"plant, rtol {run.rtol:g}, atol {run.atol:g}); dense "
+                                         f"re-integration DOP853",
+                               "reintegration_max_rel_difference": agree}
         for vname, dname in (("V_E", "VE_dot"), ("Vunit", "Vunit_dot"), ("V36", "V36_dot")):
             tc = sc.trajectory_consistency(ctx.fn(vname), ctx.fn(dname), t_eval,
-                                           solution=sol["dense"], h=1e-5, tolerance=1e-4)
+                                           solution=sol.sol, h=1e-5, tolerance=TRAJ_TOL)
             out[vname] = {"V": sc.evaluate(ctx.fn(vname), Xt), "Vdot_ad": tc.vdot_ad,
                           "Vdot_fd": tc.vdot_fd, "t_fd": tc.t,
                           "max_rel_error": tc.max_rel_error, "max_abs_error": tc.max_abs_error,
@@ -1084,46 +1105,10 @@ def trajectory(ctx: Context) -> dict[str, Any] | None:
                         "abs_cross": abs(xe[4] * (math.cos(xe[2]) * xe[1]
                                                   - math.sin(xe[2]) * xe[0])),
                         "r": math.hypot(xe[0], xe[1]), "E": float(ctx.fn("E")(xe)),
-                        "theta": float(xe[3])}
+                        "theta": float(xe[3]), "t": float(t_eval[-1])}
         out["min_radius_along"] = float(np.min(np.hypot(Xt[:, 0], Xt[:, 1])))
         return out
     return ctx.cached("trajectory", make)
-
-
-def _simulate(ctx: Context, f: ca.Function, x0: np.ndarray, t_final: float):
-    """Integrate the closed loop (DOP853, the config's tolerances) with dense output.
-
-    Terminal events stop the run where it stops being meaningful: the robot enters the disc
-    ``x^2 + y^2 < (min_radius/2)^2`` (``psi_d`` singular) or ``|E|`` exceeds ``E_BLOWUP``.
-    """
-    rtol = max(float(ctx.config.simulation["rtol"]), 1e-11)
-    atol = max(float(ctx.config.simulation["atol"]), 1e-12)
-    Ef = ctx.fn("E")
-    r_min = 0.5 * ctx.st.min_radius
-
-    def near_origin(_t, z):
-        return z[0]**2 + z[1]**2 - r_min**2
-
-    def blow_up(_t, z):
-        return E_BLOWUP - abs(float(Ef(z)))
-
-    near_origin.terminal = blow_up.terminal = True
-    near_origin.direction = blow_up.direction = -1.0
-    sol = solve_ivp(lambda t, z: np.asarray(f(z)).ravel(), (0.0, t_final), x0,
-                    method="DOP853", rtol=rtol, atol=atol, dense_output=True,
-                    events=[near_origin, blow_up])
-    if sol.sol is None:
-        return None
-    stop = "t_final"
-    if sol.t_events[0].size:
-        stop = f"entered x^2 + y^2 < {r_min:g}^2 m^2 at t = {sol.t_events[0][0]:.4g} s"
-    elif sol.t_events[1].size:
-        stop = f"|E| reached {E_BLOWUP:g} J at t = {sol.t_events[1][0]:.4g} s (escape)"
-    elif sol.status == -1:
-        stop = f"integrator failure at t = {sol.t[-1]:.4g} s ({sol.message})"
-    return {"dense": sol.sol, "t_end": float(sol.t[-1]), "stop": stop, "status": sol.status,
-            "source": f"solve_ivp DOP853 (rtol {rtol:g}, atol {atol:g}) on "
-                      f"analysis.laws.closed_loop('{ctx.law}', 'derived')"}
 
 
 @register("lyapunov.trajectory", ("26", "36", "37"), STMT_TRAJ, SECTION)
@@ -1139,9 +1124,10 @@ def claim_trajectory(config: Config, law: str, quick: bool = False) -> ClaimResu
         ctx, "lyapunov.trajectory", "holds" if ok else "fails",
         "AD Vdot vs central differences of V(x(t)) along the Section 4 run, max relative "
         "error: " + ", ".join(f"{k} {v:.1e}" for k, v in errs.items())
-        + f" (tolerance 1e-4); run stopped: {tr['stop']}.",
+        + f" (tolerance {TRAJ_TOL:g}); run: {tr['stop']}.",
         {"max_rel_error": errs, "method": tr["V_E"]["method"], "t_final": float(tr["t"][-1]),
          "source": tr["source"], "final": tr["final"], "stop": tr["stop"],
+         "reintegration_max_rel_difference": tr["reintegration_max_rel_difference"],
          "min_radius_along": tr["min_radius_along"]})
 
 
