@@ -808,7 +808,10 @@ def claim_eq38(config: Config, law: str, quick: bool = False) -> ClaimResult:
                           "the printed plant (16)-(19)) and the missing/incorrect psi_d ddot "
                           "feedforward; w = k_psidot for (36), 1 for the unit-weight V.",
                           f"Box without the disc x^2 + y^2 < {ctx.st.min_radius:g}^2 m^2 "
-                          "(psi_d is singular at the origin)."])
+                          "(psi_d is singular at the origin).",
+                          "With the corrected torque e'' = -k_psi e - k_psidot e', so the rate "
+                          "of (36) is k_psi (1 - k_psidot) e e' - k_psidot^2 e'^2: indefinite "
+                          "unless k_psidot = 1 (the 'commanded feedback' term carries it)."])
 
 
 def _lasalle_S1(ctx: Context) -> tuple[ls.LaSalleResult, ls.LaSalleResult]:
@@ -1286,6 +1289,8 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         d = sc.sign_map(q, x0, STATE, i, j, st.box.lower[i], st.box.upper[i], st.box.lower[j],
                         st.box.upper[j], n=61 if quick else 161)
         d["tolerance"] = st.tolerance
+        if not swing and {STATE[i], STATE[j]} == {"x", "y"}:
+            d["excluded_radius"] = st.min_radius
         d.update({"title": f"{label}: sign on the slice ({STATE[i]}, {STATE[j]}) through the "
                            f"worst counterexample", "law": law,
                   "counterexample": chk.counterexample, "max_vdot": chk.max_vdot})

@@ -68,6 +68,9 @@ def sign_map(data: dict, path: Path) -> Path:
     cy = data["counterexample"][data["y_name"]]
     ax.plot([cx], [cy], marker="*", ms=14, color="k", mfc="yellow",
             label=f"worst counterexample (Vdot = {data['max_vdot']:.3g})")
+    if data.get("excluded_radius"):
+        ax.add_patch(plt.Circle((0.0, 0.0), float(data["excluded_radius"]), fill=False,
+                                ls="--", color="k", label="excluded disc (psi_d singular)"))
     ax.set_xlabel(data["x_name"])
     ax.set_ylabel(data["y_name"])
     ax.set_title(data.get("title", ""), fontsize=8)
