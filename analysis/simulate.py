@@ -959,6 +959,44 @@ def claim_pd_damping(config: Config) -> ClaimResult:
         reproduce=_repro(config, "corrected"), section=SECTION_KEY)
 
 
+def critical_gains(config: Config) -> dict[str, float]:
+    """The config's gains with ``k_v`` raised to critical damping over ``M + m sin^2 theta``.
+
+    ``k_v = 2 sqrt(k_p (M + m))``: the smallest ``k_v`` with damping ratio >= 1 for every
+    ``theta`` (the condition Section 3 states for the PD gains).
+    """
+    g = dict(config.gains)
+    g["k_v"] = max(g["k_v"], 2 * math.sqrt(g["k_p"] * (config.params.M + config.params.m)))
+    return g
+
+
+def claim_damped(config: Config, rr: RobustRun) -> ClaimResult:
+    """With PD gains meeting the paper's own damping condition: regulated with E at 0?"""
+    a = rr.assessments["base"]
+    res = rr.base
+    ok = a.regulated and a.energy_final_level == "reference"
+    return ClaimResult(
+        id=f"simulate.critically_damped.{rr.law}.task", equations=["24", "30", "38", "40", "51"],
+        statement="With PD gains that satisfy the paper's stated condition (critically damped, "
+                  "k_v = 2 sqrt(k_p (M + m))) and otherwise the Section 4 values, the law "
+                  "regulates the robot to the origin with the swing-up energy at E = 0",
+        verdict=_verdict(ok, rr, ("regulated", "energy_final_level")),
+        summary=(f"k_v = {res.gains['k_v']:.4g}: run {a.status} at t = {a.t_end:.4g} s"
+                 + (" (the desired heading is undefined at the goal, so the run stops at the "
+                    "singular radius)" if a.status == "singular" else f" ({res.message})")
+                 + f"; final distance {a.final_distance:.3g} m, speed {a.final_v:.3g} m/s, "
+                   f"E(end) = {a.energy_final:.3g} J; pendulum at rest upright: "
+                 + ("yes" if a.upright_at_rest else "no")),
+        numbers={"status": a.status, "t_end": a.t_end, "k_v": res.gains["k_v"],
+                 "final_distance": a.final_distance, "final_v": a.final_v,
+                 "energy_final": a.energy_final, "energy_final_level": a.energy_final_level,
+                 "min_distance": a.min_distance, "upright_at_rest": a.upright_at_rest,
+                 "robustness": _robust_numbers(rr), "gains": res.gains},
+        witness=_witness_state(res),
+        reproduce=_repro(config, rr.law) + f"  # with [gains] k_v = {res.gains['k_v']:.6g}",
+        law=rr.law, section=SECTION_KEY)
+
+
 def claims_law_changes(config: Config, n: int | None = None) -> list[ClaimResult]:
     """One claim per change from the printed to the corrected law."""
     p = config.params.as_tuple()
@@ -999,6 +1037,7 @@ class ExperimentResult:
 
     paper: dict[str, RobustRun]
     swing_up_only: dict[str, RobustRun]
+    damped: dict[str, RobustRun]
     printed_plant: dict[str, SimulationResult]
     claims: list[ClaimResult]
     changes: list[laws.LawChange]
@@ -1011,7 +1050,7 @@ def run_experiment(config: Config, quick: bool = False) -> ExperimentResult:
     t0 = time.perf_counter()
     settings = SimulationSettings.from_config(config)
     t_final = min(settings.quick_t_final, config.simulation["t_final"]) if quick else None
-    paper, swing = {}, {}
+    paper, swing, damped = {}, {}, {}
     no_pd = dict(config.gains, k_p=0.0, k_v=0.0)
     for law in laws.LAW_NAMES:
         progress(f"[simulate] Section 4 experiment, {law} law")
@@ -1019,6 +1058,9 @@ def run_experiment(config: Config, quick: bool = False) -> ExperimentResult:
         progress(f"[simulate] swing-up only (k_p = k_v = 0), {law} law")
         swing[law] = robust_run(config, "swing_up_only", law, gains=no_pd, t_final=t_final,
                                 settings=settings)
+        progress(f"[simulate] critically damped PD gains, {law} law")
+        damped[law] = robust_run(config, "critically_damped", law, gains=critical_gains(config),
+                                 t_final=t_final, settings=settings)
     printed_plant = {}
     for law in laws.LAW_NAMES:
         printed_plant[law] = simulate(config, law=law, plant="printed", t_final=t_final,
@@ -1029,13 +1071,15 @@ def run_experiment(config: Config, quick: bool = False) -> ExperimentResult:
     for law in laws.LAW_NAMES:
         claims.append(claim_swing_up_only(config, swing[law]))
     claims.append(claim_pd_damping(config))
+    for law in laws.LAW_NAMES:
+        claims.append(claim_damped(config, damped[law]))
     n = 40 if quick else None
     claims += claims_law_changes(config, n=n)
     p = config.params.as_tuple()
     k = laws.gains_vector(config.gains)
     changes = laws.law_changes(p, k, **({} if n is None else {"n": n}))
-    return ExperimentResult(paper, swing, printed_plant, claims, changes, laws.unchanged_parts(),
-                            time.perf_counter() - t0)
+    return ExperimentResult(paper, swing, damped, printed_plant, claims, changes,
+                            laws.unchanged_parts(), time.perf_counter() - t0)
 
 
 # ---------------------------------------------------------------- registry
@@ -1069,6 +1113,24 @@ for _law in laws.LAW_NAMES:
     register(f"simulate.swing_up_only.{_law}.energy", ("24", "25", "26", "27", "29"),
              f"with k_p = k_v = 0, V_E non-increasing and E -> 0 ({_law} law)",
              SECTION_KEY)(_registered("swing_up_only", _law, "energy"))
+
+
+def _damped_check(law: str):
+    def check(config: Config | None = None, quick: bool = False, **_: Any) -> ClaimResult:
+        from analysis.config import load
+
+        cfg = config or load()
+        settings = SimulationSettings.from_config(cfg)
+        rr = robust_run(cfg, "critically_damped", law, gains=critical_gains(cfg),
+                        t_final=settings.quick_t_final if quick else None, settings=settings)
+        return claim_damped(cfg, rr)
+    return check
+
+
+for _law in laws.LAW_NAMES:
+    register(f"simulate.critically_damped.{_law}.task", ("24", "30", "38", "40", "51"),
+             f"with critically damped PD gains the task is achieved ({_law} law)",
+             SECTION_KEY)(_damped_check(_law))
 
 
 def _pd_check(config: Config | None = None, **_: Any) -> ClaimResult:
@@ -1213,7 +1275,8 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
     law_rows = [[e.key, ", ".join(e.equations), e.title, e.text]
                 for e in laws.derive_corrected().equations]
     run_rows = []
-    for name, group in (("Section 4", ex.paper), ("swing-up only", ex.swing_up_only)):
+    for name, group in (("Section 4", ex.paper), ("swing-up only", ex.swing_up_only),
+                        ("critically damped k_v", ex.damped)):
         for rr in group.values():
             run_rows.append(_run_row(name, rr.base))
             for key, v in rr.variants.items():
@@ -1241,6 +1304,11 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
                    "Swing-up alone (k_p = k_v = 0, other values as in Section 4): path, phase "
                    "portrait, total and swing-up energy, printed and corrected law.",
                    {"runs": [_series(ex.swing_up_only[law].base) for law in laws.LAW_NAMES]}),
+        FigureData("critically_damped", "simulate.figure3",
+                   "Section 4 with k_v raised to critical damping (k_v = 2 sqrt(k_p (M + m)) = "
+                   f"{critical_gains(config)['k_v']:.4g}), the condition Section 3 states: path, "
+                   "phase portrait, total and swing-up energy, printed and corrected law.",
+                   {"runs": [_series(ex.damped[law].base) for law in laws.LAW_NAMES]}),
         FigureData("animation", "simulate.animation",
                    "Animation (GIF) of the robot (box, heading) and the pendulum (bob, "
                    "projected on the ground; side view below), Section 4, both laws.",
@@ -1291,7 +1359,8 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         figures=figs,
         data={"runs": {f"{name}.{law}": rr.base.summary()
                        for name, group in (("section4", ex.paper),
-                                           ("swing_up_only", ex.swing_up_only))
+                                           ("swing_up_only", ex.swing_up_only),
+                                           ("critically_damped", ex.damped))
                        for law, rr in group.items()},
               "printed_plant": {law: r.summary() for law, r in ex.printed_plant.items()},
               "changes": [asdict(c) for c in ex.changes],

@@ -253,6 +253,9 @@ def test_report_section_quick():
             assert f"simulate.section4.{law}.{kind}" in registry.REGISTRY
     for c in sec.claims:
         assert c.verdict in registry.VERDICTS and c.reproduce and c.section == "simulate"
+    for law in laws.LAW_NAMES:
+        assert f"simulate.critically_damped.{law}.task" in ids
+    assert "critically_damped" in {f.name for f in sec.figures}
     changes = [c for c in sec.claims if c.id.startswith("simulate.law_change.")]
     assert len(changes) == 7 and all(c.verdict == "holds-after-correction" for c in changes)
     by_id = {c.id: c for c in sec.claims}
@@ -265,6 +268,7 @@ def test_registered_checks_run(capsys):
     assert c.verdict == "fails" and c.numbers["zeta_range"][1] < 1  # k_v = 0.16 underdamped
     over = _cfg(gains={"k_v": 3.0})
     assert registry.REGISTRY["simulate.pd_gains.damping"].check(config=over).verdict == "holds"
+    assert sim.critical_gains(PAPER)["k_v"] == pytest.approx(2 * math.sqrt(0.8 * 1.1))
     c = registry.REGISTRY["simulate.law_change.tau.coupling"].check(config=PAPER)
     assert c.verdict == "holds-after-correction" and c.witness["state"]
     c = registry.REGISTRY["simulate.section4.corrected.well_posed"].check(config=PAPER,
