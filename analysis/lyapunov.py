@@ -134,8 +134,8 @@ def settings(config: Config, quick: bool = False) -> Settings:
         local_starts=min(2, int(sec["local_starts"])) if quick else int(sec["local_starts"]),
         box=box, min_radius=MIN_RADIUS,
         lasalle_starts=min(12, int(sec["lasalle_starts"])) if quick else int(sec["lasalle_starts"]),
-        lasalle_t_max=float(sec["lasalle_t_max"]), lasalle_band=float(sec["lasalle_band"]),
-        quick=quick)
+        lasalle_t_max=min(1.0, float(sec["lasalle_t_max"])) if quick
+        else float(sec["lasalle_t_max"]), lasalle_band=float(sec["lasalle_band"]), quick=quick)
 
 
 # --------------------------------------------------------------------------- symbolic core
@@ -223,7 +223,7 @@ def symbolic(law: str) -> Symbolic:
         "V36": V36, "Vunit": Vunit, "V36_dot": ca.jtimes(V36, X, f),
         "Vunit_dot": ca.jtimes(Vunit, X, f), "eq37": _cas(pr.LAW37.expr, values),
         "vd": vd, "psidd": psidd, "thetadd": thdd, "psidd_printed": f_pp[5],
-        "e_p": internals["e_p"], "e_v": internals["e_v"],
+        "e_p": internals["e_p"], "e_v": internals["e_v"], "a_d": internals["a_d"],
         "M_eff_inv": -ca.jacobian(vd, k_p) / internals["e_p"],
         "r2": xx**2 + yy**2,
     }
@@ -476,6 +476,36 @@ def claim_eq25(config: Config, law: str, quick: bool = False) -> ClaimResult:
                "with E when the verdict is holds-after-correction)."])
 
 
+STMT_30 = ("The force F of (30), F = (M + m sin^2 theta) a_d + nu_1, makes the forward "
+           "acceleration a_l equal to a_d (24).")
+
+
+@register("lyapunov.eq30", ("22", "24", "30"), STMT_30, SECTION)
+def claim_eq30(config: Config, law: str, quick: bool = False) -> ClaimResult:
+    ctx = context(config, law, quick)
+    k0 = ctx.k_swing
+    r = ctx.check("eq30", _difference(ctx, "vd", "a_d", k0), sense="==0",
+                  claim="vdot (derived closed loop) - a_d == 0, k_p = k_v = 0")
+    x = ca.SX.sym("x", 7)
+    M_, m_, l_ = ctx.p[0], ctx.p[1], ctx.p[3]
+    gap = ctx.fn("vd", k0)(x) - ctx.fn("a_d", k0)(x)
+    centripetal = m_ * l_ * x[5]**2 * ca.sin(x[3]) / (M_ + m_ * ca.sin(x[3])**2)
+    rc = ctx.check("eq30_explained", ca.Function("g", [x], [gap - centripetal]), sense="==0",
+                   claim="vdot - a_d - m l psid^2 sin theta / (M + m sin^2 theta) == 0")
+    ok = r.verdict != sc.FAILS
+    summary = (f"Along the derived closed loop with k_p = k_v = 0, vdot - a_d reaches "
+               f"{r.max_vdot:.3g} m/s^2 ({r.verdict}).")
+    if not ok:
+        summary += (f" The gap is the bob's centripetal force that (22) omits, "
+                    f"m l psidot^2 sin theta / (M + m sin^2 theta), to {rc.max_vdot:.1e}.")
+    return _result(ctx, "lyapunov.eq30", _holds(ok, law, corrected_form=law == "corrected"),
+                   summary, {"residual_check": _sc_json(r), "gap_explained": _sc_json(rc)},
+                   primary=r,
+                   notes=["The corrected law's nu_1 is solved from the derived equations "
+                          "(analysis.laws); its a_d differs from (24) (sign of the k_E term, "
+                          "no cos theta on the centripetal term)."])
+
+
 @register("lyapunov.eq26", ("26",), STMT_26, SECTION)
 def claim_eq26(config: Config, law: str, quick: bool = False) -> ClaimResult:
     ctx = context(config, law, quick)
@@ -608,7 +638,7 @@ def _lasalle_S(ctx: Context) -> ls.LaSalleResult:
         extra[2 * n3:, 3] = th
         extra[2 * n3:, 6] = np.sqrt(2 * g_ * (1 - np.cos(th)) / l_) * rng.choice([-1, 1], n3)
         return ls.largest_invariant_subset(
-            ctx.fn("field", k0), ctx.fn("VE_dot", k0), box, n_seeds=8 if st.quick else 24,
+            ctx.fn("field", k0), ctx.fn("VE_dot", k0), box, n_seeds=4 if st.quick else 24,
             n_starts=0, seed=st.seed, band=st.lasalle_band, t_max=st.lasalle_t_max,
             periodic=("psi", "theta"), starts=np.vstack([cand, extra]), set_tol=1e-12,
             region=ctx.radius_constraint(0.5))
@@ -828,7 +858,7 @@ def _lasalle_S1(ctx: Context) -> tuple[ls.LaSalleResult, ls.LaSalleResult]:
         al[:, 5] = 0.0
         field_fun = ctx.fn("field")
         r_set = ls.largest_invariant_subset(
-            field_fun, ctx.fn("e_psidot"), box, n_seeds=4 if st.quick else 12, n_starts=0,
+            field_fun, ctx.fn("e_psidot"), box, n_seeds=2 if st.quick else 12, n_starts=0,
             seed=st.seed, band=st.lasalle_band, t_max=st.lasalle_t_max,
             periodic=("psi", "theta"), starts=np.vstack([cand, al]), set_tol=1e-12,
             region=ctx.radius_constraint(0.5))
@@ -869,7 +899,9 @@ def claim_eq39(config: Config, law: str, quick: bool = False) -> ClaimResult:
                f"{max(stayed_e) if stayed_e else 0:.1e} rad"
                f"{'' if inv_ok else ' (NOT all aligned)'}; aligned starts that left: "
                f"{len(left_aligned)}. Zeros of V_psi dot with |e_psidot| > 1e-3 (outside S^1): "
-               f"{len(extra)} of {r_vdot.n_on_set}. Prerequisite V_psi dot <= 0: {ru.verdict}.")
+               f"{len(extra)} of {r_vdot.n_on_set}. Equilibria of the closed loop (40)+(38) found "
+               f"in the box from {r_set.n_seeds} seeds: {r_set.n_equilibria}. Prerequisite "
+               f"V_psi dot <= 0: {ru.verdict}.")
     wit = None
     if extra:
         wit = {"zero_of_Vdot_outside_S1": extra[0].start,
@@ -1223,6 +1255,21 @@ def cli_run(args, config: Config) -> CommandOutput:
 
 
 # --------------------------------------------------------------------------- report
+def _box_text(box: Box) -> str:
+    return ", ".join(f"{n} in [{a:.4g}, {b:.4g}]" for n, (a, b) in box.as_dict().items())
+
+
+def _counts(results: list[ClaimResult]) -> str:
+    parts = []
+    for law in ("printed", "corrected"):
+        c: dict[str, int] = {}
+        for r in results:
+            if r.law == law:
+                c[r.verdict] = c.get(r.verdict, 0) + 1
+        parts.append(f"{law} law: " + ", ".join(f"{v} {k}" for k, v in sorted(c.items())))
+    return "; ".join(parts) + "."
+
+
 def _slice_axes(quantity: ca.Function, x0: np.ndarray, box: Box) -> tuple[int, int]:
     """The two coordinates along which ``quantity`` varies most at ``x0`` (scaled)."""
     x = ca.SX.sym("x", 7)
@@ -1246,7 +1293,7 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
     st = settings(config, quick)
     tables = [Table("Stability claims: verdicts for the printed and the corrected law",
                     ["claim", "equations", "printed law", "corrected law", "evidence"], rows,
-                    note=f"Sobol box {st.box.as_dict()}, {st.n_samples} samples, seed {st.seed}, "
+                    note=f"Sobol box {_box_text(st.box)}, {st.n_samples} samples, seed {st.seed}, "
                          f"tolerance {st.tolerance:g}; heading claims exclude x^2 + y^2 < "
                          f"{st.min_radius:g}^2 m^2.")]
     cx_rows = []
@@ -1303,16 +1350,17 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         "and for the corrected law (analysis/laws.py), both on the derived model. Derivatives "
         "of E, V_E and V_psi are computed by automatic differentiation along the closed-loop "
         "vector field (CasADi jtimes); printed closed forms are compared with them.",
-        f"Sign claims are decided on the box {st.box.as_dict()} (SI units) by {st.n_samples} "
+        f"Sign claims are decided on the box {_box_text(st.box)} (SI units) by {st.n_samples} "
         f"scrambled Sobol samples (seed {st.seed}) and local maximisation from the "
         f"{st.local_starts} worst samples (L-BFGS-B / SLSQP with the CasADi gradient); "
         f"'holds' means 'holds on the sampled box' with no sample above the tolerance "
         f"{st.tolerance:g}, never a proof. Claims about the heading exclude the disc "
         f"x^2 + y^2 < {st.min_radius:g}^2 m^2 around the singular origin of psi_d = atan2(y, x).",
         "LaSalle sets: starts projected onto the set are integrated (DOP853) until |s| reaches "
-        "the band (a terminal integrator event); equilibria from Levenberg-Marquardt roots of "
+        "the band (a terminal integrator event); equilibria are bounded least-squares roots of "
         "the vector field from Sobol seeds.",
-        closing_note(results),
+        "Closing note: " + _counts(results) + " The last table lists the worst counterexample "
+        "(or witness) of every failing claim.",
     ]
     data = {"settings": {"box": st.box.as_dict(), "n_samples": st.n_samples, "seed": st.seed,
                          "tolerance": st.tolerance, "min_radius": st.min_radius},
