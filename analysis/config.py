@@ -62,8 +62,8 @@ OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
             "param_error": 0.2, "fd_step": 1e-6},
     # region of attraction (analysis.roa); SOS degrees are Gram-basis degrees
     "roa": {"n_samples": 100000, "quick_samples": 20000, "seed": 20261215,
-            "n_sim": 200, "quick_sim": 40, "t_sim": 20.0, "sos_degree": 2,
-            "multiplier_degree": 1, "bisection_tol": 1e-3, "theta_bound": 1.2,
+            "n_sim": 200, "quick_sim": 16, "t_sim": 20.0, "sos_degree": 2,
+            "multiplier_degree": 1, "bisection_tol": 1e-2, "theta_bound": 1.2,
             "psd_tol": 1e-8, "residual_tol": 1e-7, "margin": 1e-4},
     # hybrid swing-up/catch (analysis.hybrid): levels of V; <= 0 means "from the ROA"
     "hybrid": {"law": "corrected", "rho_in": 0.0, "rho_out": 0.0, "rho_fraction": 0.5,

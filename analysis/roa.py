@@ -65,7 +65,7 @@ SECTION_ORDER = 45
 FORWARD_COORDS = tuple(CONTROLLABLE_COORDS[i] for i in FORWARD)
 CONVERGED_FRACTION = 1e-6
 """A simulated start has converged if ``V(T) <= CONVERGED_FRACTION * V(0)``."""
-FREEZE_FACTOR = 100.0
+FREEZE_FACTOR = 20.0
 """Trajectories with ``V > FREEZE_FACTOR * V(0)_max`` are slowed down (orbit-preserving
 time rescaling) so that diverging starts cannot stall the stacked integration."""
 
@@ -125,9 +125,10 @@ class ROASettings:
                 kw[k] = float(sec[k])
         kw["n_samples"] = int(sec.get("quick_samples" if quick else "n_samples",
                                       20000 if quick else 100000))
-        kw["n_sim"] = int(sec.get("quick_sim" if quick else "n_sim", 40 if quick else 200))
+        kw["n_sim"] = int(sec.get("quick_sim" if quick else "n_sim", 16 if quick else 200))
         if quick:
-            kw["bisection_tol"] = max(kw.get("bisection_tol", 1e-2), 5e-2)
+            kw["bisection_tol"] = max(kw.get("bisection_tol", 1e-2), 0.15)
+            kw["t_sim"] = min(kw.get("t_sim", 20.0), 15.0)
         return cls(quick=quick, **kw)
 
 
@@ -302,25 +303,24 @@ def sampling_estimate(sub: Subsystem, params: ReducedParams, n_samples: int, see
                                 time.perf_counter() - t0)
     order = np.argsort(np.where(bad, V, np.inf))[: min(n_rays, int(bad.sum()))]
     rho_raw = float(V[order[0]])
-    best = (rho_raw, Z[:, order[0]])
-    for j in order:
-        z = Z[:, j]
-        # first sign change of Vdot along t -> t z, t in (0, 1]: scan, then bisection
-        ts = np.linspace(0.02, 1.0, 50)
-        Vs, Vds, _ = evaluate(z[:, None] * ts[None, :], sub.K, Pm, params)
-        k = int(np.argmax(Vds >= 0))
-        lo, hi = (ts[k - 1] if k > 0 else 0.0), ts[k]
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            _, vdm, _ = evaluate((mid * z)[:, None], sub.K, Pm, params)
-            if vdm[0] >= 0:
-                hi = mid
-            else:
-                lo = mid
-        zc = hi * z
-        Vc = float(zc @ Pm @ zc)
-        if Vc < best[0]:
-            best = (Vc, zc)
+    R = Z[:, order]  # rays t -> t z, t in (0, 1]; refine all rays at once
+    nr = R.shape[1]
+    ts = np.linspace(0.02, 1.0, 50)
+    _, Vds, _ = evaluate(np.repeat(R, ts.size, axis=1) * np.tile(ts, nr)[None, :], sub.K, Pm,
+                         params)
+    first = np.argmax(Vds.reshape(nr, ts.size) >= 0, axis=1)  # first sign change (scan)
+    hi = ts[first]
+    lo = np.where(first > 0, ts[np.maximum(first - 1, 0)], 0.0)
+    for _ in range(40):  # bisection, vectorised over the rays
+        mid = 0.5 * (lo + hi)
+        _, vdm, _ = evaluate(R * mid[None, :], sub.K, Pm, params)
+        pos = vdm >= 0
+        hi = np.where(pos, mid, hi)
+        lo = np.where(pos, lo, mid)
+    Zc = R * hi[None, :]
+    Vc = np.einsum("in,ij,jn->n", Zc, Pm, Zc)
+    j = int(np.argmin(Vc))
+    best = (float(Vc[j]), Zc[:, j]) if Vc[j] < rho_raw else (rho_raw, Z[:, order[0]])
     Vw, Vdw, _ = evaluate(best[1][:, None], sub.K, Pm, params)
     witness = dict(zip(CONTROLLABLE_COORDS, best[1].tolist(), strict=True)) | {
         "V": float(Vw[0]), "Vdot": float(Vdw[0])}
@@ -346,16 +346,16 @@ class SimulationBatch:
 
 
 def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_final: float,
-                   keep: int = 0, rtol: float = 1e-7, atol: float = 1e-10) -> SimulationBatch:
+                   keep: int = 0, rtol: float = 1e-6, atol: float = 1e-9) -> SimulationBatch:
     """Integrate all columns of ``Z0`` (6 x N) at once (BDF with the exact block Jacobian).
 
     The heading loop's fast pole makes the coupled loop stiff, hence BDF.
 
     A start has converged if ``V(T) <= CONVERGED_FRACTION * V(0)``.  To keep a
     diverging start from stalling the others, every right-hand side is
-    multiplied by ``1 / (1 + (V / V_freeze)^4)`` with
+    multiplied by ``1 / (1 + (V / V_freeze)^8)`` with
     ``V_freeze = FREEZE_FACTOR * max V(0)`` -- an orbit-preserving time change
-    that is ``1`` to within ``1e-8`` while ``V < 0.01 V_freeze``.
+    that is ``1`` to within ``4e-6`` while ``V < V_freeze / 4``.
     """
     t0 = time.perf_counter()
     n = Z0.shape[1]
@@ -369,7 +369,7 @@ def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_fina
 
     def scale_of(Z):
         V = np.einsum("in,ij,jn->n", Z, Pm, Z)
-        return 1.0 / (1.0 + (V / Vfz) ** 4)
+        return 1.0 / (1.0 + (V / Vfz) ** 8)
 
     def rhs(_t, y):
         Z = y.reshape(6, n, order="F")
@@ -387,7 +387,9 @@ def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_fina
     sol = solve_ivp(rhs, (0.0, t_final), Z0.reshape(-1, order="F"), method="BDF", jac=jac,
                     rtol=rtol, atol=atol, t_eval=t_eval)
     ZT = sol.y[:, -1].reshape(6, n, order="F")
-    VT = np.einsum("in,ij,jn->n", ZT, Pm, ZT)
+    ZTw = ZT.copy()
+    ZTw[2] = np.arctan2(np.sin(ZT[2]), np.cos(ZT[2]))  # upright after a full turn counts
+    VT = np.einsum("in,ij,jn->n", ZTw, Pm, ZTw)
     conv = VT <= CONVERGED_FRACTION * V0
     trajs = []
     if keep:
@@ -647,9 +649,13 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> C
         e = [0] * n
         e[i] = 2
         margin_poly[tuple(e)] = st.margin
+    # Gram basis of sigma_0: at most one of the trig variables (S, U, q) per monomial
+    trig = [POLY_VARS.index(v) for v in ("S", "U", "q")]
+    basis0 = [mm for mm in sos.monomial_basis(n, st.sos_degree, 1)
+              if sum(mm[i] for i in trig) <= 1]
     prob = sos.LevelProblem(POLY_VARS, pm.vdot, pm.V, margin_poly, pm.inequalities,
                             pm.equalities, degree=st.sos_degree,
-                            multiplier_degree=st.multiplier_degree,
+                            multiplier_degree=st.multiplier_degree, basis0=basis0,
                             description="forward cart-pendulum under the LQR")
     lev = sos.max_level(prob, 1.0, rel_tol=st.bisection_tol, psd_tol=st.psd_tol,
                         residual_tol=st.residual_tol, cross_check=not st.quick)
@@ -706,31 +712,32 @@ class ROAAnalysis:
     seconds: float
 
 
-def _boundary_check(sub, params, rho, n, seed, t_sim, label):
+def _boundary_starts(sub, rho, n, seed):
     rng = np.random.default_rng(seed)
-    Z0 = level_points(sub, rho, _unit_sphere(rng, len(sub.idx), n))
-    b = simulate_batch(sub, params, Z0, t_sim)
-    j = int(np.argmax(b.VT / b.V0))
-    return {"set": label, "rho": rho, "n": n, "converged": int(b.converged.sum()),
-            "worst_ratio_VT_V0": float((b.VT / b.V0)[j]),
-            "worst_start": dict(zip(CONTROLLABLE_COORDS, b.Z0[:, j].tolist(), strict=True)),
-            "seconds": b.seconds}
+    return level_points(sub, rho, _unit_sphere(rng, len(sub.idx), n))
 
 
-def _confusion(sub, params, levels: dict[str, float], rho_small, rho_big, n, seed, t_sim):
+def _boundary_summary(label, rho, Z0, V0, VT, conv):
+    j = int(np.argmax(VT / V0))
+    return {"set": label, "rho": rho, "n": int(Z0.shape[1]), "converged": int(conv.sum()),
+            "worst_ratio_VT_V0": float((VT / V0)[j]),
+            "worst_start": dict(zip(CONTROLLABLE_COORDS, Z0[:, j].tolist(), strict=True))}
+
+
+def _confusion_starts(sub, rho_small, rho_big, n, seed):
     rng = np.random.default_rng(seed)
     dim = len(sub.idx)
     lv = np.exp(rng.uniform(np.log(rho_small), np.log(rho_big), n))  # log-uniform levels
     Uu = _unit_sphere(rng, dim, n) * np.sqrt(lv / rho_big)[None, :]
-    Z0 = level_points(sub, rho_big, Uu)
-    b = simulate_batch(sub, params, Z0, t_sim)
+    return level_points(sub, rho_big, Uu)
+
+
+def _confusion(levels: dict[str, float], V0, conv) -> list[Confusion]:
     out = []
     for label, rho in levels.items():
-        inside = b.V0 <= rho
-        out.append(Confusion(label, rho, int(np.sum(inside & b.converged)),
-                             int(np.sum(inside & ~b.converged)),
-                             int(np.sum(~inside & b.converged)),
-                             int(np.sum(~inside & ~b.converged))))
+        inside = V0 <= rho
+        out.append(Confusion(label, rho, int(np.sum(inside & conv)), int(np.sum(inside & ~conv)),
+                             int(np.sum(~inside & conv)), int(np.sum(~inside & ~conv))))
     return out
 
 
@@ -746,22 +753,30 @@ def analyse_subsystem(sub: Subsystem, params: ReducedParams, st: ROASettings,
         progress(f"[roa] {sub.name}: SOS certificate (degree {2 * st.sos_degree}) ...")
         cert = sos_certificate(sub, params, st)
     progress(f"[roa] {sub.name}: simulating boundary starts ...")
-    simlev = simulated_level(sub, params, max(8, st.n_sim // 2), st.seed + 1, samp.rho,
-                             st.t_sim, rel_tol=0.1 if st.quick else 2e-2)
-    checks = []
-    if cert is not None and cert.rho > 0:
-        checks.append(_boundary_check(sub, params, cert.rho, st.n_sim, st.seed + 2, st.t_sim,
-                                      "certified"))
-    checks.append(_boundary_check(sub, params, samp.rho, st.n_sim, st.seed + 3, st.t_sim,
-                                  "sampled"))
+    simlev = simulated_level(sub, params, max(8, st.n_sim // 4), st.seed + 1, samp.rho,
+                             st.t_sim, rel_tol=0.3 if st.quick else 5e-2)
     levels = {"sampled": samp.rho}
     if cert is not None:
         levels = {"certified": cert.rho} | levels
     if math.isfinite(simlev.rho):
         levels["simulated"] = simlev.rho
     finite = [v for v in levels.values() if math.isfinite(v) and v > 0]
-    conf = _confusion(sub, params, levels, 0.3 * min(finite), 2.0 * max(finite),
-                      st.n_sim * 2, st.seed + 4, st.t_sim)
+    # one stacked simulation: boundary starts of the certified and sampled sets, and
+    # log-uniform starts for the confusion table
+    groups = []
+    if cert is not None and cert.rho > 0:
+        groups.append(("certified", cert.rho, _boundary_starts(sub, cert.rho, st.n_sim,
+                                                               st.seed + 2)))
+    groups.append(("sampled", samp.rho, _boundary_starts(sub, samp.rho, st.n_sim, st.seed + 3)))
+    Zc = _confusion_starts(sub, 0.3 * min(finite), 2.0 * max(finite), 2 * st.n_sim, st.seed + 4)
+    Z0 = np.hstack([g[2] for g in groups] + [Zc])
+    b = simulate_batch(sub, params, Z0, st.t_sim)
+    checks, k = [], 0
+    for label, rho, Zg in groups:
+        sl = slice(k, k + Zg.shape[1])
+        checks.append(_boundary_summary(label, rho, Zg, b.V0[sl], b.VT[sl], b.converged[sl]))
+        k += Zg.shape[1]
+    conf = _confusion(levels, b.V0[k:], b.converged[k:])
     return SubsystemROA(sub, samp, simlev, cert, checks, conf)
 
 

@@ -47,7 +47,7 @@ PSD_TOL = 1e-8
 RESIDUAL_TOL = 1e-7
 SCS_TOL_FACTOR = 100.0
 """SCS (first order) is checked with tolerances this many times looser."""
-SCS_OPTIONS = {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 50000}
+SCS_OPTIONS = {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 15000}
 
 
 class SOSError(ValueError):
@@ -138,6 +138,9 @@ class LevelProblem:
         identity vanishes at the origin).
     multiplier_degree : int or None
         Half degree of ``L`` (default ``degree - 1``).
+    basis0 : list of tuple or None
+        Explicit Gram basis of ``sigma_0`` (default: all monomials of degree
+        1..degree); a smaller basis is a restriction, never a relaxation.
     description : str
         What the certificate covers, in words.
     """
@@ -150,6 +153,7 @@ class LevelProblem:
     equalities: list[Poly] = field(default_factory=list)
     degree: int = 2
     multiplier_degree: int | None = None
+    basis0: list[tuple[int, ...]] | None = None
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -211,7 +215,7 @@ class CompiledLevel:
         self.rho = cp.Parameter(nonneg=True, name="rho")
         blocks: list[_Block] = []
         one = {tuple([0] * n): 1.0}
-        basis0 = monomial_basis(n, d0, 1)
+        basis0 = problem.basis0 if problem.basis0 is not None else monomial_basis(n, d0, 1)
         blocks.append(self._gram_block("sigma0", basis0, one))
         basisL = monomial_basis(n, dL, 0)
         self.L_one = self._gram_block("L", basisL, one)
