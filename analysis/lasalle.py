@@ -84,6 +84,8 @@ class LaSalleResult:
         Non-equilibrium starts that stayed in the band up to ``t_max``.
     n_exited_region : int
         Starts stopped by the ``region`` event while in the band (not counted).
+    n_equilibria_outside_region : int
+        Roots with ``region(x) <= 0`` (e.g. at a singular point), dropped from ``equilibria``.
     fraction_left : float
         ``n_left / (n_left + n_stayed)`` (nan when no non-equilibrium start).
     t_leave_median, t_leave_max : float
@@ -114,6 +116,7 @@ class LaSalleResult:
     set_tol: float
     records: list[LeaveRecord] = field(default_factory=list)
     n_exited_region: int = 0
+    n_equilibria_outside_region: int = 0
 
     @property
     def only_equilibria(self) -> bool:
@@ -259,7 +262,8 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
         Explicit start states (rows), projected onto the set, in addition to the seeds.
     region : casadi.Function, optional
         ``x -> c``; a run that reaches ``c = 0`` (from ``c > 0``) is stopped and not
-        counted (``n_exited_region``); starts with ``c < 0`` are skipped.
+        counted (``n_exited_region``); starts with ``c < 0`` are skipped, and so are
+        equilibria (counted in ``n_equilibria_outside_region``).
 
     Returns
     -------
@@ -274,6 +278,11 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
                               periodic=periodic) if n_seeds > 0 else []
     except SignCheckError as exc:
         raise LaSalleError(str(exc)) from None
+    n_eq_outside = 0
+    if region is not None and eqs:
+        inside = evaluate(region, np.array([e for e, _ in eqs])) > 0
+        n_eq_outside = int((~inside).sum())
+        eqs = [e for e, keep in zip(eqs, inside, strict=True) if keep]
     s_eq = evaluate(set_fun, np.array([e for e, _ in eqs])) if eqs else np.array([])
     equilibria = []
     for (e, res), sv in zip(eqs, np.atleast_1d(s_eq), strict=True):
@@ -354,4 +363,5 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
         else float("nan"),
         t_leave_median=t_med, t_leave_max=t_mx,
         stayed=[r.start for r in stayed[:10]], largest_invariant=desc, band=band, t_max=t_max,
-        eq_tol=eq_tol, set_tol=set_tol, records=records, n_exited_region=len(exited))
+        eq_tol=eq_tol, set_tol=set_tol, records=records, n_exited_region=len(exited),
+        n_equilibria_outside_region=n_eq_outside)

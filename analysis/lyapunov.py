@@ -726,7 +726,8 @@ def _lasalle_json(r: ls.LaSalleResult) -> dict[str, Any]:
             "n_on_set": r.n_on_set, "n_left": r.n_left, "n_stayed": r.n_stayed,
             "fraction_left": r.fraction_left, "t_leave_median": r.t_leave_median,
             "t_leave_max": r.t_leave_max, "stayed": r.stayed, "band": r.band,
-            "t_max": r.t_max, "n_exited_region": r.n_exited_region}
+            "t_max": r.t_max, "n_exited_region": r.n_exited_region,
+            "n_roots_in_excluded_disc": r.n_equilibria_outside_region}
 
 
 # --------------------------------------------------------------------------- heading
@@ -882,8 +883,9 @@ def claim_eq39(config: Config, law: str, quick: bool = False) -> ClaimResult:
         return np.array([d[n] for n in STATE])
 
     stayed_e = [abs(float(ef(arr(d)))) for d in r_set.stayed]
-    left_aligned = [r for r in r_set.records if r.t_leave is not None
-                    and abs(float(ef(arr(r.start)))) < 1e-9]
+    aligned = [r for r in r_set.records if abs(float(ef(arr(r.start)))) < 1e-9]
+    left_aligned = [r for r in aligned if r.t_leave is not None]
+    exits = [r.t_exit_region for r in aligned if r.t_exit_region is not None]
     stayed_misaligned = [e for e in stayed_e if e > 1e-6]
     # {Vdot = 0} vs S^1: projected zeros of the unit-weight Vdot with e_psidot != 0
     extra = [r for r in r_vdot.records if abs(float(edf(arr(r.start)))) > 1e-3]
@@ -894,14 +896,19 @@ def claim_eq39(config: Config, law: str, quick: bool = False) -> ClaimResult:
     set_ok = not extra
     inv_ok = not stayed_misaligned
     ok = prereq and set_ok and inv_ok
+    stay_txt = (f", all with |e_psi| <= {max(stayed_e):.1e} rad"
+                f"{'' if inv_ok else ' (NOT all aligned)'}" if stayed_e else "")
     summary = (f"Starts on S^1 = {{e_psidot = 0}}: {r_set.n_left} left (median "
-               f"{r_set.t_leave_median:.2g} s), {r_set.n_stayed} stayed, all with |e_psi| <= "
-               f"{max(stayed_e) if stayed_e else 0:.1e} rad"
-               f"{'' if inv_ok else ' (NOT all aligned)'}; aligned starts that left: "
-               f"{len(left_aligned)}. Zeros of V_psi dot with |e_psidot| > 1e-3 (outside S^1): "
-               f"{len(extra)} of {r_vdot.n_on_set}. Equilibria of the closed loop (40)+(38) found "
-               f"in the box from {r_set.n_seeds} seeds: {r_set.n_equilibria}. Prerequisite "
-               f"V_psi dot <= 0: {ru.verdict}.")
+               f"{r_set.t_leave_median:.2g} s), {r_set.n_stayed} stayed up to t_max{stay_txt}; "
+               f"of {len(aligned)} aligned starts "
+               f"(psi = psi_d) {len(left_aligned)} left, {len(aligned) - len(left_aligned)} "
+               f"stayed until t_max or until they reached the origin disc"
+               f"{f' (at t = {min(exits):.2g} ... {max(exits):.2g} s)' if exits else ''}. "
+               f"Zeros of V_psi dot with |e_psidot| > 1e-3 (outside S^1): "
+               f"{len(extra)} of {r_vdot.n_on_set}. Equilibria of the closed loop (40)+(38) "
+               f"outside the disc r < {0.5 * ctx.st.min_radius:g} m from {r_set.n_seeds} seeds: "
+               f"{r_set.n_equilibria} ({r_set.n_equilibria_outside_region} roots converged to "
+               f"the singular origin). Prerequisite V_psi dot <= 0: {ru.verdict}.")
     wit = None
     if extra:
         wit = {"zero_of_Vdot_outside_S1": extra[0].start,
@@ -911,7 +918,8 @@ def claim_eq39(config: Config, law: str, quick: bool = False) -> ClaimResult:
     return _result(
         ctx, "lyapunov.eq39", _holds(ok, law, corrected_form=law == "corrected"), summary,
         {"lasalle_S1": _lasalle_json(r_set), "lasalle_Vdot_zero": _lasalle_json(r_vdot),
-         "stayed_abs_e_psi": stayed_e, "aligned_starts_that_left": len(left_aligned),
+         "stayed_abs_e_psi": stayed_e, "aligned_starts": len(aligned),
+         "aligned_starts_that_left": len(left_aligned), "aligned_exit_times": exits,
          "zeros_outside_S1": len(extra), "prerequisite": ru.verdict,
          "max_vdot": ru.max_vdot, "violation_fraction": ru.violation_fraction,
          "counterexample": ru.counterexample if not prereq else None},
