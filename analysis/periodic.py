@@ -312,7 +312,8 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
                         min_period: float | None = None,
                         max_period: float | None = None,
                         max_distance: float | None = None,
-                        shift=None, q=None, segments: int = 1) -> PeriodicOrbit:
+                        shift=None, q=None, segments: int = 1,
+                        xtol: float = 1e-12) -> PeriodicOrbit:
     """Find a periodic orbit of an autonomous flow by (multiple) shooting from a stated guess.
 
     Unknowns: the segment start points ``X_0 .. X_{m-1}`` and the period ``T``;
@@ -356,6 +357,10 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
     segments : int
         Number of shooting segments (>= 1); the initial segment points are the
         guess integrated forward over ``period_guess / segments`` steps.
+    xtol : float
+        Relative step tolerance of the root finder (it stops when the relative
+        change of the unknowns falls below it; the residual is then checked
+        against ``tol``).
 
     Returns
     -------
@@ -464,10 +469,10 @@ def find_periodic_orbit(flow: Flow, x_guess, period_guess: float, *,
     if method == "lm":
         # factor = 0.1: a small initial step bound keeps Levenberg-Marquardt from
         # jumping out of the basin of the orbit on its first step
-        opts = {"xtol": 1e-15, "ftol": 1e-15, "gtol": 0.0, "maxiter": max_evaluations,
+        opts = {"xtol": xtol, "ftol": xtol, "gtol": 0.0, "maxiter": max_evaluations,
                 "factor": 0.1}
     else:
-        opts = {"xtol": 1e-14, "maxfev": max_evaluations}
+        opts = {"xtol": xtol, "maxfev": max_evaluations}
     sol = scipy.optimize.root(fun, z0, jac=True, method=method, options=opts)
     z = np.asarray(sol.x, float)
     X = z[:m * n].reshape(m, n)

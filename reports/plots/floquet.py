@@ -1,0 +1,119 @@
+"""Plotters of the Floquet section (data from :func:`analysis.floquet.report_section`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.ticker import NullFormatter
+
+from reports.plots import plotter
+
+_STYLE = {"printed/reduction": ("tab:red", "o", "printed law (reduction)"),
+          "corrected/reduction": ("tab:blue", "s", "corrected law (reduction)"),
+          "printed/printed51": ("tab:orange", "^", "(51) as printed")}
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    out = path.with_suffix(".png")
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+    return out
+
+
+@plotter("floquet.period")
+def period(data: dict, path: Path) -> Path:
+    e = np.asarray(data["e_ref_mgl"], float)
+    T = np.asarray(data["period"], float)
+    Te = np.asarray(data["elliptic"], float)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for sign, name, c in ((-1, "swinging", "tab:blue"), (1, "rotating", "tab:green")):
+        sel = np.sign(e) == sign
+        order = np.argsort(np.abs(e[sel]))
+        x = np.abs(e[sel])[order]
+        ax.semilogx(x, T[sel][order], "o", color=c, label=f"{name}: shooting")
+        ax.semilogx(x, Te[sel][order], "-", color=c, alpha=0.5, label=f"{name}: elliptic")
+        sl = data["slopes"].get(name, {})
+        if "slope" in sl and x.size:
+            xx = np.geomspace(x.min(), x.max(), 50)
+            ax.semilogx(xx, sl["theory_slope"] * np.log(1 / xx) + sl["intercept"], ":", color=c,
+                        label=f"{name}: {sl['theory_slope']:.3f} ln(1/|e|) + b")
+    ax.set(xlabel="|E_ref| / (m g l)", ylabel="period [s]",
+           title="period diverges at the homoclinic level E = 0")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+@plotter("floquet.multipliers")
+def multipliers(data: dict, path: Path) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for key, ser in data.items():
+        color, marker, label = _STYLE.get(key, ("k", "x", key))
+        e = np.asarray(ser["e_ref_mgl"], float)
+        rho = np.asarray(ser["rho"], float)
+        for ax, sign in zip(axes, (-1, 1), strict=True):
+            sel = np.sign(e) == sign
+            order = np.argsort(np.abs(e[sel]))
+            ax.loglog(np.abs(e[sel])[order], rho[sel][order], marker=marker, color=color,
+                      label=label)
+    for ax, title in zip(axes, ("swinging (E_ref < 0)", "rotating (E_ref > 0)"), strict=True):
+        ax.axhline(1.0, color="k", lw=0.8, ls="--")
+        ax.set(xlabel="|E_ref| / (m g l)", title=title)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("max nontrivial |mu|")
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+@plotter("floquet.map")
+def stability_map(data: dict, path: Path) -> Path:
+    maps = data["maps"]
+    fig, axes = plt.subplots(1, len(maps), figsize=(5.2 * len(maps), 4.2))
+    axes = np.atleast_1d(axes)
+    vals = np.concatenate([np.asarray(m["rho"], float).ravel() for m in maps])
+    vals = vals[np.isfinite(vals) & (vals > 0)]
+    # log colour scale centred on |mu| = 1 (white): blue stable, red unstable
+    top = float(max(vals.max(), 1.0 / vals.min(), 1.01)) if vals.size else 10.0
+    norm = LogNorm(vmin=1.0 / top, vmax=top)
+    for ax, m in zip(axes, maps, strict=True):
+        kp, kv = np.asarray(m["k_p"]), np.asarray(m["k_v"])
+        rho = np.asarray(m["rho"], float)
+        pc = ax.pcolormesh(kp, kv, rho, shading="nearest", norm=norm, cmap="coolwarm")
+        if rho.shape[0] > 1 and rho.shape[1] > 1:
+            ax.contour(kp, kv, rho, levels=[1.0], colors="k", linewidths=1.2)
+        for i, row in enumerate(m["verdict"]):
+            for j, v in enumerate(row):
+                ax.text(kp[j], kv[i], {"stable": "s", "unstable": "u"}.get(v, "?"),
+                        ha="center", va="center", fontsize=7)
+        ax.plot(*data["paper"], "kx", ms=10, mew=2)
+        ax.set(xscale="log", yscale="log", xlabel="k_p [N/m]", ylabel="k_v [N s/m]",
+               title=f"{m['law']} law")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_minor_formatter(NullFormatter())
+        ax.set_xticks(kp, [f"{v:.3g}" for v in kp], fontsize=7)
+        ax.set_yticks(kv, [f"{v:.3g}" for v in kv], fontsize=7)
+        fig.colorbar(pc, ax=ax, label="max nontrivial |mu|")
+    return _save(fig, path)
+
+
+@plotter("floquet.orbits")
+def orbits(data: dict, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    sep = data["separatrix"]
+    th = np.asarray(sep["theta"])
+    ax.plot(th, sep["theta_dot"], "k--", lw=1, label="separatrix E = 0")
+    ax.plot(th, -np.asarray(sep["theta_dot"]), "k--", lw=1)
+    cmap = plt.get_cmap("viridis")
+    n = max(len(data["curves"]), 1)
+    for i, c in enumerate(data["curves"]):
+        ax.plot(c["theta"], c["theta_dot"], color=cmap(i / n),
+                label=f"E_ref = {c['e_ref_mgl']:g} m g l")
+    ax.set(xlabel="theta [rad] (0 = upright)", ylabel="theta_dot [rad/s]",
+           title="periodic orbits (cart at rest) near the homoclinic orbit")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    return _save(fig, path)
