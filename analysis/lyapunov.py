@@ -459,14 +459,21 @@ def claim_eq25(config: Config, law: str, quick: bool = False) -> ClaimResult:
                   claim="Edot_AD - (25) == 0, k_p = k_v = 0")
     rc = ctx.check("eq25c", _difference(ctx, "Edot", "eq25_corr", k0), sense="==0",
                    claim="Edot_AD + m l k_E E thetadot^2 cos^2 theta == 0, k_p = k_v = 0")
+    rs = ctx.check("eq25_sign", ctx.fn("Edot", k0), V=ctx.fn("E"),
+                   claim="Edot <= 0 (the sign (25) states), k_p = k_v = 0")
+    E0 = float(ctx.fn("E")(np.asarray(model_functions().paper_to_min(config.initial_state))))
     ok, corr_ok = r.verdict != sc.FAILS, rc.verdict != sc.FAILS
     verdict = "holds" if ok else ("holds-after-correction" if corr_ok else "fails")
     return _result(
         ctx, "lyapunov.eq25", verdict,
         f"With F of (30): (25) as printed misses the AD Edot by up to {r.max_vdot:.3g} J/s; "
         f"the form with the factor E, -m l k_E E thetadot^2 cos^2 theta, misses it by "
-        f"{rc.max_vdot:.2e} ({'holds to rounding' if corr_ok else 'fails'}).",
+        f"{rc.max_vdot:.2e} ({'holds to rounding' if corr_ok else 'fails'}). The sign (25) "
+        f"states, Edot <= 0, {rs.verdict} (max Edot {rs.max_vdot:.3g} J/s at E = "
+        f"{rs.V:.3g} J): Edot <= 0 everywhere could not bring E < 0 up to 0 (the "
+        f"configured start has E = {E0:.3g} J).",
         {"residual_check": _sc_json(r), "with_factor_E": _sc_json(rc),
+         "sign_Edot_nonpositive": _sc_json(rs), "E_initial": E0,
          "correction": pr.STABILITY_CORRECTIONS["25"][0].description,
          "gains": dict(zip(("k_E", "k_p", "k_v", "k_psi", "k_psidot"), k0.tolist(),
                            strict=True))},
