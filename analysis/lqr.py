@@ -517,10 +517,11 @@ def cli_arguments(p: argparse.ArgumentParser) -> None:
 def cli_run(args, config: Config):
     from analysis.cli import CommandOutput, progress
 
-    progress("[lqr] linearising and designing the LQR ...")
     h = getattr(args, "heading", None)
     if h is not None and not math.isfinite(h):
         raise LQRConfigError(f"--heading: must be a finite angle in rad, got {h!r}")
+    LQRSettings.from_config(config, h)  # validate before any work
+    progress("[lqr] linearising and designing the LQR ...")
     an = analyse(config, h)
     return CommandOutput(to_json(an), to_text(an))
 

@@ -243,6 +243,10 @@ class CompiledLevel:
         self.t = np.zeros(len(self.index))
         for m, c in target.items():
             self.t[self.index[m]] += c
+        # the identity is homogeneous in (target, multipliers): normalise the target to
+        # unit max-norm for conditioning (first-order solvers especially)
+        self.target_scale = float(np.max(np.abs(self.t))) or 1.0
+        self.t = self.t / self.target_scale
         expr = self.rho * (self.L_one.A @ self._vec(self.L_one)) + self.L_V.A @ self._vec(
             self.L_V)
         for b in blocks:
