@@ -85,7 +85,7 @@ OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
     "floquet": {"e_ref_mgl": [-1.0, -0.05, 0.05, 0.5], "ray_angle": 0.982793723247329,
                 "rtol": 1e-13, "atol": 1e-13, "shooting_tol": 1e-10, "fd_step": 1e-5,
                 "margin": 1e-4, "tol_trivial": 1e-5, "tol_liouville": 1e-6, "tol_fd": 1e-5,
-                "n_e_ref": 8, "quick_n_e_ref": 3, "e_min_mgl": 1e-4, "e_max_mgl": 1.9,
+                "n_e_ref": 8, "quick_n_e_ref": 3, "e_min_mgl": 1e-5, "e_max_mgl": 1.9,
                 "n_gain": 6, "quick_n_gain": 2, "k_p_range": [0.1, 4.0],
                 "k_v_range": [0.02, 2.0], "k_E_values": [0.25, 0.5, 1.0, 2.0, 4.0],
                 "map_e_ref_mgl": -0.05, "n_check": 200, "seed": 20261216},
