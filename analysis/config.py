@@ -89,6 +89,28 @@ OPTIONAL_SECTIONS: dict[str, dict[str, Any]] = {
                 "n_gain": 6, "quick_n_gain": 2, "k_p_range": [0.1, 4.0],
                 "k_v_range": [0.02, 2.0], "k_E_values": [0.25, 0.5, 1.0, 2.0, 4.0],
                 "map_e_ref_mgl": -0.05, "n_check": 200, "seed": 20261216},
+    # sweeps, basins and tuning (analysis.sweep, batch simulator analysis.batch): horizon [s]
+    # and integrator; catch set V_c <= catch_level held for dwell [s]; maps grid_n x grid_n
+    # over the ranges (other coordinates from base_state, minimal (x, y, psi, theta, v, psid,
+    # thetad); empty = [initial_state]); seeded starts x, y in [-start_xy, start_xy] m,
+    # psi, theta in [-pi, pi], rates in [-start_rate, start_rate]; gain sweeps over factors
+    # in gain_factor_range; tuning: differential evolution in log10 within bounds_*, wheel
+    # torque bound [N m]; roa_*: simulated LQR level; workers/chunk_size 0 = automatic;
+    # scheduler: dask address ("" = local); out_dir: NPZ + JSON results
+    "sweep": {"t_final": 20.0, "method": "RK45", "rtol": 1e-6, "atol": 1e-8,
+              "catch_level": 0.01, "dwell": 1.0, "grid_n": 32, "quick_grid_n": 8,
+              "theta_range": [-3.141592653589793, 3.141592653589793],
+              "thetad_range": [-3.0, 3.0], "x_range": [-30.0, 30.0], "y_range": [-30.0, 30.0],
+              "base_state": [], "n_starts": 96, "quick_starts": 16, "seed": 20261218,
+              "n_validate": 512, "quick_validate": 32, "validation_seed": 20261219,
+              "start_xy": 30.0, "start_rate": 1.0, "gain_factor_range": [0.1, 10.0],
+              "n_gain": 9, "quick_n_gain": 3, "torque_bound": 5.0, "tune_maxiter": 12,
+              "quick_tune_maxiter": 1, "tune_popsize": 5, "quick_tune_popsize": 2,
+              "tune_seed": 20261220, "bounds_k_E": [0.01, 30.0], "bounds_k_p": [0.01, 10.0],
+              "bounds_k_v": [0.01, 30.0], "bounds_k_psi": [0.01, 30.0],
+              "bounds_k_psidot": [0.01, 30.0], "bounds_rho_in": [0.05, 10.0],
+              "roa_starts": 64, "quick_roa_starts": 16, "roa_t_final": 20.0, "workers": 0,
+              "chunk_size": 0, "scheduler": "", "out_dir": "build/sweep"},
 }
 _META_KEYS = {"title", "description"}
 
