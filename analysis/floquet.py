@@ -773,7 +773,8 @@ def claim_chung_hauser(table: list[OrbitResult], sweep: list[OrbitResult],
                f"{pc['inconclusive']} inconclusive; min over orbits of max |mu| = {lo:.4g}); "
                f"with the corrected law {cc['stable']} stable, {cc['unstable']} unstable, "
                f"{cc['inconclusive']} inconclusive; (51) as printed: "
-               f"{counts['printed/printed51']}.")
+               f"{counts['printed/printed51']['unstable']} unstable, "
+               f"{counts['printed/printed51']['stable']} stable.")
     return ClaimResult(
         id="floquet.chung_hauser", equations=["51"], statement=STMT_CH, verdict="fails",
         summary=summary,
@@ -1009,6 +1010,12 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
                    _orbit_curves(config, st, [-1.9, -1.0, -0.05, -1e-4, 1e-4, 0.05, 0.5])),
     ]
     cp, cc = red["printed"], red["corrected"]
+    inv_pdd = max(cp["ray_invariance"]["max_abs_psi_ddot"],
+                  cc["ray_invariance"]["max_abs_psi_ddot"])
+    inv_rel = max(cp["ray_invariance"]["max_rel_diff_s_ddot"],
+                  cc["ray_invariance"]["max_rel_diff_s_ddot"],
+                  cp["ray_invariance"]["max_rel_diff_theta_ddot"],
+                  cc["ray_invariance"]["max_rel_diff_theta_ddot"])
     intro = [
         "Section 5 reduces the closed loop, after the heading has converged, to the 1-D "
         "equation (51) on the ray y = k x and defers its stability to Chung & Hauser (1995) "
@@ -1019,9 +1026,8 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         "closed loop: x = s cos psi, y = s sin psi, v = s_dot, psidot = 0 in the law's F and "
         "the derived plant, tau = 0.",
         f"Reduction check ({red['n_states']} seeded states): on the ray with s > 0 the full "
-        f"closed loop has |psi_ddot| <= {max(cp['ray_invariance']['max_abs_psi_ddot'], cc['ray_invariance']['max_abs_psi_ddot']):.1e} "  # noqa: E501
-        f"rad/s^2 and matches the reduced field to "
-        f"{max(cp['ray_invariance']['max_rel_diff_s_ddot'], cc['ray_invariance']['max_rel_diff_s_ddot']):.1e}; "  # noqa: E501
+        f"closed loop has |psi_ddot| <= {inv_pdd:.1e} rad/s^2 and matches the reduced field "
+        f"to {inv_rel:.1e} (relative); "
         f"for s < 0 psi_d = atan2(y, x) flips by pi and |psi_ddot| reaches "
         f"{cp['negative_s']['max_abs_psi_ddot']:.3g} rad/s^2 (the robot turns round): the 1-D "
         "system is the reduction on the half-line s > 0 only, and on the whole line with tan "

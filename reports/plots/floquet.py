@@ -7,7 +7,6 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LogNorm
-from matplotlib.ticker import NullFormatter
 
 from reports.plots import plotter
 
@@ -82,20 +81,20 @@ def stability_map(data: dict, path: Path) -> Path:
     for ax, m in zip(axes, maps, strict=True):
         kp, kv = np.asarray(m["k_p"]), np.asarray(m["k_v"])
         rho = np.asarray(m["rho"], float)
-        pc = ax.pcolormesh(kp, kv, rho, shading="nearest", norm=norm, cmap="coolwarm")
+        ix, iy = np.arange(kp.size), np.arange(kv.size)  # cells on the (log-spaced) grid
+        pc = ax.pcolormesh(ix, iy, rho, shading="nearest", norm=norm, cmap="coolwarm")
         if rho.shape[0] > 1 and rho.shape[1] > 1:
-            ax.contour(kp, kv, rho, levels=[1.0], colors="k", linewidths=1.2)
+            ax.contour(ix, iy, rho, levels=[1.0], colors="k", linewidths=1.2)
         for i, row in enumerate(m["verdict"]):
             for j, v in enumerate(row):
-                ax.text(kp[j], kv[i], {"stable": "s", "unstable": "u"}.get(v, "?"),
-                        ha="center", va="center", fontsize=7)
-        ax.plot(*data["paper"], "kx", ms=10, mew=2)
-        ax.set(xscale="log", yscale="log", xlabel="k_p [N/m]", ylabel="k_v [N s/m]",
+                ax.text(j, i, f"{rho[i, j]:.3g}\n{v}", ha="center", va="center", fontsize=6)
+        px = np.interp(np.log(data["paper"][0]), np.log(kp), ix)
+        py = np.interp(np.log(data["paper"][1]), np.log(kv), iy)
+        ax.plot(px, py, "kx", ms=10, mew=2)
+        ax.set_xticks(ix, [f"{v:.3g}" for v in kp], fontsize=7)
+        ax.set_yticks(iy, [f"{v:.3g}" for v in kv], fontsize=7)
+        ax.set(xlabel="k_p [N/m] (log grid)", ylabel="k_v [N s/m] (log grid)",
                title=f"{m['law']} law")
-        for axis in (ax.xaxis, ax.yaxis):
-            axis.set_minor_formatter(NullFormatter())
-        ax.set_xticks(kp, [f"{v:.3g}" for v in kp], fontsize=7)
-        ax.set_yticks(kv, [f"{v:.3g}" for v in kv], fontsize=7)
         fig.colorbar(pc, ax=ax, label="max nontrivial |mu|")
     return _save(fig, path)
 
