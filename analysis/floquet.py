@@ -931,8 +931,10 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
     table = multiplier_table(config, st)
     n_e = sec["quick_n_e_ref"] if quick else sec["n_e_ref"]
     grid = e_ref_grid(n_e, sec["e_min_mgl"], sec["e_max_mgl"])
-    progress(f"[floquet] E_ref sweep ({grid.size} values x 3 variants)")
-    sweep = sweep_e_ref(p, config.gains, st, grid, VARIANTS_TABLE)
+    # quick mode: (51) as printed only in the table
+    sweep_variants = VARIANTS_TABLE[:2] if quick else VARIANTS_TABLE
+    progress(f"[floquet] E_ref sweep ({grid.size} values x {len(sweep_variants)} variants)")
+    sweep = sweep_e_ref(p, config.gains, st, grid, sweep_variants)
     slopes = period_slopes(sweep, p)
     n_g = sec["quick_n_gain"] if quick else sec["n_gain"]
     kp = np.geomspace(*sec["k_p_range"], n_g)
@@ -998,7 +1000,7 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
                    "Largest nontrivial Floquet multiplier modulus vs |E_ref|/(m g l), swinging "
                    "(E_ref < 0) and rotating (E_ref > 0), paper's gains: printed law, corrected "
                    "law (reduction) and (51) as printed.",
-                   {f"{law}/{model}": series(law, model) for law, model in VARIANTS_TABLE}),
+                   {f"{law}/{model}": series(law, model) for law, model in sweep_variants}),
         FigureData("floquet_map", "floquet.map",
                    f"Stability map over (k_p, k_v) at E_ref = {sec['map_e_ref_mgl']:g} m g l, "
                    f"k_E = {config.gains['k_E']:g}: max nontrivial |mu| (colour) and verdict, "
@@ -1007,7 +1009,8 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         FigureData("floquet_orbits", "floquet.orbits",
                    "Phase portraits (theta, theta_dot) of the periodic orbits (cart at rest) "
                    "approaching the separatrix (homoclinic orbit, E = 0).",
-                   _orbit_curves(config, st, [-1.9, -1.0, -0.05, -1e-4, 1e-4, 0.05, 0.5])),
+                   _orbit_curves(config, st, [-1.0, -1e-4, 0.05] if quick else
+                                 [-1.9, -1.0, -0.05, -1e-4, 1e-4, 0.05, 0.5])),
     ]
     cp, cc = red["printed"], red["corrected"]
     inv_pdd = max(cp["ray_invariance"]["max_abs_psi_ddot"],
