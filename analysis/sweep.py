@@ -992,7 +992,7 @@ def _map_figure(sr: SweepRun, grid_label: str) -> FigureData | None:
         panels.append({"title": f"{m.controller} ({m.gains_label} gains)",
                        "classes": cls.tolist(), "t_catch": tc.tolist(),
                        "success_rate": m.summary["success_rate"]})
-    return FigureData(f"basin_{grid_label}", "sweep_basins",
+    return FigureData(f"basin_{grid_label}", "sweep.basins",
                       f"Basins of attraction over ({g.axes[0].name}0, {g.axes[1].name}0), other "
                       "coordinates from the base state: outcome per start (success = caught "
                       "upright at the origin within the horizon).",
@@ -1150,7 +1150,7 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
     figures = [f for f in (_map_figure(sr, "theta"), _map_figure(sr, "xy")) if f]
     if sr.gain_sweeps:
         figures.append(FigureData(
-            "gain_sweeps", "sweep_gains",
+            "gain_sweeps", "sweep.gains",
             "Success rate vs each gain (and the switch level rho_in), as a factor of the "
             "paper's value, others at the paper's values; seeded random starts.",
             {"factors": sr.gain_sweeps[0].factors.tolist(),
