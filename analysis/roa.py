@@ -40,7 +40,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from functools import lru_cache
 from typing import Any
 
@@ -677,6 +677,14 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> C
                        st.theta_bound, st.sos_degree, st.multiplier_degree)
 
 
+@lru_cache(maxsize=8)
+def forward_certificate(params: ReducedParams, lqr_settings: lqr_mod.LQRSettings,
+                        settings: ROASettings) -> Certificate:
+    """:func:`sos_certificate` of the forward subsystem, memoised (shared with the hybrid)."""
+    dsg = lqr_mod.cached_design(params, lqr_settings)
+    return sos_certificate(subsystems(dsg)["forward"], params, settings)
+
+
 # ------------------------------------------------------------------ analysis
 @dataclass
 class Confusion:
@@ -742,7 +750,8 @@ def _confusion(levels: dict[str, float], V0, conv) -> list[Confusion]:
 
 
 def analyse_subsystem(sub: Subsystem, params: ReducedParams, st: ROASettings,
-                      certify: bool) -> SubsystemROA:
+                      certify: bool, lqr_settings: lqr_mod.LQRSettings | None = None
+                      ) -> SubsystemROA:
     from analysis.cli import progress
 
     rho0 = sub.theta_cap(math.pi / 2)
@@ -751,7 +760,9 @@ def analyse_subsystem(sub: Subsystem, params: ReducedParams, st: ROASettings,
     cert = None
     if certify:
         progress(f"[roa] {sub.name}: SOS certificate (degree {2 * st.sos_degree}) ...")
-        cert = sos_certificate(sub, params, st)
+        cert = (forward_certificate(params, lqr_settings, st)
+                if lqr_settings is not None and sub.name == "forward"
+                else sos_certificate(sub, params, st))
     progress(f"[roa] {sub.name}: simulating boundary starts ...")
     simlev = simulated_level(sub, params, max(8, st.n_sim // 4), st.seed + 1, samp.rho,
                              st.t_sim, rel_tol=0.3 if st.quick else 5e-2)
@@ -828,7 +839,8 @@ def analyse(config: Config, quick: bool = False) -> ROAAnalysis:
     lst = lqr_mod.LQRSettings.from_config(config)
     dsg = lqr_mod.cached_design(config.params, lst)
     subs = subsystems(dsg)
-    fw = analyse_subsystem(subs["forward"], config.params, st, certify=True)
+    fw = analyse_subsystem(subs["forward"], config.params, st, certify=True,
+                           lqr_settings=lst)
     cp_ = analyse_subsystem(subs["coupled"], config.params, st, certify=False)
     fig = figure_data(fw, config.params, st.t_sim, st.seed)
     return ROAAnalysis(st, dsg, fw, cp_, fig, time.perf_counter() - t0)
@@ -1025,8 +1037,101 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
                        "Vdot >= 0 (shaded) and simulated trajectories from the boundary of "
                        "the simulated level (solid) and just outside it (dashed).",
                        an.figure)]
-    return SectionResult(SECTION_KEY, SECTION_TITLE, SECTION_ORDER, intro, [claim], tables,
-                         figs, to_json(an))
+    claims = [claim]
+    data = to_json(an)
+    _hybrid_part(config, quick, intro, claims, tables, figs, data)
+    return SectionResult(SECTION_KEY, SECTION_TITLE, SECTION_ORDER, intro, claims, tables,
+                         figs, data)
+
+
+def _hybrid_part(config, quick, intro, claims, tables, figs, data) -> None:
+    """The hybrid controller from the Section 4 start (appended to the roa section)."""
+    from analysis import hybrid
+    from analysis.cli import progress
+
+    progress("[roa] hybrid runs from the Section 4 start ...")
+    runs = hybrid.section4_runs(config, quick)
+    lv = runs[0].result.levels
+    intro.append(
+        "Hybrid controller: swing-up until the heading-free catch value V_c(x) = V(x; psi) "
+        f"falls through rho_in = {lv.rho_in:.4g} (solve_ivp event, terminal, direction -1), "
+        "then the LQR with psi_ref frozen at the heading of the switch, back to swing-up if "
+        f"V(x; psi_ref) rises through rho_out = {lv.rho_out:.4g} (hysteresis); the "
+        f"integration restarts at every switch. Levels: {lv.source}. Wheel torques from the "
+        "derived inverse input map with the [wheels] geometry (the paper gives none).")
+    rows = []
+    for r in runs:
+        o = r.outcome
+        rows.append([r.label, o["status"], f"{o['t_end']:.4g}",
+                     "-" if o["switch_time"] is None else f"{o['switch_time']:.5g}",
+                     o["n_switches"], f"{o['final_theta_wrapped']:.3g}",
+                     f"{o['final_distance_to_origin']:.3g}", f"{o['sideways_offset']:.3g}",
+                     f"{o['final_heading']:.4g}", f"{o['peak_F']['abs']:.4g}",
+                     f"{o['peak_tau']['abs']:.4g}", f"{o['peak_tau_l']['abs']:.4g}",
+                     f"{o['peak_tau_r']['abs']:.4g}",
+                     "yes" if o["ends_upright_at_origin"] else "NO"])
+    w = runs[0].result.wheels
+    tables.append(Table(
+        "Hybrid controller from the Section 4 start",
+        ["run", "status", "t_end [s]", "switch time [s]", "switches", "final theta [rad]",
+         "final distance [m]", "sideways offset [m]", "final heading [rad]", "peak |F| [N]",
+         "peak |tau| [N m]", "peak |tau_l| [N m]", "peak |tau_r| [N m]",
+         "upright at the origin"], rows,
+        note=f"DOP853 rtol = {runs[0].result.rtol:g}, atol = {runs[0].result.atol:g}; bounds "
+             f"and tolerances of [simulate]; wheels d = {w['d']:g} m, R = {w['R']:g} m; "
+             f"sideways offset measured from the line through the catch heading."))
+    repro = f"python -m analysis simulate --config {lqr_mod.config_arg(config)} --law hybrid"
+    paper = [r for r in runs if r.gains_label == "paper"]
+    damped = [r for r in runs if r.gains_label != "paper"]
+    main = paper[0]
+    mo = main.outcome
+    claims.append(ClaimResult(
+        id="roa.hybrid.section4", equations=["40"],
+        statement=("Swing-up followed by a linear controller once the states come close to the "
+                   "desired states (Introduction) brings the pendulum upright with the robot at "
+                   "the origin from the Section 4 initial state, gains and parameters."),
+        verdict="holds" if all(r.outcome["ends_upright_at_origin"] for r in paper) else "fails",
+        summary="; ".join(
+            f"{r.label}: {r.outcome['status']} at t = {r.outcome['t_end']:.4g} s, "
+            + ("no catch" if r.outcome["switch_time"] is None
+               else f"caught at t = {r.outcome['switch_time']:.4g} s")
+            + (", ends upright at the origin" if r.outcome["ends_upright_at_origin"]
+               else ", does not end upright at the origin") for r in paper),
+        numbers={"rho_in": lv.rho_in, "rho_out": lv.rho_out,
+                 "runs": {r.label: {k: r.outcome[k] for k in (
+                     "status", "t_end", "switch_time", "n_switches", "sideways_offset",
+                     "final_distance_to_origin", "final_heading")} | {
+                     "peak_tau_l": r.outcome["peak_tau_l"]["abs"],
+                     "peak_tau_r": r.outcome["peak_tau_r"]["abs"]} for r in paper}},
+        witness={"final_state": mo["final_state"], "message": mo["message"]},
+        reproduce=repro, law=f"hybrid/{main.result.law}", section=SECTION_KEY))
+    if damped:
+        dm = damped[0]
+        claims.append(ClaimResult(
+            id="roa.hybrid.critically_damped", equations=["40", "41", "42"],
+            statement=("With the PD gains restricted to a critically damped choice (Section 3) "
+                       "the swing-up plus linear catch ends upright at the origin from the "
+                       "Section 4 initial state."),
+            verdict="holds" if dm.outcome["ends_upright_at_origin"] else "fails",
+            summary="; ".join(
+                f"{r.label}: {r.outcome['status']}, "
+                + ("no catch" if r.outcome["switch_time"] is None
+                   else f"caught at t = {r.outcome['switch_time']:.4g} s")
+                + f", final distance {r.outcome['final_distance_to_origin']:.3g} m, sideways "
+                  f"offset {r.outcome['sideways_offset']:.3g} m" for r in damped),
+            numbers={r.label: {k: r.outcome[k] for k in (
+                "status", "switch_time", "final_distance_to_origin", "sideways_offset",
+                "final_heading", "ends_upright_at_origin")} for r in damped},
+            witness={"final_state": dm.outcome["final_state"]},
+            reproduce=repro + f"  # with [gains] k_v = {dm.result.gains['k_v']:.6g}",
+            law=f"hybrid/{dm.result.law}", section=SECTION_KEY))
+    figs.append(FigureData(
+        "hybrid_section4", "hybrid_runs",
+        "Hybrid controller from the Section 4 start: wrapped pendulum angle, distance to the "
+        "origin and the catch value V (log scale, with rho_in and rho_out) against time; "
+        "vertical lines mark the switches.",
+        {"runs": [{"label": r.label} | hybrid.series(r.result) for r in runs]}))
+    data["hybrid"] = {"levels": asdict(lv), "runs": {r.label: r.outcome for r in runs}}
 
 
 def _theta_extent(sub: Subsystem, rho: float) -> float:

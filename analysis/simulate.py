@@ -1166,7 +1166,11 @@ for _cid, _ceqs, _cst in (
 
 # ---------------------------------------------------------------- CLI
 def cli_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--law", default="printed", help=f"control law, one of {list(laws.LAW_NAMES)}")
+    p.add_argument("--law", default="printed",
+                   help=f"control law, one of {list(laws.LAW_NAMES)} or 'hybrid' (swing-up + "
+                        f"LQR catch, analysis.hybrid)")
+    p.add_argument("--swing-law", default=None, metavar="LAW",
+                   help="swing-up law of --law hybrid (default: [hybrid] law, 'corrected')")
     p.add_argument("--plant", default="derived",
                    help=f"plant, one of {list(laws.PLANT_NAMES)} (default: derived)")
     p.add_argument("--form", default="minimal", help=f"state form, one of {list(FORMS)}")
@@ -1221,6 +1225,10 @@ def cli_run(args, config: Config) -> CommandOutput:
                          f"{c['residual_corrected']:.3g}, symbolic {c['residual_symbolic']}"
                          for c in doc["changes"])
         return CommandOutput(doc, text)
+    if args.law == "hybrid":  # swing-up + LQR catch with event-located switches
+        from analysis import hybrid
+
+        return hybrid.cli_run(args, config)
     laws.check_law(args.law)
     laws.check_plant(args.plant)
     progress(f"[simulate] {args.law} law, {args.plant} plant, {args.form} form")

@@ -47,3 +47,33 @@ def roa_slice(data: dict, path: Path) -> Path:
     fig.savefig(out, dpi=90)
     plt.close(fig)
     return out
+
+
+@plotter("hybrid_runs")
+def hybrid_runs(data: dict, path: Path) -> Path:
+    runs = data["runs"]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    for k, run in enumerate(runs):
+        t = np.asarray(run["t"])
+        col = f"C{k}"
+        axes[0].plot(t, run["theta"], color=col, lw=1, label=f"{run['label']} ({run['status']})")
+        axes[1].semilogy(t, np.maximum(np.asarray(run["distance"]), 1e-12), color=col, lw=1)
+        axes[2].semilogy(t, np.maximum(np.asarray(run["V"]), 1e-16), color=col, lw=1)
+        for sw in run["switches"]:
+            for ax in axes:
+                ax.axvline(sw["t"], color=col, lw=0.8, ls="--" if sw["kind"] == "catch" else ":")
+    if runs:
+        axes[2].axhline(runs[0]["rho_in"], color="k", lw=0.8, ls="--", label="rho_in")
+        axes[2].axhline(runs[0]["rho_out"], color="k", lw=0.8, ls=":", label="rho_out")
+    axes[0].set(ylabel="theta (wrapped) [rad]", title="hybrid swing-up / LQR catch")
+    axes[1].set(ylabel="distance to origin [m]")
+    axes[2].set(ylabel="catch value V", xlabel="t [s]")
+    axes[0].legend(fontsize=7)
+    axes[2].legend(fontsize=7)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    out = path.with_suffix(".png")
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+    return out
