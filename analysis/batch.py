@@ -1314,6 +1314,35 @@ def compiled_rhs(x, params, gains, *, law: str = "corrected", lqr: tuple | None 
     return xd, u
 
 
+def compiled_rhs_callable(params, gains, *, law: str = "corrected", e_ref: float = 0.0
+                          ) -> Callable:
+    """A Python ``f(t, x) -> xdot`` calling the compiled closed-loop RHS through ctypes.
+
+    The fastest RHS a Python-driven integrator can use (a benchmark baseline: it
+    isolates what compiling the integrator loop itself buys).
+    """
+    X0, prm, opt = pack_inputs(np.zeros((1, NX)), params, gains, controller=law, e_ref=e_ref)
+    load_library()
+    lib = ctypes.CDLL(str(build_library()))  # own handle: raw-address argtypes (less overhead)
+    fn = lib.wmr_rhs
+    vp = ctypes.c_void_p
+    fn.argtypes = [vp, vp, vp, ctypes.c_int, ctypes.c_double, vp, vp]
+    fn.restype = ctypes.c_int
+    prm0 = np.ascontiguousarray(prm[0])
+    xd = np.zeros(NX)
+    u = np.zeros(2)
+    a_prm, a_opt, a_xd, a_u = prm0.ctypes.data, opt.ctypes.data, xd.ctypes.data, u.ctypes.data
+    keep = (prm0, opt, lib)
+
+    def rhs(t, x):
+        xc = np.ascontiguousarray(x, dtype=np.float64)
+        fn(xc.ctypes.data, a_prm, a_opt, 0, 0.0, a_xd, a_u)
+        return xd.copy()
+
+    rhs._keep = keep  # keep the buffers alive with the closure
+    return rhs
+
+
 def rhs_cost(x, params, gains, *, law: str = "corrected", reps: int = 1_000_000) -> float:
     """Measured seconds per compiled closed-loop RHS evaluation (single thread)."""
     X0, prm, opt = pack_inputs(np.asarray(x, float)[None], params, gains, controller=law)

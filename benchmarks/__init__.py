@@ -1,0 +1,1 @@
+"""Benchmarks of the compiled batch simulator (``make bench``)."""
