@@ -283,6 +283,8 @@ class Decomposition:
         subspace and the SVD-based one of :func:`controllability`.
     controllable_rank : int
         Rank of the controllability matrix of ``(Ac, Bc)`` (should be 6).
+    sys : control.StateSpace
+        ``(Ac, Bc, I, 0)`` with the state names :data:`CONTROLLABLE_COORDS`.
     """
 
     T: np.ndarray
@@ -293,6 +295,7 @@ class Decomposition:
     lower_block_norm: float
     svd_subspace_angle: float
     controllable_rank: int
+    sys: control.StateSpace | None = None
 
 
 def controllable_decomposition(lin: Linearization, ctrb: Controllability | None = None
@@ -324,7 +327,9 @@ def controllable_decomposition(lin: Linearization, ctrb: Controllability | None 
         angle = float("nan")
     Ac, Bc = At[:r, :r], Bt[:r, :]
     rank_c = controllability(Ac, Bc).rank
-    return Decomposition(T, Ac, Bc, At[:r, r:], At[r:, r:], lower, angle, rank_c)
+    sys = control.ss(Ac, Bc, np.eye(r), np.zeros((r, 2)), states=list(CONTROLLABLE_COORDS),
+                     inputs=["F", "tau"], outputs=list(CONTROLLABLE_COORDS))
+    return Decomposition(T, Ac, Bc, At[:r, r:], At[r:, r:], lower, angle, rank_c, sys)
 
 
 @dataclass

@@ -1132,6 +1132,53 @@ def _hybrid_part(config, quick, intro, claims, tables, figs, data) -> None:
         "vertical lines mark the switches.",
         {"runs": [{"label": r.label} | hybrid.series(r.result) for r in runs]}))
     data["hybrid"] = {"levels": asdict(lv), "runs": {r.label: r.outcome for r in runs}}
+    note = closing_note(config, data, runs)
+    tables.append(Table("Closing note: the catch phase", ["item", "value"], note["rows"]))
+    data["closing_note"] = note["text"]
+
+
+def closing_note(config: Config, data: dict[str, Any], runs) -> dict[str, Any]:
+    """K, eigenvalues, the uncontrollable direction, the three levels and the hybrid outcome."""
+    from analysis import linearize as lin_mod
+
+    lst = lqr_mod.LQRSettings.from_config(config)
+    dsg = lqr_mod.cached_design(config.params, lst)
+    L = lin_mod.cached_linearize(config.params, lst.heading)
+    c = lin_mod.controllability(L.A, L.B)
+    u = c.uncontrollable_basis[:, 0] if c.uncontrollable_basis.shape[1] else np.zeros(7)
+    lat = lin_mod.lateral_direction(lst.heading)
+    u = -u if u @ lat < 0 else u
+    def fmt(a) -> str:
+        scale = max(1e-300, float(np.max(np.abs(a))))
+        return "[" + ", ".join(f"{(v if abs(v) > 1e-12 * scale else 0.0):.4g}" for v in a) + "]"
+
+    ev = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" if abs(z.imag) > 1e-9 else f"{z.real:.4g}"
+                   for z in dsg.eigenvalues)
+    ratios = ", ".join(f"{k} = {v:.3f}" for k, v in data["ratios"].items())
+    hy = "; ".join(
+        f"{r.label}: {r.outcome['status']}"
+        + ("" if r.outcome["switch_time"] is None
+           else f", caught at {r.outcome['switch_time']:.4g} s")
+        + (", upright at the origin (sideways offset "
+           f"{r.outcome['sideways_offset']:.2g} m, heading {r.outcome['final_heading']:.3g} "
+           f"rad, peak |tau_l|, |tau_r| = {r.outcome['peak_tau_l']['abs']:.3g}, "
+           f"{r.outcome['peak_tau_r']['abs']:.3g} N m)"
+           if r.outcome["ends_upright_at_origin"]
+           else f" at t = {r.outcome['t_end']:.4g} s, not upright at the origin")
+        for r in runs)
+    rows = [
+        ["K (F row) on (p, e_psi, theta, v, psid, thetad)", fmt(dsg.K[0])],
+        ["K (tau row)", fmt(dsg.K[1])],
+        ["closed-loop eigenvalues", ev],
+        ["uncontrollable direction (x, y, psi, theta, v, psid, thetad)",
+         f"{fmt(u)} = sideways (-sin psi0, cos psi0) at psi0 = {lst.heading:g} rad"],
+        ["rho_certified <= rho_sampled <= rho_simulated",
+         f"{data['rho_certified']:.4g} <= {data['rho_sampled']:.4g} <= "
+         f"{data['rho_simulated']:.4g} (ordered: {data['ordered']}; {ratios})"],
+        ["hybrid from the Section 4 start", hy],
+    ]
+    text = "Closing note (catch phase): " + "; ".join(f"{a}: {b}" for a, b in rows)
+    return {"rows": rows, "text": text}
 
 
 def _theta_extent(sub: Subsystem, rho: float) -> float:
