@@ -25,12 +25,14 @@ sweeps of ``k_E, k_p, k_v, k_psi, k_psidot`` and the switch level
 benchmark's distribution: ``x, y`` in ``[-start_xy, start_xy]``, ``psi, theta``
 in ``[-pi, pi]``, rates in ``[-start_rate, start_rate]``).
 
-Controllers: the printed law, the corrected law, and the hybrid controller
-(swing-up by ``[hybrid] law``, switch to the LQR at ``V_c <= rho_in``, back at
-``V > rho_out``).  Unless ``[hybrid]`` sets them, ``rho_in = rho_fraction *
-rho_sim`` and ``rho_out = hysteresis * rho_in`` where ``rho_sim`` is the
-largest level at which all seeded starts on ``{V = rho}`` (coupled loop,
-``w = 0``) are caught by the LQR in simulation (:func:`simulated_level`).
+Controllers: the printed law, the corrected law, and the hybrid controller of
+:mod:`analysis.hybrid` (swing-up by ``[hybrid] law``, switch to the LQR when
+the heading-free ``V_c`` falls to ``rho_in``, ``psi_ref`` frozen at the switch,
+back at ``V > rho_out``), its levels from
+:func:`analysis.hybrid.resolve_levels` (``[hybrid]`` or the certified ROA of
+the catch).  For comparison the section also reports ``rho_sim``, the largest
+level at which all seeded starts on ``{V = rho}`` (coupled loop, ``w = 0``)
+are caught by the LQR in simulation (:func:`simulated_level`).
 
 Tuning (``--tune``): seeded :func:`scipy.optimize.differential_evolution`
 (``polish=False``, vectorised: one batch per generation; the paper's gains in
@@ -396,6 +398,7 @@ def _cached_level(params: tuple, K: tuple, P: tuple, n: int, seed: int, t_final:
 
 def context(config: Config, quick: bool = False, **overrides: Any) -> Context:
     """Build the sweep context: settings, LQR catch, switch levels, bounds, wheels."""
+    from analysis import hybrid as hybrid_mod
     from analysis import lqr as lqr_mod
     from analysis import simulate as sim_mod
 
@@ -408,33 +411,19 @@ def context(config: Config, quick: bool = False, **overrides: Any) -> Context:
     wh = sim_mod.wheels_from_config(config)
     wheels = (float(wh["d"]), float(wh["R"]))
     dsg = lqr_mod.cached_design(config.params, lqr_mod.LQRSettings.from_config(config))
-    hy = dict(OPTIONAL_SECTIONS.get("hybrid", {}))
-    hy.update(config.sections.get("hybrid", {}))
-    law = str(hy.get("law", "corrected"))
-    if law not in batch.SWING_LAWS:
-        raise SweepConfigError(f"hybrid.law: must be one of {list(batch.SWING_LAWS)}, got "
-                               f"{law!r}")
+    hst = hybrid_mod.HybridSettings.from_config(config)
+    lv = hybrid_mod.resolve_levels(config, hst, quick)  # the catch phase's levels (ROA)
+    law = hst.law
     p = np.asarray(config.params.as_tuple(), float)
     rho_sim = _cached_level(tuple(p), tuple(dsg.K.ravel()), tuple(dsg.P.ravel()),
                             st.roa_starts, st.seed, st.roa_t_final, wheels, bounds)
-    rin, rout = float(hy.get("rho_in", 0.0)), float(hy.get("rho_out", 0.0))
-    frac, hyst = float(hy.get("rho_fraction", 0.5)), float(hy.get("hysteresis", 2.0))
-    if not 0 < frac <= 1:
-        raise SweepConfigError(f"hybrid.rho_fraction: must be in (0, 1], got {frac!r}")
-    if not hyst > 1:
-        raise SweepConfigError(f"hybrid.hysteresis: must be > 1, got {hyst!r}")
-    source = "config [hybrid]" if rin > 0 else "rho_fraction x simulated LQR level"
-    rho_in = rin if rin > 0 else frac * rho_sim
-    rho_out = rout if rout > 0 else hyst * rho_in
-    if not rho_out > rho_in:
-        raise SweepConfigError(f"hybrid.rho_out: must exceed rho_in = {rho_in!r}, got "
-                               f"{rho_out!r}")
+    rho_in, rho_out, source = lv.rho_in, lv.rho_out, lv.source
     if st.catch_level >= rho_in:
         raise SweepConfigError(f"sweep.catch_level: must be below the switch level rho_in = "
                                f"{rho_in:.4g}, got {st.catch_level!r}")
     catch = batch.CatchSpec(dsg.K, dsg.P, rho_in=rho_in, rho_out=rho_out,
                             catch_level=st.catch_level, origin_tol=sim.origin_tol,
-                            dwell=st.dwell, max_switches=int(hy.get("max_switches", 20)))
+                            dwell=st.dwell, max_switches=hst.max_switches)
     gains = np.array([config.gains[g] for g in GAIN_NAMES], float)
     return Context(config, st, p, gains, catch,
                    CatchLevels(rho_sim, rho_in, rho_out, source, st.roa_starts), law, bounds,
@@ -1104,11 +1093,12 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         "desired heading (31) atan2(y, x) is undefined: with the heading aligned to the "
         "radial line and the PD force along it, the paper's controller drives the robot "
         "straight through the origin.",
-        f"Hybrid controller: swing-up by the {ctx.swing_law} law until V_c <= rho_in = "
-        f"{lv.rho_in:.4g}, then the LQR with the heading reference frozen at the switch, back "
-        f"to swing-up if V > rho_out = {lv.rho_out:.4g} ({lv.source}; the simulated LQR level, "
-        f"largest rho with all {lv.roa_starts} seeded starts on V = rho caught, is "
-        f"{lv.rho_sim:.4g}).",
+        f"Hybrid controller (analysis/hybrid.py's rule): swing-up by the {ctx.swing_law} law "
+        f"until V_c <= rho_in = {lv.rho_in:.4g}, then the LQR with the heading reference "
+        f"frozen at the switch, back to swing-up if V > rho_out = {lv.rho_out:.4g} (levels: "
+        f"{lv.source}). For comparison, the simulated LQR level (largest rho with all "
+        f"{lv.roa_starts} seeded starts on V = rho caught) is {lv.rho_sim:.4g}; the tuning "
+        "searches the switch level too.",
         "Maps: the (theta0, thetadot0) and (x0, y0) planes through the base state "
         f"{dict(zip(STATE, np.round(st.base_state, 4).tolist(), strict=True))} (the "
         "config's initial state unless [sweep] base_state is set). Gain sweeps and tuning use "

@@ -273,3 +273,25 @@ def test_bad_arrays_and_catch(design):
         batch.CatchSpec(design.K, -design.P, rho_in=1.0, rho_out=2.0, catch_level=0.1)
     with pytest.raises(batch.BatchError, match="bounds.rate_bound"):
         batch.Bounds(rate_bound=0.0)
+
+
+def test_hybrid_agrees_with_reference_hybrid(design):
+    """Switch times and final states vs analysis.hybrid (solve_ivp events, DOP853)."""
+    from analysis import hybrid
+    from analysis.config import load
+
+    cfg = load()
+    k = np.array([2.964, 0.2354, 0.8948, 1.509, 1.317])  # gains that swing up and switch
+    lv = hybrid.Levels(0.25, 0.5, "test")
+    X = batch.seeded_starts(3, 5, xy=5.0)
+    cs = batch.CatchSpec(design.K, design.P, lv.rho_in, lv.rho_out, catch_level=0.0)
+    res = batch.simulate_batch(X, P, k, controller="hybrid", catch=cs, t_final=15.0,
+                               method="DOP853", rtol=1e-10, atol=1e-10)
+    for i, x in enumerate(X):
+        h = hybrid.simulate_hybrid(cfg, levels=lv, initial_state=x, t_final=15.0,
+                                   gains=dict(zip(("k_E", "k_p", "k_v", "k_psi", "k_psidot"),
+                                                  k, strict=True)), rtol=1e-10, atol=1e-10)
+        o = h.outcome()
+        assert o["n_switches"] == res.n_switches[i] >= 1
+        assert abs(o["switch_time"] - res.t_switch[i]) < 1e-7
+        assert _relerr(res.x_final[i], h.x_min[-1]) < 1e-6

@@ -176,7 +176,24 @@ def test_simulated_level_definition(ctx):
     r = batch.simulate_batch(X, ctx.params, ctx.gains, controller="lqr", catch=cs, psi_ref=0.0,
                              t_final=st.roa_t_final, wheels=ctx.wheels, bounds=ctx.bounds)
     assert np.all(r.caught)
-    assert ctx.levels.rho_in == pytest.approx(0.5 * lv.rho_sim)
+
+
+def test_levels_are_the_hybrid_modules(ctx):
+    """The sweep's hybrid uses analysis.hybrid's switch levels (one rule for the suite)."""
+    from analysis import hybrid
+
+    lv = hybrid.resolve_levels(ctx.config, hybrid.HybridSettings.from_config(ctx.config),
+                               quick=True)
+    assert (ctx.catch.rho_in, ctx.catch.rho_out) == (lv.rho_in, lv.rho_out)
+    assert ctx.levels.source == lv.source
+    cfg = _config(catch_level=0.001)
+    raw = dict(cfg.raw)
+    raw["hybrid"] = {"rho_in": 0.5, "rho_out": 0.75}
+    c2 = sweep.context(config_mod.validate(raw), quick=True)
+    assert (c2.catch.rho_in, c2.catch.rho_out) == (0.5, 0.75)
+    raw["hybrid"] = {"rho_in": 0.5, "rho_out": 0.4}
+    with pytest.raises(ValueError, match="hybrid.rho_out"):
+        sweep.context(config_mod.validate(raw), quick=True)
 
 
 # ----------------------------------------------------------------- saving and the report
