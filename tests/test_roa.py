@@ -166,18 +166,29 @@ def test_simulation_flags_a_start_far_outside(forward):
     assert b.converged.tolist() == [True, False]
 
 
-def test_quick_analysis_is_ordered_and_consistent():
-    an = roa.analyse(PAPER, quick=True)
-    fw = an.forward
-    assert fw.certificate is not None and fw.certificate.rho > 0
-    assert fw.certificate.rho <= fw.sampled.rho <= fw.simulated.rho
+def test_quick_report_section_is_ordered_and_complete():
+    sec = roa.report_section(PAPER, quick=True)
+    d = sec.data
+    assert sec.key == "roa" and sec.order == 45
+    assert 0 < d["rho_certified"] <= d["rho_sampled"] <= d["rho_simulated"] and d["ordered"]
+    fw = d["forward"]
     # no simulated start inside the certified set diverges; boundary starts converge
-    cert_row = [c for c in fw.confusion if c.label == "certified"][0]
-    assert cert_row.inside_diverged == 0
-    assert all(b["converged"] == b["n"] for b in fw.boundary_checks)
-    doc = roa.to_json(an)
-    assert {"rho_certified", "rho_sampled", "rho_simulated", "ordered"} <= set(doc)
-    json.dumps(doc, default=str)
+    cert_row = [c for c in fw["confusion"] if c["label"] == "certified"][0]
+    assert cert_row["inside_diverged"] == 0
+    assert all(b["converged"] == b["n"] for b in fw["boundary_checks"])
+    assert fw["certificate"]["primary"]["accepted"]
+    assert fw["certificate"]["cross_check"] is None  # quick mode: no SCS, so ...
+    ids = {c.id: c for c in sec.claims}
+    assert ids["roa.catch_region"].verdict == "inconclusive"  # ... not called certified
+    assert ids["roa.hybrid.section4"].verdict in ("holds", "fails")
+    assert all(c.reproduce.startswith("python -m analysis") for c in sec.claims)
+    from reports import plots
+    plots._load_all()
+    assert {f.kind for f in sec.figures} <= set(plots.PLOTTERS)
+    assert "K (F row)" in d["closing_note"] and "rho_certified" in d["closing_note"]
+    assert "hybrid" in d and d["hybrid"]["runs"]
+    from analysis.registry import to_jsonable
+    json.dumps(to_jsonable(d))
 
 
 def test_settings_validation():
