@@ -731,9 +731,20 @@ def run_key(ctx: Context, extra: str = "") -> str:
            "settings": {k: (str(v) if isinstance(v, Path) else v)
                         for k, v in asdict(ctx.settings).items()
                         if k not in ("workers", "chunk_size", "scheduler", "out_dir")},
-           "code": batch.source_hash(batch.generate_source()), "extra": extra,
-           "version": 1}
+           "levels": asdict(ctx.levels), "K": ctx.catch.K.tolist(), "P": ctx.catch.P.tolist(),
+           "catch": [ctx.catch.catch_level, ctx.catch.dwell, ctx.catch.origin_tol,
+                     ctx.catch.max_switches, ctx.swing_law, list(ctx.wheels), asdict(ctx.bounds)],
+           "code": batch.source_hash(batch.generate_source()),
+           "modules": hashlib.sha256(b"".join(Path(m.__file__).read_bytes()
+                                              for m in (batch, _this_module()))).hexdigest(),
+           "extra": extra, "version": 2}
     return hashlib.sha256(json.dumps(to_jsonable(doc), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _this_module():
+    import sys
+
+    return sys.modules[__name__]
 
 
 _RES_FIELDS = ("status", "t_end", "x_final", "t_catch", "t_switch", "n_switches",
@@ -1159,7 +1170,8 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
                 f"{va['peak_wheel_torque']['median']:.3g}"])
         tables.append(Table(
             "Tuned hybrid gains beside the paper's", ["gains"] + list(GAIN_NAMES) + [
-                "rho_in", "success % (tuning starts)", "success % (validation starts)",
+                "rho_in", f"success % within {st.torque_bound:g} N m (tuning starts)",
+                f"success % within {st.torque_bound:g} N m (validation starts)",
                 "mean t_catch [s] (validation)", "median peak wheel torque [N m]"], trow,
             note=(f"Objective: maximise the share of the {t.settings.get('n_starts')} seeded "
                   f"starts caught upright at the origin with peak wheel torque <= "
