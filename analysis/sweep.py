@@ -1070,6 +1070,64 @@ def _claims(ctx: Context, sr: SweepRun, repro: str) -> list[ClaimResult]:
     return out
 
 
+def agreement_check(ctx: Context, n: int = 5, t_final: float = 4.0, seed: int = 11
+                    ) -> dict[str, Any]:
+    """Final states of the batch simulator vs ``solve_ivp`` DOP853 rtol 1e-12 (corrected law)."""
+    X = batch.seeded_starts(n, seed, xy=10.0)
+    refs = [batch.reference_run(x, ctx.params, ctx.gains, controller="corrected",
+                                t_final=t_final, bounds=ctx.bounds) for x in X]
+    R = np.array([r.x_final for r in refs])
+    rows = []
+    for method, rtol in (("RK45", 1e-6), ("DOP853", 1e-9)):
+        res = batch.simulate_batch(X, ctx.params, ctx.gains, controller="corrected",
+                                   t_final=t_final, method=method, rtol=rtol, atol=rtol,
+                                   bounds=ctx.bounds, workers=ctx.settings.workers)
+        err = np.abs(res.x_final - R) / (1.0 + np.abs(R))
+        rows.append({"method": method, "rtol": rtol, "n": n, "max_rel_error": float(err.max()),
+                     "same_status": res.status_names() == [r.status for r in refs],
+                     "nfev_per_traj": float(np.mean(res.nfev))})
+    return {"t_final": t_final, "rows": rows}
+
+
+def _tuned_claim(ctx: Context, t: TuneResult, repro: str) -> ClaimResult:
+    st = ctx.settings
+    Xv = seeded_starts(ctx, validation=True)
+    ratio = ctx.catch.rho_out / ctx.catch.rho_in
+    res = batch.simulate_batch(Xv, ctx.params, t.vector(), controller="hybrid",
+                               rho_in=t.rho_in, rho_out=ratio * t.rho_in, label="validate",
+                               **ctx.sim_kwargs())
+    ok = res.success & (np.max(res.peak_wheel_torque, axis=1) <= st.torque_bound)
+    rate = float(np.mean(ok))
+    witness = None
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        witness = {"start": dict(zip(STATE, Xv[i].tolist(), strict=True)),
+                   "status": res.status_names()[i], "t_end": float(res.t_end[i]),
+                   "final_radius": float(res.final_radius[i]),
+                   "peak_wheel_torque": res.peak_wheel_torque[i].tolist()}
+    paper = t.validation["paper"]["success_within_torque_bound"]
+    return ClaimResult(
+        id="sweep.tuned_hybrid", equations=["20", "30", "38", "40"],
+        statement=("Energy shaping with a linear controller near the upright (Introduction) "
+                   "brings the system upright at the origin from almost all initial "
+                   "conditions -- with gains chosen for it."),
+        verdict="holds-after-correction" if rate >= SUCCESS_THRESHOLD else "fails",
+        summary=(f"Tuned hybrid ({ctx.swing_law} swing-up law, gains and switch level by seeded "
+                 f"differential evolution on {t.settings.get('n_starts')} starts): "
+                 f"{100 * rate:.1f} % of {Xv.shape[0]} held-out seeded starts caught upright at "
+                 f"the origin within {st.t_final:g} s with wheel torques <= "
+                 f"{st.torque_bound:g} N m; with the paper's gains {100 * paper:.1f} %."),
+        numbers={"validation_success_within_torque_bound": rate, "paper_gains_rate": paper,
+                 "n_validate": int(Xv.shape[0]), "tuned_gains": t.gains, "rho_in": t.rho_in,
+                 "threshold": SUCCESS_THRESHOLD, "torque_bound": st.torque_bound,
+                 "objective": t.objective},
+        witness=witness,
+        notes=["Correction = different gains (the law's structure is the corrected law plus "
+               "the LQR catch of analysis/hybrid.py); the paper's gains fail."],
+        reproduce=repro + " --grid theta,xy --controller hybrid --tune --json",
+        law="hybrid", section=SECTION_KEY)
+
+
 def report_section(config: Config, quick: bool = False) -> SectionResult:
     """Section "Basins and tuning": maps, gain sweeps, tuning, benchmark table."""
     t0 = time.perf_counter()
@@ -1187,6 +1245,20 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         intro.append("No benchmark results yet (benchmarks/results/latest.json is written by "
                      "`make bench`).")
     claims = _claims(ctx, sr, repro)
+    if sr.tuned:
+        claims.append(_tuned_claim(ctx, sr.tuned, repro))
+    check = agreement_check(ctx, n=2 if quick else 5, t_final=2.0 if quick else 4.0)
+    tables.append(Table(
+        "Batch simulator vs the reference path",
+        ["method", "rtol", "starts", "max relative final-state error", "same status",
+         "batch RHS evaluations / trajectory"],
+        [[r["method"], f"{r['rtol']:g}", r["n"], f"{r['max_rel_error']:.2e}",
+          r["same_status"], f"{r['nfev_per_traj']:.0f}"] for r in check["rows"]],
+        note=f"Reference: scipy solve_ivp DOP853, rtol = atol = 1e-12, on the CasADi closed loop "
+             f"(corrected law, paper gains) with the same terminal events; seeded starts "
+             f"(x, y in [-10, 10] m), horizon {check['t_final']:g} s; error "
+             "max |x - x_ref| / (1 + |x_ref|). tests/test_batch.py checks this and the event "
+             "times against closed forms."))
     data = {"run": run_json(sr, ctx), "reused": reused, "benchmark": bench_doc,
             "seconds": time.perf_counter() - t0}
     return SectionResult(SECTION_KEY, SECTION_TITLE, SECTION_ORDER, intro, claims, tables,
