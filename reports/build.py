@@ -9,6 +9,7 @@ results, not by editing this file's logic.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
 import importlib
 import importlib.metadata
@@ -86,7 +87,9 @@ def write_report(sections: list[SectionResult], config: Config, outdir: Path, qu
     for s in sections:
         for f in s.figures:
             try:
-                files[f"{s.key}/{f.name}"] = plots.draw(f, figdir)
+                # file names carry the section key, so two sections never overwrite each other
+                named = dataclasses.replace(f, name=f"{s.key}_{f.name}")
+                files[f"{s.key}/{f.name}"] = plots.draw(named, figdir)
             except Exception:  # a broken plot must not hide the results
                 failures.append(f"{s.key}/{f.name}: {traceback.format_exc(limit=2)}")
     meta = {
