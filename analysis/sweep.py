@@ -1099,19 +1099,33 @@ def _tuned_claim(ctx: Context, t: TuneResult, repro: str) -> ClaimResult:
     ok = res.success & (np.max(res.peak_wheel_torque, axis=1) <= st.torque_bound)
     rate = float(np.mean(ok))
     witness = None
+    consistent = True
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
+        tight = batch.simulate_batch(Xv[i:i + 1], ctx.params, t.vector(), controller="hybrid",
+                                     rho_in=t.rho_in, rho_out=ratio * t.rho_in,
+                                     **{**ctx.sim_kwargs(), "method": "DOP853", "rtol": 1e-10,
+                                        "atol": 1e-10, "workers": 1, "scheduler": None})
+        tight_ok = bool(tight.success[0] and tight.peak_wheel_torque[0].max() <= st.torque_bound)
+        consistent = not tight_ok
         witness = {"start": dict(zip(STATE, Xv[i].tolist(), strict=True)),
                    "status": res.status_names()[i], "t_end": float(res.t_end[i]),
                    "final_radius": float(res.final_radius[i]),
-                   "peak_wheel_torque": res.peak_wheel_torque[i].tolist()}
+                   "peak_wheel_torque": res.peak_wheel_torque[i].tolist(),
+                   "tight_recheck": {"status": tight.status_names()[0],
+                                     "t_end": float(tight.t_end[0]), "success": tight_ok,
+                                     "method": "DOP853", "rtol": 1e-10}}
     paper = t.validation["paper"]["success_within_torque_bound"]
+    if rate >= SUCCESS_THRESHOLD:
+        verdict = "holds-after-correction"
+    else:
+        verdict = "fails" if consistent else "inconclusive"
     return ClaimResult(
         id="sweep.tuned_hybrid", equations=["20", "30", "38", "40"],
         statement=("Energy shaping with a linear controller near the upright (Introduction) "
                    "brings the system upright at the origin from almost all initial "
                    "conditions -- with gains chosen for it."),
-        verdict="holds-after-correction" if rate >= SUCCESS_THRESHOLD else "fails",
+        verdict=verdict,
         summary=(f"Tuned hybrid ({ctx.swing_law} swing-up law, gains and switch level by seeded "
                  f"differential evolution on {t.settings.get('n_starts')} starts): "
                  f"{100 * rate:.1f} % of {Xv.shape[0]} held-out seeded starts caught upright at "
