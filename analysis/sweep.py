@@ -1159,6 +1159,9 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
             reused = False
     if not reused:
         sr = run(ctx, grids, MAP_CONTROLLERS, do_tune=True)
+        for old in st.out_dir.glob(f"report_{'quick' if quick else 'full'}_*"):
+            if old.stem != stem.name and old.suffix in (".npz", ".json"):
+                old.unlink(missing_ok=True)  # stale runs of older code/config
         save_run(sr, stem, key, ctx)
     repro = f"python -m analysis sweep --config {config_arg(config)}" + (
         " --quick" if quick else "")

@@ -275,8 +275,10 @@ def test_bad_arrays_and_catch(design):
         batch.Bounds(rate_bound=0.0)
 
 
-def test_hybrid_agrees_with_reference_hybrid(design):
-    """Switch times and final states vs analysis.hybrid (solve_ivp events, DOP853)."""
+@pytest.mark.parametrize("method", batch.METHODS)
+def test_hybrid_agrees_with_reference_hybrid(design, method):
+    """Switch times and final states vs analysis.hybrid (solve_ivp events, DOP853): checks the
+    continuous extensions of both integrators and the switch logic on real swing-ups."""
     from analysis import hybrid
     from analysis.config import load
 
@@ -286,7 +288,7 @@ def test_hybrid_agrees_with_reference_hybrid(design):
     X = batch.seeded_starts(3, 5, xy=5.0)
     cs = batch.CatchSpec(design.K, design.P, lv.rho_in, lv.rho_out, catch_level=0.0)
     res = batch.simulate_batch(X, P, k, controller="hybrid", catch=cs, t_final=15.0,
-                               method="DOP853", rtol=1e-10, atol=1e-10)
+                               method=method, rtol=1e-10, atol=1e-10)
     for i, x in enumerate(X):
         h = hybrid.simulate_hybrid(cfg, levels=lv, initial_state=x, t_final=15.0,
                                    gains=dict(zip(("k_E", "k_p", "k_v", "k_psi", "k_psidot"),
