@@ -940,7 +940,7 @@ class BatchResult:
     mode_end : array of int
         0 swing-up, 1 LQR at the end.
     wall_time : float
-        Seconds for the whole batch.
+        Seconds for the integration of the whole batch (code generation and build excluded).
     workers : int
     controller, method : str
     """
@@ -1279,6 +1279,10 @@ def simulate_batch(x0, params, gains, *, controller: str = "corrected",
                                wheels=wheels, t_final=t_final, method=method, rtol=rtol,
                                atol=atol, bounds=bounds, max_steps=max_steps,
                                first_step=first_step)
+    if scheduler:
+        generate_source()
+    else:
+        load_library()  # code generation and build outside the timed part
     t0 = time.perf_counter()
     out, status, nw = execute(X0, prm, opt, workers=workers, chunk_size=chunk_size,
                               scheduler=scheduler, progress=progress, label=label)

@@ -105,7 +105,7 @@ def solve_ivp_run(X, T, method, rtol, atol, rhs_kind: str = "casadi"):
     nfev = 0
     for i, x in enumerate(X):
         sol = solve_ivp(rhs, (0.0, T[i]), x, method=method, rtol=rtol, atol=atol)
-        out[i] = sol.y[:, -1]
+        out[i] = sol.y[:, -1] if sol.status == 0 else np.nan  # a failed run counts as failed
         nfev += sol.nfev
     return out, nfev
 
@@ -121,8 +121,8 @@ def python_control_run(X, T):
     sys_ = control.nlsys(upd, None, inputs=0, states=7, outputs=7, name="corrected_loop")
     out = np.empty_like(X)
     for i, x in enumerate(X):
-        resp = control.input_output_response(sys_, [0.0, T[i]], 0.0, x)
-        out[i] = np.asarray(resp.states)[:, -1]
+        resp = control.input_output_response(sys_, [0.0, T[i]], 0.0, x, ignore_errors=True)
+        out[i] = np.asarray(resp.states)[:, -1] if resp.success else np.nan
     return out
 
 
@@ -157,16 +157,24 @@ def run(n: int = 1000, n_ref: int = 50, n_acc: int = 20, quick: bool = False) ->
     Xa, Ta = X[:n_acc], T[:n_acc]
     ref, _ = solve_ivp_run(Xa, Ta, "DOP853", 1e-12, 1e-12)
 
-    def err(Y):
-        return float(np.max(np.abs(Y - ref) / (1.0 + np.abs(ref))))
+    fails: dict[str, int] = {}
+
+    def err(Y, name):
+        """Max relative error over the runs that reached the end time (failures counted)."""
+        bad = ~np.all(np.isfinite(Y), axis=1)
+        fails[name] = int(bad.sum())
+        if bad.all():
+            return float("inf")
+        return float(np.max(np.abs(Y[~bad] - ref[~bad]) / (1.0 + np.abs(ref[~bad]))))
 
     acc = {}
     for method, (rtol, atol) in CASES.items():
         Yb = np.array([_batch(Xa[i:i + 1], method, 1, t_final=float(Ta[i]),
                               bounds=RELAXED).x_final[0] for i in range(n_acc)])
-        acc[f"batch {method}"] = err(Yb)
-        acc[f"solve_ivp {method}"] = err(solve_ivp_run(Xa, Ta, method, rtol, atol)[0])
-    acc["python-control"] = err(python_control_run(Xa, Ta))
+        acc[f"batch {method}"] = err(Yb, f"batch {method}")
+        acc[f"solve_ivp {method}"] = err(solve_ivp_run(Xa, Ta, method, rtol, atol)[0],
+                                         f"solve_ivp {method}")
+    acc["python-control"] = err(python_control_run(Xa, Ta), "python-control")
     # --- baselines on n_ref starts, same spans; batch on the same starts (1 core)
     Xr, Tr = X[:n_ref], T[:n_ref]
     per = {}
@@ -194,7 +202,9 @@ def run(n: int = 1000, n_ref: int = 50, n_acc: int = 20, quick: bool = False) ->
                  "n": n_ref, "traj_per_s": n_ref / tc, "ratio": tc / per["RK45"],
                  "target": f">= {TARGETS['python-control']:g}x per core",
                  "accuracy": acc["python-control"],
-                 "note": f"vs batch RK45 rtol 1e-6 (1 core), accuracy {acc['batch RK45']:.1e}"})
+                 "note": f"vs batch RK45 rtol 1e-6 (1 core), accuracy {acc['batch RK45']:.1e};"
+                         f" {fails['python-control']} of {n_acc} accuracy runs failed "
+                         "(solve_ivp: step size too small) and are excluded from its error"})
     # --- compute-limit fraction
     xs = batch.seeded_starts(8, SEED + 1)
     cost = float(np.median([batch.rhs_cost(x, P, GAINS, law="corrected", reps=200_000)
@@ -246,7 +256,8 @@ def run(n: int = 1000, n_ref: int = 50, n_acc: int = 20, quick: bool = False) ->
                      f"first {n_ref} starts over the same spans; accuracy on {n_acc} starts vs "
                      "DOP853 rtol 1e-12"),
         "rhs_cost_compiled_s": cost, "rhs_cost_casadi_python_s": tpy / len(xs),
-        "accuracy": acc, "detail": detail, "scaling": scal, "table": rows,
+        "accuracy": acc, "accuracy_failed_runs": fails, "detail": detail, "scaling": scal,
+        "table": rows,
         "code_hash": batch.source_hash(batch.generate_source()),
     }
 

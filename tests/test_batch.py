@@ -297,3 +297,20 @@ def test_hybrid_agrees_with_reference_hybrid(design, method):
         assert o["n_switches"] == res.n_switches[i] >= 1
         assert abs(o["switch_time"] - res.t_switch[i]) < 1e-7
         assert _relerr(res.x_final[i], h.x_min[-1]) < 1e-6
+
+
+def test_benchmark_smoke(tmp_path):
+    """`make bench` machinery on tiny sizes: the table and the JSON are produced."""
+    import json
+
+    from benchmarks.run import main
+
+    out = tmp_path / "latest.json"
+    assert main(["--quick", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    names = [r["name"] for r in doc["table"]]
+    assert any(n.startswith("solve_ivp RK45") for n in names)
+    assert any(n.startswith("python-control") for n in names)
+    assert any(n.startswith("compute-limit") for n in names)
+    assert doc["scaling"][0]["workers"] == 1 and doc["date"]
+    assert doc["accuracy"]["batch DOP853"] < 1e-5
