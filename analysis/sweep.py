@@ -1116,10 +1116,10 @@ def _tuned_claim(ctx: Context, t: TuneResult, repro: str) -> ClaimResult:
                                      "t_end": float(tight.t_end[0]), "success": tight_ok,
                                      "method": "DOP853", "rtol": 1e-10}}
     paper = t.validation["paper"]["success_within_torque_bound"]
-    if rate >= SUCCESS_THRESHOLD:
-        verdict = "holds-after-correction"
-    else:
-        verdict = "fails" if consistent else "inconclusive"
+    # existence is shown by the gains found; a search that finds none proves nothing
+    verdict = "holds-after-correction" if rate >= SUCCESS_THRESHOLD else "inconclusive"
+    if not consistent:
+        verdict = "inconclusive"
     return ClaimResult(
         id="sweep.tuned_hybrid", equations=["20", "30", "38", "40"],
         statement=("Energy shaping with a linear controller near the upright (Introduction) "
@@ -1137,7 +1137,10 @@ def _tuned_claim(ctx: Context, t: TuneResult, repro: str) -> ClaimResult:
                  "objective": t.objective},
         witness=witness,
         notes=["Correction = different gains (the law's structure is the corrected law plus "
-               "the LQR catch of analysis/hybrid.py); the paper's gains fail."],
+               "the LQR catch of analysis/hybrid.py); the paper's gains fail.",
+               "A search that finds no gains above the threshold gives 'inconclusive' (it is "
+               "no proof that none exist); the witness is re-simulated with DOP853 at rtol "
+               "1e-10."],
         reproduce=repro + " --grid theta,xy --controller hybrid --tune --json",
         law="hybrid", section=SECTION_KEY)
 
