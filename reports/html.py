@@ -79,6 +79,20 @@ def render_tables(section: SectionResult) -> str:
     return "".join(out)
 
 
+def render_overview(sections: list[SectionResult]) -> str:
+    """Verdict counts per section, so the reader sees the outcome before the details."""
+    verdicts = ("holds", "fails", "holds-after-correction", "inconclusive")
+    head = "".join(f"<th class='v-{v}'>{v}</th>" for v in verdicts)
+    rows = []
+    for s in sections:
+        counts = {v: sum(c.verdict == v for c in s.claims) for v in verdicts}
+        cells = "".join(f"<td>{counts[v]}</td>" for v in verdicts)
+        rows.append(f"<tr><td><a href='#{esc(s.key)}'>{esc(s.title)}</a></td>{cells}"
+                    f"<td>{len(s.claims)}</td></tr>")
+    return ("<h2 id='overview'>Verdicts by section</h2><table><tr><th>section</th>" + head
+            + "<th>claims</th></tr>" + "".join(rows) + "</table>")
+
+
 def render_page(sections: list[SectionResult], figure_files: dict[str, Path],
                 meta: dict[str, Any]) -> str:
     toc = "".join(f'<li><a href="#{esc(s.key)}">{esc(s.title)}</a></li>' for s in sections)
@@ -87,6 +101,7 @@ def render_page(sections: list[SectionResult], figure_files: dict[str, Path],
              f"<p>Generated {esc(meta['generated'])} from <code>{esc(meta['config'])}</code>"
              f" in {meta['seconds']:.1f} s ({'quick' if meta['quick'] else 'full'} mode). "
              f"Reproduce: <code>{esc(meta['command'])}</code></p><ul>{toc}</ul>"]
+    parts.append(render_overview(sections))
     for s in sections:
         parts.append(f'<h2 id="{esc(s.key)}">{esc(s.title)}</h2>')
         parts.extend(f"<p>{esc(p)}</p>" for p in s.intro)
