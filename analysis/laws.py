@@ -56,7 +56,7 @@ from models import derivation
 from models import printed as pr
 from models import symbols as s
 from models.dynamics import functions as model_functions
-from models.dynamics import sympy_to_casadi
+from models.dynamics import sympy_expr_on
 
 LAW_NAMES: tuple[str, ...] = ("printed", "corrected")
 PLANT_NAMES: tuple[str, ...] = ("derived", "printed")
@@ -440,12 +440,8 @@ def _base_map(X, P, K) -> dict:
 
 
 def _cas(expr: sp.Expr, values: dict):
-    """Evaluate one sympy expression on CasADi values for its free symbols."""
-    syms = sorted(expr.free_symbols, key=lambda q: q.name)
-    missing = [q for q in syms if q not in values]
-    if missing:
-        raise RuntimeError(f"no value for {missing} in {expr}")
-    return sympy_to_casadi([expr], syms, [values[q] for q in syms])[0]
+    """See :func:`models.dynamics.sympy_expr_on`."""
+    return sympy_expr_on(expr, values)
 
 
 def _evaluate_chain(records, values: dict, e_ref) -> dict:

@@ -50,7 +50,7 @@ from analysis.results import FigureData, SectionResult, Table
 from analysis.signcheck import Box, SignCheckResult
 from models import printed as pr
 from models import symbols as s
-from models.dynamics import MINIMAL_STATE, params_vector, sympy_to_casadi
+from models.dynamics import MINIMAL_STATE, params_vector, sympy_expr_on
 from models.dynamics import functions as model_functions
 
 SECTION = "lyapunov"
@@ -140,12 +140,8 @@ def settings(config: Config, quick: bool = False) -> Settings:
 
 # --------------------------------------------------------------------------- symbolic core
 def _cas(expr: sp.Expr, values: dict):
-    """A sympy expression evaluated on CasADi values of its free symbols."""
-    syms = sorted(expr.free_symbols, key=lambda q: q.name)
-    missing = [q for q in syms if q not in values]
-    if missing:
-        raise RuntimeError(f"no value for {missing} in {expr}")
-    return sympy_to_casadi([expr], syms, [values[q] for q in syms])[0]
+    """See :func:`models.dynamics.sympy_expr_on`."""
+    return sympy_expr_on(expr, values)
 
 
 @dataclass(frozen=True)

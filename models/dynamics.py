@@ -46,6 +46,15 @@ def sympy_to_casadi(exprs, args: list, sx_args: list):
     return ca.vertcat(*[ca.SX(o) if not isinstance(o, ca.SX) else o for o in out])
 
 
+def sympy_expr_on(expr: sp.Expr, values: dict):
+    """One sympy expression evaluated on CasADi values given for its free symbols."""
+    syms = sorted(expr.free_symbols, key=lambda q: q.name)
+    missing = [q for q in syms if q not in values]
+    if missing:
+        raise RuntimeError(f"no value for {missing} in {expr}")
+    return sympy_to_casadi([expr], syms, [values[q] for q in syms])[0]
+
+
 @dataclass(frozen=True)
 class ModelFunctions:
     """CasADi functions of the reduced model.
