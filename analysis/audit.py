@@ -452,10 +452,10 @@ def audit_equation(eq: PrintedEquation, n_samples: int = 200, seed: int = 202612
         dim_res = {"F": dims[0], "tau": dims[1], "consistent": all(d["consistent"] for d in dims)}
     elif eq.form == "vector":
         comps = [dimension_check(c) for c in _to_list(eq.expr) if c != 0]
-        ref = cmp_dim = dimension_check(sp.Add(*[c for c in _to_list(cp.expr) if c != 0]))
+        ref = dimension_check(sp.Add(*[c for c in _to_list(cp.expr) if c != 0]))
         bad = [b for c in comps for b in c["inconsistent_terms"]]
         bad += [{"component": i, "dimension": c["dimension"], "expected": ref["dimension"]}
-                for i, c in enumerate(comps) if c["dimension"] != cmp_dim["dimension"]]
+                for i, c in enumerate(comps) if c["dimension"] != ref["dimension"]]
         dim_res = {"consistent": not bad, "dimension": ref["dimension"],
                    "inconsistent_terms": bad}
     else:
@@ -743,7 +743,7 @@ def check_cartpole_limit(n: int = 30, seed: int = 2) -> ClaimResult:
     cp_rhs = cp_rhs.subs(sd, s.v)
     sym_zero = (all(sp.simplify(e) == 0 for e in (m_red - cp_mass))
                 and all(sp.simplify(e) == 0 for e in (r_red - cp_rhs)))
-    coupled = sp.simplify(red.mass_nu[0, 1]) == 0 and sp.simplify(red.mass_nu[2, 1]) == 0
+    decoupled = sp.simplify(red.mass_nu[0, 1]) == 0 and sp.simplify(red.mass_nu[2, 1]) == 0
     rng = np.random.default_rng(seed)
     f = dynamics.functions()
     err = 0.0
@@ -759,14 +759,14 @@ def check_cartpole_limit(n: int = 30, seed: int = 2) -> ClaimResult:
         x7 = np.array([0.3, 0.2, rng.uniform(-np.pi, np.pi), th, vv, 0.0, thd])
         xd = np.asarray(f.f_min(x7, [Fv, 0.0], p)).ravel()
         err = max(err, float(np.abs(xd[[4, 6]] - acc).max() / (1 + np.abs(acc).max())))
-    ok = sym_zero and coupled and err < 1e-12
+    ok = sym_zero and decoupled and err < 1e-12
     return ClaimResult(
         id="model.cartpole_limit", equations=["16", "17", "18"],
         statement="With the heading frozen the model is the classical cart-pole (suite self-check)",
         verdict="holds" if ok else "fails",
         summary=f"symbolic match {sym_zero}; max relative acceleration error {err:.2e} "
                 f"over {n} random states",
-        numbers={"symbolic_zero": sym_zero, "yaw_decoupled_in_mass_matrix": coupled,
+        numbers={"symbolic_zero": sym_zero, "yaw_decoupled_in_mass_matrix": decoupled,
                  "max_relative_error": err, "n_states": n, "seed": seed, "tolerance": 1e-12},
         reproduce=REPRODUCE, section="audit")
 

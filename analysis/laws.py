@@ -139,29 +139,10 @@ def wrap_angle(a):
 
 
 # ---------------------------------------------------------------- the corrected law (derived)
-@dataclass(frozen=True)
-class LawEquation:
-    """One equation of a law, ``defines = expr`` (same shape as the printed records).
-
-    Attributes
-    ----------
-    key : str
-        Identifier; where it replaces a printed record, the printed key.
-    equations : tuple of str
-        The paper's equation numbers it corresponds to.
-    title : str
-    defines : sympy.Symbol
-    expr : sympy.Expr
-    text : str
-        The expression as a string (sympy ``sstr``).
-    """
-
-    key: str
-    equations: tuple[str, ...]
-    title: str
-    defines: sp.Symbol
-    expr: sp.Expr
-    text: str
+LawEquation = pr.PrintedLawEquation
+"""One equation of a law, ``defines = expr``: the record type of the printed law
+equations (:class:`models.printed.PrintedLawEquation`), reused for the derived law
+(``text`` is the sympy ``sstr`` of ``expr``; ``note`` stays empty)."""
 
 
 @dataclass(frozen=True)

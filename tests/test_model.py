@@ -24,20 +24,18 @@ def test_zero_input_energy_and_constraint_conserved(form):
 
 
 def test_energy_drift_detects_a_nonconservative_model(monkeypatch):
-    """Feeding a dissipative vector field to the same drift check must fail it."""
+    """The drift check itself, fed a dissipative minimal model, must report the drift."""
+    import dataclasses
+
+    import casadi as ca
+
     f = dynamics.functions()
-    p = dynamics.params_vector(PAPER_PARAMS)
-    x0 = np.array([1.0, -2.0, 0.4, 2.5, 0.8, 1.2, -0.7])
-    from scipy.integrate import solve_ivp
-
-    def damped(t, x):
-        dx = np.asarray(f.f_min(x, np.zeros(2), p)).ravel()
-        dx[6] -= 0.01 * x[6]  # a small friction on the pendulum
-        return dx
-
-    sol = solve_ivp(damped, (0, 20), x0, method="DOP853", rtol=1e-13, atol=1e-13)
-    E = np.asarray(f.energy_min(sol.y, p)).ravel()
-    assert np.abs((E - E[0]) / E[0]).max() > 1e-6
+    X, U, P = ca.SX.sym("x", 7), ca.SX.sym("u", 2), ca.SX.sym("p", 5)
+    friction = ca.vertcat(ca.DM.zeros(6), 0.01 * X[6])  # a small friction on the pendulum
+    damped = ca.Function("f_min", [X, U, P], [f.f_min(X, U, P) - friction])
+    monkeypatch.setattr(dynamics, "functions", lambda: dataclasses.replace(f, f_min=damped))
+    r = audit.energy_drift("minimal", t_final=20.0)
+    assert r.max_rel_drift > 1e-6
 
 
 def test_paper_form_keeps_lateral_velocity_when_it_is_nonzero():
