@@ -61,6 +61,64 @@ def ldl_min_pivot(G: flint.fmpq_mat) -> tuple[bool, Fraction]:
     return True, Fraction(int(pmin.p), int(pmin.q)) / dm
 
 
+PD_BITS = 80
+"""Bits kept per entry by :func:`positive_definite` when it rounds an exact matrix."""
+
+
+def positive_definite(G: flint.fmpq_mat, bits: int = PD_BITS) -> tuple[bool, Fraction]:
+    """Rigorous positive-definiteness test of an exact rational matrix, fast for huge
+    denominators.
+
+    Every entry is rounded to the nearest multiple of ``2^-s`` (``s`` chosen so the largest
+    entry keeps ``bits`` bits), which moves each entry by at most ``2^-(s+1)`` and hence the
+    spectrum by at most ``n 2^-(s+1)`` (the 2-norm is bounded by ``n`` times the largest
+    entry).  The integer matrix ``N - n I`` (``N`` the rounded entries times ``2^s``) is then
+    factored exactly by fraction-free (Bareiss) elimination: its pivots are its leading
+    principal minors, and if all are positive, ``G >= (N - n I) 2^-s > 0`` (Sylvester).
+    ``False`` means the test could not prove definiteness (the matrix is indefinite, or
+    definite by less than the rounding shift ``n 2^-(s+1)`` relative to ``2^-s``).
+
+    Returns ``(proved positive definite, smallest pivot of the shifted matrix / largest
+    diagonal entry)`` (the pivot as a float-sized rational).
+    """
+    n = G.nrows()
+    if n == 0:
+        return True, Fraction(1)
+    vals = [[G[i, j] for j in range(n)] for i in range(n)]
+    amax = max(abs(float(v)) for row in vals for v in row)
+    if amax == 0.0:
+        return False, Fraction(0)
+    s = bits - int(np.floor(np.log2(amax)))
+
+    def rnd(x: flint.fmpq) -> int:
+        p, q = int(x.p), int(x.q)
+        num = p * (1 << s) if s >= 0 else p
+        den = q if s >= 0 else q * (1 << (-s))
+        return (2 * num + den) // (2 * den)   # nearest integer of x 2^s
+
+    A = [[rnd(v) for v in row] for row in vals]
+    for i in range(n):
+        A[i][i] -= n
+    dmax = max(A[i][i] for i in range(n))
+    if dmax <= 0:
+        return False, Fraction(0)
+    prev, pmin = 1, None
+    for k in range(n):
+        piv = A[k][k]
+        d = Fraction(piv, prev)   # k-th pivot of L D L^T = minor_k / minor_{k-1}
+        if piv <= 0:
+            return False, d / dmax
+        pmin = d if pmin is None or d < pmin else pmin
+        rk = A[k]
+        for i in range(k + 1, n):
+            ri = A[i]
+            aik = ri[k]
+            for j in range(k + 1, n):
+                ri[j] = (ri[j] * piv - aik * rk[j]) // prev
+        prev = piv
+    return True, Fraction(pmin.numerator, pmin.denominator) / dmax
+
+
 @dataclass
 class LyapunovCertificate:
     """Exact check that a matrix ``A`` is Hurwitz: ``P > 0`` and ``A^T P + P A < 0``.

@@ -31,107 +31,38 @@ check's outcome.  An SCS cross-solve is reported, never a veto.
 
 from __future__ import annotations
 
-import itertools
 import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sps
-import sympy as sp
 
 from analysis.numerics import sos_verify
 from analysis.numerics.lazy import lazy_module
+from analysis.numerics.poly import (  # noqa: F401  (re-exported: the SOS data API)
+    Poly,
+    SOSError,
+    degree,
+    from_sympy,
+    from_sympy_exact,
+    lie_derivative,
+    monomial_basis,
+    poly_eval,
+    poly_mul,
+    quadratic,
+)
 
 cp = lazy_module("cvxpy")
 """cvxpy, imported on first use (reading a cached certificate needs no solver)."""
 
-Poly = dict[tuple[int, ...], float]
 PSD_TOL = 1e-8
 RESIDUAL_TOL = 1e-7
 SCS_TOL_FACTOR = 100.0
 """SCS (first order) is checked with tolerances this many times looser."""
 SCS_OPTIONS = {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 15000}
-
-
-class SOSError(ValueError):
-    """Invalid SOS problem data (degrees, variables, levels)."""
-
-
-# ------------------------------------------------------------------ polynomials
-def from_sympy(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> Poly:
-    """A sympy polynomial in ``variables`` as ``{exponents: coefficient}``.
-
-    Raises :class:`SOSError` if ``expr`` is not polynomial in ``variables``
-    with numeric coefficients.
-    """
-    try:
-        P = sp.Poly(sp.expand(expr), *variables)
-    except sp.PolynomialError as exc:
-        raise SOSError(f"not a polynomial in {list(variables)}: {exc}") from None
-    out: Poly = {}
-    for mon, c in P.as_dict().items():
-        if not c.is_number:
-            raise SOSError(f"coefficient {c} of {mon} is not numeric (free symbols "
-                           f"{sorted(map(str, c.free_symbols))})")
-        val = float(c)
-        if val != 0.0:
-            out[tuple(int(e) for e in mon)] = val
-    return out
-
-
-def from_sympy_exact(expr: sp.Expr, variables: Sequence[sp.Symbol]
-                     ) -> dict[tuple[int, ...], Fraction]:
-    """Like :func:`from_sympy` with exact rational coefficients (rational input only)."""
-    P = sp.Poly(sp.expand(expr), *variables)
-    out = {}
-    for mon, c in P.as_dict().items():
-        if not c.is_Rational:
-            raise SOSError(f"coefficient {c} of {mon} is not an exact rational")
-        if c != 0:
-            out[tuple(int(e) for e in mon)] = Fraction(int(c.p), int(c.q))
-    return out
-
-
-def degree(p: Poly) -> int:
-    return max((sum(m) for m in p), default=0)
-
-
-def poly_mul(a: Poly, b: Poly) -> Poly:
-    out: Poly = {}
-    for ma, ca in a.items():
-        for mb, cb in b.items():
-            k = tuple(x + y for x, y in zip(ma, mb, strict=True))
-            out[k] = out.get(k, 0.0) + ca * cb
-    return out
-
-
-def poly_eval(p: Poly, X: np.ndarray) -> np.ndarray:
-    """Evaluate at the columns of ``X`` (shape (n, N))."""
-    X = np.atleast_2d(np.asarray(X, float))
-    out = np.zeros(X.shape[1])
-    for m, c in p.items():
-        term = np.full(X.shape[1], c)
-        for i, e in enumerate(m):
-            if e:
-                term = term * X[i] ** e
-        out += term
-    return out
-
-
-def monomial_basis(n: int, max_degree: int, min_degree: int = 0) -> list[tuple[int, ...]]:
-    """All exponent tuples in ``n`` variables with ``min_degree <= degree <= max_degree``."""
-    out = []
-    for d in range(min_degree, max_degree + 1):
-        for combo in itertools.combinations_with_replacement(range(n), d):
-            e = [0] * n
-            for i in combo:
-                e[i] += 1
-            out.append(tuple(e))
-    return out
 
 
 # ------------------------------------------------------------------ the program
@@ -161,6 +92,21 @@ class LevelProblem:
     basis0 : list of tuple or None
         Explicit Gram basis of ``sigma_0`` (default: all monomials of degree
         1..degree); a smaller basis is a restriction, never a relaxation.
+    basis0_blocks : list of list of tuple or None
+        Instead of :attr:`basis0`: ``sigma_0`` as a sum of SOS blocks, one Gram matrix per
+        basis (named ``sigma0``, ``sigma0_1``, ...): e.g. the monomials of each parity
+        class of a symmetry of the data (symmetry reduction: an invariant problem has an
+        invariant certificate, whose Gram matrix is block diagonal in these classes).
+    parity_groups : tuple of tuple of int
+        Z2 symmetries of the data: group ``k`` flips the sign of its variables, and every
+        datum (``vdot``, ``V``, ``margin``, constraints) must be invariant.  The
+        multipliers ``L``, ``sigma_i`` and ``mu_j`` are then restricted to invariant ones
+        (bases of the invariant class, resp. of ``h_j``'s class): a restriction, and one
+        without loss for the symmetrised certificate; the identity then has only invariant
+        coefficient rows.
+    multiplier_caps : tuple of (tuple of int, int)
+        ``(variables, d)``: the Gram bases of ``L`` and ``sigma_i`` have degree ``<= d`` in
+        those variables (a restriction).
     description : str
         What the certificate covers, in words.
     exact : dict or None
@@ -178,6 +124,9 @@ class LevelProblem:
     degree: int = 2
     multiplier_degree: int | None = None
     basis0: list[tuple[int, ...]] | None = None
+    basis0_blocks: list[list[tuple[int, ...]]] | None = None
+    parity_groups: tuple[tuple[int, ...], ...] = ()
+    multiplier_caps: tuple[tuple[tuple[int, ...], int], ...] = ()
     description: str = ""
     exact: dict[str, Any] | None = None
 
@@ -278,6 +227,47 @@ def _reduce_bases(specs: list[list[Any]], target: Poly, V: Poly) -> list[tuple[s
             return removed
 
 
+def parity_class(m: tuple[int, ...], groups: Sequence[Sequence[int]]) -> tuple[int, ...]:
+    """The class of monomial ``m`` under the sign flips ``groups`` (degree in each mod 2)."""
+    return tuple(sum(m[i] for i in g) % 2 for g in groups)
+
+
+def _restrict(specs: list[list[Any]], problem: LevelProblem) -> None:
+    """Restrict the multipliers (``specs`` edited in place) to invariant ones: each Gram
+    multiplier split into one block per class of its basis (products within a class are
+    invariant), the free multipliers to ``h_j``'s class; the Gram bases of ``L`` and
+    ``sigma_i`` capped by :attr:`LevelProblem.multiplier_caps`.  Raises :class:`SOSError`
+    if a datum is not invariant under :attr:`LevelProblem.parity_groups`."""
+    groups = problem.parity_groups
+    zero = tuple(0 for _ in groups)
+    data = [("vdot", problem.vdot), ("V", problem.V), ("margin", problem.margin)] + [
+        (f"inequalities[{i}]", g) for i, g in enumerate(problem.inequalities)]
+    for name, poly in data:
+        if any(parity_class(m, groups) != zero for m in poly):
+            raise SOSError(f"{name}: not invariant under the sign flips {groups}")
+    out = []
+    for spec in specs:
+        name, basis, q, kind = spec
+        if name.startswith("sigma0"):
+            out.append(spec)
+            continue
+        if kind == "free":
+            classes = {parity_class(m, groups) for m in q}
+            if len(classes) != 1:
+                raise SOSError(f"{name}: the equality is not homogeneous under {groups}")
+            want = classes.pop()
+            out.append([name, [b for b in basis if parity_class(b, groups) == want], q, kind])
+            continue
+        keep = [b for b in basis if all(sum(b[i] for i in idx) <= d
+                                        for idx, d in problem.multiplier_caps)]
+        split: dict[tuple[int, ...], list[tuple[int, ...]]] = {}
+        for b in keep:
+            split.setdefault(parity_class(b, groups), []).append(b)
+        for k, cls in enumerate(sorted(split)):  # one Gram block per class (sum of SOS)
+            out.append([name if k == 0 else f"{name}.{k}", split[cls], q, kind])
+    specs[:] = out
+
+
 class CompiledLevel:
     """The SOS program of a :class:`LevelProblem`, compiled once, ``rho`` a parameter."""
 
@@ -303,8 +293,10 @@ class CompiledLevel:
             target[m] = target.get(m, 0.0) - c
         self.target_poly = {m: c for m, c in target.items() if c != 0.0}
         basis0 = problem.basis0 if problem.basis0 is not None else monomial_basis(n, d0, 1)
-        specs: list[list[Any]] = [["sigma0", list(basis0), one, "gram"],
-                                  ["L", monomial_basis(n, dL, 0), one, "L"]]
+        blocks0 = problem.basis0_blocks or [basis0]
+        specs: list[list[Any]] = [["sigma0" if k == 0 else f"sigma0_{k}", list(b0), one, "gram"]
+                                  for k, b0 in enumerate(blocks0)]
+        specs.append(["L", monomial_basis(n, dL, 0), one, "L"])
         for i, g in enumerate(problem.inequalities):
             dg = degree(g)
             di = (top - dg) // 2
@@ -315,14 +307,20 @@ class CompiledLevel:
             specs.append([f"mu{j}", monomial_basis(n, top - degree(h), 0), h, "free"])
         for spec in specs:  # caller's restriction (e.g. a numerically forced kernel)
             spec[1] = [b for b in spec[1] if (spec[0], b) not in self.drop]
+        if problem.parity_groups or problem.multiplier_caps:
+            _restrict(specs, problem)
         self.removed = _reduce_bases(specs, self.target_poly, problem.V)
         blocks: list[_Block] = []
+        self.L_ones: list[_Block] = []
+        """The Gram blocks of ``L`` (one per symmetry class), each entering as ``rho L``."""
+        self.L_Vs: list[_Block] = []
         negV = {m: -c for m, c in problem.V.items()}
         for name, basis, q, kind in specs:
             if kind == "L":
-                self.L_one = self._gram_block("L", basis, one)
-                self.L_V = _Block("L*(-V)", self.L_one.var, self.L_one.size,
-                                  self._gram_matrix(basis, negV), True, basis, negV)
+                lo = self._gram_block(name, basis, one)
+                self.L_ones.append(lo)
+                self.L_Vs.append(_Block(f"{name}*(-V)", lo.var, lo.size,
+                                        self._gram_matrix(basis, negV), True, basis, negV))
             elif kind == "gram":
                 blocks.append(self._gram_block(name, basis, q))
             else:
@@ -337,14 +335,15 @@ class CompiledLevel:
         # unit max-norm for conditioning (first-order solvers especially)
         self.target_scale = float(np.max(np.abs(self.t))) or 1.0
         self.t = self.t / self.target_scale
-        expr = self.rho * (self.L_one.A @ self._vec(self.L_one)) + self.L_V.A @ self._vec(
-            self.L_V)
+        expr = 0
+        for lo, lv in zip(self.L_ones, self.L_Vs, strict=True):
+            expr = expr + self.rho * (lo.A @ self._vec(lo)) + lv.A @ self._vec(lv)
         for b in blocks:
             expr = expr + b.A @ self._vec(b)
         cons = [expr == self.t]
         self.cvx = cp.Problem(cp.Minimize(0), cons)
         self.n_monomials = len(self.index)
-        self.gram_sizes = {b.name: b.size for b in blocks + [self.L_one] if b.gram}
+        self.gram_sizes = {b.name: b.size for b in blocks + self.L_ones if b.gram}
 
     # -- assembly helpers
     @staticmethod
@@ -403,7 +402,8 @@ class CompiledLevel:
     def _check(self, rho, solver, status, psd_tol, residual_tol, secs) -> SolveCheck:
         r = -self.t.copy()
         mins, psd_ok = [], True
-        for b in self.blocks + [self.L_one]:
+        lvs = {id(lo): lv for lo, lv in zip(self.L_ones, self.L_Vs, strict=True)}
+        for b in self.blocks + self.L_ones:
             val = b.var.value
             if val is None:
                 return SolveCheck(rho, solver, status, False, [], False, float("inf"), False,
@@ -415,9 +415,9 @@ class CompiledLevel:
                 if ev[0] < -psd_tol * max(1.0, float(ev[-1])):
                     psd_ok = False
                 x = G.reshape(-1, order="F")
-                r = r + (rho * b.A @ x if b is self.L_one else b.A @ x)
-                if b is self.L_one:
-                    r = r + self.L_V.A @ x
+                r = r + (rho * b.A @ x if id(b) in lvs else b.A @ x)
+                if id(b) in lvs:
+                    r = r + lvs[id(b)].A @ x
             else:
                 r = r + b.A @ val
         res = float(np.max(np.abs(r)))
@@ -484,7 +484,7 @@ class LevelCertificate:
     description: str = ""
 
 
-VERIFY_BACKOFF = (1.0, 0.8, 0.5)
+VERIFY_BACKOFF = (1.0, 0.95, 0.8, 0.5)
 """Fractions of the numerical level at which the rigorous check is tried, in order."""
 
 
@@ -576,34 +576,3 @@ def max_level(problem: LevelProblem, rho_cap: float, rel_tol: float = 1e-3,
                             best.rho if best is not None else 0.0, hi, rho_cap, capped, best,
                             cross, ver, attempts, reason, hist, prog.n_monomials,
                             prog.gram_sizes, time.perf_counter() - t0, problem.description)
-
-
-def lie_derivative(V: Poly, f: Sequence[Poly]) -> Poly:
-    """``sum_i dV/dx_i * f_i`` for polynomial ``V`` and vector field ``f``."""
-    out: Poly = {}
-    for i, fi in enumerate(f):
-        dV: Poly = {}
-        for m, c in V.items():
-            if m[i] > 0:
-                k = list(m)
-                k[i] -= 1
-                dV[tuple(k)] = dV.get(tuple(k), 0.0) + c * m[i]
-        for k, c in poly_mul(dV, fi).items():
-            out[k] = out.get(k, 0.0) + c
-    return {k: c for k, c in out.items() if c != 0.0}
-
-
-def quadratic(P: np.ndarray, n: int | None = None, idx: Sequence[int] | None = None) -> Poly:
-    """``x[idx]^T P x[idx]`` as a polynomial in ``n`` variables."""
-    P = np.asarray(P, float)
-    k = P.shape[0]
-    n = n if n is not None else k
-    idx = list(idx) if idx is not None else list(range(k))
-    out: Poly = {}
-    for a in range(k):
-        for b in range(k):
-            e = [0] * n
-            e[idx[a]] += 1
-            e[idx[b]] += 1
-            out[tuple(e)] = out.get(tuple(e), 0.0) + P[a, b]
-    return out

@@ -36,8 +36,8 @@ import numpy as np
 from analysis.numerics import sos as _sos
 from analysis.numerics.exact import ROUND_BITS
 from analysis.numerics.exact import LyapunovCertificate as LyapunovCertificate
-from analysis.numerics.exact import ldl_min_pivot as _ldl_min_pivot
 from analysis.numerics.exact import lyapunov_certificate as lyapunov_certificate
+from analysis.numerics.exact import positive_definite as _positive_definite
 from analysis.numerics.exact import rational as _q
 from analysis.numerics.exact import round_dyadic as _round
 from analysis.numerics.lazy import lazy_module
@@ -50,7 +50,9 @@ INTERIOR_TOL = 1e-9
 optimum is kept fixed (exactly PSD by factor rounding) instead of projected."""
 T_CAP = 1.0
 """Upper bound of the interior objective ``t`` (the targets are unit-normalised)."""
-METHOD = "exact rational projection onto the coefficient identity + exact LDL^T (python-flint)"
+METHOD = ("exact rational projection onto the coefficient identity + rigorous positive "
+          "definiteness (entries rounded to 80 bits, shifted by the rounding bound, "
+          "fraction-free L D L^T in integers)")
 
 
 @dataclass
@@ -105,7 +107,7 @@ class Verification:
 
 
 def _gram_blocks(prog: _sos.CompiledLevel) -> list:
-    return [b for b in prog.blocks + [prog.L_one] if b.gram and b.size]
+    return [b for b in prog.blocks + prog.L_ones if b.gram and b.size]
 
 
 def _interior(prog: _sos.CompiledLevel, rho: float, names: set[str]):
@@ -190,12 +192,12 @@ def _block_poly(prog: _sos.CompiledLevel, b) -> dict:
     """Exact multiplier polynomial of block ``b`` (``None`` key value: the ``rho`` term)."""
     ex = _exact_data(prog)
     one = tuple(0 for _ in prog.problem.variables)
-    if b is prog.L_one:
+    if any(b is lo for lo in prog.L_ones):
         return {one: None} | {m: -Fraction(c) for m, c in ex["V"].items()}
-    if b.name == "sigma0":
+    if b.name == "sigma0" or b.name.startswith("sigma0_"):
         return {one: 1}
     if b.name.startswith("sigma_g"):
-        return ex["inequalities"][int(b.name[len("sigma_g"):])]
+        return ex["inequalities"][int(b.name[len("sigma_g"):].split(".")[0])]
     return ex["equalities"][int(b.name[len("mu"):])]
 
 
@@ -347,7 +349,7 @@ def exact_check(prog: _sos.CompiledLevel, rho: float | Fraction,
         for c, (bb, i, j, _col) in enumerate(cols):
             if bb is b:
                 G0[i, j] = G0[j, i] = Xp[c, 0]
-        pos_def, piv0 = _ldl_min_pivot(G0)
+        pos_def, piv0 = _positive_definite(G0)
         w = np.linalg.eigvalsh(np.array([[float(G0[i, j]) for j in range(n0)]
                                          for i in range(n0)]))
         e_rel = float(w[0] / max(1e-300, abs(w[-1])))

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+import flint
 import numpy as np
+import pytest
 import sympy as sp
 
 from analysis.numerics import sos, sos_verify
+from analysis.numerics.exact import positive_definite
 
 
 def _cubic(margin=1e-7):
@@ -89,3 +92,38 @@ def test_lyapunov_certificate_known_answers():
     for A in (np.array([[0.0, 1.0], [-2.0, 0.1]]), np.array([[0.0, 1.0], [-2.0, 0.0]]),
               np.array([[1e-6, 0.0], [0.0, -1.0]])):
         assert not sos_verify.lyapunov_certificate(A).ok
+
+
+def test_positive_definite_known_answers():
+    def hilbert(n):
+        return flint.fmpq_mat(n, n, [flint.fmpq(1, i + j + 1) for i in range(n)
+                                     for j in range(n)])
+
+    # Hilbert matrices are positive definite; lambda_min(H_12) ~ 1e-16 is above the
+    # 80-bit rounding shift, lambda_min(H_20) ~ 1e-28 below it (not provable at 80 bits)
+    assert positive_definite(hilbert(12))[0]
+    assert not positive_definite(hilbert(20))[0]
+    assert positive_definite(hilbert(20), bits=200)[0]
+    # singular and indefinite matrices are rejected
+    sing = flint.fmpq_mat(3, 3, [1, 1, 0, 1, 1, 0, 0, 0, 1])
+    indef = flint.fmpq_mat(2, 2, [1, 2, 2, 1])
+    assert not positive_definite(sing)[0] and not positive_definite(indef)[0]
+    # huge denominators (as after an exact projection) are fine
+    off = flint.fmpq(1, 3**80)
+    big = flint.fmpq_mat(2, 2, [flint.fmpq(10**60 + 1, 10**60), off, off, 1])
+    ok, piv = positive_definite(big)
+    assert ok and 0.99 < float(piv) <= 1.0
+
+
+def test_symmetry_blocks_give_the_same_rigorous_level():
+    # the planar problem is invariant under (x, y) -> -(x, y): sigma_0 split into the even
+    # and odd monomials is a restriction without loss
+    full = _planar()
+    blocks = [[m for m in sos.monomial_basis(2, 2, 1) if sum(m) % 2 == k] for k in (0, 1)]
+    split = sos.LevelProblem(full.variables, full.vdot, full.V, full.margin, degree=2,
+                             basis0_blocks=blocks)
+    a = sos.max_level(full, 2.0, rel_tol=0.02, cross_check=False)
+    b = sos.max_level(split, 2.0, rel_tol=0.02, cross_check=False)
+    assert a.certified and b.certified
+    assert set(b.gram_sizes) >= {"sigma0", "sigma0_1"}
+    assert b.rho == pytest.approx(a.rho, rel=0.05) and 0.9 < b.rho < 1.0
