@@ -6,11 +6,18 @@ Modes:
   Catch: the heading-free catch value ``V_c(x) = V(x; psi)`` (position measured along
   the current heading, heading error zero) falls through ``rho_in``; ``psi_ref`` is then
   frozen at the current heading.
-* **catch** (mode 1) -- the LQR of :mod:`analysis.control.lqr`, ``u = -K z(x; psi_ref)``.
+* **catch** (mode 1) -- the catch law of :mod:`analysis.control.lqr`
+  (:func:`~analysis.control.lqr.law_function`: the LQR gain on ``z_c(x; psi_ref)`` with
+  ``sin theta`` in place of ``theta`` and the yaw terms compensated; the law whose region of
+  attraction :mod:`analysis.studies.roa_sos` certifies).
   Release: ``V(x; psi_ref)`` rises through ``rho_out > rho_in`` (the hysteresis), back to
   swing-up.
 
-``V = z^T P z`` with the Riccati matrix of the catch LQR.  Levels come from the
+``V = z_c^T P z_c`` with the Riccati matrix of the catch LQR.  When ``rho_in`` is at most
+the certified level of the coupled catch, the catch starts inside a set where ``V``
+decreases along the nominal closed loop, so ``V`` never reaches ``rho_out`` there: the
+hysteresis only acts on a model error or disturbance, and the release level need not be
+certified.  Levels come from the
 ``[hybrid]`` settings (:func:`configured_levels`) or from a level of the catch's region of
 attraction (:func:`levels_from_base`; :func:`analysis.studies.roa.resolve_levels`
 chooses the level).  The event-located simulation is :mod:`analysis.simulation.hybrid`.
@@ -45,11 +52,15 @@ class Levels:
         Release level (``> rho_in``): LQR -> swing-up when ``V`` rises through it.
     source : str
         Where the levels come from (words).
+    rho_certified : float or None
+        The certified level of the coupled catch the levels rest on (``rho_in`` is at most
+        it), or ``None`` (levels from the config, or no certificate).
     """
 
     rho_in: float
     rho_out: float
     source: str
+    rho_certified: float | None = None
 
 
 def configured_levels(st: HybridSettings) -> Levels | None:
@@ -71,7 +82,8 @@ def configured_levels(st: HybridSettings) -> Levels | None:
     return Levels(st.rho_in, rho_out, "config")
 
 
-def levels_from_base(st: HybridSettings, base: float, source: str) -> Levels:
+def levels_from_base(st: HybridSettings, base: float, source: str,
+                     certified: float | None = None) -> Levels:
     """``rho_in = rho_fraction * base``, ``rho_out`` from ``[hybrid]`` or ``hysteresis * rho_in``.
 
     Parameters
@@ -81,17 +93,19 @@ def levels_from_base(st: HybridSettings, base: float, source: str) -> Levels:
         A good level of ``V`` (certified, checked or sampled region of attraction).
     source : str
         What ``base`` is (words, kept in :attr:`Levels.source`).
+    certified : float, optional
+        The certified level ``base`` is (kept in :attr:`Levels.rho_certified`).
     """
     rho_in = st.rho_fraction * base
     rho_out = st.rho_out if st.rho_out > rho_in else st.hysteresis * rho_in
-    return Levels(rho_in, rho_out, f"{st.rho_fraction:g} x {source} {base:.6g}")
+    return Levels(rho_in, rho_out, f"{st.rho_fraction:g} x {source} {base:.6g}", certified)
 
 
 @lru_cache(maxsize=1)
 def catch_value_function() -> ca.Function:
-    """CasADi ``(x7, psi_ref, P[6x6]) -> V = z^T P z``.
+    """CasADi ``(x7, psi_ref, P[6x6]) -> V = z_c^T P z_c``.
 
-    ``z`` is :func:`analysis.control.lqr.physical_state` of ``x7`` at ``psi_ref``.
+    ``z_c`` is :func:`analysis.control.lqr.physical_state` of ``x7`` at ``psi_ref``.
     """
     X = ca.SX.sym("x", 7)
     pr = ca.SX.sym("psi_ref")
@@ -138,7 +152,7 @@ class HybridLaw:
     def inputs(self, x: np.ndarray, mode: int, psi_ref: float) -> np.ndarray:
         """``u = (F, tau)`` of ``mode`` at ``x`` (``psi_ref``: the catch's reference heading)."""
         return np.asarray(self._u_sw(x, self.p, self.k, 0.0) if mode == SWING
-                          else self._u_lq(x, psi_ref, self.K)).ravel()
+                          else self._u_lq(x, psi_ref, self.K, self.p)).ravel()
 
     def rhs(self, x: np.ndarray, mode: int, psi_ref: float) -> np.ndarray:
         """Closed-loop ``x7dot`` of ``mode`` on the derived plant."""

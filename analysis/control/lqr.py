@@ -7,9 +7,11 @@ controllable part in the physical coordinates
 ``z = (p, e_psi, theta, v, psid, thetad)`` (:data:`analysis.config.names.CONTROLLABLE_COORDS`) with
 ``control.lqr``; these dynamics do not depend on ``psi0`` (the plant is
 invariant under planar rotations and translations), so one gain serves every
-heading.  The law on the minimal state is ``u = -K z(x7; psi_ref)`` with
-``p = x cos psi_ref + y sin psi_ref``, ``e_psi = wrap(psi - psi_ref)`` and
-``theta`` wrapped to ``(-pi, pi]``.  The study around the design (controllability
+heading.  The catch law on the minimal state (:func:`law_function`) has the LQR's
+linearisation: ``F = -K[0] z_c`` and a yaw torque that compensates the yaw equation's
+inertia and Coriolis terms, with ``z_c`` the coordinates ``p = x cos psi_ref + y sin psi_ref``,
+``e_psi = wrap(psi - psi_ref)`` and ``s(theta)`` (``= sin theta`` on ``cos theta >= 0``)
+in place of ``theta``; ``V = z_c^T P z_c``.  The study around the design (controllability
 at several headings, parameter errors, Brockett) is :mod:`analysis.studies.catch`.
 """
 
@@ -24,6 +26,7 @@ import casadi as ca
 import control
 import numpy as np
 import scipy
+import sympy as sp
 from scipy.linalg import solve_continuous_are
 
 from analysis.config.sections.catch import LQRSettings
@@ -31,6 +34,7 @@ from analysis.control import linearize as lin_mod
 from analysis.control.linearize import FORWARD, HEADING
 from analysis.numerics.disk_cache import content_key, pickled
 from models import derivation, dynamics
+from models import symbols as s
 from models.dynamics import functions
 from models.parameters import ReducedParams
 
@@ -122,9 +126,32 @@ def riccati_residual(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
 
 def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``control.lqr`` returning plain arrays ``(K, P, eigenvalues)``."""
-    K, P, E = control.lqr(A, B, Q, R)
-    return np.asarray(K, float), np.asarray(P, float), np.asarray(E)
+    """``control.lqr`` returning plain arrays ``(K, P, eigenvalues)``.
+
+    When ``(A, B)`` and the (diagonal) weights decouple exactly into the forward
+    coordinates driven by ``F`` and the heading coordinates driven by ``tau``
+    (:data:`FORWARD`, :data:`HEADING`: structural zeros of the linearisation at the upright
+    equilibrium), each block is solved on its own, so ``K`` and ``P`` have exact zeros
+    across the blocks (one joint solve leaves round-off there, ~1e-16) -- the symmetry the
+    region-of-attraction certificate uses.
+    """
+    F, H = list(FORWARD), list(HEADING)
+    n = A.shape[0]
+    decoupled = (n == 6 and B.shape[1] == 2 and not np.any(A[np.ix_(F, H)])
+                 and not np.any(A[np.ix_(H, F)]) and not np.any(B[F, 1]) and not np.any(B[H, 0])
+                 and not np.any(Q - np.diag(np.diag(Q))) and not np.any(R - np.diag(np.diag(R))))
+    if not decoupled:
+        K, P, E = control.lqr(A, B, Q, R)
+        return np.asarray(K, float), np.asarray(P, float), np.asarray(E)
+    K, P = np.zeros((2, n)), np.zeros((n, n))
+    eigs = []
+    for idx, u in ((F, 0), (H, 1)):
+        Kb, Pb, Eb = control.lqr(A[np.ix_(idx, idx)], B[np.ix_(idx, [u])],
+                                 Q[np.ix_(idx, idx)], R[np.ix_([u], [u])])
+        K[u, idx] = np.asarray(Kb, float).ravel()
+        P[np.ix_(idx, idx)] = np.asarray(Pb, float)
+        eigs.append(np.asarray(Eb))
+    return K, P, np.concatenate(eigs)
 
 
 def loop_margins(A: np.ndarray, B: np.ndarray, K: np.ndarray,
@@ -200,34 +227,82 @@ def cached_design(params: ReducedParams, settings: LQRSettings | None = None) ->
 
 
 # ----------------------------------------------------------------------- law (CasADi)
+def catch_angle(theta):
+    """The catch law's angle coordinate ``s(theta)`` (CasADi expression).
+
+    ``s = sin theta`` where ``cos theta >= 0`` and ``s = sign(theta_w) (2 - |sin theta|)``
+    beyond (``theta_w`` wrapped to ``(-pi, pi]``): continuous, odd, increasing on
+    ``(-pi, pi)`` and ``s = theta + O(theta^3)``, so the law has the LQR's linearisation.
+    On the catch region (``cos theta >= 0``, where the region-of-attraction certificate of
+    :mod:`analysis.studies.roa_sos` lives) ``s = sin theta`` exactly and the closed loop is
+    polynomial in ``(sin theta, cos theta)``.
+    """
+    sn, cs = ca.sin(theta), ca.cos(theta)
+    tw = ca.atan2(sn, cs)
+    return ca.if_else(cs >= 0, sn, ca.sign(tw) * (2 - ca.fabs(sn)))
+
+
+def physical_state(X, psi_ref):
+    """CasADi expression of the catch coordinates ``z_c`` from a 7-state:
+    ``(x cos psi_ref + y sin psi_ref, wrap(psi - psi_ref), s(theta), v, psid, thetad)``
+    with ``s`` = :func:`catch_angle` (the linearisation's ``theta`` coordinate, see
+    :data:`CONTROLLABLE_COORDS`, to first order)."""
+    c, s = ca.cos(psi_ref), ca.sin(psi_ref)
+    wrap = lambda a: ca.atan2(ca.sin(a), ca.cos(a))  # noqa: E731
+    return ca.vertcat(X[0] * c + X[1] * s, wrap(X[2] - psi_ref), catch_angle(X[3]), X[4], X[5],
+                      X[6])
+
+
+@lru_cache(maxsize=1)
+def yaw_terms() -> ca.Function:
+    """CasADi ``(x7, p) -> (D_y, b_y, D_y0)`` of the derived yaw equation
+    ``D_y(theta) psidd = tau + b_y(x)`` (``D_y0 = D_y(0)``), from
+    :func:`models.derivation.reduced_model` (never retyped)."""
+    red = derivation.reduced_model()
+    if any(sp.simplify(red.mass_nu[1, k]) != 0 for k in (0, 2)):
+        raise RuntimeError("the yaw equation couples to the forward accelerations")
+    D = red.mass_nu[1, 1]
+    b = sp.expand(red.rhs_nu[1] - s.tau)
+    if s.tau in b.free_symbols:
+        raise RuntimeError("the yaw torque does not enter the yaw equation additively")
+    X = ca.SX.sym("x", 7)
+    P = ca.SX.sym("p", 5)
+    syms = [s.theta, s.v, s.psid, s.thetad, s.M, s.m, s.J, s.l, s.g]
+    sx = [X[3], X[4], X[5], X[6], P[0], P[1], P[2], P[3], P[4]]
+    out = dynamics.sympy_to_casadi([D, b, D.subs(s.theta, 0)], syms, sx)
+    return ca.Function("yaw_terms", [X, P], [out[0], out[1], out[2]], ["x", "p"],
+                       ["D_y", "b_y", "D_y0"])
+
+
 @lru_cache(maxsize=1)
 def law_function() -> ca.Function:
-    """CasADi ``(x7, psi_ref, K[2x6]) -> u = (F, tau)``, the LQR on the minimal state.
+    """CasADi ``(x7, psi_ref, K[2x6], p) -> u = (F, tau)``: the catch law.
 
-    ``z = (x cos psi_ref + y sin psi_ref, wrap(psi - psi_ref), wrap(theta), v, psid,
-    thetad)`` with ``wrap(a) = atan2(sin a, cos a)``; the target is the origin.
+    ``F = -K[0] z_c`` and ``tau = (D_y / D_y0) (-K[1] z_c) - b_y``, with ``z_c`` =
+    :func:`physical_state` and the yaw terms of :func:`yaw_terms`: the yaw loop's
+    inertia and Coriolis terms are compensated, so that ``psidd = -K[1] z_c / D_y0``.
+    The law has the LQR's linearisation ``u = -K z`` (``s(theta) = theta + O(theta^3)``,
+    ``D_y = D_y0 + O(theta^2)``, ``b_y = O(|z|^2)``) and is polynomial in
+    ``(sin theta, cos theta)`` on ``cos theta >= 0``: the closed loop whose region of
+    attraction :mod:`analysis.studies.roa_sos` certifies, and the one the hybrid uses.
     """
     X = ca.SX.sym("x", 7)
     pr = ca.SX.sym("psi_ref")
     K = ca.SX.sym("K", 2, 6)
+    P = ca.SX.sym("p", 5)
     z = physical_state(X, pr)
-    return ca.Function("lqr_law", [X, pr, K], [-K @ z], ["x", "psi_ref", "K"], ["u"])
-
-
-def physical_state(X, psi_ref):
-    """CasADi expression of ``z`` (:data:`CONTROLLABLE_COORDS`) from a 7-state."""
-    c, s = ca.cos(psi_ref), ca.sin(psi_ref)
-    wrap = lambda a: ca.atan2(ca.sin(a), ca.cos(a))  # noqa: E731
-    return ca.vertcat(X[0] * c + X[1] * s, wrap(X[2] - psi_ref), wrap(X[3]), X[4], X[5], X[6])
+    D, b, D0 = yaw_terms()(X, P)
+    u = ca.vertcat(-K[0, :] @ z, D / D0 * (-K[1, :] @ z) - b)
+    return ca.Function("lqr_law", [X, pr, K, P], [u], ["x", "psi_ref", "K", "p"], ["u"])
 
 
 @lru_cache(maxsize=1)
 def closed_loop_function() -> ca.Function:
-    """CasADi ``(x7, psi_ref, K, p) -> x7dot`` of the derived plant under the LQR."""
+    """CasADi ``(x7, psi_ref, K, p) -> x7dot`` of the derived plant under the catch law."""
     X = ca.SX.sym("x", 7)
     pr = ca.SX.sym("psi_ref")
     K = ca.SX.sym("K", 2, 6)
     P = ca.SX.sym("p", 5)
-    u = law_function()(X, pr, K)
+    u = law_function()(X, pr, K, P)
     return ca.Function("lqr_closed_loop", [X, pr, K, P], [functions().f_min(X, u, P)],
                        ["x", "psi_ref", "K", "p"], ["xdot"])

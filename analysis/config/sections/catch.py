@@ -116,15 +116,15 @@ class ROASettings(SectionSettings):
     quick_t_sim : float
         Quick mode: the horizon is ``min(t_sim, quick_t_sim)``.
     sos_degree : int
-        Gram-basis degree of the SOS multiplier ``sigma_0`` (2 or 3).
+        Smallest Gram-basis degree of the SOS multiplier ``sigma_0`` (3 or 4; raised to
+        half the degree of the program's data when that is larger).
     multiplier_degree : int
-        Gram-basis degree of the other multipliers (in ``[0, sos_degree - 1]``).
+        Smallest Gram-basis degree of the other multipliers (in ``[1, sos_degree - 1]``;
+        raised to ``sigma_0``'s degree - 1 when that is larger).
     bisection_tol : float
         Relative tolerance of the SOS level bisection (in (0, 0.5)).
     quick_bisection_tol : float
         Quick mode: the tolerance is ``max(bisection_tol, quick_bisection_tol)``.
-    theta_bound : float
-        ``|theta|`` bound of the trig inequalities [rad] (in (0, sqrt(6)]).
     psd_tol, residual_tol, margin : float
         Gram PSD tolerance and coefficient-residual tolerance of the solver checks that
         steer the bisection (not a proof), and the decay margin (in (0, 1)).
@@ -153,11 +153,10 @@ class ROASettings(SectionSettings):
     quick_sim: int = 16
     t_sim: float = 20.0
     quick_t_sim: float = 15.0
-    sos_degree: int = 2
-    multiplier_degree: int = 1
+    sos_degree: int = 3
+    multiplier_degree: int = 2
     bisection_tol: float = 1e-2
     quick_bisection_tol: float = 0.15
-    theta_bound: float = 1.2
     psd_tol: float = 1e-8
     residual_tol: float = 1e-7
     margin: float = 1e-4
@@ -174,18 +173,14 @@ class ROASettings(SectionSettings):
             raise ROAConfigError(f"roa.n_sim: must be >= 4, got {self.n_sim}")
         if not self.t_sim > 0:
             raise ROAConfigError(f"roa.t_sim: must be > 0 s, got {self.t_sim}")
-        if self.sos_degree not in (2, 3):
-            raise ROAConfigError(f"roa.sos_degree: must be 2 or 3, got {self.sos_degree}")
-        if not 0 <= self.multiplier_degree <= self.sos_degree - 1:
-            raise ROAConfigError(f"roa.multiplier_degree: must be in [0, sos_degree - 1 = "
+        if self.sos_degree not in (3, 4):
+            raise ROAConfigError(f"roa.sos_degree: must be 3 or 4, got {self.sos_degree}")
+        if not 1 <= self.multiplier_degree <= self.sos_degree - 1:
+            raise ROAConfigError(f"roa.multiplier_degree: must be in [1, sos_degree - 1 = "
                                  f"{self.sos_degree - 1}], got {self.multiplier_degree}")
         if not 0 < self.bisection_tol < 0.5:
             raise ROAConfigError(f"roa.bisection_tol: must be in (0, 0.5), got "
                                  f"{self.bisection_tol}")
-        if not 0 < self.theta_bound <= math.sqrt(6):
-            raise ROAConfigError(f"roa.theta_bound: must be in (0, sqrt(6)] rad (the sine "
-                                 f"bound theta sin theta >= theta^2 - theta^4/6 needs "
-                                 f"theta^2 <= 6), got {self.theta_bound}")
         for k in ("psd_tol", "residual_tol", "margin", "level_rel_tol"):
             val = getattr(self, k)
             if not 0 < val < 1:
