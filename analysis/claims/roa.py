@@ -86,9 +86,10 @@ def _sos_text(cert, err: str) -> str:
         return f"no SOS certificate ({err or 'not computed'})"
     if cert.certified:
         v = cert.level.verification
-        return (f"SOS-certified level rho = {cert.rho:.4g} of V = z^T P z (exact rational "
-                f"projection and LDL^T; smallest pivot {v.min_pivot:.3g})")
-    return (f"no SOS certificate of a level (Clarabel accepted rho = "
+        return (f"{cert.subsystem}: SOS-certified level rho = {cert.rho:.4g} of V = z_c^T P z_c "
+                f"(exact rational projection and rigorous LDL^T; smallest pivot "
+                f"{v.min_pivot:.3g})")
+    return (f"{cert.subsystem}: no SOS certificate of a level (Clarabel accepted rho = "
             f"{cert.rho_numerical:.4g} within tolerances, but {cert.reason})")
 
 
@@ -127,11 +128,12 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     lin_ok = bool(lin is not None and lin.ok)
     lin_max = co.linear_max_real
     unstable = bool(math.isfinite(lin_max) and lin_max > UNSTABLE_TOL)
-    inside_div = sum(c.inside_diverged for c in fw.confusion if c.label == "certified")
+    inside_div = sum(c.inside_diverged for r in (fw, co) for c in r.confusion
+                     if c.label == "certified")
     sim_levels = [r.simulated.rho for r in (fw, co)]
     sim_ok = any(math.isfinite(x) and x > 0 for x in sim_levels) or any(
         math.isinf(x) for x in sim_levels)
-    sos_txt = _sos_text(cert, fw.certificate_error)
+    sos_txt = "; ".join(_sos_text(r.certificate, r.certificate_error) for r in (fw, co))
     if unstable and not sim_ok:
         verdict = "fails"
         why = (f"the closed loop linearised at the upright equilibrium has an eigenvalue with "
@@ -165,6 +167,7 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
                "region and no linear controller.")
     numbers = {**sos_status(cert), "rho_sampled": fw.sampled.rho,
                "rho_simulated": fw.simulated.rho, "ratios": ratios(fw),
+               "coupled": sos_status(co.certificate) | {"ratios": ratios(co)},
                "coupled_rho_sampled": co.sampled.rho,
                "coupled_rho_simulated": co.simulated.rho,
                "n_samples": fw.sampled.n_samples,

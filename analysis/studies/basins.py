@@ -227,6 +227,9 @@ class CatchLevels:
     rho_out: float
     source: str
     roa_starts: int
+    rho_certified: float | None = None
+    """Certified level of the coupled catch (``rho_in`` and the tuner stay at or below it),
+    or ``None`` (levels from the config, or no certificate)."""
 
 
 @dataclass
@@ -331,7 +334,8 @@ def context(config: Config, st: SweepSettings) -> Context:
                             dwell=st.dwell, max_switches=hst.max_switches)
     gains = np.array([config.gains[g] for g in GAIN_NAMES], float)
     return Context(config, st, p, gains, catch,
-                   CatchLevels(rho_sim, lv.rho_in, lv.rho_out, lv.source, st.roa_starts),
+                   CatchLevels(rho_sim, lv.rho_in, lv.rho_out, lv.source, st.roa_starts,
+                               lv.rho_certified),
                    hst.law, bounds, wheels, sim.origin_tol)
 
 

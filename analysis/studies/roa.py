@@ -1,7 +1,8 @@
 """Region of attraction (ROA) of the LQR catch, and the switch levels of the hybrid controller.
 
-Lyapunov function ``V = z^T P z`` from the Riccati solution of
-:mod:`analysis.control.lqr`, on the nonlinear derived plant under the LQR
+Lyapunov function ``V = z_c^T P z_c`` from the Riccati solution of
+:mod:`analysis.control.lqr` (``z_c``: ``sin theta`` in place of ``theta`` on the catch
+region), on the nonlinear derived plant under the catch law
 (:mod:`analysis.studies.roa_loop`): the **forward cart-pendulum**
 ``z_f = (p, theta, v, thetad)`` (heading at its reference, ``psid = 0``: an invariant
 manifold of the closed loop on which the sideways offset stays constant) and the
@@ -13,8 +14,9 @@ Three estimates of the largest good level ``rho`` of ``V``:
    ``rho`` is the smallest ``V`` at which ``Vdot >= 0`` was seen, refined by
    bisection along the rays of the worst samples (an *upper* estimate of the
    true largest level with ``Vdot < 0``);
-2. :func:`analysis.studies.roa_sos.sos_certificate` (forward subsystem) -- a
-   sum-of-squares proof that ``Vdot < 0`` on ``{V <= rho}``;
+2. :func:`analysis.studies.roa_sos.sos_certificate` (both subsystems) -- a
+   sum-of-squares proof, checked in exact arithmetic, that ``Vdot < 0`` on
+   ``{V <= rho, cos theta >= 0}``;
 3. :func:`simulated_level` -- the largest level at which every seeded start
    on ``{V = rho}`` converges in simulation.
 
@@ -47,18 +49,22 @@ from analysis.simulation.hybrid import HybridResult, simulate_hybrid
 from analysis.studies.experiment import critical_gains
 from analysis.studies.roa_loop import (
     Subsystem,
+    catch_coordinates,
+    catch_value,
     evaluate,
     level_points,
     linear_jacobian,
     simulate_batch,
     subsystems,
+    theta_coordinates,
     unit_sphere,
 )
 from analysis.studies.roa_sos import (
     CACHE_DIR,
     Certificate,
     cache_key,
-    forward_certificate,
+    catch_certificate,
+    coupled_certificate,
     sos_certificate,
 )
 from models import derivation, dynamics
@@ -127,22 +133,22 @@ def sampling_estimate(sub: Subsystem, params: ReducedParams, n_samples: int, see
                                 time.perf_counter() - t0)
     order = np.argsort(np.where(bad, V, np.inf))[: min(n_rays, int(bad.sum()))]
     rho_raw = float(V[order[0]])
-    R = Z[:, order]  # rays t -> t z, t in (0, 1]; refine all rays at once
+    R = catch_coordinates(Z[:, order])  # rays t -> t z_c, t in (0, 1]; all rays at once
     nr = R.shape[1]
     ts = np.linspace(0.02, 1.0, 50)
-    _, Vds, _ = evaluate(np.repeat(R, ts.size, axis=1) * np.tile(ts, nr)[None, :], sub.K, Pm,
-                         params)
+    _, Vds, _ = evaluate(theta_coordinates(np.repeat(R, ts.size, axis=1)
+                                           * np.tile(ts, nr)[None, :]), sub.K, Pm, params)
     first = np.argmax(Vds.reshape(nr, ts.size) >= 0, axis=1)  # first sign change (scan)
     hi = ts[first]
     lo = np.where(first > 0, ts[np.maximum(first - 1, 0)], 0.0)
     for _ in range(40):  # bisection, vectorised over the rays
         mid = 0.5 * (lo + hi)
-        _, vdm, _ = evaluate(R * mid[None, :], sub.K, Pm, params)
+        _, vdm, _ = evaluate(theta_coordinates(R * mid[None, :]), sub.K, Pm, params)
         pos = vdm >= 0
         hi = np.where(pos, mid, hi)
         lo = np.where(pos, lo, mid)
-    Zc = R * hi[None, :]
-    Vc = np.einsum("in,ij,jn->n", Zc, Pm, Zc)
+    Zc = theta_coordinates(R * hi[None, :])
+    Vc = catch_value(Zc, Pm)
     j = int(np.argmin(Vc))
     best = (float(Vc[j]), Zc[:, j]) if Vc[j] < rho_raw else (rho_raw, Z[:, order[0]])
     Vw, Vdw, _ = evaluate(best[1][:, None], sub.K, Pm, params)
@@ -299,8 +305,8 @@ def analyse_subsystem(sub: Subsystem, params: ReducedParams, st: ROASettings,
                       ) -> SubsystemROA:
     """Sampling, (optionally) SOS and simulated levels of ``sub``, boundary and confusion checks.
 
-    The certificate of the forward subsystem is the memoised
-    :func:`forward_certificate` when ``lqr_settings`` is given.
+    The certificate is the memoised :func:`catch_certificate` of ``sub`` when
+    ``lqr_settings`` is given.
     """
     rho0 = sub.theta_cap(math.pi / 2)
     jac = linear_jacobian(sub, params)
@@ -312,9 +318,8 @@ def analyse_subsystem(sub: Subsystem, params: ReducedParams, st: ROASettings,
     if certify:
         progress(f"[roa] {sub.name}: SOS certificate (degree {2 * st.sos_degree}) ...")
         try:
-            cert = (forward_certificate(params, lqr_settings, st)
-                    if lqr_settings is not None and sub.name == "forward"
-                    else sos_certificate(sub, params, st))
+            cert = (catch_certificate(params, lqr_settings, st, sub.name)
+                    if lqr_settings is not None else sos_certificate(sub, params, st))
         except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             cert_err = f"the SOS program could not be built or solved: {exc}"
     progress(f"[roa] {sub.name}: simulating boundary starts ...")
@@ -410,7 +415,8 @@ def analyse(config: Config, settings: ROASettings) -> ROAAnalysis:
     subs = subsystems(dsg)
     fw = analyse_subsystem(subs["forward"], config.params, st, certify=True,
                            lqr_settings=lst)
-    cp_ = analyse_subsystem(subs["coupled"], config.params, st, certify=False)
+    cp_ = analyse_subsystem(subs["coupled"], config.params, st, certify=True,
+                            lqr_settings=lst)
     fig = figure_data(fw, config.params, st.t_sim, st.seed)
     return ROAAnalysis(st, dsg, fw, cp_, fig, time.perf_counter() - t0)
 
@@ -439,8 +445,8 @@ def ordered(r: SubsystemROA) -> bool:
 def resolve_levels(config: Config, hybrid: HybridSettings, roa: ROASettings) -> Levels:
     """The hybrid controller's switch levels: from ``[hybrid]``, or from the ROA of the catch.
 
-    Without configured levels: ``rho_in = rho_fraction * rho`` with ``rho`` the forward
-    subsystem's rigorously certified level (so the catch switches inside a certified set),
+    Without configured levels: ``rho_in = rho_fraction * rho`` with ``rho`` the coupled
+    loop's rigorously certified level (so the catch switches inside a certified set),
     or, when there is no certificate, the coupled loop's sampled level (then not certified;
     the level's source says so);
     ``rho_out = hysteresis * rho_in`` unless ``[hybrid] rho_out`` is larger.
@@ -462,15 +468,16 @@ def resolve_levels(config: Config, hybrid: HybridSettings, roa: ROASettings) -> 
         return given
     lst = LQRSettings.from_config(config)
     try:
-        cert = forward_certificate(config.params, lst, roa)
+        cert = coupled_certificate(config.params, lst, roa)
     except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError):
         cert = None
     if cert is not None and cert.certified and cert.rho > 0:
-        base, src = cert.rho, ("rigorously certified forward level (rho_in = rho_fraction * "
-                               "certified level <= the certified level)")
-    else:
-        base, src = coupled_sampling(config, lst, roa).rho, "sampled coupled level (no certificate)"
-    return levels_from_base(hybrid, base, src)
+        return levels_from_base(hybrid, cert.rho, (
+            "rigorously certified coupled level (rho_in = rho_fraction * certified level <= "
+            "the certified level; rho_out above it only acts off the nominal model)"),
+            cert.rho)
+    return levels_from_base(hybrid, coupled_sampling(config, lst, roa).rho,
+                            "sampled coupled level (no certificate)")
 
 
 _SAMPLING_SOURCES = (__file__, *(inspect.getfile(o) for o in (

@@ -1,8 +1,9 @@
 """The catch's closed loop in ``z`` for the region-of-attraction study: ``V``, ``Vdot``, subsystems.
 
 ``z = (p, e_psi, theta, v, psid, thetad)`` (:data:`analysis.config.names.CONTROLLABLE_COORDS`)
-under the LQR of :mod:`analysis.control.lqr` on the nonlinear derived plant, with
-``V = z^T P z``.  :class:`Subsystem` selects the forward cart-pendulum
+under the catch law of :mod:`analysis.control.lqr` on the nonlinear derived plant, with
+``V = z_c^T P z_c`` (``z_c``: ``s(theta)``, = ``sin theta`` on ``cos theta >= 0``, in place
+of ``theta``, :func:`catch_coordinates`).  :class:`Subsystem` selects the forward cart-pendulum
 ``z_f = (p, theta, v, thetad)`` (heading at its reference, ``psid = 0``: an invariant
 manifold) or the coupled loop (all of ``z``); :func:`level_points` maps unit vectors to
 level sets of ``V``; :func:`simulate_batch` integrates many starts at once.
@@ -35,12 +36,52 @@ FREEZE_FACTOR = 20.0
 time rescaling) so that diverging starts cannot stall the stacked integration."""
 
 
+def catch_angle(theta: np.ndarray) -> np.ndarray:
+    """:func:`analysis.control.lqr.catch_angle` on arrays: ``s(theta)`` (``sin theta`` on
+    ``cos theta >= 0``, continued monotonically to ``+-2`` at ``theta = +-pi``)."""
+    th = np.arctan2(np.sin(theta), np.cos(theta))
+    sn = np.sin(th)
+    return np.where(np.cos(th) >= 0, sn, np.where(th >= 0, 1.0, -1.0) * (2 - np.abs(sn)))
+
+
+def angle_of(s_: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`catch_angle` on ``[-2, 2]`` (clipped there): ``theta`` in
+    ``[-pi, pi]``."""
+    a = np.clip(np.asarray(s_, float), -2.0, 2.0)
+    inner = np.arcsin(np.clip(a, -1.0, 1.0))
+    outer = np.sign(a) * (np.pi - np.arcsin(np.clip(2 - np.abs(a), 0.0, 1.0)))
+    return np.where(np.abs(a) <= 1.0, inner, outer)
+
+
+def catch_coordinates(Z: np.ndarray) -> np.ndarray:
+    """``z_c`` of ``z`` (6 x N): ``theta`` replaced by :func:`catch_angle`."""
+    Zc = np.array(Z, float, copy=True)
+    Zc[2] = catch_angle(Zc[2])
+    return Zc
+
+
+def theta_coordinates(Zc: np.ndarray) -> np.ndarray:
+    """``z`` of ``z_c`` (6 x N), the inverse of :func:`catch_coordinates` (see
+    :func:`angle_of`)."""
+    Z = np.array(Zc, float, copy=True)
+    Z[2] = angle_of(Z[2])
+    return Z
+
+
+def catch_value(Z: np.ndarray, Pm: np.ndarray) -> np.ndarray:
+    """``V = z_c^T P z_c`` at the columns of ``z`` (6 x N)."""
+    Zc = catch_coordinates(Z)
+    return np.einsum("in,ij,jn->n", Zc, Pm, Zc)
+
+
 @lru_cache(maxsize=1)
 def z_functions() -> ca.Function:
-    """CasADi ``(z6, K[2x6], Pm[6x6], p) -> (V, Vdot, zdot)`` of the closed loop in ``z``.
+    """CasADi ``(z6, K[2x6], Pm[6x6], p) -> (V, Vdot, zdot)`` of the catch loop in ``z``.
 
-    ``z6`` maps to the minimal state at ``psi_ref = 0`` and zero sideways offset
-    (the ``z`` dynamics do not depend on either).  ``V = z^T Pm z``.
+    ``z6 = (p, e_psi, theta, v, psid, thetad)`` maps to the minimal state at
+    ``psi_ref = 0`` and zero sideways offset (the ``z`` dynamics do not depend on either);
+    ``V = z_c^T Pm z_c`` with ``z_c`` = :func:`analysis.control.lqr.physical_state`
+    (``s(theta)`` in place of ``theta``), ``Vdot`` its derivative along the closed loop.
     """
     Z = ca.SX.sym("z", 6)
     K = ca.SX.sym("K", 2, 6)
@@ -49,8 +90,9 @@ def z_functions() -> ca.Function:
     x7 = ca.vertcat(Z[0], 0, Z[1], Z[2], Z[3], Z[4], Z[5])
     xd = lqr_mod.closed_loop_function()(x7, 0.0, K, p)
     zd = ca.vertcat(xd[0], xd[2], xd[3], xd[4], xd[5], xd[6])
-    V = Z.T @ Pm @ Z
-    Vd = 2 * Z.T @ Pm @ zd
+    zc = lqr_mod.physical_state(x7, 0.0)
+    V = zc.T @ Pm @ zc
+    Vd = ca.jtimes(V, Z, zd)
     return ca.Function("z_closed_loop", [Z, K, Pm, p], [V, Vd, zd],
                        ["z", "K", "P", "p"], ["V", "Vdot", "zdot"])
 
@@ -123,12 +165,14 @@ class Subsystem:
         """Largest ``|theta|`` of ``{V <= rho}`` on the slice where only ``theta, thetad`` vary."""
         i_th, i_w = self.coords.index("theta"), self.coords.index("thetad")
         P2 = self.P[np.ix_([i_th, i_w], [i_th, i_w])]
-        return float(math.sqrt(max(rho, 0.0) * np.linalg.inv(P2)[0, 0]))
+        return float(angle_of(math.sqrt(max(rho, 0.0) * np.linalg.inv(P2)[0, 0])))
 
     def theta_cap(self, theta_max: float) -> float:
-        """Largest level whose sublevel set has ``|theta| <= theta_max``."""
+        """Largest level whose sublevel set has ``|theta| <= theta_max`` (``<= pi``):
+        ``s(theta_max)^2 / (P^-1)_theta,theta``; at ``pi/2`` the level where the set
+        touches ``|sin theta| = 1``."""
         k = self.idx.index(CONTROLLABLE_COORDS.index("theta"))
-        return float(theta_max**2 / np.linalg.inv(self.P)[k, k])
+        return float(catch_angle(np.asarray(theta_max)) ** 2 / np.linalg.inv(self.P)[k, k])
 
 
 def subsystems(dsg: lqr_mod.LQRDesign) -> dict[str, Subsystem]:
@@ -139,10 +183,13 @@ def subsystems(dsg: lqr_mod.LQRDesign) -> dict[str, Subsystem]:
 
 
 def level_points(sub: Subsystem, rho: float, U: np.ndarray) -> np.ndarray:
-    """Points ``z = sqrt(rho) L^-T u`` with ``P = L L^T`` (``V = rho |u|^2``), embedded in 6-D."""
+    """Points ``z`` with ``z_c = sqrt(rho) L^-T u``, ``P = L L^T`` (``V = rho |u|^2``),
+    embedded in 6-D (``theta`` = :func:`angle_of` of the ``s`` coordinate; a point beyond
+    ``|s| = 2`` is clipped to ``theta = +-pi``, where ``V`` is then below ``rho |u|^2``)."""
     L = np.linalg.cholesky(sub.P)
-    Zs = math.sqrt(rho) * np.linalg.solve(L.T, U)
-    return sub.embed(Zs)
+    Z = sub.embed(math.sqrt(rho) * np.linalg.solve(L.T, U))
+    Z[2] = angle_of(Z[2])
+    return Z
 
 
 def unit_sphere(rng: np.random.Generator, dim: int, n: int) -> np.ndarray:
@@ -220,13 +267,13 @@ def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_fina
     Pm = sub.embed_P()
     fjac = _mapped_jac(n)
     pv = dyn.params_vector(params)
-    V0 = np.einsum("in,ij,jn->n", Z0, Pm, Z0)
+    V0 = catch_value(Z0, Pm)
     Vfz = FREEZE_FACTOR * float(V0.max()) or 1.0
     mask = np.zeros((6, 1))
     mask[list(sub.idx)] = 1.0
 
     def scale_of(Z):
-        V = np.einsum("in,ij,jn->n", Z, Pm, Z)
+        V = catch_value(Z, Pm)
         return 1.0 / (1.0 + (V / Vfz) ** 8)
 
     def rhs(_t, y):
@@ -263,7 +310,7 @@ def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_fina
             def rhs1(_t, z, j=j):
                 zz = np.asarray(z).reshape(6, 1)
                 zd = np.asarray(_zdot_jac()(zz, sub.K, pv)[0]) * mask
-                V = float(zz[:, 0] @ Pm @ zz[:, 0])
+                V = float(catch_value(zz, Pm)[0])
                 return (zd / (1.0 + (V / Vfz) ** 8)).ravel()
             try:
                 with np.errstate(all="ignore"):
@@ -278,9 +325,7 @@ def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_fina
             except (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError):
                 failed[j] = True
         times = t_eval
-    ZTw = ZT.copy()
-    ZTw[2] = np.arctan2(np.sin(ZT[2]), np.cos(ZT[2]))  # upright after a full turn counts
-    VT = np.einsum("in,ij,jn->n", ZTw, Pm, ZTw)
+    VT = catch_value(ZT, Pm)  # s(theta) is 2 pi periodic: upright after a full turn counts
     conv = np.isfinite(VT) & (VT <= CONVERGED_FRACTION * V0)
     if failed is not None:
         conv &= ~failed

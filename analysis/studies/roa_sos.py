@@ -1,24 +1,37 @@
-"""SOS certificate of the forward cart-pendulum's region of attraction under the LQR.
+"""SOS certificates of the catch's region of attraction: forward and coupled closed loop.
 
-The forward closed loop ``z_f = (p, theta, v, thetad)`` (:mod:`analysis.studies.roa_loop`)
-as polynomials: ``S = sin theta``, ``U = 1 - cos theta`` and ``q = sin theta cos theta``
-are polynomial variables with ``S^2 + (1-U)^2 = 1`` and ``q = S (1 - U)``; the rational
-dynamics are multiplied by their positive denominator ``det`` of the forward mass matrix;
-``theta`` itself (in ``V`` and in the LQR) is tied to ``(S, U)`` by inequalities valid
-for ``|theta| <= theta_b`` (cosine and sine Taylor bounds), and ``rho`` is capped so
-that ``{V <= rho}`` lies in ``|theta| <= theta_b``.  The sum-of-squares program
-(:mod:`analysis.numerics.sos`, cvxpy + Clarabel, SCS cross-solve reported) proves
-``Vdot < 0`` on ``{V <= rho}`` when its solution passes the exact-arithmetic check of
-:mod:`analysis.numerics.sos_verify` (the level is then *certified*).  The polynomial
-model is built from :func:`models.derivation.reduced_model` (never retyped) and checked against the
-CasADi model at random states.
+The catch law (:func:`analysis.control.lqr.law_function`) is polynomial in
+``(sin theta, cos theta)`` on ``cos theta >= 0``, and ``V = z_c^T P z_c`` with
+``z_c = (p, e_psi, S, v, psid, thetad)``, ``S = sin theta``.  The polynomial variables
+are the scaled ``p, e_psi, S, U = 1 - cos theta, v, psid, thetad`` (the forward
+subsystem drops ``e_psi`` and ``psid``), tied by the exact identity ``S^2 - 2U + U^2 = 0``
+(``sin^2 + cos^2 = 1``) and the inequality ``1 - U >= 0`` (``cos theta >= 0``); the
+rational dynamics are multiplied by the positive forward mass-matrix determinant
+``det_hat = det(M_f) / (m l^2)``.  The yaw loop is polynomial under the catch law
+(its inertia and Coriolis terms are compensated: ``psidd = -K[1] z_c / D_y0``), and the
+bob's coupling through the yaw rate (the ``psid^2`` terms of the forward equations) is
+kept.  ``p`` moves as ``pdot = v cos(e_psi)``: ``Vdot`` is affine in ``c = cos(e_psi)``,
+and ``1 - e_psi^2/2 <= c <= 1`` for every ``e_psi``, so the coupled certificate is two SOS
+programs, one at each end of that interval (both must hold at the level).
+
+Each program (:mod:`analysis.numerics.sos`, cvxpy + Clarabel, restricted to multipliers
+invariant under the closed loop's symmetries ``z -> -z`` and ``(e_psi, psid) ->
+-(e_psi, psid)``, every Gram matrix split by symmetry class, and the multipliers' bases
+capped at degree 1 in ``U`` and in ``(e_psi, psid)``) proves
+``Vdot < 0`` on ``{V <= rho, cos theta >= 0}``; the level is *certified* when the
+solution passes the exact-arithmetic check of :mod:`analysis.numerics.sos_verify`.  Levels
+stay below the one where ``{V <= rho}`` reaches ``|sin theta| = 1``, so the set is the
+component of the upright equilibrium and is invariant.  The polynomial model is built from
+:func:`models.derivation.reduced_model` (never retyped) and checked against the CasADi
+model at random states.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 import pickle
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
 from pathlib import Path
@@ -28,7 +41,7 @@ import numpy as np
 import sympy as sp
 
 from analysis.config.sections.catch import LQRSettings, ROASettings
-from analysis.control.linearize import FORWARD
+from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
 from analysis.numerics import exact, sos, sos_verify
 from analysis.studies.roa_loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
@@ -36,43 +49,32 @@ from models import derivation
 from models import symbols as s
 from models.parameters import ReducedParams
 
-POLY_VARS = ("p", "theta", "S", "U", "q", "v", "thetad")
-"""Variables of the polynomial model: ``S = sin theta``, ``U = 1 - cos theta``,
-``q = sin theta cos theta``."""
+POLY_NAMES = {"p": ("p",), "e_psi": ("e_psi",), "theta": ("S", "U"), "v": ("v",),
+              "psid": ("psid",), "thetad": ("thetad",)}
+"""Polynomial variables of each coordinate of ``z``: ``S = sin theta``,
+``U = 1 - cos theta``."""
+YAW_NAMES = ("e_psi", "psid")
+COS_E_ENDS = ("cos e_psi -> 1", "cos e_psi -> 1 - e_psi^2/2")
+"""The two ends of ``cos(e_psi)`` in ``pdot = v cos(e_psi)`` (coupled loop only)."""
+LEVEL_FRACTION_OF_CAP = 0.999
+"""Levels are searched in ``(0, LEVEL_FRACTION_OF_CAP * cap]`` (``cap``: ``{V <= cap}``
+touches ``|sin theta| = 1``)."""
 
 
 @dataclass
 class PolynomialModel:
-    """Forward closed loop as polynomials (from the derivation) and its SOS data.
+    """One SOS program's data (scaled variables; ``V`` divided by ``rho_scale``)."""
 
-    Attributes
-    ----------
-    vdot : sos.Poly
-        ``det_hat * Vdot`` in the *scaled* variables, with ``V`` divided by ``rho_scale``.
-    V : sos.Poly
-        ``V / rho_scale`` in the scaled variables.
-    det_hat : sympy.Expr
-        The positive denominator (forward mass-matrix determinant / (m l^2)).
-    scales : numpy.ndarray
-        ``x = scales * x_hat`` for :data:`POLY_VARS`.
-    rho_scale : float
-    inequalities, equalities : list of sos.Poly
-    model_error : float
-        Max relative difference of ``det_hat * Vdot`` (polynomial) and the CasADi
-        ``Vdot`` times ``det_hat`` at seeded random states.
-    """
-
+    variables: tuple[str, ...]
     vdot: sos.Poly
     V: sos.Poly
-    det_hat: sp.Expr
     scales: np.ndarray
     rho_scale: float
     inequalities: list[sos.Poly]
     equalities: list[sos.Poly]
-    model_error: float
-    texts: dict[str, str]
     exact: dict[str, Any]
-    """The same polynomials with exact rational coefficients (``fractions.Fraction``)."""
+    cos_e: str
+    texts: dict[str, str] = field(default_factory=dict)
 
 
 def _exact(x: float) -> sp.Rational:
@@ -82,225 +84,284 @@ def _exact(x: float) -> sp.Rational:
 
 
 @lru_cache(maxsize=1)
-def _forward_symbolic():
-    """Forward block of the derived model with ``psid = 0``: ``(det_hat, numerators)``.
+def _closed_loop_symbolic():
+    """``(det_hat, (num_v, num_thetad), psidd(u_y))`` from the derived model.
 
-    ``(vd, thetadd) = numerators / det_hat`` with ``det_hat = det(M_f) / (m l^2)``,
-    ``M_f`` the (v, thetad) block of ``mass_nu``.  From
-    :func:`models.derivation.reduced_model`, never retyped.
+    ``(vd, thetadd) = num / det_hat`` (``F`` and ``psid`` kept as symbols) and the yaw
+    acceleration under the catch law's compensated torque
+    ``tau = D_y / D_y(0) u_y - b_y``, simplified (it must be ``u_y / D_y(0)``).
     """
     red = derivation.reduced_model()
-    Mf = red.mass_nu.extract([0, 2], [0, 2])
-    rhs = red.rhs_nu.extract([0, 2], [0]).subs(s.psid, 0)
-    coupling = red.mass_nu.extract([0, 2], [1])
-    if any(sp.simplify(c) != 0 for c in coupling):
-        raise RuntimeError("the forward block couples to yaw; the forward subsystem is not "
-                           "invariant")
+    M, rhs = red.mass_nu, red.rhs_nu
+    if any(sp.simplify(M[i, j]) != 0 for i, j in ((0, 1), (1, 0), (1, 2), (2, 1))):
+        raise RuntimeError("the mass matrix couples yaw and forward accelerations")
+    Mf = M.extract([0, 2], [0, 2])
     scale = s.m * s.l**2
     det_hat = sp.simplify(Mf.det() / scale)
-    nums = (Mf.adjugate() * rhs / scale).applyfunc(sp.expand)
-    return det_hat, nums
+    nums = (Mf.adjugate() * rhs.extract([0, 2], [0]) / scale).applyfunc(sp.expand)
+    D = M[1, 1]
+    b = sp.expand(rhs[1] - s.tau)
+    u_y = sp.Symbol("u_y", real=True)
+    tau_law = D / D.subs(s.theta, 0) * u_y - b
+    psidd = sp.cancel(sp.expand_trig((tau_law + b) / D))
+    if psidd.has(s.theta):
+        raise RuntimeError(f"the compensated yaw loop is not polynomial: psidd = {psidd}")
+    return det_hat, nums, psidd, u_y
 
 
-def polynomial_model(sub: Subsystem, params: ReducedParams, theta_bound: float,
-                     rho_scale: float, seed: int = 7) -> PolynomialModel:
-    """The SOS data of the forward subsystem (see the module docstring).
+def polynomial_model(sub: Subsystem, params: ReducedParams, rho_scale: float,
+                     cos_e: str = COS_E_ENDS[0]) -> PolynomialModel:
+    """The SOS data of ``sub`` (see the module docstring) at one end of ``cos(e_psi)``.
 
     Parameters
     ----------
     sub : Subsystem
-        Must be the forward one.
     params : ReducedParams
-    theta_bound : float
-        ``theta_b``; the inequalities tying ``theta`` to ``(S, U)`` hold for
-        ``|theta| <= theta_b``.
     rho_scale : float
         Levels are expressed relative to this (for conditioning).
+    cos_e : str
+        One of :data:`COS_E_ENDS` (ignored by the forward subsystem, where ``e_psi = 0``).
     """
-    if sub.name != "forward":
-        raise ValueError("polynomial_model: only the forward subsystem is modelled")
-    det_hat, nums = _forward_symbolic()
-    ph, thh, Sh, Uh, qh, vh, wh = sp.symbols("p_h theta_h S_h U_h q_h v_h w_h", real=True)
-    hat = [ph, thh, Sh, Uh, qh, vh, wh]
+    det_hat, nums, psidd, u_y = _closed_loop_symbolic()
+    coords = sub.coords
+    names = tuple(n for c in coords for n in POLY_NAMES[c])
+    hat = {n: sp.Symbol(n + "_h", real=True) for n in names}
     Pi = np.linalg.inv(sub.P)
-    dz = np.sqrt(rho_scale * np.diag(Pi))  # (p, theta, v, thetad) extents of {V <= rho_scale}
-    sth = dz[1]
-    scales = np.array([dz[0], dz[1], sth, sth**2, sth, dz[2], dz[3]])
-    # every number enters as the exact rational of its double: the polynomial data are then
-    # exact for the double-precision parameters, gain K and Lyapunov matrix P (the rigorous
-    # check of analysis.numerics.sos_verify works on these exact coefficients)
+    dz = dict(zip(coords, np.sqrt(rho_scale * np.diag(Pi)), strict=True))
+    s_scale = min(dz["theta"], 1.0)
+    scales = np.array([s_scale**2 if n == "U" else s_scale if n == "S" else dz[n]
+                       for n in names])
     R = _exact
-    p_, th_, S_, U_, q_, v_, w_ = (R(c) * h for c, h in zip(scales, hat, strict=True))
-    Kf = [R(k) for k in sub.K[0, list(FORWARD)]]
-    F_expr = -(Kf[0] * p_ + Kf[1] * th_ + Kf[2] * v_ + Kf[3] * w_)
+    phys = {n: R(c) * hat[n] for n, c in zip(names, scales, strict=True)}
+    zero = sp.Integer(0)
+    zc = [phys.get("p"), phys.get("e_psi", zero), phys["S"], phys["v"],
+          phys.get("psid", zero), phys["thetad"]]
+    Kz = [[R(k) for k in row] for row in sub.K]
+    F_expr = -sum(k * z for k, z in zip(Kz[0], zc, strict=True))
+    uy_expr = -sum(k * z for k, z in zip(Kz[1], zc, strict=True))
     vals = {s.M: R(params.M), s.m: R(params.m), s.J: R(params.J), s.l: R(params.l),
             s.g: R(params.g)}
-    trig = {sp.sin(s.theta): S_, sp.cos(s.theta): 1 - U_}
+    C_ = 1 - phys["U"]
+    trig = {sp.sin(s.theta): phys["S"], sp.cos(s.theta): C_}
 
     def to_poly(e):
-        e = sp.expand(sp.expand_trig(e)).subs(trig).subs({s.v: v_, s.thetad: w_})
-        e = sp.expand(e.subs(vals).subs(s.F, F_expr))
-        if s.theta in e.free_symbols:
+        e = sp.expand(sp.expand_trig(e)).subs(trig)
+        e = e.subs({s.v: phys["v"], s.thetad: phys["thetad"], s.psid: zc[4]})
+        e = sp.expand(e.subs(vals).subs({s.F: F_expr, u_y: uy_expr}))
+        if e.has(s.theta):
             raise RuntimeError(f"theta left after the trig substitution: {e}")
-        # S (1 - U) -> q: reduce modulo q - S + S U (leading term S U)
-        _, r = sp.reduced(e, [S_ * U_ - S_ + q_], *hat, order="lex")
-        return sp.expand(r)
+        return e
 
     den = to_poly(det_hat)
-    zdot = [v_ * den, w_ * den, to_poly(nums[0]), to_poly(nums[1])]
-    zvec = sp.Matrix([p_, th_, v_, w_])
-    Pm = sp.Matrix(4, 4, [R(x) for x in np.asarray(sub.P).ravel()])
-    Vexpr = sp.expand((zvec.T * Pm * zvec)[0] / R(rho_scale))
-    hats = [ph, thh, vh, wh]
-    vdot = sp.expand(sum(sp.diff(Vexpr, hv) * zd / R(c)
-                         for hv, zd, c in zip(hats, zdot, dz, strict=True)))
-    X = hat
-    tb, sth = R(theta_bound), R(sth)
-    ineq_exprs = [
-        (tb**2 - th_**2) / sth**2,                               # |theta| <= theta_b
-        (th_**2 / 2 - U_) / sth**2,                              # 1 - cos <= theta^2/2
-        (U_ - th_**2 / 2 + th_**4 / 24) / sth**4,                # 1 - cos >= theta^2/2 - theta^4/24
-        (th_**2 - th_ * S_) / sth**2,                            # theta sin <= theta^2
-        (th_ * S_ - th_**2 + th_**4 / 6) / sth**4,               # theta sin >= theta^2 - theta^4/6
-    ]
-    eq_exprs = [(S_**2 - 2 * U_ + U_**2) / sth**2,               # S^2 + (1-U)^2 = 1
-                (q_ - S_ + S_ * U_) / sth]                       # q = S (1 - U)
-    exact = {"vdot": sos.from_sympy_exact(vdot, X), "V": sos.from_sympy_exact(Vexpr, X),
-             "inequalities": [sos.from_sympy_exact(sp.expand(e), X) for e in ineq_exprs],
-             "equalities": [sos.from_sympy_exact(sp.expand(e), X) for e in eq_exprs]}
-    ineq = [sos.from_sympy(sp.expand(e), X) for e in ineq_exprs]
-    eqs = [sos.from_sympy(sp.expand(e), X) for e in eq_exprs]
-    vdot_p = sos.from_sympy(vdot, X)
-    V_p = sos.from_sympy(Vexpr, X)
-    # check the polynomial model against the CasADi model at seeded random states
-    rng = np.random.default_rng(seed)
-    n = 400
-    Zs = level_points(sub, rho_scale, unit_sphere(rng, 4, n) * rng.uniform(0, 1, n) ** 0.25)
-    _, Vd, _ = evaluate(Zs, sub.K, sub.embed_P(), params)
-    th = Zs[2]
-    Xh = np.vstack([Zs[0], th, np.sin(th), 1 - np.cos(th), np.sin(th) * np.cos(th), Zs[3],
-                    Zs[5]]) / scales[:, None]
-    det_num = sos.poly_eval(sos.from_sympy(den, X), Xh)
-    vp = sos.poly_eval(vdot_p, Xh) * rho_scale
-    ref = det_num * Vd
-    err = float(np.max(np.abs(vp - ref)) / max(1.0, float(np.max(np.abs(ref)))))
+    e_ = zc[1]
+    c_e = 1 if cos_e == COS_E_ENDS[0] else 1 - e_**2 / 2
+    if cos_e not in COS_E_ENDS:
+        raise ValueError(f"cos_e: must be one of {COS_E_ENDS}, got {cos_e!r}")
+    # z_c dynamics times det_hat: pdot = v cos(e_psi), e_psi dot = psid, S dot = C thetad
+    zdot = [phys["v"] * c_e * den, zc[4] * den, C_ * phys["thetad"] * den,
+            to_poly(nums[0]), to_poly(psidd) * den, to_poly(nums[1])]
+    full = np.zeros((6, 6))
+    ix = list(sub.idx)
+    full[np.ix_(ix, ix)] = sub.P
+    Pm = sp.Matrix(6, 6, [R(x) for x in full.ravel()])
+    zv = sp.Matrix(zc)
+    Vexpr = sp.expand((zv.T * Pm * zv)[0] / R(rho_scale))
+    vdot = sp.expand((2 * zv.T * Pm * sp.Matrix(zdot))[0] / R(rho_scale))
+    X = [hat[n] for n in names]
+    ineq = [sp.expand(C_)]                                          # cos theta >= 0
+    eqs = [sp.expand((phys["S"] ** 2 - 2 * phys["U"] + phys["U"] ** 2) / R(s_scale) ** 2)]
+    ex = {"vdot": sos.from_sympy_exact(vdot, X), "V": sos.from_sympy_exact(Vexpr, X),
+          "inequalities": [sos.from_sympy_exact(g, X) for g in ineq],
+          "equalities": [sos.from_sympy_exact(h, X) for h in eqs]}
+    flt = lambda d: {m: float(c) for m, c in d.items()}  # noqa: E731
     texts = {"det_hat": sp.sstr(det_hat), "numerator_vd": sp.sstr(sp.factor_terms(nums[0])),
-             "numerator_thetadd": sp.sstr(sp.factor_terms(nums[1]))}
-    return PolynomialModel(vdot_p, V_p, det_hat, scales, rho_scale, ineq, eqs, err, texts,
-                           exact)
+             "numerator_thetadd": sp.sstr(sp.factor_terms(nums[1])),
+             "psidd": sp.sstr(psidd)}
+    return PolynomialModel(names, flt(ex["vdot"]), flt(ex["V"]), scales, rho_scale,
+                           [flt(g) for g in ex["inequalities"]],
+                           [flt(h) for h in ex["equalities"]], ex, cos_e, texts)
+
+
+def model_error(pm: PolynomialModel, sub: Subsystem, params: ReducedParams,
+                seed: int = 7, n: int = 400) -> float:
+    """Relative difference of the polynomial ``det_hat * Vdot`` and the CasADi ``Vdot`` times
+    ``det_hat`` at seeded states of ``{V <= rho_scale}`` with ``e_psi = 0`` (where both ends
+    of ``cos(e_psi)`` are exact)."""
+    rng = np.random.default_rng(seed)
+    Z = level_points(sub, pm.rho_scale, unit_sphere(rng, len(sub.idx), n)
+                     * rng.uniform(0, 1, n) ** 0.25)
+    if "e_psi" in sub.coords:
+        Z[1] = 0.0
+    _, Vd, _ = evaluate(Z, sub.K, sub.embed_P(), params)
+    th = Z[2]
+    col = {"p": Z[0], "e_psi": Z[1], "S": np.sin(th), "U": 1 - np.cos(th), "v": Z[3],
+           "psid": Z[4], "thetad": Z[5]}
+    Xh = np.vstack([col[nm] for nm in pm.variables]) / pm.scales[:, None]
+    det_num = params.M + params.m * np.sin(th) ** 2
+    vp = sos.poly_eval(pm.vdot, Xh) * pm.rho_scale
+    ref = det_num * Vd
+    return float(np.max(np.abs(vp - ref)) / max(1.0, float(np.max(np.abs(ref)))))
+
+
+def _blocks(names: tuple[str, ...], degree: int, yaw_degree: int) -> list[list[tuple]]:
+    """Gram bases of ``sigma_0`` split by the symmetries: monomials of degree
+    ``1..degree`` with ``U``-degree ``<= 1`` (``U^2 = 2U - S^2`` on the identity) and
+    ``(e_psi, psid)``-degree ``<= yaw_degree``, grouped by the parity of their degree in
+    the odd variables and of their degree in ``(e_psi, psid)``."""
+    iu = names.index("U")
+    iy = [names.index(n) for n in YAW_NAMES if n in names]
+    groups: dict[tuple[int, int], list[tuple]] = {}
+    for m in sos.monomial_basis(len(names), degree, 1):
+        dy = sum(m[i] for i in iy)
+        if m[iu] > 1 or dy > yaw_degree:
+            continue
+        odd = sum(m) - m[iu]
+        groups.setdefault((odd % 2, dy % 2), []).append(m)
+    return [groups[k] for k in sorted(groups)]
+
+
+def level_problem(pm: PolynomialModel, st: ROASettings, description: str) -> sos.LevelProblem:
+    """The :class:`~analysis.numerics.sos.LevelProblem` of ``pm`` (degrees from the data)."""
+    n = len(pm.variables)
+    d0 = max(st.sos_degree, math.ceil(sos.degree(pm.vdot) / 2))
+    iy = [pm.variables.index(v) for v in YAW_NAMES if v in pm.variables]
+    deg_y = max((sum(m[i] for i in iy) for m in pm.vdot), default=0)
+    margin_poly: sos.Poly = {}
+    for i, nm in enumerate(pm.variables):
+        if nm != "U":
+            e = [0] * n
+            e[i] = 2
+            margin_poly[tuple(e)] = st.margin
+    iu = pm.variables.index("U")
+    odd = tuple(i for i in range(n) if i != iu)
+    groups = (odd, tuple(iy)) if iy else (odd,)
+    caps = ((iu,), 1), *(((tuple(iy), 0),) if iy else ())
+    return sos.LevelProblem(pm.variables, pm.vdot, pm.V, margin_poly, pm.inequalities,
+                            pm.equalities, degree=d0,
+                            multiplier_degree=max(st.multiplier_degree, d0 - 1),
+                            basis0_blocks=_blocks(pm.variables, d0, math.ceil(deg_y / 2)),
+                            parity_groups=groups, multiplier_caps=caps,
+                            description=description, exact=pm.exact)
 
 
 @dataclass
 class Certificate:
-    """The SOS certificate of the forward subsystem.
+    """The SOS certificate of one subsystem.
 
     Attributes
     ----------
+    subsystem : str
     rho : float
-        Rigorously certified level of ``V_f`` (exact-arithmetic check of
-        :mod:`analysis.numerics.sos_verify` passed); 0 if there is no certificate
-        (then :attr:`reason` says why; reports print "no certificate", never 0).
+        Rigorously certified level of ``V`` (every program's exact check passed there);
+        0 if there is no certificate (then :attr:`reason` says why; reports print
+        "no certificate", never 0).
     certified : bool
     rho_numerical : float
-        Largest level Clarabel accepted within its tolerances (not a proof).
+        Smallest over the programs of the largest level Clarabel accepted (not a proof).
     reason : str
-        Why there is no certificate (empty if certified).
     rho_cap : float
-        Cap from ``theta_bound``.
-    level : sos.LevelCertificate
-        Solver details (levels in units of ``rho_scale``).
+        Level at which ``{V <= rho}`` touches ``|sin theta| = 1``.
+    levels : list of sos.LevelCertificate
+        One per program (levels in units of ``rho_cap``).
+    programs : list of str
+        What each program assumes (``cos e_psi`` end).
     model_error : float
-        Relative error of the polynomial model against the CasADi model.
-    margin, theta_bound : float
-        Decay margin and ``|theta|`` bound of the program.
+    margin : float
     degree, multiplier_degree : int
-        Gram-basis degrees of ``sigma_0`` and of the other multipliers.
     det_hat : str
-        The positive denominator the dynamics are multiplied by (sympy text).
     psd_tol, residual_tol : float
-        Tolerances of the post-solve checks.
+    seconds : float
     """
 
+    subsystem: str
     rho: float
     certified: bool
     rho_numerical: float
     reason: str
     rho_cap: float
-    level: sos.LevelCertificate
+    levels: list[sos.LevelCertificate]
+    programs: list[str]
     model_error: float
     margin: float
-    theta_bound: float
     degree: int
     multiplier_degree: int
     det_hat: str
     psd_tol: float
     residual_tol: float
+    seconds: float
+
+    @property
+    def level(self) -> sos.LevelCertificate:
+        """The deciding program's result (the one with the smallest level)."""
+        return min(self.levels, key=lambda lv: (lv.rho if lv.certified else -1.0))
 
 
 def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> Certificate:
-    """Largest certified level of ``V_f`` for the forward subsystem (bisection on rho)."""
-    cap = sub.theta_cap(st.theta_bound)
-    pm = polynomial_model(sub, params, st.theta_bound, cap)
-    if pm.model_error > 1e-8:
-        raise RuntimeError(f"polynomial model disagrees with the CasADi model "
-                           f"(relative error {pm.model_error:.2e})")
-    # margin: a fraction of the quadratic decay rate of the linear closed loop
-    n = len(POLY_VARS)
-    margin_poly: sos.Poly = {}
-    for i in (0, 1, 5, 6):
-        e = [0] * n
-        e[i] = 2
-        margin_poly[tuple(e)] = st.margin
-    # Gram basis of sigma_0: at most one of the trig variables (S, U, q) per monomial
-    trig = [POLY_VARS.index(v) for v in ("S", "U", "q")]
-    basis0 = [mm for mm in sos.monomial_basis(n, st.sos_degree, 1)
-              if sum(mm[i] for i in trig) <= 1]
-    prob = sos.LevelProblem(POLY_VARS, pm.vdot, pm.V, margin_poly, pm.inequalities,
-                            pm.equalities, degree=st.sos_degree,
-                            multiplier_degree=st.multiplier_degree, basis0=basis0,
-                            description="forward cart-pendulum under the LQR",
-                            exact=pm.exact)
-    lev = sos.max_level(prob, 1.0, rel_tol=st.bisection_tol, psd_tol=st.psd_tol,
-                        residual_tol=st.residual_tol, cross_check=st.cross_check,
-                        backoff=sos.VERIFY_BACKOFF if not st.quick else (1.0, 0.5))
-    reason = lev.reason
-    if lev.attempts and not lev.certified:
-        reason = ("the rigorous check failed at every level tried ("
-                  + ", ".join(f"{a.rho * cap:.4g}" for a in lev.attempts) + f"): "
-                  f"{lev.attempts[-1].reason}")
-    return Certificate(lev.rho * cap, lev.certified, lev.rho_numerical * cap, reason, cap,
-                       lev, pm.model_error, st.margin,
-                       st.theta_bound, st.sos_degree, st.multiplier_degree,
-                       pm.texts["det_hat"], st.psd_tol, st.residual_tol)
+    """Largest certified level of ``V`` for ``sub`` (bisection on rho per program)."""
+    cap = sub.theta_cap(math.pi / 2)
+    ends = COS_E_ENDS if "e_psi" in sub.coords else COS_E_ENDS[:1]
+    levels, err, degs, det_text = [], 0.0, (0, 0), ""
+    for end in ends:
+        pm = polynomial_model(sub, params, cap, end)
+        e = model_error(pm, sub, params)
+        err = max(err, e)
+        if e > 1e-8:
+            raise RuntimeError(f"polynomial model disagrees with the CasADi model "
+                               f"(relative error {e:.2e})")
+        prob = level_problem(pm, st, f"{sub.name} catch loop ({end})" if len(ends) > 1
+                             else f"{sub.name} catch loop")
+        degs, det_text = (prob.degree, prob.multiplier_degree), pm.texts["det_hat"]
+        levels.append(sos.max_level(prob, LEVEL_FRACTION_OF_CAP, rel_tol=st.bisection_tol,
+                                    psd_tol=st.psd_tol, residual_tol=st.residual_tol,
+                                    cross_check=st.cross_check,
+                                    backoff=sos.VERIFY_BACKOFF if not st.quick
+                                    else (1.0, 0.5)))
+    certified = all(lv.certified for lv in levels)
+    rho = min(lv.rho for lv in levels) * cap if certified else 0.0
+    reason = ""
+    for end, lv in zip(ends, levels, strict=True):
+        if lv.certified:
+            continue
+        tried = ", ".join(f"{a.rho * cap:.4g}" for a in lv.attempts)
+        reason = (f"{end}: " if len(ends) > 1 else "") + (
+            f"the rigorous check failed at every level tried ({tried}): "
+            f"{lv.attempts[-1].reason}" if lv.attempts else lv.reason)
+        break
+    return Certificate(sub.name, rho, certified,
+                       min(lv.rho_numerical for lv in levels) * cap, reason, cap, levels,
+                       list(ends), err, st.margin, degs[0], degs[1], det_text, st.psd_tol,
+                       st.residual_tol, sum(lv.seconds for lv in levels))
 
 
 CACHE_DIR = Path("build") / "catch_level"
-"""On-disk cache of :func:`forward_certificate`, under the working directory's ``build/``."""
-_SOURCES = (sos.__file__, sos_verify.__file__, exact.__file__, __file__)
+"""On-disk cache of :func:`catch_certificate`, under the working directory's ``build/``."""
+_SOURCES = (sos.__file__, sos_verify.__file__, exact.__file__, lqr_mod.__file__, __file__)
 
 
-def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASettings) -> str:
-    """Key of the catch level: the parameters, the catch design (``[lqr]``), the settings the
-    certificate depends on, and the source of the code that computes it (a code change
-    invalidates the cache)."""
+def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASettings,
+              subsystem: str = "forward") -> str:
+    """Key of a catch level: the subsystem, the parameters, the catch design (``[lqr]``),
+    the settings the certificate depends on, and the source of the code that computes it
+    (a code change invalidates the cache)."""
     relevant = {k: getattr(settings, k) for k in (
-        "sos_degree", "multiplier_degree", "bisection_tol", "theta_bound", "psd_tol",
+        "sos_degree", "multiplier_degree", "bisection_tol", "psd_tol",
         "residual_tol", "margin", "cross_check", "quick")}
-    h = hashlib.sha256(repr((sorted(params.as_dict().items()), repr(lqr_settings),
+    h = hashlib.sha256(repr((subsystem, sorted(params.as_dict().items()), repr(lqr_settings),
                              sorted(relevant.items()))).encode())
     for src in _SOURCES:
         h.update(Path(src).read_bytes())
     return h.hexdigest()[:32]
 
 
-@lru_cache(maxsize=8)
-def forward_certificate(params: ReducedParams, lqr_settings: LQRSettings,
-                        settings: ROASettings) -> Certificate:
-    """:func:`sos_certificate` of the forward subsystem, computed once per (parameters, catch
-    design, certificate settings): memoised in-process and cached on disk under
-    :data:`CACHE_DIR` by :func:`cache_key` (shared by the report, ``roa`` and the hybrid)."""
-    key = cache_key(params, lqr_settings, settings)
-    path = CACHE_DIR / f"{key}.pkl"
+@lru_cache(maxsize=16)
+def catch_certificate(params: ReducedParams, lqr_settings: LQRSettings,
+                      settings: ROASettings, subsystem: str = "forward") -> Certificate:
+    """:func:`sos_certificate` of ``subsystem`` (``"forward"`` or ``"coupled"``), computed
+    once per (subsystem, parameters, catch design, certificate settings): memoised
+    in-process and cached on disk under :data:`CACHE_DIR` by :func:`cache_key` (shared by
+    the report, ``roa`` and the hybrid)."""
+    key = cache_key(params, lqr_settings, settings, subsystem)
+    path = CACHE_DIR / f"{subsystem}-{key}.pkl"
     if path.is_file():
         try:
             with path.open("rb") as fh:
@@ -310,7 +371,7 @@ def forward_certificate(params: ReducedParams, lqr_settings: LQRSettings,
         except (OSError, pickle.UnpicklingError, EOFError, AttributeError):
             pass
     dsg = cached_design(params, lqr_settings)
-    cert = sos_certificate(subsystems(dsg)["forward"], params, settings)
+    cert = sos_certificate(subsystems(dsg)[subsystem], params, settings)
     try:
         CACHE_DIR.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")
@@ -320,3 +381,15 @@ def forward_certificate(params: ReducedParams, lqr_settings: LQRSettings,
     except OSError:
         pass  # a read-only working directory: in-process memoisation only
     return cert
+
+
+def forward_certificate(params: ReducedParams, lqr_settings: LQRSettings,
+                        settings: ROASettings) -> Certificate:
+    """:func:`catch_certificate` of the forward subsystem."""
+    return catch_certificate(params, lqr_settings, settings, "forward")
+
+
+def coupled_certificate(params: ReducedParams, lqr_settings: LQRSettings,
+                        settings: ROASettings) -> Certificate:
+    """:func:`catch_certificate` of the coupled loop (the level the hybrid switches in)."""
+    return catch_certificate(params, lqr_settings, settings, "coupled")

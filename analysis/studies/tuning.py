@@ -85,6 +85,9 @@ def tune(ctx: Context) -> TuneResult:
     n = X.shape[0]
     ratio = ctx.hysteresis
     bounds = [(math.log10(lo), math.log10(hi)) for lo, hi in st.tune_bounds]
+    cert = ctx.levels.rho_certified
+    if cert is not None:  # switch in only inside the certified coupled set
+        bounds[-1] = (min(bounds[-1][0], math.log10(cert)), min(bounds[-1][1], math.log10(cert)))
     x_paper = np.log10(np.append(ctx.gains, ctx.catch.rho_in))
     x_paper = np.clip(x_paper, [b[0] for b in bounds], [b[1] for b in bounds])
     P_train = None
@@ -144,7 +147,10 @@ def tune(ctx: Context) -> TuneResult:
                 "init": "latinhypercube (paper gains as x0)", "n_starts": n, "seed_starts":
                 st.seed, "n_validate": Xv.shape[0], "validation_seed": st.validation_seed,
                 "torque_bound": st.torque_bound,
-                "bounds": dict(zip(TUNED_PARAMS, st.tune_bounds, strict=True)),
+                "bounds": dict(zip(TUNED_PARAMS, [tuple(10.0 ** np.array(b)) for b in bounds],
+                                   strict=True)),
+                "rho_in_cap": (f"rho_in <= the certified coupled level {cert:.6g}"
+                               if cert is not None else "no certified level: rho_in not capped"),
                 "variables": "log10 of k_E, k_p, k_v, k_psi, k_psidot, rho_in",
                 "rho_out": f"{ratio:g} x rho_in", "swing_law": ctx.swing_law,
                 "robust_search": (f"start k on parameter set k mod {len(P)} (nominal, 16 corners, "

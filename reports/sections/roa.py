@@ -72,27 +72,37 @@ def level_text(c: Certificate | None) -> str:
 
 def covers(c: Certificate) -> str:
     """Exactly what the SOS certificate ``c`` states, in words (or why there is none)."""
+    name = "V_f" if c.subsystem == "forward" else "V"
     if not c.certified:
-        return (f"No SOS certificate of a level of V_f: Clarabel accepted rho = "
-                f"{c.rho_numerical:.6g} within its tolerances (Gram PSD to {c.psd_tol:g}, "
-                f"residual <= {c.residual_tol:g}), but {c.reason}. A numerical solve is not a "
-                f"proof; the size of the catch region rests on sampling and simulation only.")
+        return (f"No SOS certificate of a level of {name} ({c.subsystem}): Clarabel accepted "
+                f"rho = {c.rho_numerical:.6g} within its tolerances (Gram PSD to "
+                f"{c.psd_tol:g}, residual <= {c.residual_tol:g}), but {c.reason}. A numerical "
+                f"solve is not a proof; the size of this set rests on sampling and simulation.")
     v = c.level.verification
+    if c.subsystem == "forward":
+        where = ("Every state of the planar cart-pendulum with heading at its reference and "
+                 "psid = 0 (an invariant manifold of the closed loop; the sideways offset is "
+                 "then constant) with cos theta >= 0 and V_f = z_f^T P_f z_f <= "
+                 f"{c.rho:.6g}, z_f = (p, sin theta, v, thetad),")
+    else:
+        where = ("Every state of the six controllable coordinates (the yaw loop and the bob's "
+                 "coupling through the yaw rate included) with cos theta >= 0 and "
+                 f"V = z_c^T P z_c <= {c.rho:.6g}, z_c = (p, e_psi, sin theta, v, psid, thetad),")
+    progs = ("" if len(c.programs) < 2 else
+             " pdot = v cos(e_psi) is affine in cos(e_psi), bounded by 1 - e_psi^2/2 <= "
+             "cos(e_psi) <= 1: one program at each end, both certified at the level.")
     return (
-        f"Every state of the planar cart-pendulum with heading at its reference and psid = 0 "
-        f"(an invariant manifold of the closed loop; the sideways offset is then constant) and "
-        f"V_f(p, theta, v, thetad) = z_f^T P_f z_f <= {c.rho:.6g} stays in that set and has "
-        f"Vdot_f <= -{c.margin:g} * |z_f_hat|^2 / det_hat < 0 (z_f_hat: z_f scaled to the "
-        f"set), so it converges to the upright equilibrium at p = 0. Exact trig "
-        f"(S = sin theta, U = 1 - cos theta, q = S cos theta with S^2 + (1-U)^2 = 1, q = S(1-U)); "
-        f"dynamics multiplied by det_hat = {c.det_hat} > 0; theta tied to (S, U) by "
-        f"Taylor inequalities valid for |theta| <= {c.theta_bound} (implied by the level cap "
-        f"{c.rho_cap:.6g}). Rigorous check: {v.method}; the identity holds exactly at the "
-        f"rational level {v.rho_exact} x {c.rho_cap:.6g} for the polynomial data with exact "
-        f"rational coefficients (double-precision parameters, K and P); smallest LDL^T pivot "
-        f"{v.min_pivot:.3g}, smallest relative eigenvalue {v.min_eigenvalue:.3g}, projection "
-        f"correction {v.correction:.2e}. SCS cross-solve ({SCS_TOL_FACTOR:g}x looser "
-        f"tolerances) reported, not a veto.")
+        f"{where} stays in that set and has Vdot <= -{c.margin:g} |z_hat|^2 / det_hat < 0 "
+        f"(z_hat: the coordinates scaled to the set), so it converges to the upright "
+        f"equilibrium. Exact trig: S = sin theta, U = 1 - cos theta with S^2 - 2U + U^2 = 0 "
+        f"and 1 - U >= 0; dynamics multiplied by det_hat = {c.det_hat} > 0; the level stays "
+        f"below {c.rho_cap:.6g}, where the set would reach |sin theta| = 1.{progs} Rigorous "
+        f"check: {v.method}; the identity holds exactly at the rational level {v.rho_exact} "
+        f"x {c.rho_cap:.6g} for the polynomial data with exact rational coefficients "
+        f"(double-precision parameters, K and P); smallest pivot {v.min_pivot:.3g}, "
+        f"smallest relative eigenvalue {v.min_eigenvalue:.3g}, projection correction "
+        f"{v.correction:.2e}. SCS cross-solve ({SCS_TOL_FACTOR:g}x looser tolerances) "
+        f"reported, not a veto.")
 
 
 def _sub_json(r: SubsystemROA) -> dict[str, Any]:
@@ -108,28 +118,36 @@ def _sub_json(r: SubsystemROA) -> dict[str, Any]:
     }
     if r.certificate is not None:
         c = r.certificate
-        lev = c.level
-        ver = lev.verification
         out["rho_certified"] = c.rho if c.certified else None
         out["certificate"] = {
             "certified": c.certified, "rho": c.rho if c.certified else None,
             "status": "certified" if c.certified else f"no certificate: {c.reason}",
             "rho_numerical": c.rho_numerical, "rho_cap": c.rho_cap,
-            "rigorous_check": ver.__dict__ if ver is not None else None,
-            "rigorous_attempts": [a.__dict__ for a in lev.attempts],
             "covers": covers(c), "model_error": c.model_error, "margin": c.margin,
-            "theta_bound": c.theta_bound, "sos_degree": 2 * c.degree,
-            "multiplier_degree": 2 * c.multiplier_degree,
-            "n_monomials": lev.n_monomials, "gram_sizes": lev.gram_sizes,
-            "primary": lev.primary.__dict__ if lev.primary else None,
-            "cross_check": (lev.cross.__dict__ | {"role": "reported, not a veto"})
-            if lev.cross else None,
-            "rejected_above": lev.rho_upper * c.rho_cap,
-            "bisection": [{"rho": h.rho * c.rho_cap, "accepted": h.accepted,
-                           "status": h.status, "seconds": h.seconds} for h in lev.history],
-            "seconds": lev.seconds,
+            "sos_degree": 2 * c.degree, "multiplier_degree": 2 * c.multiplier_degree,
+            "seconds": c.seconds,
+            "programs": [_program_json(c, name, lev)
+                         for name, lev in zip(c.programs, c.levels, strict=True)],
         }
     return out
+
+
+def _program_json(c: Certificate, name: str, lev) -> dict[str, Any]:
+    ver = lev.verification
+    return {
+        "program": name, "certified": lev.certified,
+        "rho": lev.rho * c.rho_cap if lev.certified else None,
+        "rho_numerical": lev.rho_numerical * c.rho_cap,
+        "rigorous_check": ver.__dict__ if ver is not None else None,
+        "rigorous_attempts": [a.__dict__ for a in lev.attempts],
+        "n_monomials": lev.n_monomials, "gram_sizes": lev.gram_sizes,
+        "primary": lev.primary.__dict__ if lev.primary else None,
+        "cross_check": (lev.cross.__dict__ | {"role": "reported, not a veto"})
+        if lev.cross else None,
+        "rejected_above": lev.rho_upper * c.rho_cap,
+        "bisection": [{"rho": h.rho * c.rho_cap, "accepted": h.accepted,
+                       "status": h.status, "seconds": h.seconds} for h in lev.history],
+        "seconds": lev.seconds}
 
 
 def to_json(an: ROAAnalysis) -> dict[str, Any]:
@@ -145,6 +163,8 @@ def to_json(an: ROAAnalysis) -> dict[str, Any]:
                                               fw.certificate_error or "not computed")),
         "rho_sampled": fw.sampled.rho, "rho_simulated": fw.simulated.rho,
         "ordered": ordered(fw), "ratios": ratios(fw),
+        "coupled_rho_certified": (an.coupled.certificate.rho if an.coupled.certificate
+                                  and an.coupled.certificate.certified else None),
         "forward": _sub_json(fw) | {"ratios": ratios(fw)},
         "coupled": _sub_json(an.coupled) | {"ratios": ratios(an.coupled)},
         "heading_loop_isolated": HEADING_ISOLATED_TEXT,
@@ -158,7 +178,8 @@ HEADING_ISOLATED_TEXT = (
     "- m l psid v sin(theta) reduces to J psidd = tau, and with theta = thetad = 0, v = 0 the "
     "forward block stays at rest (tau does not enter it), so the heading loop alone is linear "
     "and its region of attraction is the whole (e_psi, psid) plane. The coupling is what "
-    "limits the coupled level, assessed here by sampling and simulation of the 6-state loop.")
+    "limits the coupled level, certified, sampled and simulated on the 6-state loop. The catch "
+    "law compensates the yaw equation's inertia and Coriolis terms (psidd = -K[1] z_c / J).")
 
 
 def to_text(an: ROAAnalysis) -> str:
@@ -194,7 +215,8 @@ def to_text(an: ROAAnalysis) -> str:
             lines.append(f"  confusion [{c.label} rho {c.rho:.4g}]: inside conv "
                          f"{c.inside_converged}, inside div {c.inside_diverged}, outside conv "
                          f"{c.outside_converged}, outside div {c.outside_diverged}")
-    lines.append(f"ordered rho_certified <= rho_sampled <= rho_simulated: {ordered(an.forward)}")
+    lines.append("ordered rho_certified <= rho_sampled <= rho_simulated: "
+                 f"forward {ordered(an.forward)}, coupled {ordered(an.coupled)}")
     return "\n".join(lines)
 
 
@@ -203,12 +225,15 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
     an, runs = compute(config, quick)
     claims = decide(an, runs, config)
     fw, cp_ = an.forward, an.coupled
-    cert = fw.certificate
     intro = [
-        "Lyapunov function V = z^T P z with P from the LQR's Riccati equation, on the "
-        "nonlinear derived plant under the LQR. Forward subsystem: z_f = (p, theta, v, "
-        "thetad) with the heading at its reference and psid = 0 (invariant). Coupled: all of "
-        "z = (p, e_psi, theta, v, psid, thetad).",
+        "Catch law: u = -K z_c with z_c = (p, e_psi, s(theta), v, psid, thetad), s(theta) = "
+        "sin theta on cos theta >= 0 (continued monotonically beyond), K the LQR gain, and a "
+        "yaw torque that compensates the yaw equation's inertia and Coriolis terms; it has "
+        "the LQR's linearisation and is the law the hybrid uses. Lyapunov function "
+        "V = z_c^T P z_c with P from the LQR's Riccati equation, on the nonlinear derived "
+        "plant. Forward subsystem: z_f = (p, theta, v, thetad) with the heading at its "
+        "reference and psid = 0 (invariant). Coupled: all of z = (p, e_psi, theta, v, psid, "
+        "thetad).",
         "rho_sampled: the smallest V at which a seeded uniform sample of the ellipsoid shows "
         "Vdot >= 0, refined by bisection along the rays of the worst samples. rho_certified: "
         "a sum-of-squares certificate (cvxpy, Clarabel; tolerance checks steer the bisection), "
@@ -217,7 +242,7 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         "cross-solve reported, not a veto; otherwise 'no certificate'. rho_simulated: the "
         "largest level at which every seeded start on {V = rho} converges in simulation "
         "(bisection).",
-        covers(cert) if cert else "",
+        *[covers(r.certificate) for r in (fw, cp_) if r.certificate],
         HEADING_ISOLATED_TEXT,
     ]
     rows = []
@@ -246,23 +271,31 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
                 c.outside_converged, c.outside_diverged] for r in (fw, cp_)
                for c in r.confusion]),
     ]
-    if cert:
+    for r in (fw, cp_):
+        cert = r.certificate
+        if cert is None:
+            continue
+        rows2 = []
+        for name, lev in zip(cert.programs, cert.levels, strict=True):
+            for chk in (lev.primary, lev.cross):
+                if chk is not None:
+                    rows2.append([name, chk.solver, f"{chk.rho * cert.rho_cap:.5g}", chk.status,
+                                  chk.accepted, f"{min(chk.min_eigenvalues):.2e}"
+                                  if chk.min_eigenvalues else "nan", f"{chk.residual:.2e}",
+                                  f"{chk.seconds:.2f}"])
         lev = cert.level
         tables.append(Table(
-            "SOS certificate: solves and checks",
-            ["solver", "rho", "status", "accepted", "min Gram eigenvalue", "residual",
-             "seconds"],
-            [[chk.solver, f"{chk.rho * cert.rho_cap:.5g}", chk.status, chk.accepted,
-              f"{min(chk.min_eigenvalues) if chk.min_eigenvalues else float('nan'):.2e}",
-              f"{chk.residual:.2e}", f"{chk.seconds:.2f}"]
-             for chk in [lev.primary, lev.cross] if chk is not None],
+            f"SOS certificate ({r.sub.name}): solves and checks",
+            ["program", "solver", "rho", "status", "accepted", "min Gram eigenvalue",
+             "residual", "seconds"], rows2,
             note=f"degree {2 * cert.degree} SOS, {lev.n_monomials} monomials, Gram sizes "
-                 f"{lev.gram_sizes}; {len(lev.history)} bisection solves; smallest rejected "
-                 f"level {lev.rho_upper * cert.rho_cap:.5g}; polynomial model vs CasADi "
-                 f"relative error {cert.model_error:.1e}. Rigorous checks: "
-                 + "; ".join(f"rho {a.rho * cert.rho_cap:.4g}: "
+                 f"{lev.gram_sizes}; {sum(len(lv.history) for lv in cert.levels)} bisection "
+                 f"solves in {cert.seconds:.1f} s; polynomial model vs CasADi relative error "
+                 f"{cert.model_error:.1e}. Rigorous checks: "
+                 + "; ".join(f"{name}, rho {a.rho * cert.rho_cap:.4g}: "
                              + ("passed" if a.ok else f"failed ({a.reason})")
-                             for a in lev.attempts) + "."))
+                             for name, lv in zip(cert.programs, cert.levels, strict=True)
+                             for a in lv.attempts) + "."))
     figs = [FigureData("roa_slice", "roa_slice",
                        "Slice p = v = 0 of the forward subsystem in (theta, thetadot): level "
                        "sets rho_certified, rho_sampled, rho_simulated of V, the region "
@@ -344,17 +377,27 @@ def closing_note(config: Config, data: dict[str, Any], runs: list[HybridRun]
            if r.outcome["ends_upright_at_origin"]
            else f" at t = {r.outcome['t_end']:.4g} s, not upright at the origin")
         for r in runs)
+    cpl = data.get("coupled", {})
     rows = [
         ["K (F row) on (p, e_psi, theta, v, psid, thetad)", fmt(dsg.K[0])],
         ["K (tau row)", fmt(dsg.K[1])],
         ["closed-loop eigenvalues", ev],
         ["uncontrollable direction (x, y, psi, theta, v, psid, thetad)",
          f"{fmt(u)} = sideways (-sin psi0, cos psi0) at psi0 = {lst.heading:g} rad"],
-        ["rho_certified <= rho_sampled <= rho_simulated",
+        ["K acts on z_c = (p, e_psi, sin theta, v, psid, thetad)",
+         "yaw torque compensates the yaw inertia and Coriolis terms (the certified catch law)"],
+        ["rho_certified <= rho_sampled <= rho_simulated (forward)",
          (f"{data['rho_certified']:.4g}" if data["rho_certified"] is not None
           else "no certificate") + f" <= {data['rho_sampled']:.4g} <= "
          f"{data['rho_simulated']:.4g} (ordered: {data['ordered']}"
          + (f"; {ratio_text})" if ratio_text else ")")],
+        ["rho_certified <= rho_sampled <= rho_simulated (coupled)",
+         (f"{cpl['rho_certified']:.4g}" if cpl.get("rho_certified") is not None
+          else "no certificate") + f" <= {cpl['rho_sampled']:.4g} <= "
+         f"{cpl['rho_simulated']:.4g} ("
+         + ", ".join(f"{k} {v:.3f}" for k, v in cpl.get("ratios", {}).items()) + ")"],
+        ["switch levels", f"rho_in {runs[0].result.levels.rho_in:.4g}, rho_out "
+         f"{runs[0].result.levels.rho_out:.4g} ({runs[0].result.levels.source})"],
         ["hybrid from the Section 4 start", hy],
     ]
     text = "Closing note (catch phase): " + "; ".join(f"{a}: {b}" for a, b in rows)

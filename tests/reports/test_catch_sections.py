@@ -25,18 +25,22 @@ def test_quick_report_section_is_ordered_and_complete():
     sec = roa_section.report_section(PAPER, quick=True)
     d = sec.data
     assert sec.key == "roa" and sec.order == 45
-    fw = d["forward"]
-    if d["rho_certified"] is not None:  # a rigorous certificate
-        assert 0 < d["rho_certified"] <= d["rho_sampled"] <= d["rho_simulated"]
-        cert_row = [c for c in fw["confusion"] if c["label"] == "certified"][0]
+    fw, co = d["forward"], d["coupled"]
+    # both catches are rigorously certified, inside the sampled and simulated levels
+    assert 0 < d["rho_certified"] <= d["rho_sampled"] <= d["rho_simulated"]
+    assert 0 < d["coupled_rho_certified"] <= co["rho_sampled"] <= co["rho_simulated"]
+    for sub in (fw, co):
+        cert_row = [c for c in sub["confusion"] if c["label"] == "certified"][0]
         assert cert_row["inside_diverged"] == 0
-    else:  # "no certificate" and why, never a level 0
-        assert d["certificate"].startswith("no certificate: ")
-        assert fw["certificate"]["rho"] is None and fw["certificate"]["rho_numerical"] > 0
+        assert all(b["converged"] == b["n"] for b in sub["boundary_checks"])
+        for prog in sub["certificate"]["programs"]:
+            assert prog["primary"]["accepted"] and prog["rigorous_check"]["ok"]
+            assert prog["cross_check"] is None  # quick mode: no SCS
+    assert len(co["certificate"]["programs"]) == 2   # the two ends of cos(e_psi)
     assert d["ordered"]
-    assert all(b["converged"] == b["n"] for b in fw["boundary_checks"])
-    assert fw["certificate"]["primary"]["accepted"]
-    assert fw["certificate"]["cross_check"] is None  # quick mode: no SCS
+    # the hybrid switches inside the certified coupled set
+    lv = d["hybrid"]["levels"]
+    assert lv["rho_in"] <= d["coupled_rho_certified"] == lv["rho_certified"]
     ids = {c.id: c for c in sec.claims}
     assert ids["roa.catch_region"].verdict in ("holds", "inconclusive")
     assert all(c.problems() == [] for c in sec.claims)

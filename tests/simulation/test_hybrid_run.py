@@ -12,7 +12,7 @@ from analysis.config.sections.catch import HybridInputError, LQRSettings, ROASet
 from analysis.control import hybrid, lqr
 from analysis.simulation import single as sim
 from analysis.simulation.hybrid import simulate_hybrid
-from analysis.studies import roa, roa_loop
+from analysis.studies import roa, roa_loop, roa_sos
 from analysis.studies.experiment import critical_gains
 
 PAPER = config_mod.load()
@@ -20,10 +20,11 @@ PAPER = config_mod.load()
 
 @pytest.fixture(scope="module")
 def level():
-    """The certified forward level, or (no certificate) the level Clarabel accepted."""
-    c = roa.forward_certificate(PAPER.params, LQRSettings.from_config(PAPER),
-                                ROASettings.from_config(PAPER, quick=True))
-    return c.rho if c.certified else c.rho_numerical
+    """The certified forward level (the test fails without a certificate)."""
+    c = roa_sos.forward_certificate(PAPER.params, LQRSettings.from_config(PAPER),
+                                    ROASettings.from_config(PAPER, quick=True))
+    assert c.certified, c.reason
+    return c.rho
 
 
 @pytest.fixture(scope="module")
