@@ -355,11 +355,14 @@ def _catch_items(claims: list[ClaimResult]) -> list[DesignItem]:
     rc = find(claims, "roa.catch_region")
     if rc is not None:
         cert = num(rc, "rho_certified")
-        out.append(DesignItem("catch region", f"level of V = zᵀPz: certified "
-                              f"{g(cert) if cert is not None else 'none (no certificate)'}, "
-                              f"sampled "
+        cpl = num(rc, "coupled") or {}
+        ccert = cpl.get("rho_certified")
+        out.append(DesignItem("catch region", f"level of V = z_cᵀPz_c (sin θ in z_c): forward "
+                              f"certified {g(cert) if cert is not None else 'none'}, sampled "
                               f"{g(num(rc, 'rho_sampled'))}, simulated "
-                              f"{g(num(rc, 'rho_simulated'))} ({rc.verdict})", [rc.id]))
+                              f"{g(num(rc, 'rho_simulated'))}; coupled (6 coordinates) "
+                              f"certified {g(ccert) if ccert is not None else 'none'}, sampled "
+                              f"{g(num(rc, 'coupled_rho_sampled'))} ({rc.verdict})", [rc.id]))
     hy = find(claims, "roa.hybrid.section4") or find(claims, "roa.hybrid.critically_damped")
     if hy is not None and num(hy, "rho_in") is not None:
         out.append(DesignItem("switch levels", f"catch when V ≤ ρ_in = {g(num(hy, 'rho_in'))}"
