@@ -31,8 +31,16 @@ tolerance of ``rtol x LADDER`` whose error on the accuracy starts is at most the
 batch's, then timed; solve_ivp runs the batch's own algorithm and matches its
 accuracy already), RHS evaluations per trajectory, the batch's fraction of the
 compute limit (RHS evaluations x measured cost of one compiled RHS / time per
-trajectory), its scaling 1..all cores, and the start-up (wall) time of
-``python -m analysis`` commands in a subprocess (warm cache: one untimed run first).
+trajectory; the scalar cost measured around one state and, in the note, over 1000
+distinct states, and the fraction of the *lane* limit: RHS evaluations x the cost per
+trajectory of the lane RHS the integrator calls, ``batch.LANES`` trajectories at once),
+its scaling 1..all cores, and the start-up (wall) time of
+``python -m analysis`` commands in a subprocess (warm cache: one untimed run first),
+with the bare interpreter and ``import analysis.cli`` timed the same way.
+
+Levers measured as rows of their own: the batch with the PI step-size controller
+(``step_beta`` = :data:`PI_BETA`, same tolerances; ratio = its speed-up over the
+batch row with SciPy's controller, accuracy on the same starts).
 
 Prints a table and writes ``benchmarks/results/latest.json`` relative to the working
 directory (git-ignored; the sweep section of the report reads it from there).
@@ -61,6 +69,7 @@ if str(ROOT) not in sys.path:
 from analysis.config.io import progress, to_jsonable  # noqa: E402
 from analysis.simulation import batch  # noqa: E402
 from benchmarks import jax_rhs  # noqa: E402  (jax_status sets the XLA flags before jax loads)
+from benchmarks.sos_bench import sos_rows, sos_text  # noqa: E402
 
 RESULTS = Path("benchmarks") / "results"
 """Where the results go, relative to the working directory (read by the sweep report)."""
@@ -70,8 +79,15 @@ DIFFRAX = {"RK45": "Dopri5", "DOP853": "Dopri8"}
 TARGETS = {"python-control": 100.0, "solve_ivp": 50.0, "compute_limit": 0.5}
 RELAXED = batch.Bounds(singular_radius=1e-9, position_bound=1e12, speed_bound=1e12,
                        rate_bound=1e12)
+PI_BETA = 0.04
+"""beta of the PI step-size controller measured as a lever (Hairer's DOPRI5 default)."""
 LADDER = (10.0, 1.0, 0.1, 0.01, 1e-3)
 """Tolerance factors (loosest first) tried to match a peer to the batch's accuracy."""
+IMPORT_COMMANDS = {
+    "python -c pass (interpreter)": ["-c", "pass"],
+    "import analysis.cli": ["-c", "import analysis.cli"],
+}
+"""Start-up parts timed like the commands: the bare interpreter and the CLI's imports."""
 STARTUP_COMMANDS = {
     "config": ["config"],
     "lqr --json": ["lqr", "--json"],
@@ -118,15 +134,17 @@ def startup_times(quick: bool) -> dict:
     """Wall time of ``python -m analysis <command>`` in a subprocess (warm: one untimed run)."""
     out = {}
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    todo = [(k, [sys.executable, *a]) for k, a in IMPORT_COMMANDS.items()]
+    todo += [(k, [sys.executable, "-m", "analysis", *a]) for k, a in STARTUP_COMMANDS.items()]
     with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
-        for name, args in STARTUP_COMMANDS.items():
-            if quick and name != "config":
+        for name, cmd in todo:
+            args = cmd[3:] if cmd[1:3] == ["-m", "analysis"] else cmd[1:]
+            if quick and name not in ("config", *IMPORT_COMMANDS):
                 out[name] = {"skipped": "--quick"}
                 continue
-            cmd = [sys.executable, "-m", "analysis", *args]
             if args[0] == "sweep":
                 cmd += ["--out", tmp]  # keep build/sweep untouched
-            progress(f"[bench] start-up: python -m analysis {' '.join(args)} ...")
+            progress(f"[bench] start-up: {name} ...")
             times, rc = [], 0
             for rep in range(1 if quick else 3):
                 t0 = time.perf_counter()
@@ -253,6 +271,23 @@ class Bench:
                      rhs=d[f"batch {m}"]["nfev_per_traj"],
                      note=f"all cores: {n / d[f'batch {m}']['all_cores_s']:.0f} traj/s; "
                           f"status {_status_short(base[m].status_counts())}")
+        # ---- lever: the PI step-size controller, same tolerances, against the rows above
+        for m, (rtol, atol) in CASES.items():
+            t_pi, r_pi = _timed(lambda m=m, r=rtol, a=atol: wl.simulate(
+                method=m, rtol=r, atol=a, workers=1, step_beta=PI_BETA),
+                0.1 if self.quick else 0.5, 2)
+            e_pi, f_pi = self.batch_error(wl, wa, ia, ref, m, rtol, atol, step_beta=PI_BETA)
+            d[f"batch {m} PI"] = {"one_core_s": t_pi, "traj_per_s_core": n / t_pi,
+                                  "nfev_per_traj": float(np.mean(r_pi.nfev)),
+                                  "rejected_per_traj": float(np.mean(r_pi.n_rejected)),
+                                  "accuracy": e_pi, "accuracy_failed": f_pi,
+                                  "step_beta": PI_BETA}
+            self.row(workload=wl.key, peer=f"batch {m} rtol {rtol:g}, PI step control (beta "
+                     f"{PI_BETA:g}), 1 core", n=n, accuracy=e_pi, traj_per_s=n / t_pi,
+                     ratio=bt[m] / t_pi, rhs=float(np.mean(r_pi.nfev)),
+                     note=f"lever: ratio = speed-up over the batch {m} row (SciPy's controller);"
+                          f" rejected steps/traj {np.mean(r_pi.n_rejected):.1f} vs "
+                          f"{np.mean(base[m].n_rejected):.1f}; accuracy failures {f_pi}")
         # ---- serial peers on n_ref starts
         ir = np.arange(min(self.n_ref, n))
         wr = wl.subset(ir)
@@ -317,12 +352,38 @@ class Bench:
             t_traj = b["one_core_s"] / n
             frac = b["nfev_per_traj"] * self.cost / t_traj
             b["compute_limit_fraction"] = frac
+            b["lane_compute_limit_fraction"] = b["nfev_per_traj"] * self.cost_lanes / t_traj
             self.row(workload=wl.key, peer=f"compute-limit fraction, batch {m}", n=n, ratio=frac,
                      target=f">= {TARGETS['compute_limit']:g} (aim)",
                      note=f"{b['nfev_per_traj']:.0f} RHS/traj x {self.cost * 1e9:.0f} ns = "
                           f"{b['nfev_per_traj'] * self.cost * 1e6:.1f} us vs "
-                          f"{t_traj * 1e6:.1f} us per trajectory")
+                          f"{t_traj * 1e6:.1f} us per trajectory (scalar RHS cost; over 1000 "
+                          f"distinct states {self.cost_states * 1e9:.0f} ns: "
+                          f"{b['nfev_per_traj'] * self.cost_states / t_traj:.3f}); the "
+                          f"integrator evaluates {batch.LANES} trajectories per call: lane RHS "
+                          f"{self.cost_lanes * 1e9:.0f} ns per trajectory-evaluation, fraction "
+                          f"of that limit {b['lane_compute_limit_fraction']:.3f}")
         return d
+
+    def batch_error(self, wl, wa, ia, ref, m, rtol, atol, **extra):
+        """Final-state error of the batch on the accuracy starts ``wa`` (its own spans for W3,
+        reference recomputed on them): ``(error, failed)`` as :func:`_err`."""
+        from benchmarks import peers
+
+        if not wl.hybrid:
+            Yb = np.array([wl.simulate(wa.X[i:i + 1], method=m, rtol=rtol, atol=atol,
+                                       t_final=float(wa.T[i]), bounds=RELAXED,
+                                       **extra).x_final[0] for i in range(len(ia))])
+            return _err(Yb, ref)
+        rb = wl.simulate(wa.X, method=m, rtol=rtol, atol=atol, **extra)
+        wb = wl.subset(ia)
+        wb.T, wb.t_switch = rb.t_end.copy(), rb.t_switch.copy()
+        ok = (rb.n_switches == 1) & rb.caught
+        ref_m = np.full_like(rb.x_final, np.nan)
+        if ok.any():
+            ref_m[ok] = peers.solve_ivp_run(wb.subset(np.flatnonzero(ok)), "DOP853", 1e-12,
+                                            1e-12)[0]
+        return _err(np.where(ok[:, None], rb.x_final, np.nan), ref_m)
 
     def diffrax(self, wl, base, bt, ia, ref, acc, fails) -> dict:
         from benchmarks import peers
@@ -400,6 +461,9 @@ class Bench:
         P = wls[0].params
         self.cost = float(np.median([batch.rhs_cost(x, P, G1, law="corrected", reps=200_000)
                                      for x in xs]))
+        xv = batch.seeded_starts(1000, SEED + 2)
+        self.cost_states = batch.rhs_cost_states(xv, P, G1, reps=20 if self.quick else 200)
+        self.cost_lanes = batch.rhs_cost_lanes(xv, P, G1, reps=20 if self.quick else 200)
         docs = {wl.key: self.workload(wl) for wl in wls}
         # ---- scaling 1..all cores (W1 and W2, RK45)
         scal, scal_all = [], {}
@@ -440,7 +504,9 @@ class Bench:
             "workload": f"W1 (rows without prefix): {docs['W1']['description']}; "
                         f"W2: {docs['W2']['description']}; W3: {docs['W3']['description']}",
             "workloads": docs,
-            "rhs_cost_compiled_s": self.cost, "rhs_cost_casadi_python_s": tpy / len(xs),
+            "rhs_cost_compiled_s": self.cost, "rhs_cost_compiled_states_s": self.cost_states,
+            "rhs_cost_lanes_s": self.cost_lanes, "lanes": batch.LANES,
+            "rhs_cost_casadi_python_s": tpy / len(xs), "compile_flags": batch.compile_flags(),
             "accuracy": docs["W1"]["accuracy"],
             "accuracy_failed_runs": docs["W1"]["accuracy_failed_runs"],
             "detail": {m: docs["W1"][f"batch {m}"] for m in CASES},
@@ -480,7 +546,8 @@ def table_text(doc: dict) -> str:
     for k, w in doc["workloads"].items():
         lines.append(f"{k}: {w['description']}" + (f" [{w['source']}]" if w.get("source") else "")
                      + (f"; {w['kept']}" if w.get("kept") else ""))
-    lines.append("start-up (python -m analysis ..., subprocess, warm): " + "; ".join(
+    lines.append("start-up (subprocess wall time, warm; python -m analysis <command>): "
+                 + "; ".join(
         f"{k}: {v['wall_s']:.2f} s" if "wall_s" in v else f"{k}: skipped ({v['skipped']})"
         for k, v in doc["startup"].items()))
     for s in doc["skipped"]:
@@ -488,7 +555,8 @@ def table_text(doc: dict) -> str:
     m = doc["machine"]
     lines.append(f"\n{doc['date']}, {m['cpus']} cores ({m['cpu']}), load average "
                  f"{m['loadavg_start'][0]:.2f} -> {m['loadavg_end'][0]:.2f}; compiled RHS "
-                 f"{doc['rhs_cost_compiled_s'] * 1e9:.0f} ns, CasADi RHS from Python "
+                 f"{doc['rhs_cost_compiled_s'] * 1e9:.0f} ns (lanes: "
+                 f"{doc['rhs_cost_lanes_s'] * 1e9:.0f} ns per trajectory), CasADi RHS from Python "
                  f"{doc['rhs_cost_casadi_python_s'] * 1e6:.1f} us; {m['jax']}")
     return "\n".join(lines)
 
@@ -500,6 +568,8 @@ def main(argv=None) -> int:
     ap.add_argument("--n-acc", type=int, default=20, help="starts of the accuracy check")
     ap.add_argument("--quick", action="store_true", help="tiny sizes (smoke test, < 1 min)")
     ap.add_argument("--out", default=str(RESULTS / "latest.json"))
+    ap.add_argument("--no-sos", action="store_true",
+                    help="skip the SOS certificate sizes and solve times")
     a = ap.parse_args(argv)
     if a.quick:
         a.n, a.n_ref, a.n_acc = min(a.n, 40), min(a.n_ref, 4), min(a.n_acc, 3)
@@ -507,9 +577,15 @@ def main(argv=None) -> int:
         print("error: --n, --n-ref, --n-acc must be >= 1 and n-ref, n-acc <= n", file=sys.stderr)
         return 2
     doc = run(a.n, a.n_ref, a.n_acc, a.quick)
+    if not a.no_sos:
+        print("[bench] SOS certificates of the catch (solved afresh) ...", file=sys.stderr)
+        doc["sos"] = sos_rows(a.quick)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(to_jsonable(doc), indent=1))
     print(table_text(doc))
+    if "sos" in doc:
+        print("\nSOS certificates of the catch (Clarabel bisection + rigorous exact check):")
+        print(sos_text(doc["sos"]))
     print(f"\nwritten {out}")
     return 0

@@ -66,8 +66,8 @@ class Workload:
         return self.catch is not None
 
     def simulate(self, X=None, *, method: str | None = None, rtol=None, atol=None,
-                 workers=1, t_final=None, bounds=None) -> batch.BatchResult:
-        kw = dict(self.sim_kwargs)
+                 workers=1, t_final=None, bounds=None, **extra) -> batch.BatchResult:
+        kw = dict(self.sim_kwargs, **extra)
         if method is not None:
             kw.update(method=method, rtol=rtol, atol=atol)
         if t_final is not None:

@@ -18,7 +18,8 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_quick_bench_runs_and_writes_the_json(tmp_path):
     """``python -m benchmarks --quick`` runs and writes the JSON with the expected keys."""
     out = tmp_path / "latest.json"
-    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--out", str(out)],
+    p = subprocess.run([sys.executable, "-m", "benchmarks", "--quick", "--no-sos", "--out",
+                        str(out)],
                        cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
     assert p.returncode == 0, p.stderr[-3000:]
     doc = json.loads(out.read_text())
@@ -31,14 +32,22 @@ def test_quick_bench_runs_and_writes_the_json(tmp_path):
             assert w[f"batch {m}"]["nfev_per_traj"] > 0
             assert f"batch {m}" in w["accuracy"]
     assert set(doc["startup"]) == {"config", "lqr --json",
-                                   "sweep --grid theta --controller hybrid --json"}
+                                   "sweep --grid theta --controller hybrid --json",
+                                   "python -c pass (interpreter)", "import analysis.cli"}
+    for k in ("config", "import analysis.cli"):  # timed even in --quick
+        assert doc["startup"][k]["wall_s"] > 0 and doc["startup"][k]["returncode"] == 0
+    for w in doc["workloads"].values():
+        for m in ("RK45", "DOP853"):
+            assert w[f"batch {m} PI"]["nfev_per_traj"] > 0
+            assert 0 < w[f"batch {m}"]["lane_compute_limit_fraction"]
+    assert doc["rhs_cost_lanes_s"] > 0 and doc["lanes"] >= 1
     rows = doc["table"]
     assert {r["workload"] for r in rows} == {"W1", "W2", "W3"}
     for r in rows:
         assert {"workload", "peer", "name", "n", "accuracy", "traj_per_s", "ratio", "rhs"} <= set(r)
     peers = " | ".join(r["peer"] for r in rows)
     for name in ("batch RK45", "solve_ivp RK45", "solve_ivp DOP853", "python-control",
-                 "CVODES", "compute-limit", "scaling"):
+                 "CVODES", "compute-limit", "scaling", "PI step control"):
         assert name in peers, name
     if doc["skipped"]:
         assert "diffrax" not in peers

@@ -3,12 +3,16 @@
 Modules, in import order (each imports only those before it):
 
 * :mod:`~analysis.simulation.batch.layout` -- names, array layouts of the C interface, errors;
+* :mod:`~analysis.simulation.batch.vector` -- CasADi functions -> C over several lanes
+  (trajectories per SIMD register);
 * :mod:`~analysis.simulation.batch.codegen` -- CasADi functions -> C, plus ``driver.c``
   (the integrator loop, package data);
 * :mod:`~analysis.simulation.batch.build` -- compile and cache the library, run one chunk;
 * :mod:`~analysis.simulation.batch.backends` -- thread pool and Dask backends;
 * :mod:`~analysis.simulation.batch.run` -- inputs, :class:`BatchResult`,
   :func:`simulate_batch` (what is simulated: see that module);
+* :mod:`~analysis.simulation.batch.catch_loop` -- starts in the catch coordinates under
+  the catch LQR (:func:`simulate_catch_loop`, the region-of-attraction entry point);
 * :mod:`~analysis.simulation.batch.reference` -- checks against ``solve_ivp`` on CasADi.
 
 This package re-exports their public API.
@@ -26,9 +30,15 @@ from analysis.simulation.batch.build import (
     CFLAGS,
     build_library,
     cache_dir,
+    compile_flags,
     load_library,
     run_chunk,
     source_hash,
+)
+from analysis.simulation.batch.catch_loop import (
+    DIVERGE_FACTOR,
+    CatchLoopResult,
+    simulate_catch_loop,
 )
 from analysis.simulation.batch.codegen import casadi_functions, generate_source
 from analysis.simulation.batch.layout import (
@@ -48,8 +58,11 @@ from analysis.simulation.batch.reference import (
     catch_value,
     compiled_rhs,
     compiled_rhs_callable,
+    compiled_rhs_lanes,
     reference_run,
     rhs_cost,
+    rhs_cost_lanes,
+    rhs_cost_states,
 )
 from analysis.simulation.batch.run import (
     BatchResult,
@@ -59,13 +72,16 @@ from analysis.simulation.batch.run import (
     seeded_starts,
     simulate_batch,
 )
+from analysis.simulation.batch.vector import LANES
 
 __all__ = [
-    "CFLAGS", "CONTROLLERS", "METHODS", "NOUT", "NX", "OUT_FIELDS", "STATE_NAMES",
-    "STATUS_NAMES", "SWING_LAWS", "BatchError", "BatchResult", "Bounds", "CatchSpec",
-    "DistributedError", "ReferenceRun", "build_library", "cache_dir", "casadi_functions",
-    "casadi_rhs", "catch_value", "check_address", "compiled_rhs", "compiled_rhs_callable",
-    "default_workers", "execute", "generate_source", "load_library", "pack_inputs",
-    "reference_run", "rhs_cost", "run_chunk", "run_on_dask", "run_on_threads",
-    "seeded_starts", "simulate_batch", "source_hash",
+    "CFLAGS", "CONTROLLERS", "DIVERGE_FACTOR", "LANES", "METHODS", "NOUT", "NX", "OUT_FIELDS",
+    "STATE_NAMES", "STATUS_NAMES", "SWING_LAWS", "BatchError", "BatchResult", "Bounds",
+    "CatchLoopResult", "CatchSpec", "DistributedError", "ReferenceRun", "build_library",
+    "cache_dir", "casadi_functions", "casadi_rhs", "catch_value", "check_address",
+    "compile_flags", "compiled_rhs", "compiled_rhs_callable", "compiled_rhs_lanes",
+    "default_workers", "execute",
+    "generate_source", "load_library", "pack_inputs", "reference_run", "rhs_cost",
+    "rhs_cost_lanes", "rhs_cost_states", "run_chunk", "run_on_dask", "run_on_threads",
+    "seeded_starts", "simulate_batch", "simulate_catch_loop", "source_hash",
 ]

@@ -8,8 +8,9 @@ the chunks to an existing ``dask.distributed`` cluster; each task is
 an argument (scattered to the workers once), so a worker compiles it into its
 own cache on first use (it needs this package importable and a C compiler).
 Trajectories are independent and each is computed by the same code path
-whatever the chunk or machine it lands on, so the results are bit-identical for
-any backend, worker count or chunk size.
+whatever the chunk it lands on (its lane in the lockstep integrator does not matter), so
+the results are bit-identical for any backend, worker count or chunk size on machines
+with the same compiler flags (:func:`analysis.simulation.batch.build.isa_flags`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from analysis.config.sections.sweep import SCHEDULER_SCHEMES, is_scheduler_addre
 from analysis.simulation.batch.build import load_library, run_chunk
 from analysis.simulation.batch.codegen import generate_source
 from analysis.simulation.batch.layout import NOUT, BatchError
+from analysis.simulation.batch.vector import LANES
 
 
 class DistributedError(ValueError):
@@ -91,7 +93,8 @@ def run_on_threads(source: str, x0: np.ndarray, prm: np.ndarray, opt: np.ndarray
     workers : int, optional
         Threads (default: all cores).
     chunk_size : int, optional
-        Trajectories per task (default: about 4 tasks per thread, <= 64).
+        Trajectories per task (default: about 4 tasks per thread, <= 64, rounded up to a
+        multiple of :data:`~analysis.simulation.batch.vector.LANES`).
     progress : bool, optional
         Progress bar on stderr (default: only when the run takes > 2 s).
     label : str
@@ -111,8 +114,8 @@ def run_on_threads(source: str, x0: np.ndarray, prm: np.ndarray, opt: np.ndarray
     if nw < 1:
         raise BatchError(f"workers: must be >= 1, got {workers!r}")
     load_library(source)
-    if chunk_size is None:
-        chunk_size = max(1, min(64, math.ceil(n / (4 * nw))))
+    if chunk_size is None:  # a multiple of the lanes: no idle lane but in the last chunk
+        chunk_size = LANES * math.ceil(max(1, min(64, math.ceil(n / (4 * nw)))) / LANES)
     if chunk_size < 1:
         raise BatchError(f"chunk_size: must be >= 1, got {chunk_size!r}")
     out = np.zeros((n, NOUT))

@@ -5,8 +5,13 @@ is compiled with ``gcc -O3 -shared`` into a cache directory
 (``$WMR_AUDIT_CACHE`` or ``~/.cache/wmr-pendulum-audit``) under the SHA-256 of
 the source and the compiler flags; a fresh machine rebuilds it automatically
 (~10 s).  ``-ffp-contract=off`` and no ``-march=native``/``-ffast-math`` keep
-IEEE semantics identical on every x86-64 machine (bit-identical results
-wherever a chunk runs).  :func:`run_chunk` is the unit of work of every backend
+IEEE semantics; on a CPU with AVX2, ``-mavx2`` is added (:func:`isa_flags`: the lane
+code of :mod:`analysis.simulation.batch.vector` in one AVX2 register per operation; no
+fused multiply-add under ``-ffp-contract=off``) and, when glibc's ``libmvec`` is there,
+``-DWMR_MVEC=1 -lmvec`` (vector ``sin``/``cos``/``atan2``).  Results are bit-identical
+for any chunking, worker count or backend on machines with the same flags (the flags are
+part of the cache key); between an AVX2+libmvec machine and one without, they differ by
+the rounding of ``libmvec``.  :func:`run_chunk` is the unit of work of every backend
 (:mod:`analysis.simulation.batch.backends`).
 """
 
@@ -27,6 +32,43 @@ from analysis.simulation.batch.codegen import generate_source
 from analysis.simulation.batch.layout import NOUT
 
 CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
+"""Compiler flags on every machine (plus :func:`isa_flags`)."""
+
+
+MVEC_SYMBOLS = ("_ZGVdN4v_sin", "_ZGVdN4v_cos", "_ZGVdN4vv_atan2", "_ZGVdN4vv_pow")
+"""glibc ``libmvec`` AVX2 functions the lane code calls under ``WMR_MVEC``."""
+
+
+def _has_avx2() -> bool:
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("flags"):
+                    return " avx2" in line
+    except OSError:
+        pass
+    return False
+
+
+def _has_mvec() -> bool:
+    try:
+        lib = ctypes.CDLL("libmvec.so.1")
+    except OSError:
+        return False
+    return all(hasattr(lib, name) for name in MVEC_SYMBOLS)
+
+
+def isa_flags() -> tuple[str, ...]:
+    """``-mavx2`` on a CPU with AVX2, plus ``-DWMR_MVEC=1`` when glibc's ``libmvec`` has
+    :data:`MVEC_SYMBOLS` (the lane code then calls them; linked with ``-lmvec``)."""
+    if not _has_avx2():
+        return ()
+    return ("-mavx2", "-DWMR_MVEC=1") if _has_mvec() else ("-mavx2",)
+
+
+def compile_flags() -> tuple[str, ...]:
+    """All flags of this machine's build: :data:`CFLAGS` + :func:`isa_flags`."""
+    return tuple(CFLAGS) + isa_flags()
 
 
 def cache_dir() -> Path:
@@ -38,7 +80,7 @@ def cache_dir() -> Path:
 def source_hash(source: str) -> str:
     """SHA-256 of the source and the compiler flags (the artifact's cache key)."""
     h = hashlib.sha256(source.encode())
-    h.update(" ".join(CFLAGS).encode())
+    h.update(" ".join(compile_flags()).encode())
     return h.hexdigest()[:20]
 
 
@@ -80,7 +122,9 @@ def build_library(source: str | None = None) -> Path:
         c_file = Path(tmp) / f"wmrbatch_{key}.c"
         c_file.write_text(source)
         tmp_lib = Path(tmp) / lib.name
-        cmd = [compiler(), *CFLAGS, "-o", str(tmp_lib), str(c_file), "-lm"]
+        flags = compile_flags()
+        libs = ["-lmvec", "-lm"] if "-DWMR_MVEC=1" in flags else ["-lm"]
+        cmd = [compiler(), *flags, "-o", str(tmp_lib), str(c_file), *libs]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling the batch simulator failed: {' '.join(cmd)}\n"
@@ -106,7 +150,8 @@ def load_library(source: str | None = None) -> ctypes.CDLL:
     -------
     ctypes.CDLL
         With typed entry points ``wmr_batch_run``, ``wmr_rhs``, ``wmr_catch_value``,
-        ``wmr_rhs_bench``.
+        ``wmr_rhs_bench``, ``wmr_rhs_bench_states``, ``wmr_rhs_bench_lanes``,
+        ``wmr_rhs_lanes``.
     """
     source = generate_source() if source is None else source
     key = source_hash(source)
@@ -124,6 +169,13 @@ def load_library(source: str | None = None) -> ctypes.CDLL:
         lib.wmr_catch_value.restype = ctypes.c_double
         lib.wmr_rhs_bench.argtypes = [ctypes.c_longlong, dp, dp, dp, ctypes.c_int]
         lib.wmr_rhs_bench.restype = ctypes.c_double
+        lib.wmr_rhs_bench_states.argtypes = [ctypes.c_longlong, ctypes.c_longlong, dp, dp, dp,
+                                             ctypes.c_int]
+        lib.wmr_rhs_bench_states.restype = ctypes.c_double
+        lib.wmr_rhs_bench_lanes.argtypes = [ctypes.c_longlong, ctypes.c_longlong, dp, dp, dp]
+        lib.wmr_rhs_bench_lanes.restype = ctypes.c_double
+        lib.wmr_rhs_lanes.argtypes = [dp, dp, dp, ctypes.c_int, ctypes.c_double, dp, dp]
+        lib.wmr_rhs_lanes.restype = ctypes.c_int
         _LIBS[key] = lib
         return lib
 

@@ -2,14 +2,22 @@
  *
  * Not compiled on its own: analysis.simulation.batch.codegen.generate_source() prepends the
  * generated prelude -- the CasADi functions wmr_sw_printed, wmr_sw_corrected, wmr_lqr_rhs,
- * wmr_catch_v, wmr_wheel_tq; the layout macros NX, NPAR, NOUT, PRM_*, OPT_*, OUT_* and the
+ * wmr_catch_v, wmr_catch_vc, wmr_wheel_tq; the layout macros NX, NPAR, NOUT, PRM_*, OPT_*,
+ * OUT_* and the
  * work-array sizes SZ_ARG, SZ_RES, SZ_IW, SZ_W; the Butcher tables RK5_* and D8_* (SciPy's
- * coefficients as exact hexadecimal literals) -- and compiles the whole with gcc -O3.
+ * coefficients as exact hexadecimal literals); the lane functions vec_sw_printed,
+ * vec_sw_corrected, vec_lqr_rhs over WMR_W trajectories (type vd) with the offsets VIN_*,
+ * VOUT -- and compiles the whole with gcc -O3.
+ *
+ * wmr_batch_run advances WMR_W trajectories in lockstep (traj_t, a state machine per
+ * trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish); their stages go through the
+ * lane functions together (lanes_step), everything else is per trajectory.
  */
 #ifndef WMR_PRELUDE
 #error "driver.c needs the generated prelude (analysis.simulation.batch.codegen)"
 #endif
 #include <float.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define MODE_SWING 0
@@ -46,6 +54,15 @@ static double catch_value(const double* x, double psi_ref, const double* P) {
   return v;
 }
 
+/* heading-free catch value V_c(x) = V(x; psi): catch_value(x, x[2], P), folded at codegen */
+static double catch_value_c(const double* x, const double* P) {
+  const double* arg[SZ_ARG]; double* res[SZ_RES]; long long iw[SZ_IW]; double w[SZ_W];
+  double v = 0.0;
+  arg[0] = x; arg[1] = P; res[0] = &v;
+  wmr_catch_vc(arg, res, iw, w, 0);
+  return v;
+}
+
 static void wheel_torques(const double* u, const double* prm, double* tq) {
   const double* arg[SZ_ARG]; double* res[SZ_RES]; long long iw[SZ_IW]; double w[SZ_W];
   arg[0] = u; arg[1] = prm + PRM_wheel_d; arg[2] = prm + PRM_wheel_R; res[0] = tq;
@@ -60,56 +77,67 @@ static void wheel_torques(const double* u, const double* prm, double* tq) {
 #define EV_CATCH_OUT 4
 #define N_EV 5
 
-static double ev_value(int ev, const double* x, const ctx_t* c) {
+/* what of the catch values the events in `want` need at a state: bit 0 V_c, bit 1
+   V(x; psi_ref) */
+static unsigned ev_needs(unsigned want, const ctx_t* c) {
+  unsigned n = 0;
+  if ((want & (1u << EV_DIV)) && c->mode == MODE_LQR && c->prm[PRM_v_bound] > 0.0) n |= 2u;
+  if (want & (1u << EV_SWITCH)) n |= c->mode == MODE_SWING ? 1u : 2u;
+  if (want & ((1u << EV_CATCH_IN) | (1u << EV_CATCH_OUT))) n |= 1u;
+  return n;
+}
+
+/* the values of the events in mask `want` at x; V_c (vc) and V(x; psi_ref) (vr) are
+   given when bit 0 / bit 1 of `have` is set, else computed (each at most once) */
+static void ev_values_with(unsigned want, const double* x, const ctx_t* c, double* g,
+                           unsigned have, double vc, double vr) {
   const double* o = c->opt;
-  switch (ev) {
-    case EV_DIV: {
-      double g = fabs(x[0]) / o[OPT_position_bound];
-      double a = fabs(x[1]) / o[OPT_position_bound]; if (a > g) g = a;
-      a = fabs(x[4]) / o[OPT_speed_bound]; if (a > g) g = a;
-      a = fabs(x[5]) / o[OPT_rate_bound]; if (a > g) g = a;
-      a = fabs(x[6]) / o[OPT_rate_bound]; if (a > g) g = a;
-      if (!(g == g)) return 1.0;  /* NaN counts as diverged */
-      return g - 1.0;
+  int have_vc = (have & 1u) != 0, have_vr = (have & 2u) != 0;
+  if (want & (1u << EV_DIV)) {
+    double d = fabs(x[0]) / o[OPT_position_bound];
+    double a = fabs(x[1]) / o[OPT_position_bound]; if (a > d) d = a;
+    a = fabs(x[4]) / o[OPT_speed_bound]; if (a > d) d = a;
+    a = fabs(x[5]) / o[OPT_rate_bound]; if (a > d) d = a;
+    a = fabs(x[6]) / o[OPT_rate_bound]; if (a > d) d = a;
+    if (c->mode == MODE_LQR && c->prm[PRM_v_bound] > 0.0) {
+      if (!have_vr) { vr = catch_value(x, c->psi_ref, c->prm + PRM_P); have_vr = 1; }
+      a = vr / c->prm[PRM_v_bound]; if (a > d) d = a;
     }
-    case EV_SING: {
-      double rs = o[OPT_singular_radius];
-      return rs * rs - (x[0] * x[0] + x[1] * x[1]);
-    }
-    case EV_SWITCH:
-      if (c->mode == MODE_SWING)
-        return c->prm[PRM_rho_in] - catch_value(x, x[2], c->prm + PRM_P);
-      return catch_value(x, c->psi_ref, c->prm + PRM_P) - c->prm[PRM_rho_out];
-    case EV_CATCH_IN:
-    case EV_CATCH_OUT: {
-      double g = catch_value(x, x[2], c->prm + PRM_P) / o[OPT_catch_level];
-      return ev == EV_CATCH_IN ? 1.0 - g : g - 1.0;
+    g[EV_DIV] = (d == d) ? d - 1.0 : 1.0;  /* NaN counts as diverged */
+  }
+  if (want & (1u << EV_SING)) {
+    double rs = o[OPT_singular_radius];
+    g[EV_SING] = rs * rs - (x[0] * x[0] + x[1] * x[1]);
+  }
+  if (want & (1u << EV_SWITCH)) {
+    if (c->mode == MODE_SWING) {
+      if (!have_vc) { vc = catch_value_c(x, c->prm + PRM_P); have_vc = 1; }
+      g[EV_SWITCH] = c->prm[PRM_rho_in] - vc;
+    } else {
+      if (!have_vr) { vr = catch_value(x, c->psi_ref, c->prm + PRM_P); have_vr = 1; }
+      g[EV_SWITCH] = vr - c->prm[PRM_rho_out];
     }
   }
-  return -1.0;
+  if (want & ((1u << EV_CATCH_IN) | (1u << EV_CATCH_OUT))) {
+    if (!have_vc) vc = catch_value_c(x, c->prm + PRM_P);
+    double r = vc / o[OPT_catch_level];
+    g[EV_CATCH_IN] = 1.0 - r;
+    g[EV_CATCH_OUT] = r - 1.0;
+  }
 }
 
-/* ---- one Runge-Kutta step (SciPy's rk_step) ---- */
-static void rk_step(ctx_t* c, int ns, const double* A, int lda, const double* B,
-                    const double* y, double h, double K[][NX], double* ynew, double* unew) {
-  double yt[NX];
-  for (int s = 1; s < ns; s++) {
-    for (int i = 0; i < NX; i++) {
-      double acc = 0.0;
-      for (int j = 0; j < s; j++) acc += K[j][i] * A[s * lda + j];
-      yt[i] = y[i] + acc * h;
-    }
-    rhs_eval(c, yt, K[s], 0);
-  }
-  for (int i = 0; i < NX; i++) {
-    double acc = 0.0;
-    for (int j = 0; j < ns; j++) acc += K[j][i] * B[j];
-    ynew[i] = y[i] + h * acc;
-  }
-  rhs_eval(c, ynew, K[ns], unew);
+static void ev_values(unsigned want, const double* x, const ctx_t* c, double* g) {
+  ev_values_with(want, x, c, g, 0u, NAN, NAN);
 }
 
-static double err_norm_rk45(double K[][NX], double h, const double* scale) {
+static double ev_value(int ev, const double* x, const ctx_t* c) {
+  double g[N_EV];
+  ev_values(1u << ev, x, c, g);
+  return g[ev];
+}
+
+/* ---- error norms of SciPy's RK45 and DOP853 ---- */
+static inline double err_norm_rk45(double K[][NX], double h, const double* scale) {
   double s2 = 0.0;
   for (int i = 0; i < NX; i++) {
     double acc = 0.0;
@@ -120,7 +148,7 @@ static double err_norm_rk45(double K[][NX], double h, const double* scale) {
   return sqrt(s2 / NX);
 }
 
-static double err_norm_dop853(double K[][NX], double h, const double* scale) {
+static inline double err_norm_dop853(double K[][NX], double h, const double* scale) {
   double e5 = 0.0, e3 = 0.0;
   for (int i = 0; i < NX; i++) {
     double a5 = 0.0, a3 = 0.0;
@@ -262,170 +290,457 @@ static double initial_step(ctx_t* c, const double* y0, const double* f0, double 
   return h;
 }
 
-static int run_one(const double* x0, const double* prm, const double* opt, double* out) {
+static double error_norm(int method, double K[][NX], double h, const double* scale) {
+  return method == 0 ? err_norm_rk45(K, h, scale) : err_norm_dop853(K, h, scale);
+}
+
+/* events whose values are tracked at the current state: all that can be active in `mode` */
+static unsigned ev_mask(const ctx_t* c, int hybrid, int catch_on) {
+  unsigned m = 1u << EV_DIV;
+  if (c->mode == MODE_SWING) m |= 1u << EV_SING;
+  if (hybrid) m |= 1u << EV_SWITCH;
+  if (catch_on) m |= (1u << EV_CATCH_IN) | (1u << EV_CATCH_OUT);
+  return m;
+}
+
+/* ---- one trajectory as a state machine: WMR_W of them advance in lockstep, their stage
+   evaluations done together by the WMR_W-lane right-hand sides (vec_*) ---- */
+typedef struct {
   ctx_t c;
-  c.prm = prm; c.opt = opt; c.swing = (int)opt[OPT_swing]; c.nfev = 0;
-  const int method = (int)opt[OPT_method];
-  const int hybrid = (int)opt[OPT_hybrid];
-  const int catch_on = opt[OPT_catch_level] > 0.0;
-  const double tf = opt[OPT_t_final], rtol = opt[OPT_rtol], atol = opt[OPT_atol];
-  const double dwell = opt[OPT_dwell];
-  const long long max_steps = (long long)opt[OPT_max_steps];
-  const int max_sw = (int)opt[OPT_max_switches];
-  const int ns = method == 0 ? 6 : 12;
-  const double* A = method == 0 ? RK5_A : D8_A;
-  const int lda = method == 0 ? 7 : 16;
-  const double* B = method == 0 ? RK5_B : D8_B;
-  const double err_exp = method == 0 ? -1.0 / 5.0 : -1.0 / 8.0;
-  double K[16][NX], y[NX], ynew[NX], u[2], unew[2], scale[NX], t = 0.0;
+  const double* x0;
+  double* out;
+  int* status_out;
+  int method, hybrid, catch_on, ns, max_sw, rejected;
+  double tf, rtol, atol, dwell, err_exp, beta, pi_exp, en_old;
+  long long max_steps;
+  double K[16][NX], y[NX], ynew[NX], u[2], unew[2], t, h_abs, h, t_new, min_step;
+  double gcur[N_EV], gnew[N_EV];
+  unsigned mask;
   dense_t dn;
   metrics_t m;
-  int status = 0, inside = 0, n_sw = 0;
-  double t_enter = NAN, t_catch = NAN, t_switch = NAN;
-  long long n_steps = 0, n_rej = 0;
+  int status, inside, n_sw;
+  double t_enter, t_catch, t_switch;
+  long long n_steps, n_rej;
+  long long serial;  /* index of the trajectory in the batch (lane packing cache key) */
+} traj_t;
 
-  memcpy(y, x0, sizeof(double) * NX);
-  memset(&m, 0, sizeof(m));
-  m.x0 = x0[0]; m.y0 = x0[1];
-  c.mode = (int)opt[OPT_lqr_only] ? MODE_LQR : MODE_SWING;
-  c.psi_ref = prm[PRM_psi_ref] == prm[PRM_psi_ref] ? prm[PRM_psi_ref] : y[2];
-  if (hybrid && c.mode == MODE_SWING && ev_value(EV_SWITCH, y, &c) >= 0.0) {
-    c.mode = MODE_LQR; c.psi_ref = y[2]; t_switch = 0.0; n_sw = 1;
+#define TR_DONE 0
+#define TR_STEP 1
+
+static int tr_finish(traj_t* T) {
+  double* out = T->out;
+  const double* y = T->y;
+  const double* prm = T->c.prm;
+  if (T->status == 0 && T->catch_on && T->inside && T->t_enter + T->dwell <= T->t) {
+    T->status = 1; T->t_catch = T->t_enter;
   }
-  if (catch_on && ev_value(EV_CATCH_IN, y, &c) >= 0.0) { inside = 1; t_enter = 0.0; }
-  rhs_eval(&c, y, K[0], u);
-  record(&m, y, u, prm);
-  if (ev_value(EV_DIV, y, &c) >= 0.0) status = 2;
-  else if (c.mode == MODE_SWING && ev_value(EV_SING, y, &c) >= 0.0) status = 3;
-  double h_abs = opt[OPT_first_step] > 0.0 ? opt[OPT_first_step]
-      : initial_step(&c, y, K[0], 0.0, tf, method == 0 ? 4 : 7, rtol, atol);
-
-  while (status == 0 && t < tf) {
-    if (catch_on && inside && t_enter + dwell <= t) { status = 1; t_catch = t_enter; break; }
-    double min_step = 10.0 * fabs(nextafter(t, INFINITY) - t);
-    double h, t_new;
-    int accepted = 0, rejected = 0;
-    if (h_abs < min_step) h_abs = min_step;
-    while (!accepted) {
-      if (n_steps + n_rej >= max_steps) { status = 4; break; }
-      if (h_abs < min_step) { status = 5; break; }
-      t_new = t + h_abs;
-      if (t_new > tf) t_new = tf;
-      h = t_new - t;
-      h_abs = fabs(h);
-      rk_step(&c, ns, A, lda, B, y, h, K, ynew, unew);
-      for (int i = 0; i < NX; i++) {
-        double a = fabs(y[i]), b = fabs(ynew[i]);
-        scale[i] = atol + (a > b ? a : b) * rtol;
-      }
-      double en = method == 0 ? err_norm_rk45(K, h, scale) : err_norm_dop853(K, h, scale);
-      if (en < 1.0) {
-        double factor = en == 0.0 ? 10.0 : fmin(10.0, 0.9 * pow(en, err_exp));
-        if (rejected && factor > 1.0) factor = 1.0;
-        h_abs *= factor;
-        accepted = 1;
-      } else {
-        h_abs *= fmax(0.2, 0.9 * pow(en, err_exp));
-        rejected = 1;
-        n_rej++;
-      }
-    }
-    if (status) break;
-    n_steps++;
-
-    /* ---- events within (t, t_new] ---- */
-    double gnew[N_EV], tev[N_EV];
-    int active[N_EV], have[N_EV], dense_ready = 0;
-    active[EV_DIV] = 1;
-    active[EV_SING] = c.mode == MODE_SWING;
-    active[EV_SWITCH] = hybrid;
-    active[EV_CATCH_IN] = catch_on && !inside;
-    active[EV_CATCH_OUT] = catch_on && inside;
-    for (int e = 0; e < N_EV; e++) {
-      have[e] = 0;
-      if (!active[e]) continue;
-      gnew[e] = ev_value(e, ynew, &c);
-      if (gnew[e] >= 0.0) {
-        if (!dense_ready) { dense_build(&c, &dn, method, t, h, y, ynew, K); dense_ready = 1; }
-        double gold = ev_value(e, y, &c);
-        tev[e] = locate(e, &dn, &c, t, t_new, gold, gnew[e]);
-        have[e] = 1;
-      }
-    }
-    /* the earliest truncating event */
-    int trunc = -1; double t_tr = INFINITY;
-    const int order[3] = {EV_DIV, EV_SING, EV_SWITCH};
-    for (int q = 0; q < 3; q++) {
-      int e = order[q];
-      if (have[e] && tev[e] < t_tr) { t_tr = tev[e]; trunc = e; }
-    }
-    /* catch exit / entry before the truncation; confirmation */
-    double t_conf = INFINITY;
-    if (have[EV_CATCH_OUT]) {
-      if (inside && t_enter + dwell <= tev[EV_CATCH_OUT]) t_conf = t_enter + dwell;
-      else if (tev[EV_CATCH_OUT] <= t_tr) { inside = 0; t_enter = NAN; }
-    } else if (have[EV_CATCH_IN] && tev[EV_CATCH_IN] <= t_tr) {
-      inside = 1; t_enter = tev[EV_CATCH_IN];
-    }
-    if (catch_on && inside && t_conf == INFINITY && t_enter + dwell <= t_new)
-      t_conf = t_enter + dwell;
-    if (t_conf < INFINITY && t_conf <= t_tr) {
-      if (t_conf < t) t_conf = t;
-      if (!dense_ready) { dense_build(&c, &dn, method, t, h, y, ynew, K); dense_ready = 1; }
-      t_catch = t_enter; t = t_conf; dense_eval(&dn, t, y);
-      rhs_eval(&c, y, K[0], u); record(&m, y, u, prm);
-      status = 1; break;
-    }
-    if (trunc >= 0) {
-      t = t_tr;
-      dense_eval(&dn, t, y);
-      if (trunc == EV_DIV) { status = 2; rhs_eval(&c, y, K[0], u); record(&m, y, u, prm); break; }
-      if (trunc == EV_SING) { status = 3; rhs_eval(&c, y, K[0], u); record(&m, y, u, prm); break; }
-      /* switch */
-      n_sw++;
-      if (c.mode == MODE_SWING) {
-        c.mode = MODE_LQR; c.psi_ref = y[2];
-        if (!(t_switch == t_switch)) t_switch = t;
-      } else {
-        c.mode = MODE_SWING;
-      }
-      if (n_sw > max_sw) { status = 6; rhs_eval(&c, y, K[0], u); record(&m, y, u, prm); break; }
-      rhs_eval(&c, y, K[0], u);
-      record(&m, y, u, prm);
-      /* a start inside the heading singularity after switching back */
-      if (c.mode == MODE_SWING && ev_value(EV_SING, y, &c) >= 0.0) { status = 3; break; }
-      continue;
-    }
-    t = t_new;
-    memcpy(y, ynew, sizeof(double) * NX);
-    memcpy(K[0], K[ns], sizeof(double) * NX);
-    record(&m, y, unew, prm);
-  }
-  if (status == 0 && catch_on && inside && t_enter + dwell <= t) { status = 1; t_catch = t_enter; }
-
-  out[OUT_t_end] = t;
+  out[OUT_t_end] = T->t;
   for (int i = 0; i < NX; i++) out[OUT_x + i] = y[i];
-  out[OUT_t_catch] = t_catch;
-  out[OUT_t_switch] = t_switch;
-  out[OUT_n_switches] = n_sw;
-  out[OUT_peak_tau_l] = m.peak_tl; out[OUT_peak_tau_r] = m.peak_tr;
-  out[OUT_peak_F] = m.peak_F; out[OUT_peak_tau] = m.peak_tau;
-  out[OUT_peak_displacement] = m.peak_disp; out[OUT_peak_radius] = m.peak_r;
+  out[OUT_t_catch] = T->t_catch;
+  out[OUT_t_switch] = T->t_switch;
+  out[OUT_n_switches] = T->n_sw;
+  out[OUT_peak_tau_l] = T->m.peak_tl; out[OUT_peak_tau_r] = T->m.peak_tr;
+  out[OUT_peak_F] = T->m.peak_F; out[OUT_peak_tau] = T->m.peak_tau;
+  out[OUT_peak_displacement] = T->m.peak_disp; out[OUT_peak_radius] = T->m.peak_r;
   out[OUT_final_sideways] = -y[0] * sin(y[2]) + y[1] * cos(y[2]);
   out[OUT_final_radius] = sqrt(y[0] * y[0] + y[1] * y[1]);
   out[OUT_V_end] = catch_value(y, y[2], prm + PRM_P);
-  out[OUT_nfev] = (double)c.nfev;
-  out[OUT_n_steps] = (double)n_steps;
-  out[OUT_n_rejected] = (double)n_rej;
-  out[OUT_mode_end] = c.mode;
-  return status;
+  out[OUT_V_ref_end] = catch_value(y, T->c.psi_ref, prm + PRM_P);
+  out[OUT_nfev] = (double)T->c.nfev;
+  out[OUT_n_steps] = (double)T->n_steps;
+  out[OUT_n_rejected] = (double)T->n_rej;
+  out[OUT_mode_end] = T->c.mode;
+  *T->status_out = T->status;
+  return TR_DONE;
+}
+
+/* before a step attempt: the step budget and size; TR_STEP with T->h set, or finished */
+static int tr_prep(traj_t* T) {
+  if (T->n_steps + T->n_rej >= T->max_steps) { T->status = 4; return tr_finish(T); }
+  if (T->h_abs < T->min_step) { T->status = 5; return tr_finish(T); }
+  T->t_new = T->t + T->h_abs;
+  if (T->t_new > T->tf) T->t_new = T->tf;
+  T->h = T->t_new - T->t;
+  T->h_abs = fabs(T->h);
+  return TR_STEP;
+}
+
+/* top of the step loop: catch confirmation, horizon, minimal step */
+static int tr_top(traj_t* T) {
+  if (!(T->status == 0 && T->t < T->tf)) return tr_finish(T);
+  if (T->catch_on && T->inside && T->t_enter + T->dwell <= T->t) {
+    T->status = 1; T->t_catch = T->t_enter; return tr_finish(T);
+  }
+  T->min_step = 10.0 * fabs(nextafter(T->t, INFINITY) - T->t);
+  T->rejected = 0;
+  if (T->h_abs < T->min_step) T->h_abs = T->min_step;
+  return tr_prep(T);
+}
+
+static int tr_init(traj_t* T, const double* x0, const double* prm, const double* opt,
+                   double* out, int* status_out, long long serial) {
+  memset(T, 0, sizeof(*T));
+  T->serial = serial;
+  ctx_t* c = &T->c;
+  c->prm = prm; c->opt = opt; c->swing = (int)opt[OPT_swing]; c->nfev = 0;
+  T->x0 = x0; T->out = out; T->status_out = status_out;
+  T->method = (int)opt[OPT_method];
+  T->hybrid = (int)opt[OPT_hybrid];
+  T->catch_on = opt[OPT_catch_level] > 0.0;
+  T->tf = opt[OPT_t_final]; T->rtol = opt[OPT_rtol]; T->atol = opt[OPT_atol];
+  T->dwell = opt[OPT_dwell];
+  T->max_steps = (long long)opt[OPT_max_steps];
+  T->max_sw = (int)opt[OPT_max_switches];
+  T->ns = T->method == 0 ? 6 : 12;
+  T->err_exp = T->method == 0 ? -1.0 / 5.0 : -1.0 / 8.0;
+  /* step-size control: beta = 0 is SciPy's (integral) controller; beta > 0 the PI
+     controller of Hairer's DOPRI5/DOP853, factor 0.9 err^-(1/(q+1) - 0.75 beta) err_old^beta */
+  T->beta = opt[OPT_step_beta];
+  T->pi_exp = T->err_exp + 0.75 * T->beta;
+  T->en_old = 1e-4;
+  T->t_enter = NAN; T->t_catch = NAN; T->t_switch = NAN;
+  memcpy(T->y, x0, sizeof(double) * NX);
+  T->m.x0 = x0[0]; T->m.y0 = x0[1];
+  c->mode = (int)opt[OPT_lqr_only] ? MODE_LQR : MODE_SWING;
+  c->psi_ref = prm[PRM_psi_ref] == prm[PRM_psi_ref] ? prm[PRM_psi_ref] : T->y[2];
+  if (T->hybrid && c->mode == MODE_SWING && ev_value(EV_SWITCH, T->y, c) >= 0.0) {
+    c->mode = MODE_LQR; c->psi_ref = T->y[2]; T->t_switch = 0.0; T->n_sw = 1;
+  }
+  out[OUT_V_ref_start] = catch_value(T->y, c->psi_ref, prm + PRM_P);
+  T->mask = ev_mask(c, T->hybrid, T->catch_on);
+  ev_values(T->mask, T->y, c, T->gcur);
+  if (T->catch_on && T->gcur[EV_CATCH_IN] >= 0.0) { T->inside = 1; T->t_enter = 0.0; }
+  rhs_eval(c, T->y, T->K[0], T->u);
+  record(&T->m, T->y, T->u, prm);
+  if (T->gcur[EV_DIV] >= 0.0) T->status = 2;
+  else if (c->mode == MODE_SWING && T->gcur[EV_SING] >= 0.0) T->status = 3;
+  T->h_abs = opt[OPT_first_step] > 0.0 ? opt[OPT_first_step]
+      : initial_step(c, T->y, T->K[0], 0.0, T->tf, T->method == 0 ? 4 : 7, T->rtol, T->atol);
+  return tr_top(T);
+}
+
+/* the error norm of the attempt (stages in T->K, T->ynew) */
+static double tr_error(const traj_t* T) {
+  double scale[NX];
+  for (int i = 0; i < NX; i++) {
+    double a = fabs(T->y[i]), b = fabs(T->ynew[i]);
+    scale[i] = T->atol + (a > b ? a : b) * T->rtol;
+  }
+  return error_norm(T->method, (double (*)[NX])T->K, T->h, scale);
+}
+
+/* the arguments of the step-factor powers: pw = base[0]^ex[0] * base[1]^ex[1] */
+static void tr_pow_args(const traj_t* T, double en, double* base, double* ex) {
+  base[0] = en; ex[0] = T->err_exp; base[1] = 1.0; ex[1] = 0.0;
+  if (en < 1.0 && T->beta > 0.0) { ex[0] = T->pi_exp; base[1] = T->en_old; ex[1] = T->beta; }
+}
+
+/* after a step attempt (stages in T->K, T->ynew, T->unew; error norm en, the step-factor
+   power pw, see tr_pow_args; the catch values at ynew given in have_v, vc, vr as in
+   ev_values_with): error control, events */
+static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, double vr) {
+  ctx_t* c = &T->c;
+  if (!(en < 1.0)) {
+    T->h_abs *= fmax(0.2, 0.9 * pw);
+    T->rejected = 1;
+    T->n_rej++;
+    return tr_prep(T);
+  }
+  double factor = en == 0.0 ? 10.0 : fmin(10.0, 0.9 * pw);
+  if (T->beta > 0.0) T->en_old = fmax(en, 1e-4);
+  if (T->rejected && factor > 1.0) factor = 1.0;
+  T->h_abs *= factor;
+  T->n_steps++;
+
+  /* ---- events within (t, t_new]: values at the old state are gcur (same mode) ---- */
+  const double t = T->t, t_new = T->t_new, h = T->h, dwell = T->dwell;
+  double tev[N_EV];
+  int active[N_EV], have[N_EV], dense_ready = 0;
+  active[EV_DIV] = 1;
+  active[EV_SING] = c->mode == MODE_SWING;
+  active[EV_SWITCH] = T->hybrid;
+  active[EV_CATCH_IN] = T->catch_on && !T->inside;
+  active[EV_CATCH_OUT] = T->catch_on && T->inside;
+  ev_values_with(T->mask, T->ynew, c, T->gnew, have_v, vc, vr);
+  for (int e = 0; e < N_EV; e++) {
+    have[e] = 0;
+    if (!active[e]) continue;
+    if (T->gnew[e] >= 0.0) {
+      if (!dense_ready) {
+        dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+      }
+      tev[e] = locate(e, &T->dn, c, t, t_new, T->gcur[e], T->gnew[e]);
+      have[e] = 1;
+    }
+  }
+  /* the earliest truncating event */
+  int trunc = -1; double t_tr = INFINITY;
+  const int order[3] = {EV_DIV, EV_SING, EV_SWITCH};
+  for (int q = 0; q < 3; q++) {
+    int e = order[q];
+    if (have[e] && tev[e] < t_tr) { t_tr = tev[e]; trunc = e; }
+  }
+  /* catch exit / entry before the truncation; confirmation */
+  double t_conf = INFINITY;
+  if (have[EV_CATCH_OUT]) {
+    if (T->inside && T->t_enter + dwell <= tev[EV_CATCH_OUT]) t_conf = T->t_enter + dwell;
+    else if (tev[EV_CATCH_OUT] <= t_tr) { T->inside = 0; T->t_enter = NAN; }
+  } else if (have[EV_CATCH_IN] && tev[EV_CATCH_IN] <= t_tr) {
+    T->inside = 1; T->t_enter = tev[EV_CATCH_IN];
+  }
+  if (T->catch_on && T->inside && t_conf == INFINITY && T->t_enter + dwell <= t_new)
+    t_conf = T->t_enter + dwell;
+  if (t_conf < INFINITY && t_conf <= t_tr) {
+    if (t_conf < t) t_conf = t;
+    if (!dense_ready) {
+      dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+    }
+    T->t_catch = T->t_enter; T->t = t_conf; dense_eval(&T->dn, T->t, T->y);
+    rhs_eval(c, T->y, T->K[0], T->u); record(&T->m, T->y, T->u, c->prm);
+    T->status = 1;
+    return tr_finish(T);
+  }
+  if (trunc >= 0) {
+    T->t = t_tr;
+    dense_eval(&T->dn, T->t, T->y);
+    if (trunc == EV_DIV || trunc == EV_SING) {
+      T->status = trunc == EV_DIV ? 2 : 3;
+      rhs_eval(c, T->y, T->K[0], T->u); record(&T->m, T->y, T->u, c->prm);
+      return tr_finish(T);
+    }
+    /* switch */
+    T->n_sw++;
+    if (c->mode == MODE_SWING) {
+      c->mode = MODE_LQR; c->psi_ref = T->y[2];
+      if (!(T->t_switch == T->t_switch)) T->t_switch = T->t;
+    } else {
+      c->mode = MODE_SWING;
+    }
+    rhs_eval(c, T->y, T->K[0], T->u);
+    record(&T->m, T->y, T->u, c->prm);
+    if (T->n_sw > T->max_sw) { T->status = 6; return tr_finish(T); }
+    T->mask = ev_mask(c, T->hybrid, T->catch_on);
+    ev_values(T->mask, T->y, c, T->gcur);  /* new mode: new event values at the switch state */
+    /* a start inside the heading singularity after switching back */
+    if (c->mode == MODE_SWING && T->gcur[EV_SING] >= 0.0) { T->status = 3; return tr_finish(T); }
+    return tr_top(T);
+  }
+  T->t = t_new;
+  memcpy(T->y, T->ynew, sizeof(double) * NX);
+  memcpy(T->K[0], T->K[T->ns], sizeof(double) * NX);
+  memcpy(T->gcur, T->gnew, sizeof(double) * N_EV);
+  record(&T->m, T->y, T->unew, c->prm);
+  return tr_top(T);
+}
+
+/* ---- the lanes: stage evaluations of up to WMR_W trajectories at once ---- */
+typedef struct {
+  vd in_sw[VIN_SW], in_lqr[VIN_LQR], out[VOUT];
+  vd in_cvc[VIN_CVC], in_cv[VIN_CV], out_v[1];
+  long long cvc_id[WMR_W], cv_id[WMR_W];
+  double cv_psi[WMR_W];
+  /* whose parameters each lane's input rows hold (serial; -1 none) and, for the LQR, the
+     psi_ref packed: they are written again only when these change */
+  long long sw_id[WMR_W], lqr_id[WMR_W];
+  double lqr_psi[WMR_W];
+} lanes_t;
+
+static void lanes_init(lanes_t* V) {
+  memset(V, 0, sizeof(*V));
+  for (int l = 0; l < WMR_W; l++) {
+    V->sw_id[l] = -1; V->lqr_id[l] = -1; V->cvc_id[l] = -1; V->cv_id[l] = -1;
+  }
+}
+
+/* the closed-loop RHS at the states ys[l] of the active lanes; K-row pointers kd[l], u[l] */
+static void lanes_rhs(traj_t* const* L, const int* act, const double (*ys)[NX], double** kd,
+                      double** ud, lanes_t* V) {
+  int any_sw = 0, any_lqr = 0, first = -1;
+  for (int l = 0; l < WMR_W; l++) if (act[l]) { if (first < 0) first = l; break; }
+  for (int l = 0; l < WMR_W; l++) {
+    int src = act[l] ? l : first;  /* idle lanes repeat an active one (results dropped) */
+    const traj_t* T = L[src];
+    const double* prm = T->c.prm;
+    const double* y = ys[src];
+    if (T->c.mode == MODE_LQR) {
+      if (act[l]) any_lqr = 1;
+      for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i][l] = y[i];
+      if (V->lqr_id[l] != T->serial || !(V->lqr_psi[l] == T->c.psi_ref)) {
+        V->in_lqr[VIN_LQR_psi_ref][l] = T->c.psi_ref;
+        for (int i = 0; i < 12; i++) V->in_lqr[VIN_LQR_K + i][l] = prm[PRM_K + i];
+        for (int i = 0; i < 5; i++) V->in_lqr[VIN_LQR_p + i][l] = prm[PRM_p + i];
+        V->lqr_id[l] = T->serial; V->lqr_psi[l] = T->c.psi_ref;
+      }
+    } else {
+      if (act[l]) any_sw = 1;
+      for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i][l] = y[i];
+      if (V->sw_id[l] != T->serial) {
+        for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_p + i][l] = prm[PRM_p + i];
+        for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_k + i][l] = prm[PRM_k + i];
+        V->in_sw[VIN_SW_e_ref][l] = prm[PRM_e_ref];
+        V->sw_id[l] = T->serial;
+      }
+    }
+  }
+  for (int pass = 0; pass < 2; pass++) {
+    int mode = pass == 0 ? MODE_SWING : MODE_LQR;
+    if (mode == MODE_SWING && !any_sw) continue;
+    if (mode == MODE_LQR && !any_lqr) continue;
+    if (any_sw && any_lqr) {  /* mixed: the other function's inputs of each lane = a valid row */
+      for (int l = 0; l < WMR_W; l++) {
+        int m = act[l] ? L[l]->c.mode : L[first]->c.mode;
+        if (m == mode) continue;
+        int d = -1;
+        for (int q = 0; q < WMR_W; q++) if (act[q] && L[q]->c.mode == mode) { d = q; break; }
+        if (mode == MODE_SWING) {
+          for (int i = 0; i < VIN_SW; i++) V->in_sw[i][l] = V->in_sw[i][d];
+          V->sw_id[l] = V->sw_id[d];
+        } else {
+          for (int i = 0; i < VIN_LQR; i++) V->in_lqr[i][l] = V->in_lqr[i][d];
+          V->lqr_id[l] = V->lqr_id[d]; V->lqr_psi[l] = V->lqr_psi[d];
+        }
+      }
+    }
+    if (mode == MODE_LQR) vec_lqr_rhs(V->in_lqr, V->out);
+    else if (L[first]->c.swing == 0) vec_sw_printed(V->in_sw, V->out);
+    else vec_sw_corrected(V->in_sw, V->out);
+    for (int l = 0; l < WMR_W; l++) {
+      if (!act[l] || L[l]->c.mode != mode) continue;
+      for (int i = 0; i < NX; i++) kd[l][i] = V->out[i][l];
+      if (ud[l]) { ud[l][0] = V->out[NX][l]; ud[l][1] = V->out[NX + 1][l]; }
+      L[l]->c.nfev++;
+    }
+  }
+}
+
+/* one step attempt of every active lane (SciPy's rk_step, stages across lanes); inlined
+   with constant ns, lda (the stage sums unroll) */
+static inline __attribute__((always_inline)) void lanes_step_m(
+    traj_t* const* L, const int* act, const int ns, const int lda, const double* A,
+    const double* B, lanes_t* V) {
+  double ys[WMR_W][NX];
+  double* kd[WMR_W];
+  double* ud[WMR_W];
+  for (int s = 1; s <= ns; s++) {
+    for (int l = 0; l < WMR_W; l++) {
+      ud[l] = 0;
+      if (!act[l]) continue;
+      traj_t* T = L[l];
+      const double h = T->h;
+      if (s < ns) {
+        for (int i = 0; i < NX; i++) {
+          double acc = 0.0;
+          for (int j = 0; j < s; j++) acc += T->K[j][i] * A[s * lda + j];
+          ys[l][i] = T->y[i] + acc * h;
+        }
+      } else {
+        for (int i = 0; i < NX; i++) {
+          double acc = 0.0;
+          for (int j = 0; j < ns; j++) acc += T->K[j][i] * B[j];
+          T->ynew[i] = T->y[i] + h * acc;
+          ys[l][i] = T->ynew[i];
+        }
+        ud[l] = T->unew;
+      }
+      kd[l] = T->K[s];
+    }
+    lanes_rhs(L, act, (const double (*)[NX])ys, kd, ud, V);
+  }
+}
+
+static void lanes_step(traj_t* const* L, const int* act, int method, lanes_t* V) {
+  if (method == 0) lanes_step_m(L, act, 6, 7, RK5_A, RK5_B, V);
+  else lanes_step_m(L, act, 12, 16, D8_A, D8_B, V);
+}
+
+/* the catch values the events need at ynew of the lanes that accepted their step, by the
+   lane functions: have[l] bit 0 V_c -> vc[l], bit 1 V(x; psi_ref) -> vr[l] */
+static void lanes_catch_values(traj_t* const* L, const int* act, const double* en,
+                               lanes_t* V, unsigned* have, double* vc, double* vr) {
+  unsigned any = 0;
+  for (int l = 0; l < WMR_W; l++) {
+    have[l] = act[l] && en[l] < 1.0 ? ev_needs(L[l]->mask, &L[l]->c) : 0u;
+    any |= have[l];
+  }
+  for (int bit = 1; bit <= 2; bit <<= 1) {
+    if (!(any & bit)) continue;
+    int first = -1;
+    for (int l = 0; l < WMR_W; l++) if (have[l] & bit) { first = l; break; }
+    for (int l = 0; l < WMR_W; l++) {
+      const traj_t* T = L[(have[l] & bit) ? l : first];
+      const double* P = T->c.prm + PRM_P;
+      if (bit == 1) {
+        for (int i = 0; i < NX; i++) V->in_cvc[VIN_CVC_x + i][l] = T->ynew[i];
+        if (V->cvc_id[l] != T->serial) {
+          for (int i = 0; i < 36; i++) V->in_cvc[VIN_CVC_P + i][l] = P[i];
+          V->cvc_id[l] = T->serial;
+        }
+      } else {
+        for (int i = 0; i < NX; i++) V->in_cv[VIN_CV_x + i][l] = T->ynew[i];
+        if (V->cv_id[l] != T->serial || !(V->cv_psi[l] == T->c.psi_ref)) {
+          V->in_cv[VIN_CV_psi_ref][l] = T->c.psi_ref;
+          for (int i = 0; i < 36; i++) V->in_cv[VIN_CV_P + i][l] = P[i];
+          V->cv_id[l] = T->serial; V->cv_psi[l] = T->c.psi_ref;
+        }
+      }
+    }
+    if (bit == 1) vec_catch_vc(V->in_cvc, V->out_v);
+    else vec_catch_v(V->in_cv, V->out_v);
+    for (int l = 0; l < WMR_W; l++) {
+      if (!(have[l] & bit)) continue;
+      if (bit == 1) vc[l] = V->out_v[0][l];
+      else vr[l] = V->out_v[0][l];
+    }
+  }
+}
+
+/* the error norms of the active lanes and their step-factor powers (one vector pow) */
+static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw) {
+  vd b0 = vbcast(1.0), e0 = vbcast(0.0), b1 = vbcast(1.0), e1 = vbcast(0.0);
+  for (int l = 0; l < WMR_W; l++) {
+    if (!act[l]) continue;
+    double base[2], ex[2];
+    en[l] = tr_error(L[l]);
+    tr_pow_args(L[l], en[l], base, ex);
+    b0[l] = base[0]; e0[l] = ex[0]; b1[l] = base[1]; e1[l] = ex[1];
+  }
+  vd p = V_POW(b0, e0) * V_POW(b1, e1);
+  for (int l = 0; l < WMR_W; l++) pw[l] = p[l];
 }
 
 /* ---- exported entry points ---- */
 int wmr_batch_run(long long n, const double* x0, const double* prm, const double* opt,
                   double* out, int* status) {
-  for (long long i = 0; i < n; i++)
-    status[i] = run_one(x0 + i * NX, prm + i * NPAR, opt, out + i * NOUT);
+  traj_t* T = (traj_t*)malloc(sizeof(traj_t) * WMR_W);
+  lanes_t lanes;  /* on the stack: vector alignment */
+  lanes_t* V = &lanes;
+  double en[WMR_W], pw[WMR_W], vc[WMR_W], vr[WMR_W];
+  unsigned have[WMR_W];
+  if (!T) return -1;
+  lanes_init(V);
+  traj_t* L[WMR_W];
+  int act[WMR_W];
+  long long next = 0;
+  const int method = (int)opt[OPT_method];
+  for (int l = 0; l < WMR_W; l++) { L[l] = T + l; act[l] = 0; }
+  for (;;) {
+    int n_act = 0;
+    for (int l = 0; l < WMR_W; l++) {
+      while (!act[l] && next < n) {
+        act[l] = tr_init(L[l], x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
+                         status + next, next) == TR_STEP;
+        next++;
+      }
+      n_act += act[l];
+    }
+    if (n_act == 0) break;
+    lanes_step(L, act, method, V);
+    lanes_error(L, act, en, pw);
+    lanes_catch_values(L, act, en, V, have, vc, vr);
+    for (int l = 0; l < WMR_W; l++)
+      if (act[l]) act[l] = tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) == TR_STEP;
+  }
+  free(T);
   return 0;
 }
 
@@ -456,4 +771,68 @@ double wmr_rhs_bench(long long reps, const double* x, const double* prm, const d
     for (int i = 0; i < NX; i++) { sum += xd[i]; y[i] += 1e-12 * xd[i]; }
   }
   return sum;
+}
+
+/* cost of the compiled RHS over m distinct states X (m x NX, cycled reps times in order):
+   the libm branches see varied arguments, as along trajectories; returns a checksum */
+double wmr_rhs_bench_states(long long reps, long long m, const double* X, const double* prm,
+                            const double* opt, int mode) {
+  ctx_t c;
+  double xd[NX], sum = 0.0;
+  c.prm = prm; c.opt = opt; c.swing = (int)opt[OPT_swing]; c.mode = mode; c.psi_ref = 0.0;
+  c.nfev = 0;
+  for (long long r = 0; r < reps; r++)
+    for (long long k = 0; k < m; k++) {
+      rhs_eval(&c, X + k * NX, xd, 0);
+      sum += xd[4];
+    }
+  return sum;
+}
+
+/* cost of the lane RHS (swing-up law of opt) over m states X (m x NX, m a multiple of
+   WMR_W), packing included as in lanes_rhs; returns a checksum */
+double wmr_rhs_bench_lanes(long long reps, long long m, const double* X, const double* prm,
+                           const double* opt) {
+  lanes_t V;
+  double sum = 0.0;
+  const int swing = (int)opt[OPT_swing];
+  for (int i = 0; i < VIN_SW; i++) for (int l = 0; l < WMR_W; l++) V.in_sw[i][l] = 0.0;
+  for (long long r = 0; r < reps; r++)
+    for (long long g = 0; g + WMR_W <= m; g += WMR_W) {
+      for (int l = 0; l < WMR_W; l++) {
+        const double* y = X + (g + l) * NX;
+        for (int i = 0; i < NX; i++) V.in_sw[VIN_SW_x + i][l] = y[i];
+        for (int i = 0; i < 5; i++) V.in_sw[VIN_SW_p + i][l] = prm[PRM_p + i];
+        for (int i = 0; i < 5; i++) V.in_sw[VIN_SW_k + i][l] = prm[PRM_k + i];
+        V.in_sw[VIN_SW_e_ref][l] = prm[PRM_e_ref];
+      }
+      if (swing == 0) vec_sw_printed(V.in_sw, V.out);
+      else vec_sw_corrected(V.in_sw, V.out);
+      sum += V.out[4][0];
+    }
+  return sum;
+}
+
+/* the lane RHS at WMR_W states x (WMR_W x NX), for checks: mode 0 swing (law from opt),
+   1 LQR with psi_ref; xd (WMR_W x NX), u (WMR_W x 2) */
+int wmr_rhs_lanes(const double* x, const double* prm, const double* opt, int mode,
+                  double psi_ref, double* xd, double* u) {
+  traj_t* T = (traj_t*)malloc(sizeof(traj_t) * WMR_W);
+  lanes_t V;
+  traj_t* L[WMR_W];
+  int act[WMR_W];
+  double* kd[WMR_W];
+  double* ud[WMR_W];
+  if (!T) return -1;
+  lanes_init(&V);
+  for (int l = 0; l < WMR_W; l++) {
+    memset(T + l, 0, sizeof(traj_t));
+    T[l].c.prm = prm; T[l].c.opt = opt; T[l].c.swing = (int)opt[OPT_swing];
+    T[l].c.mode = mode; T[l].c.psi_ref = psi_ref;
+    T[l].serial = l;
+    L[l] = T + l; act[l] = 1; kd[l] = xd + l * NX; ud[l] = u + 2 * l;
+  }
+  lanes_rhs(L, act, (const double (*)[NX])x, kd, ud, &V);
+  free(T);
+  return 0;
 }

@@ -37,19 +37,23 @@ hit the step budget; ``step_too_small`` step size underflow (e.g. non-finite RHS
 
 PRM_LAYOUT: tuple[tuple[str, int], ...] = (
     ("p", 5), ("k", 5), ("e_ref", 1), ("rho_in", 1), ("rho_out", 1), ("psi_ref", 1),
-    ("K", 12), ("P", 36), ("wheel_d", 1), ("wheel_R", 1))
-"""Per-trajectory parameter row (doubles): name and width of each block."""
+    ("K", 12), ("P", 36), ("wheel_d", 1), ("wheel_R", 1), ("v_bound", 1))
+"""Per-trajectory parameter row (doubles): name and width of each block (``v_bound``: a
+catch value ``V(x; psi_ref)`` above it counts as diverged under the LQR; ``<= 0``: no such
+bound)."""
 OPT_FIELDS: tuple[str, ...] = (
     "t_final", "rtol", "atol", "method", "swing", "hybrid", "lqr_only", "singular_radius",
     "position_bound", "speed_bound", "rate_bound", "catch_level", "dwell",
-    "max_switches", "max_steps", "first_step")
-"""Global options of one batch (doubles)."""
+    "max_switches", "max_steps", "first_step", "step_beta")
+"""Global options of one batch (doubles); ``step_beta`` = 0: SciPy's step-size controller,
+> 0: the PI controller of Hairer's DOPRI5 with that beta."""
 OUT_FIELDS: tuple[str, ...] = (
     "t_end", "x", "y", "psi", "theta", "v", "psid", "thetad",
     "t_catch", "t_switch", "n_switches", "peak_tau_l", "peak_tau_r", "peak_F", "peak_tau",
     "peak_displacement", "peak_radius", "final_sideways", "final_radius", "V_end",
-    "nfev", "n_steps", "n_rejected", "mode_end")
-"""Per-trajectory output row (doubles)."""
+    "nfev", "n_steps", "n_rejected", "mode_end", "V_ref_start", "V_ref_end")
+"""Per-trajectory output row (doubles); ``V_ref_start``/``V_ref_end``: ``V(x; psi_ref)`` at the
+start and the end with the ``psi_ref`` of the LQR at that time."""
 
 
 def _offsets(layout: tuple[tuple[str, int], ...]) -> dict[str, int]:

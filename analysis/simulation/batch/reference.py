@@ -2,8 +2,9 @@
 
 * :func:`compiled_rhs`, :func:`catch_value`: the compiled closed-loop RHS and
   catch value at one state (for checks against CasADi);
-* :func:`compiled_rhs_callable`, :func:`rhs_cost`: the compiled RHS as a Python
-  callable and its measured cost (benchmark baselines);
+* :func:`compiled_rhs_callable`, :func:`rhs_cost`, :func:`rhs_cost_states`,
+  :func:`rhs_cost_lanes`: the compiled RHS as a Python callable and its measured cost, scalar
+  and over the lanes (benchmark baselines);
 * :func:`casadi_rhs`, :func:`reference_run`: the reference path -- ``solve_ivp``
   on the CasADi closed loop with the same terminal events.
 """
@@ -23,6 +24,7 @@ from analysis.control import lqr as lqr_mod
 from analysis.simulation.batch.build import build_library, load_library, ptr
 from analysis.simulation.batch.layout import NX
 from analysis.simulation.batch.run import Bounds, CatchSpec, pack_inputs
+from analysis.simulation.batch.vector import LANES
 
 
 def compiled_rhs(x, params, gains, *, law: str = "corrected", lqr: tuple | None = None,
@@ -44,6 +46,30 @@ def compiled_rhs(x, params, gains, *, law: str = "corrected", lqr: tuple | None 
     mode = 0 if lqr is None else 1
     psi_ref = 0.0 if lqr is None else float(lqr[0])
     lib.wmr_rhs(ptr(X0[0]), ptr(prm[0]), ptr(opt), mode, psi_ref, ptr(xd), ptr(u))
+    return xd, u
+
+
+def compiled_rhs_lanes(X, params, gains, *, law: str = "corrected", lqr: tuple | None = None,
+                       e_ref: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The *lane* RHS the integrator's stages use, at :data:`LANES` states ``X`` at once
+    (for checks against CasADi); ``lqr = (psi_ref, K)`` as :func:`compiled_rhs`.
+
+    Returns ``(xdot (LANES, 7), u (LANES, 2))``.
+    """
+    X = np.ascontiguousarray(np.asarray(X, float))
+    if X.shape != (LANES, NX):
+        raise ValueError(f"compiled_rhs_lanes: X must have shape ({LANES}, {NX}), got {X.shape}")
+    catch = None
+    if lqr is not None:
+        catch = CatchSpec(K=lqr[1], P=np.eye(6), rho_in=1.0, rho_out=2.0, catch_level=0.0)
+    _, prm, opt = pack_inputs(X[:1], params, gains, controller=law if lqr is None else "lqr",
+                              catch=catch, e_ref=e_ref)
+    lib = load_library()
+    xd = np.zeros((LANES, NX))
+    u = np.zeros((LANES, 2))
+    lib.wmr_rhs_lanes(ptr(X), ptr(np.ascontiguousarray(prm[0])), ptr(opt),
+                      0 if lqr is None else 1, 0.0 if lqr is None else float(lqr[0]), ptr(xd),
+                      ptr(u))
     return xd, u
 
 
@@ -84,6 +110,35 @@ def rhs_cost(x, params, gains, *, law: str = "corrected", reps: int = 1_000_000)
     t0 = time.perf_counter()
     lib.wmr_rhs_bench(int(reps), ptr(X0[0]), ptr(prm[0]), ptr(opt), 0)
     return (time.perf_counter() - t0) / reps
+
+
+def rhs_cost_states(X, params, gains, *, law: str = "corrected", reps: int = 200) -> float:
+    """Measured seconds per compiled RHS evaluation over the distinct states ``X`` (m, 7),
+    cycled ``reps`` times (single thread; arguments vary as along trajectories, unlike
+    :func:`rhs_cost`, which drifts around one state)."""
+    X = np.ascontiguousarray(np.atleast_2d(np.asarray(X, float)))
+    _, prm, opt = pack_inputs(X[:1], params, gains, controller=law)
+    lib = load_library()
+    lib.wmr_rhs_bench_states(1, X.shape[0], ptr(X), ptr(prm[0]), ptr(opt), 0)
+    t0 = time.perf_counter()
+    lib.wmr_rhs_bench_states(int(reps), X.shape[0], ptr(X), ptr(prm[0]), ptr(opt), 0)
+    return (time.perf_counter() - t0) / (reps * X.shape[0])
+
+
+def rhs_cost_lanes(X, params, gains, *, law: str = "corrected", reps: int = 200) -> float:
+    """Measured seconds per trajectory-evaluation of the *lane* RHS the integrator uses
+    (:data:`~analysis.simulation.batch.vector.LANES` states per call, packing included)
+    over the distinct states ``X`` (m, 7; m rounded down to a multiple of the lanes)."""
+    X = np.ascontiguousarray(np.atleast_2d(np.asarray(X, float)))
+    m = (X.shape[0] // LANES) * LANES
+    if m == 0:
+        raise ValueError(f"rhs_cost_lanes: needs at least {LANES} states")
+    _, prm, opt = pack_inputs(X[:1], params, gains, controller=law)
+    lib = load_library()
+    lib.wmr_rhs_bench_lanes(1, m, ptr(X), ptr(prm[0]), ptr(opt))
+    t0 = time.perf_counter()
+    lib.wmr_rhs_bench_lanes(int(reps), m, ptr(X), ptr(prm[0]), ptr(opt))
+    return (time.perf_counter() - t0) / (reps * m)
 
 
 def catch_value(x, psi_ref: float, P) -> float:

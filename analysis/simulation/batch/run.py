@@ -47,6 +47,8 @@ Integrators
 located event), with the step-size control of :mod:`scipy.integrate`
 (same error norms, safety 0.9, factors in [0.2, 10], same initial step
 selection); the Butcher tables are SciPy's (:mod:`analysis.simulation.batch.codegen`).
+``step_beta > 0`` selects the PI step-size controller of Hairer's DOPRI5 instead
+(fewer rejected steps; measured in ``make bench``).
 
 Why compiled
 ------------
@@ -54,16 +56,23 @@ The *whole* loop (stages, error control, events, metrics) runs in C
 (``driver.c`` + CasADi-generated straight-line C of the derivation,
 :mod:`analysis.simulation.batch.codegen`, compiled by
 :mod:`analysis.simulation.batch.build`); Python only slices the batch into chunks
-(:mod:`analysis.simulation.batch.backends`).  Measured on this 2-core machine
-(paper parameters, corrected law; ``benchmarks/``): one compiled RHS evaluation
-costs ~0.2 us, the same CasADi Function called from Python ~5-10 us, and
-CasADi's own interpreter via ``Function.map`` ~1 us per point -- so neither a
-Python-driven integrator nor the CasADi VM can reach the >= 50x target, while
-the compiled loop spends most of its time in the RHS itself (the "fraction of
-compute limit" of the benchmark).  numba was not used: it would add numba +
-llvmlite (a large dependency) and a second, hand-maintained translation of the
-expression graph to Python source, for no expected gain over gcc on the same
-straight-line code.
+(:mod:`analysis.simulation.batch.backends`).  Inside a chunk,
+:data:`~analysis.simulation.batch.vector.LANES` trajectories advance in lockstep: each
+keeps its own step size, error control and events (a finished one is replaced by the
+next start at once), and their Runge-Kutta
+stages are evaluated together by the lane version of the closed loop
+(:mod:`analysis.simulation.batch.vector`: one vector instruction per operation for all
+lanes, glibc's ``libmvec`` for ``sin``/``cos``/``atan2`` where available).  A lane is
+computed independently of its neighbours, so the result of a trajectory does not depend
+on the chunking; measured on the benchmark workloads (``benchmarks/``) this is 2-2.6x
+faster than one trajectory at a time.  The catch values of the events at the end of each
+step and the step-size factors (``pow``) are computed over the lanes too; the scalar
+CasADi code serves the rest (start, continuous extension, located events).  The lane
+functions differ from the scalar code by ``libmvec``'s rounding (a few ulp per
+``sin``/``cos``/``atan2``/``pow``).
+numba was not used: it would add numba + llvmlite (a large dependency) and a second,
+hand-maintained translation of the expression graph, for no expected gain over gcc on
+the same straight-line code.
 """
 
 from __future__ import annotations
@@ -203,6 +212,10 @@ class BatchResult:
         RHS evaluations, accepted and rejected steps.
     mode_end : array of int
         0 swing-up, 1 LQR at the end.
+    V_ref_start, V_ref_end : array or None
+        ``V(x; psi_ref)`` at the start and the end, ``psi_ref`` that of the LQR then
+        (the initial heading or the given ``psi_ref`` before any switch); ``None`` in a
+        result rebuilt from saved arrays without them.
     wall_time : float
         Seconds for the integration of the whole batch (code generation and build excluded).
     workers : int
@@ -231,6 +244,8 @@ class BatchResult:
     controller: str = ""
     method: str = ""
     raw: np.ndarray = field(default=None, repr=False)
+    V_ref_start: np.ndarray | None = field(default=None, repr=False)
+    V_ref_end: np.ndarray | None = field(default=None, repr=False)
 
     origin_tol: float = math.nan
 
@@ -269,7 +284,8 @@ class BatchResult:
             nfev=out[:, col["nfev"]].astype(np.int64),
             n_steps=out[:, col["n_steps"]].astype(np.int64),
             n_rejected=out[:, col["n_rejected"]].astype(np.int64),
-            mode_end=out[:, col["mode_end"]].astype(int), raw=out)
+            mode_end=out[:, col["mode_end"]].astype(int),
+            V_ref_start=out[:, col["V_ref_start"]], V_ref_end=out[:, col["V_ref_end"]], raw=out)
 
 
 def _broadcast(name: str, a, n: int, width: int) -> np.ndarray:
@@ -301,7 +317,8 @@ def pack_inputs(x0, params, gains, *, controller: str = "corrected", swing_law: 
                 e_ref: float = 0.0, wheels: tuple[float, float] = (0.2, 0.05),
                 t_final: float = 20.0, method: str = "RK45", rtol: float = 1e-6, atol: float = 1e-9,
                 bounds: Bounds | None = None, max_steps: int = 1_000_000,
-                first_step: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                first_step: float = 0.0, step_beta: float = 0.0, v_bound=None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validate and pack the inputs of :func:`simulate_batch` into C arrays.
 
     Returns
@@ -322,6 +339,9 @@ def pack_inputs(x0, params, gains, *, controller: str = "corrected", swing_law: 
         raise BatchError(f"t_final: must be finite and > 0 s, got {t_final!r}")
     if int(max_steps) != max_steps or max_steps < 1:
         raise BatchError(f"max_steps: must be an integer >= 1, got {max_steps!r}")
+    if not (isinstance(step_beta, (int, float)) and 0.0 <= step_beta <= 0.2):
+        raise BatchError(f"step_beta: must be in [0, 0.2] (0: SciPy's controller), got "
+                         f"{step_beta!r}")
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     if x0.ndim != 2 or x0.shape[1] != NX:
         raise BatchError(f"x0: must have shape (N, 7) (minimal states {STATE_NAMES}), got "
@@ -367,6 +387,10 @@ def pack_inputs(x0, params, gains, *, controller: str = "corrected", swing_law: 
                          f"{wheels!r}")
     prm[:, I["wheel_d"]] = d
     prm[:, I["wheel_R"]] = R
+    vb = _scalar_or_vector("v_bound", v_bound, n, 0.0)
+    if np.any(np.isnan(vb)):
+        raise BatchError("v_bound: must not be NaN (<= 0 or inf: no bound)")
+    prm[:, I["v_bound"]] = np.where(np.isfinite(vb), vb, 0.0)
     opt = np.zeros(NOPT)
     o = {n_: i for i, n_ in enumerate(OPT_FIELDS)}
     opt[o["t_final"]] = t_final
@@ -389,6 +413,7 @@ def pack_inputs(x0, params, gains, *, controller: str = "corrected", swing_law: 
         opt[o["max_switches"]] = catch.max_switches if catch is not None else 1
     opt[o["max_steps"]] = max_steps
     opt[o["first_step"]] = first_step
+    opt[o["step_beta"]] = step_beta
     return np.ascontiguousarray(x0), prm, opt
 
 
@@ -398,7 +423,8 @@ def simulate_batch(x0, params, gains, *, controller: str = "corrected",
                    wheels: tuple[float, float] = (0.2, 0.05), t_final: float = 20.0,
                    method: str = "RK45", rtol: float = 1e-6, atol: float = 1e-9,
                    bounds: Bounds | None = None, max_steps: int = 1_000_000,
-                   first_step: float = 0.0, workers: int | None = None,
+                   first_step: float = 0.0, step_beta: float = 0.0, v_bound=None,
+                   workers: int | None = None,
                    chunk_size: int | None = None, scheduler: str | None = None,
                    progress: bool | None = None, label: str = "batch") -> BatchResult:
     """Simulate N closed loops at once with the compiled integrator.
@@ -435,6 +461,13 @@ def simulate_batch(x0, params, gains, *, controller: str = "corrected",
         Budget of (accepted + rejected) steps per trajectory.
     first_step : float
         Initial step (0: SciPy's automatic choice).
+    step_beta : float
+        Step-size controller: 0 (default) SciPy's, the same steps as ``solve_ivp``;
+        ``> 0`` the PI controller of Hairer's DOPRI5 (factor
+        ``0.9 err^-(1/(q+1) - 0.75 beta) err_prev^beta``; Hairer's default 0.04).
+    v_bound : float or array (N,), optional
+        Under the LQR, a catch value ``V(x; psi_ref)`` above ``v_bound`` ends the
+        trajectory as ``diverged`` (default: no such bound).
     workers : int, optional
         Threads (default: all cores).
     chunk_size : int, optional
@@ -458,7 +491,7 @@ def simulate_batch(x0, params, gains, *, controller: str = "corrected",
                                psi_ref=psi_ref, e_ref=e_ref,
                                wheels=wheels, t_final=t_final, method=method, rtol=rtol,
                                atol=atol, bounds=bounds, max_steps=max_steps,
-                               first_step=first_step)
+                               first_step=first_step, step_beta=step_beta, v_bound=v_bound)
     if scheduler:
         generate_source()
     else:

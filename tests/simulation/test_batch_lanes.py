@@ -1,0 +1,87 @@
+"""The lockstep lanes of the batch integrator and the PI step-size controller."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from analysis.control import laws
+from analysis.control import lqr as lqr_mod
+from analysis.simulation import batch
+from analysis.simulation.batch import vector
+from models.parameters import PAPER_PARAMS
+
+P = np.array(PAPER_PARAMS.as_tuple())
+K_PAPER = np.array([1.0, 0.8, 0.16, 1.0, 2.0])
+
+
+def _rel(a, b):
+    return float(np.max(np.abs(a - b) / (1.0 + np.abs(b))))
+
+
+def test_lane_rhs_matches_casadi():
+    """The lane RHS (what every stage evaluates) equals the CasADi closed loop at seeded
+    states, for both swing-up laws and the LQR, lane by lane."""
+    X = batch.seeded_starts(8 * batch.LANES, 21, rate=3.0)
+    design = lqr_mod.cached_design(PAPER_PARAMS)
+    g = lqr_mod.closed_loop_function()
+    for law in ("printed", "corrected"):
+        f = laws.closed_loop(law, "derived")
+        for s in range(0, len(X), batch.LANES):
+            xd, u = batch.compiled_rhs_lanes(X[s:s + batch.LANES], P, K_PAPER, law=law)
+            for lane, x in enumerate(X[s:s + batch.LANES]):
+                assert _rel(xd[lane], np.asarray(f(x, P, K_PAPER, 0.0)).ravel()) < 1e-13
+                assert _rel(u[lane], laws.evaluate_law(law, x, P, K_PAPER)) < 1e-13
+    for s in range(0, len(X), batch.LANES):
+        xd, _ = batch.compiled_rhs_lanes(X[s:s + batch.LANES], P, K_PAPER,
+                                         lqr=(0.3, design.K))
+        for lane, x in enumerate(X[s:s + batch.LANES]):
+            assert _rel(xd[lane], np.asarray(g(x, 0.3, design.K, P)).ravel()) < 1e-13
+
+
+def test_vector_function_replays_the_graph():
+    """Every operation kind is emitted; an operation without a vector form is refused."""
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [ca.vertcat(ca.sin(x[0]) * x[1] - x[0] / x[1],
+                                          ca.atan2(x[0], x[1]) + ca.sqrt(x[1] + 3.0),
+                                          ca.fmax(x[0], 1.5))])
+    src, off_in, off_out = vector.vector_function(f, "vec_f")
+    assert off_in == [0, 2] and off_out == [0, 3]
+    for token in ("V_SIN(", "V_ATAN2(", "sqrt(", "fmax(", "/"):
+        assert token in src, token
+    h = ca.Function("h", [x], [ca.erf(x[0])])
+    with pytest.raises(NotImplementedError, match="no vector form"):
+        vector.vector_function(h, "vec_h")
+
+
+def test_lane_count_does_not_change_a_trajectory():
+    """A start alone (three idle lanes) and among others (lanes refilled as trajectories
+    end at different times) gives the same bits."""
+    X = batch.seeded_starts(11, 4, xy=5.0)
+    all_ = batch.simulate_batch(X, P, K_PAPER, controller="corrected", t_final=3.0,
+                                workers=1, chunk_size=11)
+    assert len(set(all_.nfev.tolist())) > 3  # the lanes really end at different times
+    for i in (0, 5, 10):
+        one = batch.simulate_batch(X[i:i + 1], P, K_PAPER, controller="corrected",
+                                   t_final=3.0, workers=1)
+        assert one.raw.tobytes() == all_.raw[i:i + 1].tobytes()
+
+
+def test_pi_controller_fewer_rejections_same_accuracy():
+    """step_beta = 0.04 (Hairer's PI controller): fewer rejected steps on the same starts,
+    final states as close to the reference as SciPy's controller (to a factor 3)."""
+    X = batch.seeded_starts(6, 11, xy=10.0)
+    refs = np.array([batch.reference_run(x, P, K_PAPER, t_final=3.0, method="DOP853",
+                                         rtol=1e-12, atol=1e-12).x_final for x in X])
+    for method, rtol in (("RK45", 1e-6), ("DOP853", 1e-9)):
+        kw = dict(controller="corrected", t_final=3.0, method=method, rtol=rtol, atol=rtol)
+        i_ctl = batch.simulate_batch(X, P, K_PAPER, **kw)
+        pi = batch.simulate_batch(X, P, K_PAPER, step_beta=0.04, **kw)
+        assert pi.status_names() == i_ctl.status_names()
+        assert pi.n_rejected.sum() < i_ctl.n_rejected.sum()
+        e_pi = np.abs(pi.x_final - refs) / (1 + np.abs(refs))
+        e_i = np.abs(i_ctl.x_final - refs) / (1 + np.abs(refs))
+        assert e_pi.max() <= 3 * e_i.max() + 10 * rtol, (method, e_pi.max(), e_i.max())
+    with pytest.raises(batch.BatchError, match="step_beta"):
+        batch.simulate_batch(X, P, K_PAPER, step_beta=0.5)
