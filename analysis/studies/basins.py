@@ -50,6 +50,7 @@ from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.control import lqr as lqr_mod
 from analysis.simulation import batch
 from analysis.studies.roa import resolve_levels
+from analysis.studies.roa_loop import angle_of
 
 STATE = STATE_NAMES
 MAP_CONTROLLERS: tuple[str, ...] = ("printed", "corrected", "hybrid")
@@ -263,11 +264,14 @@ class Context:
 
 
 def boundary_starts(P: np.ndarray, rho: float, n: int, seed: int) -> np.ndarray:
-    """Seeded states on ``{z' P z = rho}`` (coupled z, sideways offset 0, psi_ref = 0)."""
+    """Seeded states on ``{z_c' P z_c = rho}`` (coupled catch coordinates, sideways offset 0,
+    psi_ref = 0; ``theta`` from the ``s(theta)`` coordinate by
+    :func:`analysis.studies.roa_loop.angle_of`, clipped to ``+-pi`` beyond ``|s| = 2``)."""
     rng = np.random.default_rng(seed)
     U = rng.standard_normal((6, n))
     U /= np.linalg.norm(U, axis=0, keepdims=True)
     Z = math.sqrt(rho) * np.linalg.solve(np.linalg.cholesky(P).T, U)
+    Z[2] = angle_of(Z[2])
     X = np.zeros((n, 7))
     X[:, 0], X[:, 2], X[:, 3], X[:, 4], X[:, 5], X[:, 6] = Z
     return X

@@ -6,7 +6,8 @@ under the catch law of :mod:`analysis.control.lqr` on the nonlinear derived plan
 of ``theta``, :func:`catch_coordinates`).  :class:`Subsystem` selects the forward cart-pendulum
 ``z_f = (p, theta, v, thetad)`` (heading at its reference, ``psid = 0``: an invariant
 manifold) or the coupled loop (all of ``z``); :func:`level_points` maps unit vectors to
-level sets of ``V``; :func:`simulate_batch` integrates many starts at once.
+level sets of ``V``; :func:`simulate_batch` integrates many starts at once on the compiled
+batch simulator.
 """
 
 from __future__ import annotations
@@ -18,12 +19,12 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sps
 from scipy.integrate import solve_ivp
 
 from analysis.config.names import CONTROLLABLE_COORDS
 from analysis.control import lqr as lqr_mod
 from analysis.control.linearize import FORWARD
+from analysis.simulation import batch
 from models import dynamics as dyn
 from models.parameters import ReducedParams
 
@@ -31,9 +32,6 @@ FORWARD_COORDS = tuple(CONTROLLABLE_COORDS[i] for i in FORWARD)
 """The forward coordinates ``(p, theta, v, thetad)``."""
 CONVERGED_FRACTION = 1e-6
 """A simulated start has converged if ``V(T) <= CONVERGED_FRACTION * V(0)``."""
-FREEZE_FACTOR = 20.0
-"""Trajectories with ``V > FREEZE_FACTOR * V(0)_max`` are slowed down (orbit-preserving
-time rescaling) so that diverging starts cannot stall the stacked integration."""
 
 
 def catch_angle(theta: np.ndarray) -> np.ndarray:
@@ -109,11 +107,6 @@ def _zdot_jac() -> ca.Function:
     p = ca.SX.sym("p", 5)
     _, _, zd = z_functions()(Z, K, ca.SX.zeros(6, 6), p)
     return ca.Function("zdot_jac", [Z, K, p], [zd, ca.jacobian(zd, Z)])
-
-
-@lru_cache(maxsize=16)
-def _mapped_jac(n: int) -> ca.Function:
-    return _zdot_jac().map(n, "serial")
 
 
 def evaluate(Z: np.ndarray, K: np.ndarray, Pm: np.ndarray, params: ReducedParams
@@ -201,7 +194,7 @@ def unit_sphere(rng: np.random.Generator, dim: int, n: int) -> np.ndarray:
 # ------------------------------------------------------------------ 3. simulation
 @dataclass
 class SimulationBatch:
-    """Stacked simulation of many starts of the ``z`` closed loop."""
+    """Simulation of many starts of the ``z`` closed loop (:func:`simulate_batch`)."""
 
     Z0: np.ndarray
     ZT: np.ndarray
@@ -216,7 +209,7 @@ class SimulationBatch:
     failed: np.ndarray | None = None
     """Starts whose integration failed (counted as not converged); ``None``: none failed."""
     note: str = ""
-    """Why the stacked integration fell back to per-start integration (empty if it did not)."""
+    """Starts the simulator could not finish (empty if none)."""
 
 
 def linear_jacobian(sub: Subsystem, params: ReducedParams) -> np.ndarray:
@@ -245,92 +238,52 @@ MAX_HORIZON_FACTOR = 4.0
 
 def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_final: float,
                    keep: int = 0, rtol: float = 1e-6, atol: float = 1e-9) -> SimulationBatch:
-    """Integrate all columns of ``Z0`` (6 x N) at once (BDF with the exact block Jacobian).
+    """Integrate all columns of ``Z0`` (6 x N) under the catch law on the compiled batch
+    simulator (:func:`analysis.simulation.batch.simulate_catch_loop`, RK45).
 
-    The heading loop's fast pole makes the coupled loop stiff, hence BDF.
-
-    A start has converged if ``V(T) <= CONVERGED_FRACTION * V(0)``.  The horizon is
-    lengthened to :func:`settling_time` (at most :data:`MAX_HORIZON_FACTOR` times
-    ``t_final``) so that a slow but stable design is not read as diverging; the batch's
-    ``t_final`` is the horizon used.  To keep a
-    diverging start from stalling the others, every right-hand side is
-    multiplied by ``1 / (1 + (V / V_freeze)^8)`` with
-    ``V_freeze = FREEZE_FACTOR * max V(0)`` -- an orbit-preserving time change
-    that is ``1`` to within ``4e-6`` while ``V < V_freeze / 4``.
+    A start has converged if it ran the whole horizon with ``V(T) <= CONVERGED_FRACTION *
+    V(0)``; one stopped by the simulator's divergence bounds has not; one that failed
+    (step budget, step size) is recorded in ``failed``.  The horizon is lengthened to
+    :func:`settling_time` (at most :data:`MAX_HORIZON_FACTOR` times ``t_final``) so that a
+    slow but stable design is not read as diverging; the batch's ``t_final`` is the horizon
+    used.  ``keep > 0``: the first ``keep`` trajectories are also returned, sampled at 201
+    times (each integrated on its own by ``solve_ivp`` DOP853 on the same CasADi closed loop,
+    for the figure; a trajectory ends where ``V`` reaches the simulator's divergence bound
+    ``DIVERGE_FACTOR * V(0)``, NaN after).
     """
     t0 = time.perf_counter()
-    # a slow design needs longer to reach the convergence threshold
     ts = settling_time(sub, params)
     if math.isfinite(ts):
         t_final = max(t_final, min(ts, MAX_HORIZON_FACTOR * t_final))
-    n = Z0.shape[1]
     Pm = sub.embed_P()
-    fjac = _mapped_jac(n)
-    pv = dyn.params_vector(params)
-    V0 = catch_value(Z0, Pm)
-    Vfz = FREEZE_FACTOR * float(V0.max()) or 1.0
     mask = np.zeros((6, 1))
     mask[list(sub.idx)] = 1.0
-
-    def scale_of(Z):
-        V = catch_value(Z, Pm)
-        return 1.0 / (1.0 + (V / Vfz) ** 8)
-
-    def rhs(_t, y):
-        Z = y.reshape(6, n, order="F")
-        zd = np.asarray(fjac(Z, sub.K, pv)[0])
-        return (zd * scale_of(Z)[None, :] * mask).reshape(-1, order="F")
-
-    def jac(_t, y):
-        # block-diagonal Jacobian (the slowly varying time-change factor is frozen)
-        Z = y.reshape(6, n, order="F")
-        J = np.asarray(fjac(Z, sub.K, pv)[1]) * mask
-        sc = scale_of(Z)
-        return sps.block_diag([J[:, 6 * j:6 * j + 6] * sc[j] for j in range(n)], format="csc")
-
-    t_eval = np.linspace(0, t_final, 201) if keep else None
-    failed = None
-    note = ""
-    try:
-        with np.errstate(all="ignore"):
-            sol = solve_ivp(rhs, (0.0, t_final), Z0.reshape(-1, order="F"), method="BDF",
-                            jac=jac, rtol=rtol, atol=atol, t_eval=t_eval)
-        if not sol.success:
-            raise RuntimeError(sol.message)
-        ZT = sol.y[:, -1].reshape(6, n, order="F")
-        Y = sol.y.reshape(6, n, -1, order="F") if keep else None
-        nfev, times = int(sol.nfev), (sol.t if keep else None)
-    except (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
-        # e.g. "Factor is exactly singular" in the stacked BDF: integrate start by start;
-        # a start that fails again is recorded as failed (not converged, never a traceback)
-        note = f"stacked BDF failed ({exc}); integrated start by start (Radau)"
-        ZT, failed, nfev = np.full((6, n), np.nan), np.zeros(n, bool), 0
-        Y = np.full((6, n, t_eval.size), np.nan) if keep else None
-        for j in range(n):
-            def rhs1(_t, z, j=j):
-                zz = np.asarray(z).reshape(6, 1)
-                zd = np.asarray(_zdot_jac()(zz, sub.K, pv)[0]) * mask
-                V = float(catch_value(zz, Pm)[0])
-                return (zd / (1.0 + (V / Vfz) ** 8)).ravel()
-            try:
-                with np.errstate(all="ignore"):
-                    s1 = solve_ivp(rhs1, (0.0, t_final), Z0[:, j], method="Radau", rtol=rtol,
-                                   atol=atol, t_eval=t_eval)
-                nfev += int(s1.nfev)
-                if not s1.success:
-                    raise RuntimeError(s1.message)
-                ZT[:, j] = s1.y[:, -1]
-                if keep:
-                    Y[:, j, :] = s1.y
-            except (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError):
-                failed[j] = True
-        times = t_eval
-    VT = catch_value(ZT, Pm)  # s(theta) is 2 pi periodic: upright after a full turn counts
-    conv = np.isfinite(VT) & (VT <= CONVERGED_FRACTION * V0)
-    if failed is not None:
-        conv &= ~failed
-    trajs = []
+    Z0 = np.asarray(Z0, float) * mask
+    res = batch.simulate_catch_loop(Z0, sub.K, Pm, params, t_final, rtol=rtol, atol=atol)
+    names = res.status_names()
+    ran = np.array([nm == "horizon" for nm in names])
+    stopped = np.array([nm in ("horizon", "diverged", "singular") for nm in names])
+    V0, VT = res.V0, res.VT
+    conv = ran & np.isfinite(VT) & (VT <= CONVERGED_FRACTION * V0)
+    failed = None if stopped.all() else ~stopped
+    note = "" if failed is None else (f"{int((~stopped).sum())} starts ended by the step "
+                                      f"budget or step size (counted as not converged)")
+    trajs, times = [], None
     if keep:
-        trajs = [Y[:, j, :] for j in range(min(keep, n))]
-    return SimulationBatch(Z0, ZT, V0, VT, conv, t_final, nfev,
+        times = np.linspace(0, t_final, 201)
+        pv = dyn.params_vector(params)
+        for j in range(min(keep, Z0.shape[1])):
+            def rhs1(_t, z):
+                return (np.asarray(_zdot_jac()(z, sub.K, pv)[0]) * mask).ravel()
+
+            def away(_t, z, j=j):  # the simulator's divergence bound on V, as an event
+                return batch.DIVERGE_FACTOR * V0[j] - catch_value(z[:, None], Pm)[0]
+            away.terminal = True
+            with np.errstate(all="ignore"):
+                s1 = solve_ivp(rhs1, (0.0, t_final), Z0[:, j], method="DOP853", rtol=1e-8,
+                               atol=1e-10, t_eval=times, events=away)
+            Y = np.full((6, times.size), np.nan)
+            Y[:, : s1.y.shape[1]] = s1.y
+            trajs.append(Y)
+    return SimulationBatch(Z0, res.ZT, V0, VT, conv, t_final, int(res.nfev.sum()),
                            time.perf_counter() - t0, trajs, times, failed, note)

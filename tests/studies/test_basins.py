@@ -157,10 +157,11 @@ def test_simulated_level_definition(ctx):
     st = ctx.settings
     X = basins.boundary_starts(ctx.catch.P, lv.rho_sim, st.roa_starts, st.seed)
     V = np.array([batch.catch_value(x, 0.0, ctx.catch.P) for x in X])
-    # on the level set (angles are wrapped to (-pi, pi] in z, so a start past pi lies inside)
-    plain = (np.abs(X[:, 2]) <= math.pi) & (np.abs(X[:, 3]) <= math.pi)
+    # on the level set (e_psi is wrapped to (-pi, pi] and s(theta) is clipped at |s| = 2,
+    # so a start past either is off it)
+    plain = (np.abs(X[:, 2]) <= math.pi) & (np.abs(X[:, 3]) < math.pi)
     assert plain.sum() >= len(X) // 2
-    assert np.allclose(V[plain], lv.rho_sim, rtol=1e-9) and np.all(V <= lv.rho_sim * (1 + 1e-9))
+    assert np.allclose(V[plain], lv.rho_sim, rtol=1e-9)
     cs = batch.CatchSpec(ctx.catch.K, ctx.catch.P, 1.0, 2.0, catch_level=1e-3 * lv.rho_sim)
     r = batch.simulate_batch(X, ctx.params, ctx.gains, controller="lqr", catch=cs, psi_ref=0.0,
                              t_final=st.roa_t_final, wheels=ctx.wheels, bounds=ctx.bounds)
