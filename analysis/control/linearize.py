@@ -26,14 +26,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-import control
 import numpy as np
 from scipy.optimize import least_squares
 
 from analysis.config.names import CONTROLLABLE_COORDS
+from analysis.numerics.lazy import lazy_module
 from models import dynamics as dyn
 from models.dynamics import MINIMAL_STATE
 from models.parameters import ReducedParams
+
+control = lazy_module("control")
+"""python-control, loaded on first use (a command that reads a cached design does not pay
+for importing it)."""
 
 UNCONTROLLABLE_COORDS = ("w",)
 """The sideways offset ``w = -x sin psi0 + y cos psi0``."""

@@ -17,13 +17,13 @@ at several headings, parameter errors, Brockett) is :mod:`analysis.studies.catch
 
 from __future__ import annotations
 
+import importlib.metadata
 import inspect
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
-import control
 import numpy as np
 import scipy
 import sympy as sp
@@ -33,10 +33,15 @@ from analysis.config.sections.catch import LQRSettings
 from analysis.control import linearize as lin_mod
 from analysis.control.linearize import FORWARD, HEADING
 from analysis.numerics.disk_cache import content_key, pickled
+from analysis.numerics.lazy import lazy_module
 from models import derivation, dynamics
 from models import symbols as s
 from models.dynamics import functions
 from models.parameters import ReducedParams
+
+control = lazy_module("control")
+"""python-control, loaded on first use (a command that reads a cached design does not pay
+for importing it)."""
 
 INPUT_NAMES = ("F", "tau")
 """The inputs ``u = (F, tau)``: forward force [N] and yaw torque [N m]."""
@@ -215,7 +220,8 @@ _SOURCES = (__file__, *(inspect.getfile(m) for m in (lin_mod, dynamics, derivati
 @lru_cache(maxsize=16)
 def _cached_design(params: ReducedParams, settings: LQRSettings) -> LQRDesign:
     key = content_key((sorted(params.as_dict().items()), repr(settings), np.__version__,
-                       scipy.__version__, control.__version__, ca.__version__), _SOURCES)
+                       scipy.__version__, importlib.metadata.version("control"),
+                       ca.__version__), _SOURCES)
     return pickled(CACHE_DIR / f"{key}.pkl", LQRDesign, lambda: design(params, settings))
 
 
