@@ -108,9 +108,10 @@ def _longest_first(keys: list[str]) -> list[str]:
     return sorted(keys, key=lambda k: EXPECTED_SECONDS.get(k, 10.0), reverse=True)
 
 
-EXPECTED_SECONDS: dict[str, float] = {"lyapunov": 30, "roa": 16, "floquet": 15, "simulate": 14,
-                                      "sweep": 13, "audit": 5, "lqr": 1}
-"""Rough section times (full mode, 2 cores): the order in which workers take sections."""
+EXPECTED_SECONDS: dict[str, float] = {"roa": 16, "lyapunov": 15, "sweep": 13, "floquet": 10,
+                                      "simulate": 5, "audit": 3, "lqr": 1}
+"""Rough section times (full mode, 2 cores, the disk caches of ``build/`` warm): the order in
+which workers take sections."""
 
 
 def make_pool(jobs: int | None, n_tasks: int) -> ProcessPoolExecutor | None:

@@ -15,3 +15,9 @@ if str(ROOT) not in sys.path:
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests marked ``slow`` first (otherwise in collection order): pytest-xdist hands them out
+    at the start, so that no worker ends the run alone on a long test."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

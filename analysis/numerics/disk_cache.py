@@ -1,7 +1,8 @@
 """Content-keyed pickle caches of deterministic results (seeded searches, sampling estimates).
 
-:func:`content_key` hashes the inputs (their ``repr``), the library versions and the source
-files of the code that computes the result, so any change to either gives a new key;
+:func:`content_key` hashes the inputs (their ``repr``; callers put the library versions
+among them) and the source files of the code that computes the result (:func:`source_files`
+lists those of modules and packages), so any change to either gives a new key;
 :func:`pickled` returns the cached object of a key or computes and stores it.  A missing,
 corrupt or foreign file is recomputed, never trusted; a read-only directory only costs the
 cache.
@@ -14,6 +15,7 @@ import os
 import pickle
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from types import ModuleType
 from typing import TypeVar
 
 T = TypeVar("T")
@@ -25,6 +27,16 @@ def content_key(inputs: object, sources: Iterable[str]) -> str:
     for src in sources:
         h.update(Path(src).read_bytes())
     return h.hexdigest()[:32]
+
+
+def source_files(*modules: ModuleType) -> tuple[str, ...]:
+    """The files of ``modules``: a module's own file, every ``.py`` file under a package."""
+    out: list[str] = []
+    for mod in modules:
+        path = Path(mod.__file__ or "")
+        out += (sorted(str(f) for f in path.parent.rglob("*.py")) if path.name == "__init__.py"
+                else [str(path)])
+    return tuple(out)
 
 
 def pickled(path: Path, kind: type[T], compute: Callable[[], T]) -> T:

@@ -8,21 +8,33 @@ as a :class:`RobustRun`: at the config tolerances, at tighter tolerances and in 
 the numerics.  Both laws are also run on the paper's printed plant.  The list of changes
 from the printed to the corrected law (:func:`config_law_changes`) is part of the study.
 
-Computation only: the verdicts are decided in :mod:`analysis.claims.experiment`.
+Computation only: the verdicts are decided in :mod:`analysis.claims.experiment`.  A
+:class:`RobustRun` is deterministic; :func:`robust_run` caches it on disk under
+:data:`CACHE_DIR` (the report, the prose claims and the registered checks run the same
+experiments), keyed by its inputs, the library versions and the source of every module it
+runs.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
+import casadi
 import numpy as np
+import scipy
 
+import models
+from analysis import config as config_pkg
 from analysis.config import Config
 from analysis.config.io import progress
 from analysis.config.sections.simulate import SimulationSettings
-from analysis.control import laws
+from analysis.control import corrected, laws
+from analysis.numerics.disk_cache import content_key, pickled, source_files
+from analysis.simulation import single
 from analysis.simulation.single import SimulationResult, simulate
 from analysis.studies.law_changes import (
     IdentityCheck,
@@ -37,6 +49,11 @@ from analysis.studies.law_changes import (
 
 EXPERIMENTS: tuple[str, ...] = ("section4", "swing_up_only", "critically_damped")
 """The experiment variants (claim ids ``simulate.<experiment>.<law>.*``)."""
+
+CACHE_DIR = Path("build") / "experiment"
+"""On-disk cache of :func:`robust_run`, under the working directory's ``build/``."""
+_SOURCES = (__file__, *source_files(single, laws, corrected, models, config_pkg))
+"""Files of the code a run executes: the simulator, the laws, the model and the config."""
 
 
 # ---------------------------------------------------------------- settings of the study
@@ -315,9 +332,24 @@ def robust_run(config: Config, name: str, law: str, plant: str = "derived",
     Returns
     -------
     RobustRun
-        ``consistent`` if all three runs give the same conclusion.
+        ``consistent`` if all three runs give the same conclusion; cached on disk under
+        :data:`CACHE_DIR` (do not mutate it).
     """
     settings = settings or SimulationSettings.from_config(config)
+    inputs = (name, law, plant, None if gains is None else sorted(gains.items()), t_final,
+              repr(settings), e_ref,
+              repr(config.params), sorted(config.gains.items()), config.initial_state.tolist(),
+              sorted(config.simulation.items()),
+              json.dumps(config.sections, sort_keys=True, default=repr),
+              np.__version__, scipy.__version__, casadi.__version__)
+    key = content_key(inputs, _SOURCES)
+    return pickled(CACHE_DIR / f"{name}-{law}-{key}.pkl", RobustRun,
+                   lambda: _robust_run(config, name, law, plant, gains, t_final, settings, e_ref))
+
+
+def _robust_run(config: Config, name: str, law: str, plant: str, gains: dict[str, float] | None,
+                t_final: float | None, settings: SimulationSettings, e_ref: float) -> RobustRun:
+    """:func:`robust_run` computed (the three runs and their assessments)."""
     rtol, atol = config.simulation["rtol"], config.simulation["atol"]
     tf = settings.tight_factor
     kw = dict(law=law, plant=plant, gains=gains, t_final=t_final, settings=settings,

@@ -26,17 +26,29 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+import casadi
 import numpy as np
+import scipy
+import sympy
 
+import models
+from analysis import config as config_pkg
 from analysis.config import Config, reproduce_command
 from analysis.config.io import progress
 from analysis.config.sections.floquet import FloquetInputError, FloquetSettings
-from analysis.control import laws
+from analysis.control import corrected, laws
+from analysis.numerics import flow as flow_mod
+from analysis.numerics import monodromy as monodromy_mod
+from analysis.numerics import periodic as periodic_mod
+from analysis.numerics.disk_cache import content_key, pickled, source_files
 from analysis.numerics.flow import Flow, IntegrationError
 from analysis.numerics.monodromy import floquet
 from analysis.numerics.periodic import NoPeriodicOrbitError, find_periodic_orbit
+from analysis.studies import eq51 as eq51_mod
+from analysis.studies import reduced_loop as reduced_loop_mod
 from analysis.studies.eq51 import ReductionStudy, reduction_study
 from analysis.studies.reduced_loop import (
     STATE,
@@ -54,6 +66,11 @@ from models.dynamics import params_vector
 COMMAND = "floquet"
 """The command that reproduces the results (``python -m analysis floquet``)."""
 VARIANTS_TABLE = (("printed", "reduction"), ("corrected", "reduction"), ("printed", "printed51"))
+CACHE_DIR = Path("build") / "floquet"
+"""On-disk cache of :func:`floquet_study`, under the working directory's ``build/``."""
+_SOURCES = source_files(models, config_pkg, corrected, laws, flow_mod, monodromy_mod,
+                        periodic_mod, eq51_mod, reduced_loop_mod) + (__file__,)
+"""Files of the code the study runs (part of its cache key)."""
 """The ``(law, model)`` variants of the multiplier table and the E_ref sweep."""
 
 
@@ -514,7 +531,19 @@ def floquet_study(config: Config, settings: FloquetSettings) -> FloquetStudy:
     Returns
     -------
     FloquetStudy
+        Cached on disk under :data:`CACHE_DIR`, keyed by the parameters, the gains, the
+        settings, the config's reproduce line, the library versions and the source of the
+        code the study runs (``seconds`` is that of the run that computed it).
     """
+    key = content_key((repr(config.params), sorted(config.gains.items()), repr(settings),
+                       reproduce_command(COMMAND, config), np.__version__, scipy.__version__,
+                       casadi.__version__, sympy.__version__), _SOURCES)
+    return pickled(CACHE_DIR / f"study-{key}.pkl", FloquetStudy,
+                   lambda: compute_floquet_study(config, settings))
+
+
+def compute_floquet_study(config: Config, settings: FloquetSettings) -> FloquetStudy:
+    """:func:`floquet_study` computed."""
     t0 = time.perf_counter()
     p = config.params
     progress("[floquet] reduction checks")

@@ -4,22 +4,31 @@ These do not read the paper's printed equations: they check that the suite's own
 derivation (:mod:`models.derivation`, :mod:`models.dynamics`) is right, so that
 the equation audit (:mod:`analysis.studies.audit`) compares the paper with a
 trustworthy reference.  Each function returns a typed result; the verdicts are
-decided in :mod:`analysis.claims.audit`.
+decided in :mod:`analysis.claims.audit`.  The long zero-input integration of
+:func:`energy_drift` is cached on disk under :data:`CACHE_DIR`, keyed by the serialised
+CasADi functions it integrates and evaluates, its inputs and the library versions.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
+import casadi as ca
 import numpy as np
+import scipy
 import sympy as sp
 from scipy.integrate import solve_ivp
 
+from analysis.numerics.disk_cache import content_key, pickled
 from analysis.numerics.highprec import HighPrecisionValue, reevaluate
 from analysis.studies.equation_compare import canonical
 from models import derivation, dynamics
 from models import symbols as s
 from models.parameters import PAPER_PARAMS
+
+CACHE_DIR = Path("build") / "model_checks"
+"""On-disk cache of :func:`energy_drift`, under the working directory's ``build/``."""
 
 
 def exact_zero(expr: sp.Expr) -> bool:
@@ -209,22 +218,35 @@ def energy_drift(form: str, t_final: float = 20.0, rtol: float = 1e-13,
     RuntimeError
         If the integration fails.
     """
+    if form not in ("minimal", "paper"):
+        raise ValueError(f"form: must be 'minimal' or 'paper', got {form!r}")
     f = dynamics.functions()
-    p = dynamics.params_vector(params or PAPER_PARAMS)
+    p = np.asarray(dynamics.params_vector(params or PAPER_PARAMS), dtype=float)
     x0 = np.array([1.0, -2.0, 0.4, 2.5, 0.8, 1.2, -0.7]) if x0_min is None else x0_min
+    used = ((f.f_min, f.energy_min) if form == "minimal"
+            else (f.f_paper, f.energy_paper, f.min_to_paper, f.lateral_velocity))
+    key = content_key((form, float(t_final), float(rtol), float(atol),
+                       np.asarray(x0, dtype=float).tolist(), p.tolist(),
+                       [fn.serialize() for fn in used], np.__version__, scipy.__version__,
+                       ca.__version__), (__file__,))
+    return pickled(CACHE_DIR / f"drift-{form}-{key}.pkl", DriftResult,
+                   lambda: _energy_drift(f, form, t_final, rtol, atol, x0, p))
+
+
+def _energy_drift(f, form: str, t_final: float, rtol: float, atol: float, x0: np.ndarray,
+                  p: np.ndarray) -> DriftResult:
+    """:func:`energy_drift` computed with the model functions ``f``."""
     zero_u = np.zeros(2)
     if form == "minimal":
         fun = lambda t, x: np.asarray(f.f_min(x, zero_u, p)).ravel()  # noqa: E731
         y0 = x0
         energy = lambda X: np.asarray(f.energy_min(X, p)).ravel()  # noqa: E731
         lateral = lambda X: np.zeros(X.shape[1])  # noqa: E731
-    elif form == "paper":
+    else:
         fun = lambda t, x: np.asarray(f.f_paper(x, zero_u, p)).ravel()  # noqa: E731
         y0 = np.asarray(f.min_to_paper(x0)).ravel()
         energy = lambda X: np.asarray(f.energy_paper(X, p)).ravel()  # noqa: E731
         lateral = lambda X: np.asarray(f.lateral_velocity(X)).ravel()  # noqa: E731
-    else:
-        raise ValueError(f"form: must be 'minimal' or 'paper', got {form!r}")
     t_eval = np.linspace(0, t_final, 401)
     sol = solve_ivp(fun, (0, t_final), y0, method="DOP853", rtol=rtol, atol=atol, t_eval=t_eval)
     if not sol.success:

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 from functools import cache, lru_cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -49,6 +50,7 @@ from scipy.special import ellipk
 
 from analysis.config.sections.floquet import FloquetInputError
 from analysis.control import laws
+from analysis.numerics.disk_cache import content_key, pickled
 from analysis.numerics.flow import Flow
 from models import printed as pr
 from models import symbols as sy
@@ -64,6 +66,9 @@ Q_NAMES: tuple[str, ...] = ("M", "m", "J", "l", "g", "k_E", "k_p", "k_v", "k_psi
 """Parameters ``q`` of the reduced vector fields ``(z[4], q[12]) -> z_dot``."""
 E_REF_MIN_MGL = 1e-9
 E_REF_MAX_MGL = 1e3
+CACHE_DIR = Path("build") / "reduced_loop"
+"""On-disk cache of the solved (51) (:func:`printed51_exprs`), under the working directory's
+``build/``."""
 
 
 def check_model(model: str) -> str:
@@ -76,8 +81,17 @@ def check_model(model: str) -> str:
 
 # ------------------------------------------------------------------ reduced vector fields
 @lru_cache(maxsize=1)
-def _printed51_exprs():
-    """(51) solved for s_ddot on a ray of heading ``a``, and (18) with psidot = 0 for thetadd."""
+def printed51_exprs() -> tuple:
+    """:func:`solve_printed51`, cached on disk under :data:`CACHE_DIR` (keyed by the printed
+    equations' ``srepr``, the sympy version and the source of this module and the symbols)."""
+    content = [sp.srepr(e) for e in (pr.EQ51.expr, pr.EQ51_PENDULUM.expr, pr.LAW20.expr)]
+    key = content_key((content, sp.__version__), (__file__, pr.__file__, sy.__file__))
+    return pickled(CACHE_DIR / f"printed51-{key}.pkl", tuple, solve_printed51)
+
+
+def solve_printed51() -> tuple:
+    """(51) solved for s_ddot on a ray of heading ``a``, and (18) with psidot = 0 for thetadd:
+    ``(s_ddot, theta_ddot, argument symbols)``."""
     s_, sd_, sdd_, a, e_ref = sp.symbols("s sd s_ddot a e_ref", real=True)
     on_ray = {sy.x: s_ * sp.cos(a), sy.xd: sd_ * sp.cos(a), sy.xdd: sdd_ * sp.cos(a),
               pr.k_ray: sp.tan(a)}
@@ -113,7 +127,7 @@ def reduced_function(model: str, law: str = "printed") -> ca.Function:
     s_, sd_, th, thd = ca.vertsplit(z)
     P, K, er, a = q[0:5], q[5:10], q[10], q[11]
     if model == "printed51":
-        sdd, thdd, args = _printed51_exprs()
+        sdd, thdd, args = printed51_exprs()
         vals = [s_, sd_, th, thd, *ca.vertsplit(P), *ca.vertsplit(K), er, a]
         out = sympy_to_casadi([sdd, thdd], args, vals)
         zd = ca.vertcat(sd_, out[0], thd, out[1])

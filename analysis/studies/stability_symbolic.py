@@ -16,26 +16,42 @@ holds on the whole domain ``x^2 + y^2 > 0``.
 (:func:`models.derivation.reduced_model`); :func:`high_precision` re-evaluates an exact
 expression at a counterexample state in 50 digits
 (:func:`analysis.numerics.highprec.reevaluate`).
+
+Both exact results are deterministic and slow (the corrected closed loop takes seconds, the
+zero test of its heading rate more), so :func:`closed_loop` and :func:`is_identity` are
+cached on disk under :data:`CACHE_DIR`, keyed by the content of the law's records or of the
+expression (``sympy.srepr``), the sympy/mpmath versions and the source of the code that
+computes them (:func:`analysis.numerics.disk_cache.content_key`).
 """
 
 from __future__ import annotations
 
+import inspect
 import random
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 import mpmath
 import numpy as np
 import sympy as sp
 
-from analysis.control import laws
+from analysis.control import corrected, laws
 from analysis.control.corrected import reduce_trig
+from analysis.numerics.disk_cache import content_key, pickled
 from analysis.numerics.highprec import reevaluate
 from models import derivation
 from models import printed as pr
 from models import symbols as s
+
+CACHE_DIR = Path("build") / "symbolic"
+"""On-disk cache of :func:`closed_loop` and :func:`is_identity`, under the working
+directory's ``build/``."""
+_SOURCES = (__file__, *(inspect.getfile(m) for m in (corrected, derivation, pr, s)))
+"""Files of the code the cached results run (part of their keys)."""
+_VERSIONS = (sp.__version__, mpmath.__version__)
 
 STATE_SYMBOLS = (s.x, s.y, s.psi, s.theta, s.v, s.psid, s.thetad)
 """The minimal state ``(x, y, psi, theta, v, psid, thetad)`` as sympy symbols."""
@@ -62,7 +78,7 @@ def nonzero_somewhere(expr: sp.Expr, points: int = 2, digits: int = 50) -> bool:
     return False
 
 
-def is_identity(expr: sp.Expr) -> bool:
+def decide_identity(expr: sp.Expr) -> bool:
     """Whether ``expr`` vanishes identically: exact (:func:`reduce_trig` returns 0).
 
     A value clearly nonzero at a seeded point (50 digits, :func:`nonzero_somewhere`) settles
@@ -72,6 +88,14 @@ def is_identity(expr: sp.Expr) -> bool:
     if expr.free_symbols and nonzero_somewhere(expr):
         return False
     return reduce_trig(expr) == 0
+
+
+def is_identity(expr: sp.Expr) -> bool:
+    """:func:`decide_identity`, cached on disk under :data:`CACHE_DIR` by the expression's
+    ``srepr``, the library versions and the source of the code that decides it."""
+    expr = sp.sympify(expr)
+    key = content_key(("identity", sp.srepr(expr), _VERSIONS), _SOURCES)
+    return pickled(CACHE_DIR / f"identity-{key}.pkl", bool, lambda: decide_identity(expr))
 
 
 @dataclass(frozen=True)
@@ -153,8 +177,14 @@ def closed_loop_of(law: str, records: Sequence) -> SymLoop:
 
 @lru_cache(maxsize=4)
 def closed_loop(law: str) -> SymLoop:
-    """:func:`closed_loop_of` the law's own records (cached)."""
-    return closed_loop_of(law, laws.law_records(law))
+    """:func:`closed_loop_of` the law's own records, cached in memory and on disk under
+    :data:`CACHE_DIR` (keyed by the records' ``srepr``, the library versions and the source
+    of the code that builds the loop)."""
+    records = laws.law_records(law)
+    content = [(sp.srepr(r.defines), sp.srepr(sp.sympify(r.expr))) for r in records]
+    key = content_key(("closed_loop", law, content, _VERSIONS), _SOURCES)
+    return pickled(CACHE_DIR / f"loop-{law}-{key}.pkl", SymLoop,
+                   lambda: closed_loop_of(law, records))
 
 
 def no_pd(expr: sp.Expr) -> sp.Expr:

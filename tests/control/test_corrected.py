@@ -66,14 +66,16 @@ def test_disk_cached_derivation_equals_a_fresh_one(root, tmp_path):
             "print(repr(([repr(e) for e in d.equations], str(d.a_d), str(d.nu_1), "
             "str(d.tau), str(d.vd_of_F), str(d.thetadd_of_F), d.block_decoupled, "
             "sorted((k, str(v)) for k, v in d.identities.items()))))")
-    env_off = {"WMR_DERIVATION_CACHE": "off", "PATH": "/usr/bin:/bin"}
-    fresh = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True,
-                           env=env_off, timeout=300)
-    assert fresh.returncode == 0, fresh.stderr
     env_cache = {"WMR_DERIVATION_CACHE": str(tmp_path), "PATH": "/usr/bin:/bin"}
-    for _ in range(2):  # first run writes the cache, second reads it
-        cached = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
-                                text=True, env=env_cache, timeout=300)
-        assert cached.returncode == 0, cached.stderr
-        assert cached.stdout == fresh.stdout
+    # the first run derives from scratch (the cache folder is empty) and writes the cache
+    fresh = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True,
+                           env=env_cache, timeout=300)
+    assert fresh.returncode == 0, fresh.stderr
     assert list(tmp_path.glob("derivation-derive_corrected-*.pkl"))
+    pickles = {f: f.stat().st_mtime_ns for f in tmp_path.glob("derivation-*.pkl")}
+    # the second reads it (no file is rewritten) and prints the same
+    cached = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
+                            text=True, env=env_cache, timeout=300)
+    assert cached.returncode == 0, cached.stderr
+    assert cached.stdout == fresh.stdout
+    assert {f: f.stat().st_mtime_ns for f in tmp_path.glob("derivation-*.pkl")} == pickles

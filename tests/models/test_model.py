@@ -110,15 +110,26 @@ def test_disk_cache_equals_a_fresh_derivation(root, tmp_path):
             "print([str(f.f_min(x, u, p)), str(f.jac_min(x, u, p)), str(f.f_paper(x8, u, p)), "
             "str(f.jac_paper(x8, u, p)), str(f.lambda_min(x, u, p)), str(f.energy_paper(x8, p)), "
             "str(f.swing_up_min(x, p)), str(f.paper_to_min(x8)), str(f.lateral_velocity(x8))])")
-    env_off = {"WMR_DERIVATION_CACHE": "off", "PATH": "/usr/bin:/bin"}
-    fresh = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True,
-                           env=env_off, timeout=300)
     env_cache = {"WMR_DERIVATION_CACHE": str(tmp_path), "PATH": "/usr/bin:/bin"}
-    for _ in range(2):  # first run writes the cache, second reads it
-        cached = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
-                                text=True, env=env_cache, timeout=300)
-        assert cached.returncode == 0, cached.stderr
-        assert cached.stdout == fresh.stdout
-    assert list(tmp_path.glob("derivation-reduced_model-*.pkl"))
-    assert list(tmp_path.glob("derivation-energies-*.pkl"))
-    assert list(tmp_path.glob("derivation-functions-*.pkl"))
+    # the first run derives from scratch (the cache folder is empty) and writes the cache
+    fresh = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True,
+                           env=env_cache, timeout=300)
+    assert fresh.returncode == 0, fresh.stderr
+    pickles = {f: f.stat().st_mtime_ns for f in tmp_path.glob("derivation-*.pkl")}
+    for step in ("reduced_model", "energies", "functions"):
+        assert list(tmp_path.glob(f"derivation-{step}-*.pkl"))
+    # the second reads it (no file is rewritten) and prints the same
+    cached = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
+                            text=True, env=env_cache, timeout=300)
+    assert cached.returncode == 0, cached.stderr
+    assert cached.stdout == fresh.stdout
+    assert {f: f.stat().st_mtime_ns for f in tmp_path.glob("derivation-*.pkl")} == pickles
+
+
+def test_derivation_cache_folder_and_off_switch(tmp_path, monkeypatch):
+    monkeypatch.setenv(derivation.CACHE_ENV, "off")
+    assert derivation._cache_path("reduced_model") is None
+    monkeypatch.setenv(derivation.CACHE_ENV, str(tmp_path))
+    path = derivation._cache_path("reduced_model")
+    assert path.parent == tmp_path and path.name.startswith("derivation-reduced_model-")
+    assert derivation._cache_path("reduced_model", salt="other") != path

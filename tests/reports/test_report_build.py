@@ -7,7 +7,10 @@ import os
 import subprocess
 import sys
 
+import pytest
 
+
+@pytest.mark.slow
 def test_quick_report(tmp_path, root):
     out_dir = tmp_path / "latest"
     env = dict(os.environ, MPLBACKEND="Agg")

@@ -65,6 +65,25 @@ def test_robust_run_variants():
     assert set(rr.assessments) == {"base", "tight", "paper_form"}
 
 
+def test_robust_run_is_cached_on_disk_by_its_inputs_and_equals_a_fresh_run(tmp_path, monkeypatch):
+    monkeypatch.setattr(ex, "CACHE_DIR", tmp_path)
+    cfg = _cfg(gains={"k_E": 0.0, **NO_PD})
+    first = ex.robust_run(cfg, "coast", "corrected", t_final=1.0)
+    assert len(list(tmp_path.glob("coast-corrected-*.pkl"))) == 1
+    again = ex.robust_run(cfg, "coast", "corrected", t_final=1.0)  # read back
+    fresh = ex._robust_run(cfg, "coast", "corrected", "derived", None, 1.0,
+                           ex.SimulationSettings.from_config(cfg), 0.0)
+    for run in (again, fresh):
+        assert run.differing == first.differing and run.assessments == first.assessments
+        np.testing.assert_array_equal(run.base.x_min, first.base.x_min)
+        np.testing.assert_array_equal(run.variants["paper_form"].x_paper,
+                                      first.variants["paper_form"].x_paper)
+    other = ex.robust_run(cfg, "coast", "corrected", t_final=1.5)  # another horizon: a new key
+    assert other.base.t[-1] == pytest.approx(1.5)
+    ex.robust_run(_cfg(gains={"k_E": 0.1, **NO_PD}), "coast", "corrected", t_final=1.0)
+    assert len(list(tmp_path.glob("coast-corrected-*.pkl"))) == 3
+
+
 def test_critical_gains_and_pd_damping():
     assert ex.critical_gains(PAPER)["k_v"] == pytest.approx(2 * math.sqrt(0.8 * 1.1))
     d = ex.pd_damping(PAPER)

@@ -145,3 +145,32 @@ def test_printed51_equals_hypothesis_free_reading(cfg):
     assert sdd == pytest.approx(expected, rel=1e-12)
 
 
+
+
+def test_solved_51_is_cached_on_disk_and_equals_a_fresh_solve(tmp_path, monkeypatch):
+    monkeypatch.setattr(rl, "CACHE_DIR", tmp_path)
+    rl.printed51_exprs.cache_clear()
+    try:
+        cached = rl.printed51_exprs()
+        assert len(list(tmp_path.glob("printed51-*.pkl"))) == 1
+        rl.printed51_exprs.cache_clear()
+        assert rl.printed51_exprs() == cached == rl.solve_printed51()
+    finally:
+        rl.printed51_exprs.cache_clear()
+
+
+def test_floquet_study_is_cached_on_disk_and_equals_a_fresh_one(cfg, tmp_path, monkeypatch):
+    monkeypatch.setattr(fq, "CACHE_DIR", tmp_path)
+    quick = FloquetSettings.from_config(cfg, quick=True)
+    first = fq.floquet_study(cfg, quick)
+    assert len(list(tmp_path.glob("study-*.pkl"))) == 1
+    again = fq.floquet_study(cfg, quick)  # read back
+    fresh = fq.compute_floquet_study(cfg, quick)
+
+    def numbers(study):
+        orbits = study.orbits.table + study.orbits.sweep
+        return ([(o.law, o.model, o.e_ref, o.period, o.multipliers, o.verdict) for o in orbits],
+                [m.to_json() for m in study.gain_maps], study.homoclinic.slopes,
+                study.orbit_curves)
+
+    assert repr(numbers(again)) == repr(numbers(first)) == repr(numbers(fresh))  # nan-safe

@@ -32,6 +32,26 @@ def test_zero_input_energy_and_constraint_conserved(form):
 
 
 
+def test_energy_drift_is_cached_on_disk_by_the_functions_it_integrates(tmp_path, monkeypatch):
+    monkeypatch.setattr(mc, "CACHE_DIR", tmp_path)
+    first = mc.energy_drift("minimal", t_final=2.0)
+    again = mc.energy_drift("minimal", t_final=2.0)  # read back
+    fresh = mc._energy_drift(dynamics.functions(), "minimal", 2.0, 1e-13, 1e-13,
+                             np.array([1.0, -2.0, 0.4, 2.5, 0.8, 1.2, -0.7]),
+                             np.asarray(dynamics.params_vector(PAPER_PARAMS), dtype=float))
+    for r in (again, fresh):
+        np.testing.assert_array_equal(r.rel_energy_drift, first.rel_energy_drift)
+        assert r.nfev == first.nfev
+    assert len(list(tmp_path.glob("drift-minimal-*.pkl"))) == 1
+    f = dynamics.functions()
+    X, U, P = ca.SX.sym("x", 7), ca.SX.sym("u", 2), ca.SX.sym("p", 5)
+    damped = ca.Function("f_min", [X, U, P], [f.f_min(X, U, P) - ca.vertcat(ca.DM.zeros(6),
+                                                                          0.01 * X[6])])
+    monkeypatch.setattr(dynamics, "functions", lambda: dataclasses.replace(f, f_min=damped))
+    assert mc.energy_drift("minimal", t_final=2.0).max_rel_drift > 10 * first.max_rel_drift
+    assert len(list(tmp_path.glob("drift-minimal-*.pkl"))) == 2  # another model, another key
+
+
 def test_energy_drift_detects_a_nonconservative_model(monkeypatch):
     """The drift check itself, fed a dissipative minimal model, must report the drift."""
     f = dynamics.functions()

@@ -10,9 +10,13 @@ import sympy as sp
 
 from analysis import config as config_mod
 from analysis.claims.stability_energy import study_context
+from analysis.control import laws
 from analysis.numerics import signcheck
 from analysis.studies import stability as st
 from analysis.studies import stability_heading as sh
+from analysis.studies import stability_symbolic as sy
+from models import printed as pr
+from models import symbols as s
 
 
 @pytest.fixture(scope="module")
@@ -97,3 +101,23 @@ def test_high_precision_record_of_a_counterexample(cfg):
     assert h["digits"] == 50 and h["sign_survives"] and h["relative_difference"] < 1e-12
     assert float(h["value"]) == pytest.approx(r.vdot, rel=1e-12)
     assert sy.high_precision(sy.eq30("printed").residual, None, ctx.p, ctx.k, "==0") is None
+
+
+def test_exact_results_are_cached_on_disk_and_equal_fresh_ones(tmp_path, monkeypatch):
+    monkeypatch.setattr(sy, "CACHE_DIR", tmp_path)
+    sy.closed_loop.cache_clear()
+    try:
+        loop = sy.closed_loop("printed")
+        assert len(list(tmp_path.glob("loop-printed-*.pkl"))) == 1
+        sy.closed_loop.cache_clear()
+        assert sy.closed_loop("printed") == loop == sy.closed_loop_of(
+            "printed", laws.law_records("printed"))
+    finally:
+        sy.closed_loop.cache_clear()
+    rate = sy.unit_heading_rate(loop) + pr.k_psidot * loop.e_psidot**2
+    unit = sp.sin(s.psi)**2 + sp.cos(s.psi)**2 - 1
+    for expr in (rate, rate + s.thetad * sp.sin(s.theta)**2, unit):
+        fresh = sy.decide_identity(expr)
+        assert sy.is_identity(expr) is fresh and sy.is_identity(expr) is fresh  # stored, then read
+    assert len(list(tmp_path.glob("identity-*.pkl"))) == 3
+    assert sy.is_identity(unit) and not sy.is_identity(unit + 1)
