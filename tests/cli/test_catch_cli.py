@@ -117,3 +117,23 @@ def test_roa_runs_for_any_valid_design(tmp_path, capsys, design):
         if rec.verdict == "inconclusive":
             assert rec.summary
     assert doc["rho_certified"] is None or doc["rho_certified"] > 0
+
+
+@pytest.mark.slow
+def test_quick_report_runs_for_another_robot(tmp_path):
+    # the robot of issue 12 (M = 2.5, m = 0.4, J = 0.05, l = 0.6, the paper's gains): every
+    # section is written (no failed section, no traceback), the catch levels rest on this
+    # robot's own certificates
+    text = PAPER_TOML.read_text()
+    for k, v in _design_family(0)[0].items():
+        text = re.sub(rf"(?m)^{k} = .*$", f"{k} = {v!r}", text, count=1)
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    out = tmp_path / "report"
+    assert cli.main(["report", "--quick", "--config", str(path), "--out", str(out)]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["section_failures"] == {} and doc["figure_failures"] == []
+    assert doc["config"]["params"]["M"] == 2.5
+    roa = [s for s in doc["sections"] if s["key"] == "roa"][0]["data"]
+    lv = roa["hybrid"]["levels"]
+    assert 0 < lv["rho_in"] and (lv["rho_certified"] is None or lv["rho_in"] <= lv["rho_certified"])
