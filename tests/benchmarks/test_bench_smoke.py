@@ -27,6 +27,13 @@ def test_quick_bench_runs_and_writes_the_json(tmp_path):
                 "skipped", "rhs_cost_compiled_s", "code_hash"):
         assert key in doc, key
     assert set(doc["workloads"]) == {"W1", "W2", "W3"}
+    names = [r["name"] for r in doc["table"]]
+    assert any(n.startswith("solve_ivp RK45") for n in names)
+    assert any(n.startswith("python-control") for n in names)
+    assert any(n.startswith("compute-limit") for n in names)
+    assert doc["scaling"][0]["workers"] == 1 and doc["date"]
+    assert doc["accuracy"]["batch DOP853"] < 1e-5
+    assert "sos" not in doc   # --no-sos
     for w in doc["workloads"].values():
         for m in ("RK45", "DOP853"):
             assert w[f"batch {m}"]["nfev_per_traj"] > 0

@@ -300,23 +300,6 @@ def test_hybrid_agrees_with_reference_hybrid(design, method):
         assert _relerr(res.x_final[i], h.x_min[-1]) < 1e-6
 
 
-def test_benchmark_smoke(tmp_path):
-    """`make bench` machinery on tiny sizes: the table and the JSON are produced."""
-    import json
-
-    from benchmarks.run import main
-
-    out = tmp_path / "latest.json"
-    assert main(["--quick", "--out", str(out)]) == 0
-    doc = json.loads(out.read_text())
-    names = [r["name"] for r in doc["table"]]
-    assert any(n.startswith("solve_ivp RK45") for n in names)
-    assert any(n.startswith("python-control") for n in names)
-    assert any(n.startswith("compute-limit") for n in names)
-    assert doc["scaling"][0]["workers"] == 1 and doc["date"]
-    assert doc["accuracy"]["batch DOP853"] < 1e-5
-
-
 def test_driver_is_package_data_and_names_are_shared():
     """driver.c ships next to the code and is compiled verbatim; the name tuples are the
     config's (one spelling for validation and dispatch)."""
