@@ -116,7 +116,7 @@ def positive_definite(G: flint.fmpq_mat, bits: int = PD_BITS) -> tuple[bool, Fra
             for j in range(k + 1, n):
                 ri[j] = (ri[j] * piv - aik * rk[j]) // prev
         prev = piv
-    return True, Fraction(pmin.numerator, pmin.denominator) / dmax
+    return True, pmin / dmax
 
 
 @dataclass

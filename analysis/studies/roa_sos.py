@@ -152,11 +152,10 @@ def polynomial_model(sub: Subsystem, params: ReducedParams, rho_scale: float,
             raise RuntimeError(f"theta left after the trig substitution: {e}")
         return e
 
-    den = to_poly(det_hat)
-    e_ = zc[1]
-    c_e = 1 if cos_e == COS_E_ENDS[0] else 1 - e_**2 / 2
     if cos_e not in COS_E_ENDS:
         raise ValueError(f"cos_e: must be one of {COS_E_ENDS}, got {cos_e!r}")
+    den = to_poly(det_hat)
+    c_e = 1 if cos_e == COS_E_ENDS[0] else 1 - zc[1] ** 2 / 2
     # z_c dynamics times det_hat: pdot = v cos(e_psi), e_psi dot = psid, S dot = C thetad
     zdot = [phys["v"] * c_e * den, zc[4] * den, C_ * phys["thetad"] * den,
             to_poly(nums[0]), to_poly(psidd) * den, to_poly(nums[1])]

@@ -41,6 +41,15 @@ def test_catch_angle_is_sin_on_the_catch_region_and_inverts():
     np.testing.assert_allclose(roa_loop.catch_angle(th + 2 * math.pi), s, atol=1e-12)
 
 
+def test_numpy_catch_value_is_the_casadi_one(subs):
+    # roa_loop.catch_angle (numpy) and lqr.catch_angle (CasADi, in the law and the simulator)
+    sub = subs["coupled"]
+    rng = np.random.default_rng(4)
+    Z = rng.uniform(-1, 1, (6, 200)) * np.array([[1], [1], [math.pi], [1], [1], [1]])
+    V, _, _ = roa_loop.evaluate(Z, sub.K, sub.embed_P(), PAPER_PARAMS)
+    np.testing.assert_allclose(roa_loop.catch_value(Z, sub.embed_P()), V, rtol=1e-12)
+
+
 def test_cos_cap_is_where_the_set_reaches_sin_theta_one(subs):
     for sub in subs.values():
         cap = sub.theta_cap(math.pi / 2)
