@@ -1,12 +1,18 @@
 """Event-located simulation of the hybrid swing-up / LQR catch (:mod:`analysis.control.hybrid`).
 
-Mode switches are located by :func:`scipy.integrate.solve_ivp` events (terminal, with a
-direction: the catch when ``V_c`` falls through ``rho_in``, the release when
-``V(x; psi_ref)`` rises through ``rho_out``); the integration restarts at every switch.
-Terminal events also end a run: the ``[simulate]`` divergence bounds and the heading
-singularity of the swing-up law (``x^2 + y^2 = r_s^2``), as in
-:mod:`analysis.simulation.single`.  The switch levels are given by the caller
-(:func:`analysis.studies.roa.resolve_levels` derives them from the region of attraction).
+One trajectory of the compiled batch simulator (:func:`analysis.simulation.batch.simulate_batch`,
+``controller="hybrid"`` -- or ``"lqr"`` for ``start_mode="lqr"`` --, DOP853, sampled on
+``n_out`` grid points by :mod:`analysis.simulation.batch.sampled`): mode switches are events
+located on the integrator's continuous extension (the catch when ``V_c`` falls to ``rho_in``,
+the release when ``V(x; psi_ref)`` rises to ``rho_out``; released inside the catch region:
+caught again at once, a switch too; more than ``[hybrid] max_switches``: ``chattering``).
+Terminal events also end a run: the ``[simulate]`` divergence bounds (positions, speed,
+rates, ``|F|``, ``|tau|``) and the heading singularity of the swing-up law
+(``x^2 + y^2 = r_s^2``), as in :mod:`analysis.simulation.single`.  The batch's catch
+confirmation is off: the run covers the whole horizon.  The switch levels are given by the
+caller (:func:`analysis.studies.roa.resolve_levels` derives them from the region of
+attraction).  The former ``solve_ivp`` implementation is the reference of the tests
+(:func:`analysis.simulation.batch.reference.reference_hybrid`).
 """
 
 from __future__ import annotations
@@ -19,7 +25,6 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from scipy.integrate import solve_ivp
 
 from analysis.config import Config, check_initial_state
 from analysis.config.sections.catch import HybridInputError, HybridSettings, LQRSettings
@@ -27,6 +32,9 @@ from analysis.config.sections.simulate import SimulationSettings, wheels_from_co
 from analysis.control import laws
 from analysis.control.hybrid import CATCH, SWING, HybridLaw, Levels
 from analysis.control.lqr import cached_design
+from analysis.simulation.batch.layout import STATUS_NAMES as BATCH_STATUS
+from analysis.simulation.batch.layout import BatchError
+from analysis.simulation.batch.run import Bounds, CatchSpec, simulate_batch
 from models import derivation
 from models import dynamics as dyn
 from models import symbols as s
@@ -63,6 +71,8 @@ class HybridResult:
     status : {"completed", "diverged", "singular", "chattering"}
     message : str
     t : ndarray (N,)
+        The ``n_out`` grid points the run reached, plus the state at each switch (before and
+        after it, two samples at one time) and at a terminal event.
     x_min : ndarray (N, 7)
     mode : ndarray (N,) of int
         0 swing-up, 1 catch (LQR).
@@ -77,7 +87,10 @@ class HybridResult:
     law : str
     wheels : dict
     nfev : int
+        Right-hand-side evaluations of the compiled integrator.
     seconds : float
+    method : str
+        The integrator (the batch simulator's DOP853).
     """
 
     status: str
@@ -102,6 +115,7 @@ class HybridResult:
     nfev: int
     seconds: float
     tolerances: dict[str, float] = field(default_factory=dict)
+    method: str = "DOP853"
 
     @property
     def switch_time(self) -> float | None:
@@ -143,18 +157,80 @@ class HybridResult:
             "rho_in": self.levels.rho_in, "rho_out": self.levels.rho_out,
             "levels_source": self.levels.source, "swing_law": self.law,
             "wheels": self.wheels, "gains": self.gains, "tolerances": self.tolerances,
-            "integrator": {"method": "DOP853", "rtol": self.rtol, "atol": self.atol},
+            "integrator": {"method": self.method, "rtol": self.rtol, "atol": self.atol},
             "t_final": self.t_final, "nfev": self.nfev, "seconds": self.seconds,
         }
 
 
 # ------------------------------------------------------------------ simulation
+METHOD = "DOP853"
+"""The integrator of the hybrid runs (of the compiled batch simulator)."""
+
+
+def _status(code: int, t_end: float, t_final: float, ss: SimulationSettings,
+            max_switches: int) -> tuple[str, str]:
+    """:data:`STATUSES` name and message of a batch status code."""
+    name = BATCH_STATUS[code]
+    if name == "horizon":
+        return "completed", f"reached t_final = {t_final:g} s"
+    if name == "diverged":
+        return name, f"a state or input reached its [simulate] bound at t = {t_end:.6g} s"
+    if name == "singular":
+        return name, (f"distance to the origin reached the singular radius "
+                      f"{ss.singular_radius:g} m at t = {t_end:.6g} s (swing-up law undefined)")
+    if name == "chattering":
+        return name, f"more than {max_switches} switches (last at t = {t_end:.6g} s)"
+    if name in ("max_steps", "step_too_small"):
+        what = "step budget exhausted" if name == "max_steps" else "step size too small"
+        return "diverged", f"integrator failed at t = {t_end:.6g} s: {what}"
+    raise RuntimeError(f"hybrid run: unexpected batch status {name!r} (catch confirmation off)")
+
+
+def _series(t_g, X_g, M_g, R_g, log, mode0: int, pr0: float, t_end: float, x_end,
+            ended: bool):
+    """Samples of the run: the grid samples, the state before and after each group of
+    switches at one time (not at a start catch; not after a chattering or final one) and
+    the end state of a run ended by an event."""
+    T, X, M, R = [], [], [], []
+
+    def add(t, x, m, r):
+        T.append(t)
+        X.append(x)
+        M.append(m)
+        R.append(r)
+
+    mode, pr, i = mode0, pr0, 0
+    j = 0
+    while j < len(log):
+        ts = log[j][0]
+        k = j
+        while k + 1 < len(log) and log[k + 1][0] == ts:
+            k += 1
+        start_catch = ts == 0.0 and j == 0  # a catch of the initial state: no extra point
+        while i < len(t_g) and t_g[i] <= ts:
+            add(t_g[i], X_g[i], M_g[i], R_g[i])
+            i += 1
+        if not start_catch and (not T or T[-1] < ts):
+            add(ts, log[j][2], mode, pr)
+        for e in log[j:k + 1]:
+            mode, pr = (CATCH if e[1] == "catch" else SWING), e[3]
+        if not start_catch and (i < len(t_g) or (ended and t_end > ts)):
+            add(ts, log[k][2], mode, pr)
+        j = k + 1
+    while i < len(t_g):
+        add(t_g[i], X_g[i], M_g[i], R_g[i])
+        i += 1
+    if ended and (not T or T[-1] < t_end):
+        add(t_end, x_end, mode, pr)
+    return np.array(T), np.array(X), np.array(M, int), np.array(R, float)
+
+
 def simulate_hybrid(config: Config, law: str | None = None, *, levels: Levels,
                     initial_state=None, t_final: float | None = None,
                     gains: dict[str, float] | None = None, start_mode: str | None = None,
                     psi_ref: float | None = None, rtol: float | None = None,
                     atol: float | None = None, n_out: int | None = None) -> HybridResult:
-    """Simulate the hybrid controller.
+    """Simulate the hybrid controller (one trajectory of the compiled batch simulator).
 
     Parameters
     ----------
@@ -171,10 +247,12 @@ def simulate_hybrid(config: Config, law: str | None = None, *, levels: Levels,
     gains : dict, optional
     start_mode : {"swing", "lqr"}, optional
         Force the initial mode (``"lqr"``: the LQR alone from the start, with
-        ``psi_ref`` -- default the initial heading -- and no release).
+        ``psi_ref`` -- default the initial heading -- and no release; ``"swing"``:
+        swing-up even inside the catch region, caught once it has left and re-entered it).
         Default: LQR if ``V_c(x0) <= rho_in``, else swing-up.
     n_out : int, optional
-        Number of output samples over the horizon (default ``[hybrid] n_out``).
+        Number of output samples over the horizon (default ``[hybrid] n_out``); the
+        series also holds the state at each switch and at a terminal event.
 
     Returns
     -------
@@ -193,6 +271,8 @@ def simulate_hybrid(config: Config, law: str | None = None, *, levels: Levels,
     atol = float(config.simulation["atol"] if atol is None else atol)
     if not (math.isfinite(t_final) and t_final > 0):
         raise HybridInputError(f"t_final: must be a finite number > 0 s, got {t_final!r}")
+    if n_out < 2:
+        raise HybridInputError(f"n_out: must be an integer >= 2, got {n_out!r}")
     gains = dict(config.gains if gains is None else gains)
     k = laws.gains_vector(gains)
     x0 = config.initial_state if initial_state is None else initial_state
@@ -203,141 +283,45 @@ def simulate_hybrid(config: Config, law: str | None = None, *, levels: Levels,
     if x0.shape != (7,) or not np.all(np.isfinite(x0)):
         raise HybridInputError(f"initial_state: must be 7 or 8 finite entries, got {x0.shape}")
     p = dyn.params_vector(config.params)
-    hl = HybridLaw(st.law, p, k, cached_design(config.params, LQRSettings.from_config(config)))
-    bnd = np.array([ss.position_bound, ss.position_bound, ss.speed_bound, ss.rate_bound,
-                    ss.rate_bound, ss.force_bound, ss.torque_bound])
-    nfev = [0]
-
-    V_of = hl.value
-
-    def bound_metric(x, mode, pr):
-        u = hl.inputs(x, mode, pr)
-        q = np.abs(np.array([x[0], x[1], x[4], x[5], x[6], u[0], u[1]]))
-        return float(np.max(q / bnd) - 1.0)
-
-    mode = CATCH if start_mode == "lqr" else SWING
-    pr = float(x0[2] if psi_ref is None else psi_ref)
-    no_release = start_mode == "lqr"
-    switches: list[SwitchEvent] = []
-    if start_mode is None and hl.catches(x0, lv):
-        mode, pr = CATCH, float(x0[2])
-        switches.append(SwitchEvent(0.0, "catch", dict(zip(MINIMAL_STATE, x0.tolist(),
-                                                           strict=True)), V_of(x0, pr), pr))
-    t0, y0 = 0.0, x0.copy()
-    T_all, Y_all, M_all, R_all = [], [], [], []
-    status, message = "completed", f"reached t_final = {t_final:g} s"
-    t_grid = np.linspace(0.0, t_final, n_out)
-    while True:
-        if mode == SWING and switches and hl.catches(y0, lv):
-            # released inside the catch region: catch again at once (counts as a switch)
-            if len(switches) >= st.max_switches:
-                status = "chattering"
-                message = f"more than {st.max_switches} switches (last at t = {t0:.6g} s)"
-                break
-            pr = float(y0[2])
-            switches.append(SwitchEvent(t0, "catch", dict(zip(MINIMAL_STATE, y0.tolist(),
-                                                              strict=True)), V_of(y0, pr), pr))
-            mode = CATCH
-        if mode == SWING:
-            def rhs(_t, y):
-                nfev[0] += 1
-                return hl.rhs(y, SWING, 0.0)
-
-            def ev_switch(_t, y):
-                return hl.switch_value(y, SWING, 0.0, lv)
-
-            def ev_sing(_t, y):
-                return y[0] ** 2 + y[1] ** 2 - ss.singular_radius ** 2
-
-            ev_switch.terminal, ev_switch.direction = True, -1
-            ev_sing.terminal, ev_sing.direction = True, -1
-            events = [ev_switch, ev_sing]
-        else:
-            pr_seg = pr
-
-            def rhs(_t, y, pr_seg=pr_seg):
-                nfev[0] += 1
-                return hl.rhs(y, CATCH, pr_seg)
-
-            def ev_switch(_t, y, pr_seg=pr_seg):
-                return hl.switch_value(y, CATCH, pr_seg, lv)
-
-            ev_switch.terminal, ev_switch.direction = True, +1
-            events = [ev_switch] if not no_release else []
-
-        def ev_bound(_t, y, mode=mode, pr=pr):
-            return bound_metric(y, mode, pr)
-
-        ev_bound.terminal, ev_bound.direction = True, +1
-        events.append(ev_bound)
-        te = t_grid[(t_grid > t0) & (t_grid <= t_final)]
-        sol = solve_ivp(rhs, (t0, t_final), y0, method="DOP853", rtol=rtol, atol=atol,
-                        events=events, t_eval=np.concatenate([[t0], te]), dense_output=True)
-        hit = None
-        for j, tev in enumerate(sol.t_events):
-            if len(tev):
-                if hit is None or tev[0] < hit[1]:
-                    hit = (j, float(tev[0]), sol.y_events[j][0])
-        t_end = hit[1] if hit else float(sol.t[-1])
-        keep = sol.t <= t_end
-        T_all.append(sol.t[keep])
-        Y_all.append(sol.y[:, keep].T)
-        M_all.append(np.full(int(keep.sum()), mode))
-        R_all.append(np.full(int(keep.sum()), pr))
-        if hit is not None and (len(T_all[-1]) == 0 or T_all[-1][-1] < t_end):
-            T_all.append(np.array([t_end]))
-            Y_all.append(hit[2][None, :])
-            M_all.append(np.array([mode]))
-            R_all.append(np.array([pr]))
-        if sol.status == -1:
-            status, message = "diverged", f"integrator failed at t = {sol.t[-1]:.6g} s: " \
-                                          f"{sol.message}"
-            break
-        if hit is None:
-            break
-        j, te_, ye = hit
-        ev_name = events[j].__name__
-        stt = dict(zip(MINIMAL_STATE, ye.tolist(), strict=True))
-        if ev_name == "ev_bound":
-            status = "diverged"
-            message = f"a state or input reached its [simulate] bound at t = {te_:.6g} s"
-            break
-        if ev_name == "ev_sing":
-            status = "singular"
-            message = (f"distance to the origin reached the singular radius "
-                       f"{ss.singular_radius:g} m at t = {te_:.6g} s (swing-up law undefined)")
-            break
-        if len(switches) >= st.max_switches:
-            status = "chattering"
-            message = f"more than {st.max_switches} switches (last at t = {te_:.6g} s)"
-            break
-        if mode == SWING:
-            pr = float(ye[2])
-            switches.append(SwitchEvent(te_, "catch", stt, V_of(ye, ye[2]), pr))
-            mode = CATCH
-        else:
-            switches.append(SwitchEvent(te_, "release", stt, V_of(ye, pr), pr))
-            mode = SWING
-        t0, y0 = te_, ye.copy()
-        if t0 >= t_final:
-            break
-    t = np.concatenate(T_all)
-    X = np.vstack(Y_all)
-    modes = np.concatenate(M_all).astype(int)
-    refs = np.concatenate(R_all)
+    design = cached_design(config.params, LQRSettings.from_config(config))
+    hl = HybridLaw(st.law, p, k, design)
+    bounds = Bounds(ss.singular_radius, ss.position_bound, ss.speed_bound, ss.rate_bound,
+                    ss.force_bound, ss.torque_bound)
+    lqr_only = start_mode == "lqr"
+    pr0 = float(x0[2] if psi_ref is None else psi_ref)
+    try:
+        cs = CatchSpec(design.K, design.P, lv.rho_in, lv.rho_out, catch_level=0.0,
+                       max_switches=st.max_switches)
+        res = simulate_batch(x0[None], p, k, controller="lqr" if lqr_only else "hybrid",
+                             swing_law=st.law, catch=cs, psi_ref=pr0,
+                             wheels=(wheels["d"], wheels["R"]), t_final=t_final,
+                             method=METHOD, rtol=rtol, atol=atol, bounds=bounds,
+                             start_swing=start_mode == "swing",
+                             t_eval=np.linspace(0.0, t_final, n_out))
+    except BatchError as exc:
+        raise HybridInputError(str(exc)) from exc
+    t_end = float(res.t_end[0])
+    status, message = _status(int(res.status[0]), t_end, t_final, ss, st.max_switches)
+    log = res.sampled.switches(0)
+    applied = log[:st.max_switches]
+    t, X, modes, refs = _series(*res.sampled.series(0), applied,
+                                CATCH if lqr_only else SWING, pr0, t_end, res.x_final[0],
+                                status != "completed")
     n = len(t)
     U = np.zeros((n, 2))
     Vs = np.zeros(n)
     for i in range(n):
         U[i] = hl.inputs(X[i], modes[i], refs[i])
-        Vs[i] = V_of(X[i], refs[i] if modes[i] == CATCH else X[i, 2])
+        Vs[i] = hl.value(X[i], refs[i] if modes[i] == CATCH else X[i, 2])
     tl, tr = _wheel_torques()(U[:, 0], U[:, 1], wheels["d"], wheels["R"])
+    switches = [SwitchEvent(ts, kind, dict(zip(MINIMAL_STATE, xs.tolist(), strict=True)),
+                            hl.value(xs, pr), pr) for ts, kind, xs, pr in applied]
     last_ref = next((e.psi_ref for e in reversed(switches) if e.kind == "catch"), None)
-    if start_mode == "lqr":
-        last_ref = pr
+    if lqr_only:
+        last_ref = pr0
     tol = {"upright_tol": ss.upright_tol, "rest_tol": ss.rest_tol, "origin_tol": ss.origin_tol}
     return HybridResult(status, message, t, X, modes, U[:, 0], U[:, 1],
                         np.broadcast_to(tl, (n,)).astype(float),
                         np.broadcast_to(tr, (n,)).astype(float), Vs, switches, last_ref, lv,
-                        st.law, wheels, gains, t_final, rtol, atol, nfev[0],
-                        time.perf_counter() - t_start, tol)
+                        st.law, wheels, gains, t_final, rtol, atol, int(res.nfev[0]),
+                        time.perf_counter() - t_start, tol, METHOD)

@@ -7,11 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from analysis.config import load
 from analysis.control import lqr as lqr_mod
-from analysis.control.hybrid import Levels
+from analysis.control.hybrid import HybridLaw, Levels
 from analysis.simulation import batch
-from analysis.simulation.hybrid import simulate_hybrid
 from models.parameters import PAPER_PARAMS
 
 P = np.array(PAPER_PARAMS.as_tuple())
@@ -280,24 +278,23 @@ def test_bad_arrays_and_catch(design):
 
 @pytest.mark.parametrize("method", batch.METHODS)
 def test_hybrid_agrees_with_reference_hybrid(design, method):
-    """Switch times and final states vs analysis.simulation.hybrid (solve_ivp events, DOP853):
-    checks the continuous extensions of both integrators and the switch logic on real
-    swing-ups."""
-    cfg = load()
+    """Switch times and final states vs batch.reference_hybrid (solve_ivp events, DOP853, a
+    restart at each switch): checks the continuous extensions of both integrators and the
+    switch logic on real swing-ups."""
     k = np.array([2.964, 0.2354, 0.8948, 1.509, 1.317])  # gains that swing up and switch
     lv = Levels(0.25, 0.5, "test")
     X = batch.seeded_starts(3, 5, xy=5.0)
     cs = batch.CatchSpec(design.K, design.P, lv.rho_in, lv.rho_out, catch_level=0.0)
     res = batch.simulate_batch(X, P, k, controller="hybrid", catch=cs, t_final=15.0,
                                method=method, rtol=1e-10, atol=1e-10)
+    hl = HybridLaw("corrected", P, k, design)
     for i, x in enumerate(X):
-        h = simulate_hybrid(cfg, levels=lv, initial_state=x, t_final=15.0,
-                                   gains=dict(zip(("k_E", "k_p", "k_v", "k_psi", "k_psidot"),
-                                                  k, strict=True)), rtol=1e-10, atol=1e-10)
-        o = h.outcome()
-        assert o["n_switches"] == res.n_switches[i] >= 1
-        assert abs(o["switch_time"] - res.t_switch[i]) < 1e-7
-        assert _relerr(res.x_final[i], h.x_min[-1]) < 1e-6
+        h = batch.reference_hybrid(hl, lv, x, t_final=15.0, t_eval=np.linspace(0, 15.0, 16),
+                                   bounds=batch.Bounds(), rtol=1e-10, atol=1e-10)
+        assert h.status == "completed"
+        assert len(h.switches) == res.n_switches[i] >= 1
+        assert abs(h.switches[0][0] - res.t_switch[i]) < 1e-7
+        assert _relerr(res.x_final[i], h.x[-1]) < 1e-6
 
 
 def test_driver_is_package_data_and_names_are_shared():

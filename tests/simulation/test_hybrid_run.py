@@ -1,19 +1,29 @@
-"""The hybrid swing-up / LQR catch run: known answers, event location, hysteresis."""
+"""The hybrid swing-up / LQR catch run: known answers, event location, hysteresis, and the
+wrapper over the compiled batch simulator vs the solve_ivp reference."""
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.catch import HybridInputError, LQRSettings, ROASettings
-from analysis.control import hybrid, lqr
+from analysis.config.sections.catch import (
+    HybridInputError,
+    HybridSettings,
+    LQRSettings,
+    ROASettings,
+)
+from analysis.config.sections.simulate import SimulationSettings
+from analysis.control import hybrid, laws, lqr
+from analysis.simulation import batch
 from analysis.simulation import single as sim
 from analysis.simulation.hybrid import simulate_hybrid
 from analysis.studies import roa, roa_loop, roa_sos
 from analysis.studies.experiment import critical_gains
+from models import dynamics as dyn
 
 PAPER = config_mod.load()
 
@@ -83,9 +93,8 @@ def test_switch_event_fires_once_with_hysteresis(level):
     assert o["peak_tau_l"]["abs"] > 0 and o["peak_tau_r"]["abs"] > 0
 
 
-def test_release_when_the_lqr_loses_the_state(design):
-    # start inside a (too large) catch level where V rises fast under the LQR: the release
-    # event fires at rho_out (hysteresis above rho_in) and swing-up takes over
+def _releasing_start(design):
+    """A start inside a (too large) catch level where V rises fast under the LQR."""
     sub = roa_loop.subsystems(design)["forward"]
     rng = np.random.default_rng(4)
     U = rng.standard_normal((4, 4000))
@@ -96,7 +105,12 @@ def test_release_when_the_lqr_loses_the_state(design):
     assert Vd[j] > 0  # a start from which V increases
     x0 = _x7_from_z(Z[[0, 2, 3, 5], j], 0.0)
     V0 = float(hybrid.catch_value_function()(x0, 0.0, design.P))
-    lv = hybrid.Levels(1.001 * V0, 1.01 * V0, "test")
+    return x0, hybrid.Levels(1.001 * V0, 1.01 * V0, "test")
+
+
+def test_release_when_the_lqr_loses_the_state(design):
+    # the release event fires at rho_out (hysteresis above rho_in) and swing-up takes over
+    x0, lv = _releasing_start(design)
     r = simulate_hybrid(PAPER, levels=lv, initial_state=x0, t_final=2.0)
     kinds = [e.kind for e in r.switches]
     assert kinds[:2] == ["catch", "release"]
@@ -125,3 +139,63 @@ def test_start_mode_is_validated():
 def test_levels_are_required():
     with pytest.raises(TypeError):
         simulate_hybrid(PAPER, t_final=1.0)  # the simulation never computes ROA levels
+
+
+def _cfg(**sections):
+    raw = copy.deepcopy(PAPER.raw)
+    for sec, vals in sections.items():
+        raw.setdefault(sec, {}).update(vals)
+    return config_mod.validate(raw, "<test>")
+
+
+def _reference(cfg, design, lv, x0, t_final, **kw):
+    """batch.reference_hybrid with the settings simulate_hybrid takes from ``cfg``."""
+    st, ss = HybridSettings.from_config(cfg), SimulationSettings.from_config(cfg)
+    hl = hybrid.HybridLaw(st.law, dyn.params_vector(cfg.params), laws.gains_vector(cfg.gains),
+                          design)
+    b = batch.Bounds(ss.singular_radius, ss.position_bound, ss.speed_bound, ss.rate_bound,
+                     ss.force_bound, ss.torque_bound)
+    return batch.reference_hybrid(hl, lv, x0, t_final=t_final,
+                                  t_eval=np.linspace(0.0, t_final, st.n_out), bounds=b,
+                                  rtol=cfg.simulation["rtol"], atol=cfg.simulation["atol"],
+                                  max_switches=st.max_switches, **kw)
+
+
+@pytest.mark.parametrize("max_switches,status", [(20, "completed"), (2, "chattering")])
+def test_series_and_switches_equal_the_reference(design, max_switches, status):
+    """simulate_hybrid (the compiled batch, sampled) = the solve_ivp reference: the same
+    samples (grid + the states before/after each switch), modes, switches and status; a
+    catch at t = 0, a release, a later catch -- or, with max_switches = 2, chattering at
+    that third switch."""
+    cfg = _cfg(hybrid={"max_switches": max_switches})
+    x0, lv = _releasing_start(design)
+    r = simulate_hybrid(cfg, levels=lv, initial_state=x0, t_final=10.0)
+    ref = _reference(cfg, design, lv, x0, 10.0)
+    assert r.status == ref.status == status
+    assert [e.kind for e in r.switches] == [e[1] for e in ref.switches]
+    assert len(r.switches) == min(3, max_switches)
+    for e, (t, _, x, pr) in zip(r.switches, ref.switches, strict=True):
+        assert abs(e.t - t) < 1e-8 and abs(e.psi_ref - pr) < 1e-8
+        assert np.allclose(list(e.state.values()), x, rtol=1e-7, atol=1e-8)
+    assert len(r.t) == len(ref.t) and np.max(np.abs(r.t - ref.t)) < 1e-8
+    assert np.array_equal(r.mode, ref.mode)
+    assert np.max(np.abs(r.x_min - ref.x) / (1 + np.abs(ref.x))) < 1e-6
+    if status == "chattering":
+        assert r.t[-1] == pytest.approx(ref.t[-1], abs=1e-8)  # ends at the third switch
+        assert r.message.startswith("more than 2 switches")
+    o = r.outcome()
+    assert o["integrator"]["method"] == "DOP853" and o["nfev"] == r.nfev > 0
+
+
+def test_input_bound_ends_the_run(design):
+    """The [simulate] force bound is part of the divergence event (as the reference's)."""
+    lv = hybrid.Levels(1e-3, 2e-3, "test")
+    free = simulate_hybrid(PAPER, levels=lv, t_final=5.0)
+    f_half = 0.5 * float(np.max(np.abs(free.F)))
+    cfg = _cfg(simulate={"force_bound": f_half})
+    r = simulate_hybrid(cfg, levels=lv, t_final=5.0)
+    ref = _reference(cfg, design, lv, np.asarray(dyn.functions().paper_to_min(
+        np.asarray(cfg.initial_state, float))).ravel(), 5.0)
+    assert r.status == ref.status == "diverged" and r.t[-1] < free.t[-1]
+    assert r.t[-1] == pytest.approx(ref.t[-1], abs=1e-8)
+    assert abs(r.F[-1]) == pytest.approx(f_half, rel=1e-8)

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.simulation.batch.codegen import generate_source
-from analysis.simulation.batch.layout import NOUT
+from analysis.simulation.batch.layout import NOUT, NSMP, NSWL, OPT_FIELDS
 
 CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
 """Compiler flags on every machine (plus :func:`isa_flags`)."""
@@ -149,8 +149,8 @@ def load_library(source: str | None = None) -> ctypes.CDLL:
     Returns
     -------
     ctypes.CDLL
-        With typed entry points ``wmr_batch_run``, ``wmr_rhs``, ``wmr_catch_value``,
-        ``wmr_rhs_bench``, ``wmr_rhs_bench_states``, ``wmr_rhs_bench_lanes``,
+        With typed entry points ``wmr_batch_run``, ``wmr_batch_run_sampled``, ``wmr_rhs``,
+        ``wmr_catch_value``, ``wmr_rhs_bench``, ``wmr_rhs_bench_states``, ``wmr_rhs_bench_lanes``,
         ``wmr_rhs_lanes``.
     """
     source = generate_source() if source is None else source
@@ -163,6 +163,9 @@ def load_library(source: str | None = None) -> ctypes.CDLL:
         lib.wmr_batch_run.argtypes = [ctypes.c_longlong, dp, dp, dp, dp,
                                       ctypes.POINTER(ctypes.c_int)]
         lib.wmr_batch_run.restype = ctypes.c_int
+        lib.wmr_batch_run_sampled.argtypes = [ctypes.c_longlong, dp, dp, dp, dp,
+                                              ctypes.POINTER(ctypes.c_int), dp, dp, dp]
+        lib.wmr_batch_run_sampled.restype = ctypes.c_int
         lib.wmr_rhs.argtypes = [dp, dp, dp, ctypes.c_int, ctypes.c_double, dp, dp]
         lib.wmr_rhs.restype = ctypes.c_int
         lib.wmr_catch_value.argtypes = [dp, ctypes.c_double, dp]
@@ -212,3 +215,44 @@ def run_chunk(source: str, x0: np.ndarray, prm: np.ndarray, opt: np.ndarray
     lib.wmr_batch_run(n, ptr(x0), ptr(prm), ptr(opt), ptr(out),
                       status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
     return out, status
+
+
+def run_chunk_sampled(source: str, x0: np.ndarray, prm: np.ndarray, opt: np.ndarray,
+                      t_eval: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Integrate one chunk with the compiled loop, sampled on the grid ``t_eval``.
+
+    Parameters
+    ----------
+    source, x0, prm : as :func:`run_chunk`
+    opt : array (NOPT,)
+        With ``opt[n_eval] == len(t_eval)``.
+    t_eval : array (M,)
+        The grid (validated by the caller: sorted, within ``[0, t_final]``).
+
+    Returns
+    -------
+    out : array (n, NOUT)
+    status : array (n,) of int32
+    samples : array (n, M, NSMP)
+        Rows past ``out[:, n_samples]`` are NaN.
+    switches : array (n, max_switches + 1, NSWL)
+        Rows past ``out[:, n_switches]`` are NaN.
+    """
+    lib = load_library(source)
+    x0 = np.ascontiguousarray(x0, dtype=np.float64)
+    prm = np.ascontiguousarray(prm, dtype=np.float64)
+    opt = np.ascontiguousarray(opt, dtype=np.float64)
+    t_eval = np.ascontiguousarray(t_eval, dtype=np.float64)
+    o = {n_: i for i, n_ in enumerate(OPT_FIELDS)}
+    if int(opt[o["n_eval"]]) != t_eval.shape[0] or t_eval.shape[0] < 1:
+        raise ValueError("run_chunk_sampled: opt[n_eval] must equal len(t_eval) >= 1")
+    n = x0.shape[0]
+    out = np.zeros((n, NOUT))
+    status = np.zeros(n, dtype=np.int32)
+    samples = np.full((n, t_eval.shape[0], NSMP), np.nan)
+    switches = np.full((n, int(opt[o["max_switches"]]) + 1, NSWL), np.nan)
+    lib.wmr_batch_run_sampled(n, ptr(x0), ptr(prm), ptr(opt), ptr(out),
+                              status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+                              ptr(t_eval), ptr(samples), ptr(switches))
+    return out, status, samples, switches

@@ -28,12 +28,19 @@ from analysis.control import lqr as lqr_mod
 from analysis.simulation.batch.layout import (
     NOUT,
     NPAR,
+    NSMP,
+    NSWL,
     NX,
     OPT_FIELDS,
     OUT_FIELDS,
     PRM_INDEX,
     PRM_LAYOUT,
+    SAMPLE_LAYOUT,
+    SMP_INDEX,
     SWING_LAWS,
+    SWITCH_KINDS,
+    SWITCH_LAYOUT,
+    SWL_INDEX,
 )
 from analysis.simulation.batch.vector import vector_function, vector_prelude
 from models import derivation
@@ -135,6 +142,10 @@ def prelude(fns: dict[str, Any]) -> str:
     defines += [f"#define PRM_{n} {PRM_INDEX[n]}" for n, _ in PRM_LAYOUT]
     defines += [f"#define OPT_{n} {i}" for i, n in enumerate(OPT_FIELDS)]
     defines += [f"#define OUT_{n} {i}" for i, n in enumerate(OUT_FIELDS)]
+    defines += [f"#define NSMP {NSMP}", f"#define NSWL {NSWL}"]
+    defines += [f"#define SMP_{n} {SMP_INDEX[n]}" for n, _ in SAMPLE_LAYOUT]
+    defines += [f"#define SWL_{n} {SWL_INDEX[n]}" for n, _ in SWITCH_LAYOUT]
+    defines += [f"#define SWITCH_{n.upper()} {i}" for i, n in enumerate(SWITCH_KINDS)]
     return ("\n/* ---- prelude: layouts, work sizes, Butcher tables (generated) ---- */\n"
             + "\n".join(defines) + "\n" + butcher_tables() + "\n")
 

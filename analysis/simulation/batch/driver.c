@@ -3,15 +3,18 @@
  * Not compiled on its own: analysis.simulation.batch.codegen.generate_source() prepends the
  * generated prelude -- the CasADi functions wmr_sw_printed, wmr_sw_corrected, wmr_lqr_rhs,
  * wmr_catch_v, wmr_catch_vc, wmr_wheel_tq; the layout macros NX, NPAR, NOUT, PRM_*, OPT_*,
- * OUT_* and the
- * work-array sizes SZ_ARG, SZ_RES, SZ_IW, SZ_W; the Butcher tables RK5_* and D8_* (SciPy's
- * coefficients as exact hexadecimal literals); the lane functions vec_sw_printed,
- * vec_sw_corrected, vec_lqr_rhs over WMR_W trajectories (type vd) with the offsets VIN_*,
- * VOUT -- and compiles the whole with gcc -O3.
+ * OUT_*, NSMP, SMP_*, NSWL, SWL_*, SWITCH_* and the work-array sizes SZ_ARG, SZ_RES, SZ_IW,
+ * SZ_W; the Butcher tables RK5_* and D8_* (SciPy's coefficients as exact hexadecimal
+ * literals); the lane functions vec_sw_printed, vec_sw_corrected, vec_lqr_rhs over WMR_W
+ * trajectories (type vd) with the offsets VIN_*, VOUT -- and compiles the whole with gcc -O3.
  *
  * wmr_batch_run advances WMR_W trajectories in lockstep (traj_t, a state machine per
  * trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish); their stages go through the
  * lane functions together (lanes_step), everything else is per trajectory.
+ * wmr_batch_run_sampled is the same loop that also writes, per trajectory, the state at the
+ * grid points of a shared time grid (tr_sample: from the continuous extension of each
+ * accepted, possibly event-truncated step) and a log of the switches (tr_log_switch);
+ * without a grid (wmr_batch_run) neither runs and the steps are the same.
  */
 #ifndef WMR_PRELUDE
 #error "driver.c needs the generated prelude (analysis.simulation.batch.codegen)"
@@ -28,6 +31,7 @@ typedef struct {
   const double* opt;
   int swing;
   int mode;
+  int inb;  /* input bounds (opt force_bound / torque_bound) finite: part of the divergence */
   double psi_ref;
   long long nfev;
 } ctx_t;
@@ -44,6 +48,13 @@ static void rhs_eval(ctx_t* c, const double* x, double* xd, double* u) {
     if (c->swing == 0) wmr_sw_printed(arg, res, iw, w, 0);
     else wmr_sw_corrected(arg, res, iw, w, 0);
   }
+}
+
+/* the inputs u at x in the current mode, not counted in nfev (for the divergence event) */
+static void inputs_at(const ctx_t* c, const double* x, double* u) {
+  ctx_t tmp = *c;
+  double xd[NX];
+  rhs_eval(&tmp, x, xd, u);
 }
 
 static double catch_value(const double* x, double psi_ref, const double* P) {
@@ -88,10 +99,12 @@ static unsigned ev_needs(unsigned want, const ctx_t* c) {
 }
 
 /* the values of the events in mask `want` at x; V_c (vc) and V(x; psi_ref) (vr) are
-   given when bit 0 / bit 1 of `have` is set, else computed (each at most once) */
-static void ev_values_with(unsigned want, const double* x, const ctx_t* c, double* g,
-                           unsigned have, double vc, double vr) {
+   given when bit 0 / bit 1 of `have` is set, else computed (each at most once); u: the
+   inputs at x (NULL: computed when the input bounds need them) */
+static void ev_values_with(unsigned want, const double* x, const double* u, const ctx_t* c,
+                           double* g, unsigned have, double vc, double vr) {
   const double* o = c->opt;
+  double uu[2];
   int have_vc = (have & 1u) != 0, have_vr = (have & 2u) != 0;
   if (want & (1u << EV_DIV)) {
     double d = fabs(x[0]) / o[OPT_position_bound];
@@ -102,6 +115,12 @@ static void ev_values_with(unsigned want, const double* x, const ctx_t* c, doubl
     if (c->mode == MODE_LQR && c->prm[PRM_v_bound] > 0.0) {
       if (!have_vr) { vr = catch_value(x, c->psi_ref, c->prm + PRM_P); have_vr = 1; }
       a = vr / c->prm[PRM_v_bound]; if (a > d) d = a;
+    }
+    if (c->inb) {
+      if (!u) { inputs_at(c, x, uu); u = uu; }
+      a = fabs(u[0]) / o[OPT_force_bound]; if (a > d) d = a;
+      a = fabs(u[1]) / o[OPT_torque_bound]; if (a > d) d = a;
+      if (!(u[0] == u[0] && u[1] == u[1])) d = NAN;
     }
     g[EV_DIV] = (d == d) ? d - 1.0 : 1.0;  /* NaN counts as diverged */
   }
@@ -126,13 +145,14 @@ static void ev_values_with(unsigned want, const double* x, const ctx_t* c, doubl
   }
 }
 
-static void ev_values(unsigned want, const double* x, const ctx_t* c, double* g) {
-  ev_values_with(want, x, c, g, 0u, NAN, NAN);
+static void ev_values(unsigned want, const double* x, const double* u, const ctx_t* c,
+                      double* g) {
+  ev_values_with(want, x, u, c, g, 0u, NAN, NAN);
 }
 
 static double ev_value(int ev, const double* x, const ctx_t* c) {
   double g[N_EV];
-  ev_values(1u << ev, x, c, g);
+  ev_values(1u << ev, x, 0, c, g);
   return g[ev];
 }
 
@@ -322,7 +342,42 @@ typedef struct {
   double t_enter, t_catch, t_switch;
   long long n_steps, n_rej;
   long long serial;  /* index of the trajectory in the batch (lane packing cache key) */
+  int sw_hold;  /* start_swing inside the catch region: switch disarmed until V_c > rho_in */
+  /* sampled run: grid teval[0..n_eval), next point i_eval; rows smp (n_eval x NSMP) and
+     switch log swl ((max_sw + 1) x NSWL) of this trajectory; smp == 0: not sampled */
+  const double* teval;
+  double* smp;
+  double* swl;
+  int n_eval, i_eval;
 } traj_t;
+
+/* sampled run: does a grid point lie inside the step before tb (continuous extension)? */
+static inline int tr_needs_dense(const traj_t* T, double tb) {
+  return T->i_eval < T->n_eval && T->teval[T->i_eval] < tb;
+}
+
+/* sampled run: the grid points up to tb not yet sampled, in the current mode and psi_ref:
+   yb at tb itself, else the continuous extension T->dn (built by the caller) */
+static void tr_sample(traj_t* T, double tb, const double* yb) {
+  while (T->i_eval < T->n_eval && T->teval[T->i_eval] <= tb) {
+    double* r = T->smp + (long long)T->i_eval * NSMP;
+    if (T->teval[T->i_eval] == tb) memcpy(r + SMP_x, yb, sizeof(double) * NX);
+    else dense_eval(&T->dn, T->teval[T->i_eval], r + SMP_x);
+    r[SMP_mode] = T->c.mode;
+    r[SMP_psi_ref] = T->c.psi_ref;
+    T->i_eval++;
+  }
+}
+
+/* sampled run: log switch number n_sw (just made, at T->t, T->y; mode and psi_ref after it) */
+static void tr_log_switch(traj_t* T) {
+  if (!T->swl || T->n_sw < 1 || T->n_sw > T->max_sw + 1) return;
+  double* r = T->swl + (long long)(T->n_sw - 1) * NSWL;
+  r[SWL_t] = T->t;
+  r[SWL_kind] = T->c.mode == MODE_LQR ? SWITCH_CATCH : SWITCH_RELEASE;
+  memcpy(r + SWL_x, T->y, sizeof(double) * NX);
+  r[SWL_psi_ref] = T->c.psi_ref;
+}
 
 #define TR_DONE 0
 #define TR_STEP 1
@@ -350,6 +405,7 @@ static int tr_finish(traj_t* T) {
   out[OUT_n_steps] = (double)T->n_steps;
   out[OUT_n_rejected] = (double)T->n_rej;
   out[OUT_mode_end] = T->c.mode;
+  out[OUT_n_samples] = T->i_eval;
   *T->status_out = T->status;
   return TR_DONE;
 }
@@ -378,11 +434,14 @@ static int tr_top(traj_t* T) {
 }
 
 static int tr_init(traj_t* T, const double* x0, const double* prm, const double* opt,
-                   double* out, int* status_out, long long serial) {
+                   double* out, int* status_out, long long serial, const double* teval,
+                   double* smp, double* swl) {
   memset(T, 0, sizeof(*T));
   T->serial = serial;
   ctx_t* c = &T->c;
   c->prm = prm; c->opt = opt; c->swing = (int)opt[OPT_swing]; c->nfev = 0;
+  c->inb = opt[OPT_force_bound] < INFINITY || opt[OPT_torque_bound] < INFINITY;
+  if (smp) { T->teval = teval; T->smp = smp; T->swl = swl; T->n_eval = (int)opt[OPT_n_eval]; }
   T->x0 = x0; T->out = out; T->status_out = status_out;
   T->method = (int)opt[OPT_method];
   T->hybrid = (int)opt[OPT_hybrid];
@@ -403,12 +462,17 @@ static int tr_init(traj_t* T, const double* x0, const double* prm, const double*
   T->m.x0 = x0[0]; T->m.y0 = x0[1];
   c->mode = (int)opt[OPT_lqr_only] ? MODE_LQR : MODE_SWING;
   c->psi_ref = prm[PRM_psi_ref] == prm[PRM_psi_ref] ? prm[PRM_psi_ref] : T->y[2];
-  if (T->hybrid && c->mode == MODE_SWING && ev_value(EV_SWITCH, T->y, c) >= 0.0) {
+  const int start_swing = (int)opt[OPT_start_swing];
+  if (T->hybrid && c->mode == MODE_SWING && !start_swing
+      && ev_value(EV_SWITCH, T->y, c) >= 0.0) {
     c->mode = MODE_LQR; c->psi_ref = T->y[2]; T->t_switch = 0.0; T->n_sw = 1;
+    tr_log_switch(T);
   }
   out[OUT_V_ref_start] = catch_value(T->y, c->psi_ref, prm + PRM_P);
   T->mask = ev_mask(c, T->hybrid, T->catch_on);
-  ev_values(T->mask, T->y, c, T->gcur);
+  ev_values(T->mask, T->y, 0, c, T->gcur);
+  T->sw_hold = T->hybrid && start_swing && T->gcur[EV_SWITCH] >= 0.0;
+  if (T->smp) tr_sample(T, 0.0, T->y);
   if (T->catch_on && T->gcur[EV_CATCH_IN] >= 0.0) { T->inside = 1; T->t_enter = 0.0; }
   rhs_eval(c, T->y, T->K[0], T->u);
   record(&T->m, T->y, T->u, prm);
@@ -458,10 +522,11 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
   int active[N_EV], have[N_EV], dense_ready = 0;
   active[EV_DIV] = 1;
   active[EV_SING] = c->mode == MODE_SWING;
-  active[EV_SWITCH] = T->hybrid;
+  active[EV_SWITCH] = T->hybrid && !T->sw_hold;
   active[EV_CATCH_IN] = T->catch_on && !T->inside;
   active[EV_CATCH_OUT] = T->catch_on && T->inside;
-  ev_values_with(T->mask, T->ynew, c, T->gnew, have_v, vc, vr);
+  ev_values_with(T->mask, T->ynew, T->unew, c, T->gnew, have_v, vc, vr);
+  if (T->sw_hold && T->gnew[EV_SWITCH] < 0.0) T->sw_hold = 0;
   for (int e = 0; e < N_EV; e++) {
     have[e] = 0;
     if (!active[e]) continue;
@@ -496,6 +561,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
       dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
     }
     T->t_catch = T->t_enter; T->t = t_conf; dense_eval(&T->dn, T->t, T->y);
+    if (T->smp) tr_sample(T, T->t, T->y);
     rhs_eval(c, T->y, T->K[0], T->u); record(&T->m, T->y, T->u, c->prm);
     T->status = 1;
     return tr_finish(T);
@@ -503,6 +569,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
   if (trunc >= 0) {
     T->t = t_tr;
     dense_eval(&T->dn, T->t, T->y);
+    if (T->smp) tr_sample(T, T->t, T->y);
     if (trunc == EV_DIV || trunc == EV_SING) {
       T->status = trunc == EV_DIV ? 2 : 3;
       rhs_eval(c, T->y, T->K[0], T->u); record(&T->m, T->y, T->u, c->prm);
@@ -516,14 +583,21 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
     } else {
       c->mode = MODE_SWING;
     }
+    tr_log_switch(T);
     rhs_eval(c, T->y, T->K[0], T->u);
     record(&T->m, T->y, T->u, c->prm);
     if (T->n_sw > T->max_sw) { T->status = 6; return tr_finish(T); }
     T->mask = ev_mask(c, T->hybrid, T->catch_on);
-    ev_values(T->mask, T->y, c, T->gcur);  /* new mode: new event values at the switch state */
+    ev_values(T->mask, T->y, T->u, c, T->gcur);  /* new mode: event values at the switch */
     /* a start inside the heading singularity after switching back */
     if (c->mode == MODE_SWING && T->gcur[EV_SING] >= 0.0) { T->status = 3; return tr_finish(T); }
     return tr_top(T);
+  }
+  if (T->smp) {
+    if (!dense_ready && tr_needs_dense(T, t_new)) {
+      dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+    }
+    tr_sample(T, t_new, T->ynew);
   }
   T->t = t_new;
   memcpy(T->y, T->ynew, sizeof(double) * NX);
@@ -709,8 +783,10 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
 }
 
 /* ---- exported entry points ---- */
-int wmr_batch_run(long long n, const double* x0, const double* prm, const double* opt,
-                  double* out, int* status) {
+/* the batch loop; teval, smp, swl: grid and buffers of a sampled run (smp == 0: none) */
+static int batch_run(long long n, const double* x0, const double* prm, const double* opt,
+                     double* out, int* status, const double* teval, double* smp,
+                     double* swl) {
   traj_t* T = (traj_t*)malloc(sizeof(traj_t) * WMR_W);
   lanes_t lanes;  /* on the stack: vector alignment */
   lanes_t* V = &lanes;
@@ -722,13 +798,17 @@ int wmr_batch_run(long long n, const double* x0, const double* prm, const double
   int act[WMR_W];
   long long next = 0;
   const int method = (int)opt[OPT_method];
+  const long long n_smp = (long long)opt[OPT_n_eval] * NSMP;
+  const long long n_swl = ((long long)opt[OPT_max_switches] + 1) * NSWL;
   for (int l = 0; l < WMR_W; l++) { L[l] = T + l; act[l] = 0; }
   for (;;) {
     int n_act = 0;
     for (int l = 0; l < WMR_W; l++) {
       while (!act[l] && next < n) {
         act[l] = tr_init(L[l], x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
-                         status + next, next) == TR_STEP;
+                         status + next, next, teval,
+                         smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
+                 == TR_STEP;
         next++;
       }
       n_act += act[l];
@@ -742,6 +822,20 @@ int wmr_batch_run(long long n, const double* x0, const double* prm, const double
   }
   free(T);
   return 0;
+}
+
+int wmr_batch_run(long long n, const double* x0, const double* prm, const double* opt,
+                  double* out, int* status) {
+  return batch_run(n, x0, prm, opt, out, status, 0, 0, 0);
+}
+
+/* a sampled run: teval (opt[n_eval] points, sorted, in [0, t_final]); smp
+   (n x n_eval x NSMP) and swl (n x (max_switches + 1) x NSWL) receive the samples and the
+   switch logs (rows past out[n_samples] / n_switches are left as they were) */
+int wmr_batch_run_sampled(long long n, const double* x0, const double* prm, const double* opt,
+                          double* out, int* status, const double* teval, double* smp,
+                          double* swl) {
+  return batch_run(n, x0, prm, opt, out, status, teval, smp, swl);
 }
 
 /* closed-loop RHS at one state, for checks: mode 0 swing (law from opt), 1 LQR */

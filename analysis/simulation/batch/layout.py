@@ -3,7 +3,9 @@
 The C driver (``driver.c``) reads one parameter row per trajectory
 (:data:`PRM_LAYOUT`), one option vector per batch (:data:`OPT_FIELDS`) and
 writes one output row per trajectory (:data:`OUT_FIELDS`) and a status code
-(:data:`STATUS_NAMES`).  :mod:`analysis.simulation.batch.codegen` turns these
+(:data:`STATUS_NAMES`); a sampled run (``opt[n_eval] > 0``) also writes one row per
+grid point (:data:`SAMPLE_LAYOUT`) and one per switch (:data:`SWITCH_LAYOUT`, kinds
+:data:`SWITCH_KINDS`).  :mod:`analysis.simulation.batch.codegen` turns these
 layouts into ``#define`` s of the generated source; :mod:`analysis.simulation.batch.run`
 packs and unpacks the arrays with the same tables, so the two cannot disagree.
 """
@@ -44,16 +46,35 @@ bound)."""
 OPT_FIELDS: tuple[str, ...] = (
     "t_final", "rtol", "atol", "method", "swing", "hybrid", "lqr_only", "singular_radius",
     "position_bound", "speed_bound", "rate_bound", "catch_level", "dwell",
-    "max_switches", "max_steps", "first_step", "step_beta")
+    "max_switches", "max_steps", "first_step", "step_beta", "force_bound", "torque_bound",
+    "start_swing", "n_eval")
 """Global options of one batch (doubles); ``step_beta`` = 0: SciPy's step-size controller,
-> 0: the PI controller of Hairer's DOPRI5 with that beta."""
+> 0: the PI controller of Hairer's DOPRI5 with that beta; ``force_bound``,
+``torque_bound``: divergence bounds on ``|F|``, ``|tau|`` (``inf``: none, the inputs are then
+not evaluated for the event); ``start_swing`` = 1: the hybrid controller starts in
+swing-up even inside the catch region (the switch is armed once ``V_c`` has risen above
+``rho_in``); ``n_eval``: number of grid points of a sampled run (0: not sampled)."""
 OUT_FIELDS: tuple[str, ...] = (
     "t_end", "x", "y", "psi", "theta", "v", "psid", "thetad",
     "t_catch", "t_switch", "n_switches", "peak_tau_l", "peak_tau_r", "peak_F", "peak_tau",
     "peak_displacement", "peak_radius", "final_sideways", "final_radius", "V_end",
-    "nfev", "n_steps", "n_rejected", "mode_end", "V_ref_start", "V_ref_end")
+    "nfev", "n_steps", "n_rejected", "mode_end", "V_ref_start", "V_ref_end", "n_samples")
 """Per-trajectory output row (doubles); ``V_ref_start``/``V_ref_end``: ``V(x; psi_ref)`` at the
-start and the end with the ``psi_ref`` of the LQR at that time."""
+start and the end with the ``psi_ref`` of the LQR at that time; ``n_samples``: grid points
+reached (sampled run; the rest lie after ``t_end``), 0 in an unsampled run."""
+
+SAMPLE_LAYOUT: tuple[tuple[str, int], ...] = (("x", NX), ("mode", 1), ("psi_ref", 1))
+"""One row per grid point of a sampled run (doubles): the state from the integrator's
+continuous extension (the state itself at a step end), the mode (0 swing-up, 1 LQR) and
+the ``psi_ref`` of the step that holds the point (at a switch time: the mode before)."""
+SWITCH_LAYOUT: tuple[tuple[str, int], ...] = (("t", 1), ("kind", 1), ("x", NX),
+                                              ("psi_ref", 1))
+"""One row per switch of a sampled run (doubles; at most ``max_switches + 1`` rows, the last
+one the switch that made the run ``chattering``): time, kind (index into
+:data:`SWITCH_KINDS`), state, ``psi_ref`` after the switch (of a release: the released
+LQR's)."""
+SWITCH_KINDS: tuple[str, ...] = ("catch", "release")
+"""Kinds of switches: swing-up -> LQR (``catch``), LQR -> swing-up (``release``)."""
 
 
 def _offsets(layout: tuple[tuple[str, int], ...]) -> dict[str, int]:
@@ -68,6 +89,12 @@ def _offsets(layout: tuple[tuple[str, int], ...]) -> dict[str, int]:
 PRM_INDEX: dict[str, int] = _offsets(PRM_LAYOUT)
 """Offset of each parameter block in a row (``_size``: the row length)."""
 NPAR = PRM_INDEX["_size"]
+SMP_INDEX: dict[str, int] = _offsets(SAMPLE_LAYOUT)
+"""Offset of each block in a sample row (``_size``: the row length)."""
+SWL_INDEX: dict[str, int] = _offsets(SWITCH_LAYOUT)
+"""Offset of each block in a switch row (``_size``: the row length)."""
+NSMP = SMP_INDEX["_size"]
+NSWL = SWL_INDEX["_size"]
 NOPT = len(OPT_FIELDS)
 NOUT = len(OUT_FIELDS)
 

@@ -6,7 +6,11 @@
   :func:`rhs_cost_lanes`: the compiled RHS as a Python callable and its measured cost, scalar
   and over the lanes (benchmark baselines);
 * :func:`casadi_rhs`, :func:`reference_run`: the reference path -- ``solve_ivp``
-  on the CasADi closed loop with the same terminal events.
+  on the CasADi closed loop with the same terminal events;
+* :func:`reference_hybrid`: the reference of a sampled hybrid run -- the swing-up / LQR
+  catch by ``solve_ivp`` with terminal switch events and a restart at each switch (the
+  former simulation path of :func:`analysis.simulation.hybrid.simulate_hybrid`, kept only to
+  check the compiled batch simulator).
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from scipy.integrate import solve_ivp
 
 from analysis.control import laws
 from analysis.control import lqr as lqr_mod
+from analysis.control.hybrid import CATCH, SWING, HybridLaw, Levels
 from analysis.simulation.batch.build import build_library, load_library, ptr
 from analysis.simulation.batch.layout import NX
 from analysis.simulation.batch.run import Bounds, CatchSpec, pack_inputs
@@ -217,3 +222,154 @@ def reference_run(x0, params, gains, *, controller: str = "corrected", t_final: 
     if sol.status == 1:
         status = "diverged" if len(sol.t_events[0]) else "singular"
     return ReferenceRun(float(sol.t[-1]), sol.y[:, -1].copy(), status, int(sol.nfev))
+
+
+@dataclass
+class ReferenceHybrid:
+    """A hybrid run by :func:`scipy.integrate.solve_ivp` (see :func:`reference_hybrid`).
+
+    ``t, x, mode, psi_ref``: the samples (the grid points the run reached, plus the state at
+    each switch -- before and after it -- and at a terminal event); ``switches``:
+    ``(t, kind, x, psi_ref)`` per switch; ``status`` one of ``completed``, ``diverged``,
+    ``singular``, ``chattering``.
+    """
+
+    status: str
+    message: str
+    t: np.ndarray
+    x: np.ndarray
+    mode: np.ndarray
+    psi_ref: np.ndarray
+    switches: list[tuple[float, str, np.ndarray, float]]
+    nfev: int
+
+
+def reference_hybrid(hl: HybridLaw, levels: Levels, x0, *, t_final: float, t_eval,
+                     bounds: Bounds, method: str = "DOP853", rtol: float = 1e-10,
+                     atol: float = 1e-10, max_switches: int = 20,
+                     start_mode: str | None = None, psi_ref: float | None = None
+                     ) -> ReferenceHybrid:
+    """The hybrid swing-up / LQR catch by ``solve_ivp`` on the CasADi closed loops.
+
+    Switches are terminal ``solve_ivp`` events with a direction (catch: ``V_c`` falls
+    through ``rho_in``; release: ``V(x; psi_ref)`` rises through ``rho_out``); the
+    integration restarts at each switch.  Terminal events also end the run: the divergence
+    bounds of ``bounds`` (positions, speed, rates and, when finite, ``|F|``, ``|tau|``) and,
+    under swing-up, the heading singularity ``x^2 + y^2 = singular_radius^2``.  Released
+    inside the catch region: caught again at once (a switch).  More than ``max_switches``
+    switches: ``chattering``.  ``start_mode="lqr"``: the LQR alone (``psi_ref``, default
+    the initial heading; no release); ``"swing"``: swing-up first even inside the catch
+    region; default: caught at ``t = 0`` when ``V_c(x0) <= rho_in``.
+    """
+    x0 = np.asarray(x0, float)
+    te_all = np.asarray(t_eval, float)
+    bnd = np.array([bounds.position_bound, bounds.position_bound, bounds.speed_bound,
+                    bounds.rate_bound, bounds.rate_bound, bounds.force_bound,
+                    bounds.torque_bound])
+    nfev = [0]
+
+    def bound_metric(x, mode, pr):
+        u = hl.inputs(x, mode, pr)
+        q = np.abs(np.array([x[0], x[1], x[4], x[5], x[6], u[0], u[1]]))
+        return float(np.max(q / bnd) - 1.0)
+
+    mode = CATCH if start_mode == "lqr" else SWING
+    pr = float(x0[2] if psi_ref is None else psi_ref)
+    no_release = start_mode == "lqr"
+    switches: list[tuple[float, str, np.ndarray, float]] = []
+    if start_mode is None and hl.catches(x0, levels):
+        mode, pr = CATCH, float(x0[2])
+        switches.append((0.0, "catch", x0.copy(), pr))
+    t0, y0 = 0.0, x0.copy()
+    T_all, Y_all, M_all, R_all = [], [], [], []
+    status, message = "completed", f"reached t_final = {t_final:g} s"
+    while True:
+        if mode == SWING and switches and hl.catches(y0, levels):
+            if len(switches) >= max_switches:
+                status = "chattering"
+                message = f"more than {max_switches} switches (last at t = {t0:.6g} s)"
+                break
+            pr = float(y0[2])
+            switches.append((t0, "catch", y0.copy(), pr))
+            mode = CATCH
+        if mode == SWING:
+            def rhs(_t, y):
+                nfev[0] += 1
+                return hl.rhs(y, SWING, 0.0)
+
+            def ev_switch(_t, y):
+                return hl.switch_value(y, SWING, 0.0, levels)
+
+            def ev_sing(_t, y):
+                return y[0] ** 2 + y[1] ** 2 - bounds.singular_radius ** 2
+
+            ev_switch.terminal, ev_switch.direction = True, -1
+            ev_sing.terminal, ev_sing.direction = True, -1
+            events = [ev_switch, ev_sing]
+        else:
+            def rhs(_t, y, pr_seg=pr):
+                nfev[0] += 1
+                return hl.rhs(y, CATCH, pr_seg)
+
+            def ev_switch(_t, y, pr_seg=pr):
+                return hl.switch_value(y, CATCH, pr_seg, levels)
+
+            ev_switch.terminal, ev_switch.direction = True, +1
+            events = [ev_switch] if not no_release else []
+
+        def ev_bound(_t, y, mode=mode, pr=pr):
+            return bound_metric(y, mode, pr)
+
+        ev_bound.terminal, ev_bound.direction = True, +1
+        events.append(ev_bound)
+        te = te_all[(te_all > t0) & (te_all <= t_final)]
+        sol = solve_ivp(rhs, (t0, t_final), y0, method=method, rtol=rtol, atol=atol,
+                        events=events, t_eval=np.concatenate([[t0], te]), dense_output=True)
+        hit = None
+        for j, tev in enumerate(sol.t_events):
+            if len(tev) and (hit is None or tev[0] < hit[1]):
+                hit = (j, float(tev[0]), sol.y_events[j][0])
+        t_end = hit[1] if hit else float(sol.t[-1])
+        keep = sol.t <= t_end
+        T_all.append(sol.t[keep])
+        Y_all.append(sol.y[:, keep].T)
+        M_all.append(np.full(int(keep.sum()), mode))
+        R_all.append(np.full(int(keep.sum()), pr))
+        if hit is not None and (len(T_all[-1]) == 0 or T_all[-1][-1] < t_end):
+            T_all.append(np.array([t_end]))
+            Y_all.append(hit[2][None, :])
+            M_all.append(np.array([mode]))
+            R_all.append(np.array([pr]))
+        if sol.status == -1:
+            status = "diverged"
+            message = f"integrator failed at t = {sol.t[-1]:.6g} s: {sol.message}"
+            break
+        if hit is None:
+            break
+        j, te_, ye = hit
+        ev_name = events[j].__name__
+        if ev_name == "ev_bound":
+            status = "diverged"
+            message = f"a state or input reached its bound at t = {te_:.6g} s"
+            break
+        if ev_name == "ev_sing":
+            status = "singular"
+            message = f"the singular radius was reached at t = {te_:.6g} s"
+            break
+        if len(switches) >= max_switches:
+            status = "chattering"
+            message = f"more than {max_switches} switches (last at t = {te_:.6g} s)"
+            break
+        if mode == SWING:
+            pr = float(ye[2])
+            switches.append((te_, "catch", ye.copy(), pr))
+            mode = CATCH
+        else:
+            switches.append((te_, "release", ye.copy(), pr))
+            mode = SWING
+        t0, y0 = te_, ye.copy()
+        if t0 >= t_final:
+            break
+    return ReferenceHybrid(status, message, np.concatenate(T_all), np.vstack(Y_all),
+                           np.concatenate(M_all).astype(int), np.concatenate(R_all), switches,
+                           nfev[0])

@@ -13,8 +13,10 @@ by one of the :data:`CONTROLLERS`:
     falls to the switch level ``rho_in``; then the catch LQR of
     :mod:`analysis.control.lqr` (``u = -K z(x; psi_ref)`` with ``psi_ref`` frozen at
     the heading of the switch) until ``V(x; psi_ref)`` exceeds ``rho_out``
-    (hysteresis ``rho_in < rho_out``), back to swing-up, at most
-    ``max_switches`` switches.
+    (hysteresis ``rho_in < rho_out``), back to swing-up -- released inside the catch
+    region (``V_c <= rho_in``), caught again at once, with the new heading --, at most
+    ``max_switches`` switches (more: ``chattering``).  A start with ``V_c(x0) <= rho_in``
+    is caught at ``t = 0`` unless ``start_swing``.
 ``lqr``
     The catch LQR alone, ``psi_ref`` given per trajectory (default: the
     initial heading).
@@ -35,10 +37,17 @@ stays off the origin.
 Events (located on the integrator's continuous extension by the Illinois
 method to ``4 eps``, as :func:`scipy.integrate.solve_ivp` does with brentq):
 divergence (``|x|, |y| > position_bound``, ``|v| > speed_bound``,
-``|psid|, |thetad| > rate_bound``), heading singularity (``x^2 + y^2 <
+``|psid|, |thetad| > rate_bound`` and, when :class:`Bounds` makes them finite,
+``|F| > force_bound``, ``|tau| > torque_bound``), heading singularity (``x^2 + y^2 <
 singular_radius^2`` while a swing-up law acts: ``atan2(y, x)`` in (31)),
 swing-up <-> LQR switches, catch entry/exit and the catch confirmation.
 Per-trajectory status: :data:`STATUS_NAMES`.
+
+Output: end states and metrics per trajectory (:class:`BatchResult`); with ``t_eval``, also
+the states, modes and ``psi_ref`` on that grid from the integrator's continuous extension
+and the switch logs (:mod:`analysis.simulation.batch.sampled`; the same steps).  This is the
+one simulation path of the hybrid controller: the sweeps and basins run it unsampled,
+:func:`analysis.simulation.hybrid.simulate_hybrid` sampled on one trajectory.
 
 Integrators
 -----------
@@ -100,6 +109,7 @@ from analysis.simulation.batch.layout import (
     SWING_LAWS,
     BatchError,
 )
+from analysis.simulation.batch.sampled import SampledOutput, check_t_eval, run_sampled
 
 
 @dataclass(frozen=True)
@@ -162,19 +172,30 @@ class CatchSpec:
 
 @dataclass(frozen=True)
 class Bounds:
-    """Event bounds (SI): heading singularity radius and divergence bounds."""
+    """Event bounds (SI): heading singularity radius and divergence bounds.
+
+    ``force_bound`` [N], ``torque_bound`` [N m] bound ``|F|``, ``|tau|`` of the acting
+    controller (the ``[simulate]`` bounds of :func:`analysis.simulation.hybrid.simulate_hybrid`);
+    the default ``inf`` means none (the inputs are then not evaluated for the event).
+    """
 
     singular_radius: float = 0.01
     position_bound: float = 1000.0
     speed_bound: float = 100.0
     rate_bound: float = 100.0
+    force_bound: float = math.inf
+    torque_bound: float = math.inf
 
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise BatchError(f"bounds.{f.name}: must be finite and > 0 (allowed range "
-                                 f"(0, inf)), got {v!r}")
+            may_be_inf = f.name in ("force_bound", "torque_bound")
+            ok = isinstance(v, (int, float)) and v > 0 and (math.isfinite(v) or
+                                                            (may_be_inf and v == math.inf))
+            if not ok:
+                what = "> 0 or inf (allowed range (0, inf])" if may_be_inf else \
+                    "finite and > 0 (allowed range (0, inf))"
+                raise BatchError(f"bounds.{f.name}: must be {what}, got {v!r}")
 
 
 @dataclass
@@ -216,6 +237,8 @@ class BatchResult:
         ``V(x; psi_ref)`` at the start and the end, ``psi_ref`` that of the LQR then
         (the initial heading or the given ``psi_ref`` before any switch); ``None`` in a
         result rebuilt from saved arrays without them.
+    sampled : SampledOutput or None
+        Time series and switch logs of a sampled run (``t_eval`` given), else ``None``.
     wall_time : float
         Seconds for the integration of the whole batch (code generation and build excluded).
     workers : int
@@ -246,6 +269,7 @@ class BatchResult:
     raw: np.ndarray = field(default=None, repr=False)
     V_ref_start: np.ndarray | None = field(default=None, repr=False)
     V_ref_end: np.ndarray | None = field(default=None, repr=False)
+    sampled: SampledOutput | None = field(default=None, repr=False)
 
     origin_tol: float = math.nan
 
@@ -317,8 +341,8 @@ def pack_inputs(x0, params, gains, *, controller: str = "corrected", swing_law: 
                 e_ref: float = 0.0, wheels: tuple[float, float] = (0.2, 0.05),
                 t_final: float = 20.0, method: str = "RK45", rtol: float = 1e-6, atol: float = 1e-9,
                 bounds: Bounds | None = None, max_steps: int = 1_000_000,
-                first_step: float = 0.0, step_beta: float = 0.0, v_bound=None
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                first_step: float = 0.0, step_beta: float = 0.0, v_bound=None,
+                start_swing: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validate and pack the inputs of :func:`simulate_batch` into C arrays.
 
     Returns
@@ -414,6 +438,8 @@ def pack_inputs(x0, params, gains, *, controller: str = "corrected", swing_law: 
     opt[o["max_steps"]] = max_steps
     opt[o["first_step"]] = first_step
     opt[o["step_beta"]] = step_beta
+    opt[o["start_swing"]] = 1.0 if start_swing else 0.0
+    opt[o["n_eval"]] = 0.0
     return np.ascontiguousarray(x0), prm, opt
 
 
@@ -424,7 +450,7 @@ def simulate_batch(x0, params, gains, *, controller: str = "corrected",
                    method: str = "RK45", rtol: float = 1e-6, atol: float = 1e-9,
                    bounds: Bounds | None = None, max_steps: int = 1_000_000,
                    first_step: float = 0.0, step_beta: float = 0.0, v_bound=None,
-                   workers: int | None = None,
+                   start_swing: bool = False, t_eval=None, workers: int | None = None,
                    chunk_size: int | None = None, scheduler: str | None = None,
                    progress: bool | None = None, label: str = "batch") -> BatchResult:
     """Simulate N closed loops at once with the compiled integrator.
@@ -468,6 +494,15 @@ def simulate_batch(x0, params, gains, *, controller: str = "corrected",
     v_bound : float or array (N,), optional
         Under the LQR, a catch value ``V(x; psi_ref)`` above ``v_bound`` ends the
         trajectory as ``diverged`` (default: no such bound).
+    start_swing : bool
+        ``hybrid``: start in swing-up even when ``V_c(x0) <= rho_in`` (the switch is armed
+        once ``V_c`` has risen above ``rho_in``); default: such a start is caught at ``t = 0``.
+    t_eval : array (M,), optional
+        A sampled run (:mod:`analysis.simulation.batch.sampled`): the grid (sorted, in
+        ``[0, t_final]``), shared by the batch; the result's :attr:`BatchResult.sampled`
+        holds the states, modes, ``psi_ref`` at the grid and the switch logs.  Runs in the
+        calling thread (``workers``, ``chunk_size``, ``scheduler`` do not apply).  Default:
+        not sampled.
     workers : int, optional
         Threads (default: all cores).
     chunk_size : int, optional
@@ -491,7 +526,19 @@ def simulate_batch(x0, params, gains, *, controller: str = "corrected",
                                psi_ref=psi_ref, e_ref=e_ref,
                                wheels=wheels, t_final=t_final, method=method, rtol=rtol,
                                atol=atol, bounds=bounds, max_steps=max_steps,
-                               first_step=first_step, step_beta=step_beta, v_bound=v_bound)
+                               first_step=first_step, step_beta=step_beta, v_bound=v_bound,
+                               start_swing=start_swing)
+    if t_eval is not None:
+        check_t_eval(t_eval, t_final)
+        load_library()
+        t0 = time.perf_counter()
+        out, status, smp = run_sampled(generate_source(), X0, prm, opt, t_eval)
+        res = BatchResult.from_raw(out, status)
+        res.wall_time = time.perf_counter() - t0
+        res.sampled = smp
+        res.controller, res.method = controller, method
+        res.origin_tol = catch.origin_tol if catch is not None else math.nan
+        return res
     if scheduler:
         generate_source()
     else:
