@@ -3,6 +3,10 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# Byte-code caches on (some environments set PYTHONDONTWRITEBYTECODE): without them every
+# interpreter -- each pytest-xdist worker, report worker and CLI subprocess -- compiles every
+# module from source again (test collection: 13 s -> 4.5 s per worker with the caches warm).
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: venv report test lint bench clean
 

@@ -263,11 +263,13 @@ def write_report(sections: list[SectionResult], config: Config, outdir: Path, qu
 
 @dataclass
 class ReportRun:
-    """What :func:`build` wrote: the folder, the results document and the verdict counts."""
+    """What :func:`build` wrote: the folder, the results document, the verdict counts and
+    the computed sections (in report order)."""
 
     outdir: Path
     results: dict[str, Any]
     counts: dict[str, int]
+    sections: list[SectionResult]
 
     @property
     def ok(self) -> bool:
@@ -305,4 +307,4 @@ def build(config: Config, outdir: Path, *, quick: bool = False, only: list[str] 
     counts: dict[str, int] = {}
     for c in res["claims"]:
         counts[c["verdict"]] = counts.get(c["verdict"], 0) + 1
-    return ReportRun(outdir, res, counts)
+    return ReportRun(outdir, res, counts, sections)

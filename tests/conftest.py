@@ -1,8 +1,21 @@
-"""Shared fixtures."""
+"""Shared fixtures.
+
+* :func:`run_cli` -- ``python -m analysis ARGS`` in the test's own process (no interpreter
+  start-up and no re-import per call; output captured at the file-descriptor level, so what
+  native libraries write to fd 1 is caught as in a subprocess).  The real entry point in a
+  fresh interpreter is tested by ``tests/test_layout.py`` (non-editable install) and the
+  exit-status test of ``tests/config/test_config_rules.py``.
+* :func:`paper_quick_report` -- ``report --quick`` of the paper's configuration, built once
+  per test run and shared by every pytest-xdist worker (the first worker to ask builds it
+  under a file lock, the others read it back), for the tests of the report and its sections.
+"""
 
 from __future__ import annotations
 
+import fcntl
+import pickle
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -10,6 +23,10 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+from analysis import cli  # noqa: E402
+from analysis import config as config_mod  # noqa: E402
+from reports import build as build_mod  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -21,3 +38,57 @@ def pytest_collection_modifyitems(config, items):
     """Tests marked ``slow`` first (otherwise in collection order): pytest-xdist hands them out
     at the start, so that no worker ends the run alone on a long test."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
+@dataclass
+class CliRun:
+    """Exit status and captured output of one :func:`analysis.cli.main` call."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+@pytest.fixture
+def run_cli(capfd):
+    """``run_cli(*args) -> CliRun``: ``python -m analysis *args`` in this process."""
+
+    def run(*args: str) -> CliRun:
+        capfd.readouterr()
+        try:
+            code = cli.main([str(a) for a in args])
+        except SystemExit as exc:  # argparse: --help (0) and usage errors (2)
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        out, err = capfd.readouterr()
+        return CliRun(code, out, err)
+
+    return run
+
+
+QUICK_REPORT_COMMAND = "python -m analysis report --quick"
+
+
+@pytest.fixture(scope="session")
+def paper_quick_report(tmp_path_factory, worker_id) -> build_mod.ReportRun:
+    """The paper's ``report --quick`` (:func:`reports.build.build`, sections computed one
+    after another in the worker that builds it), with its sections: written once per run
+    into the run's shared temporary folder."""
+    base = tmp_path_factory.getbasetemp()
+    if worker_id != "master":  # xdist: the run's folder, shared by the workers
+        base = base.parent
+    done = base / "paper-quick-report.pkl"
+    with open(base / "paper-quick-report.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.is_file():
+            run = build_mod.build(config_mod.load(None), base / "paper-quick-report",
+                                  quick=True, jobs=1, command=QUICK_REPORT_COMMAND)
+            tmp = done.with_suffix(".tmp")
+            tmp.write_bytes(pickle.dumps(run))
+            tmp.replace(done)
+        return pickle.loads(done.read_bytes())
+
+
+@pytest.fixture(scope="session")
+def paper_quick_sections(paper_quick_report) -> dict:
+    """The sections of :func:`paper_quick_report`, by key."""
+    return {s.key: s for s in paper_quick_report.sections}

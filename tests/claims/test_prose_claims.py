@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from analysis import config as config_mod
 from analysis.claims import catalog
 from analysis.claims import prose as P
 from analysis.claims.prose_common import PROSE, resolve
 from analysis.claims.registry import REGISTRY, claims
-from reports.sections import prose as section
 
 
 def test_every_prose_statement_is_registered_in_the_prose_section():
@@ -44,10 +42,9 @@ def test_resolve_finds_law_specific_ids():
         resolve("no.such.claim")
 
 
-@pytest.mark.slow
-def test_section_records_are_complete():
-    cfg = config_mod.load()
-    sec = section.report_section(cfg, quick=True)
+def test_section_records_are_complete(paper_quick_sections):
+    # the report's prose section (it reuses the other sections' results, as in the report)
+    sec = paper_quick_sections["prose"]
     assert sec.key == "prose" and sec.order == 5
     assert [c.id for c in sec.claims][:12] == list(P.HEADLINE_IDS)
     # each thing once: the records are the only listing (the summary ranks the headline

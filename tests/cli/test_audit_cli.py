@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 
-def test_audit_cli_json(root):
-    out = subprocess.run([sys.executable, "-m", "analysis", "audit", "--json", "--equation", "19"],
-                         cwd=root, capture_output=True, text=True, timeout=300)
+def test_audit_cli_json(run_cli):
+    out = run_cli("audit", "--json", "--equation", "19")
     assert out.returncode == 0, out.stderr
     doc = json.loads(out.stdout)
     ids = [c["id"] for c in doc["claims"]]
@@ -22,8 +19,7 @@ def test_audit_cli_json(root):
     assert {"n_samples", "seed", "tolerance", "seconds"} <= set(doc)
 
 
-def test_audit_cli_rejects_unknown_equation(root):
-    out = subprocess.run([sys.executable, "-m", "analysis", "audit", "--equation", "99"],
-                         cwd=root, capture_output=True, text=True, timeout=300)
+def test_audit_cli_rejects_unknown_equation(run_cli):
+    out = run_cli("audit", "--equation", "99")
     assert out.returncode == 2
     assert "--equation" in out.stderr and "99" in out.stderr

@@ -56,9 +56,12 @@ def test_roa_bad_setting_exits_2(tmp_path, capsys):
     assert "roa.margin" in capsys.readouterr().err
 
 
-def test_roa_quick_json_carries_the_claims(capsys):
-    assert cli.main(["roa", "--quick", "--json"]) == 0
-    doc = json.loads(capsys.readouterr().out)
+def test_roa_quick_json_carries_the_claims(run_cli):
+    # also the one-JSON-document check of tests/cli/test_cli_json.py for roa: stdout
+    # captured at fd level, the whole of it parsed
+    proc = run_cli("roa", "--quick", "--json")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    doc = json.loads(proc.stdout)
     for key in ("rho_certified", "rho_sampled", "rho_simulated", "forward", "coupled",
                 "ordered", "hybrid", "closing_note"):
         assert key in doc
@@ -130,7 +133,10 @@ def test_quick_report_runs_for_another_robot(tmp_path):
     path = tmp_path / "robot.toml"
     path.write_text(text)
     out = tmp_path / "report"
-    assert cli.main(["report", "--quick", "--config", str(path), "--out", str(out)]) == 0
+    # --jobs 1: the sections one after another in this process (the pytest-xdist workers
+    # already use the cores); the worker pool is tested in tests/reports/test_report_build.py
+    assert cli.main(["report", "--quick", "--jobs", "1", "--config", str(path), "--out",
+                     str(out)]) == 0
     doc = json.loads((out / "results.json").read_text())
     assert doc["section_failures"] == {} and doc["figure_failures"] == []
     assert doc["config"]["params"]["M"] == 2.5

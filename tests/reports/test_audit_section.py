@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-from analysis import config as config_mod
-from reports.sections import audit as section
 
-
-def test_report_section_quick():
-    sec = section.report_section(config_mod.load(), quick=True)
+def test_report_section_quick(paper_quick_sections):
+    sec = paper_quick_sections["audit"]  # section.report_section(paper, quick=True)
     assert sec.key == "audit" and sec.order == 10
     ids = [c.id for c in sec.claims]
     assert len(ids) == len(set(ids)) and any(i.startswith("model.") for i in ids)

@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import html
 import json
-import os
 import re
 import shutil
 import struct
 import subprocess
-import sys
 import zlib
 from pathlib import Path
 
@@ -193,16 +191,10 @@ def test_probe_catches_problems(tmp_path):
         assert_page_ok(res)
 
 
-@pytest.mark.slow
-def test_quick_audit_report_in_browser(tmp_path, root):
+def test_quick_report_in_browser(tmp_path, paper_quick_report):
     if chromium() is None:
         pytest.skip("headless Chromium not found on PATH (`chromium` or `chromium-browser`)")
-    out = tmp_path / "report"
-    env = dict(os.environ, MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, "-m", "analysis", "report", "--quick", "--only",
-                           "audit", "--out", str(out)], cwd=root, capture_output=True,
-                          text=True, timeout=900, env=env)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = paper_quick_report.outdir
     res = probe_page(out / "index.html", tmp_path)
     assert_page_ok(res)
     assert res["images"] >= 1

@@ -7,22 +7,20 @@ import json
 from analysis import config as config_mod
 from analysis.claims.registry import to_jsonable
 from reports import plots
-from reports.sections import lqr as lqr_section
-from reports.sections import roa as roa_section
 
 PAPER = config_mod.load()
 
 
-def test_report_section():
-    sec = lqr_section.report_section(PAPER, quick=True)
+def test_report_section(paper_quick_sections):
+    sec = paper_quick_sections["lqr"]  # lqr_section.report_section(PAPER, quick=True)
     assert sec.key == "lqr" and sec.order == 40
     assert sec.claims[0].verdict == "holds-after-correction"
     assert any("Brockett" in p for p in sec.intro)
     assert sec.figures and sec.figures[0].kind == "lqr_eigenvalues"
 
 
-def test_quick_report_section_is_ordered_and_complete():
-    sec = roa_section.report_section(PAPER, quick=True)
+def test_quick_report_section_is_ordered_and_complete(paper_quick_sections):
+    sec = paper_quick_sections["roa"]  # roa_section.report_section(PAPER, quick=True)
     d = sec.data
     assert sec.key == "roa" and sec.order == 45
     fw, co = d["forward"], d["coupled"]

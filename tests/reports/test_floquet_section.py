@@ -6,7 +6,6 @@ import pytest
 
 from analysis.config import load
 from reports import plots
-from reports.sections import floquet as section
 
 
 @pytest.fixture(scope="module")
@@ -14,8 +13,8 @@ def cfg():
     return load()
 
 
-def test_report_section_quick(cfg, tmp_path):
-    sec = section.report_section(cfg, quick=True)
+def test_report_section_quick(paper_quick_sections, tmp_path):
+    sec = paper_quick_sections["floquet"]  # section.report_section(cfg, quick=True)
     assert sec.key == "floquet" and sec.title == "Floquet analysis of the 1-D limit"
     assert sec.order == 50
     verdicts = {c.id: c.verdict for c in sec.claims}

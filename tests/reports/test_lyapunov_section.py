@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-from analysis import config as config_mod
 from analysis.claims.stability import claim_ids
 from reports import plots
 from reports.sections import lyapunov as section
 
 
-def test_report_section_quick(tmp_path):
-    cfg = config_mod.load(None)
-    sec = section.report_section(cfg, quick=True)
+def test_report_section_quick(tmp_path, paper_quick_sections):
+    sec = paper_quick_sections["lyapunov"]  # section.report_section(paper, quick=True)
     assert sec.key == "lyapunov" and sec.order == 30 and sec.title == "Stability claims"
     assert [r.id for r in sec.claims] == claim_ids()
     assert all(r.problems() == [] for r in sec.claims)

@@ -1,23 +1,20 @@
-"""`make report` in a quick form: the report is written, self-contained and complete."""
+"""`make report` in a quick form: the report is written, self-contained and complete (the
+shared ``paper_quick_report`` of ``tests/conftest.py``)."""
 
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 
+from analysis import config as config_mod
+from reports import build as build_mod
+
 
 @pytest.mark.slow
-def test_quick_report(tmp_path, root):
-    out_dir = tmp_path / "latest"
-    env = dict(os.environ, MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, "-m", "analysis", "report", "--quick", "--out",
-                           str(out_dir)], cwd=root, capture_output=True, text=True,
-                          timeout=1200, env=env)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+def test_quick_report(paper_quick_report):
+    out_dir = paper_quick_report.outdir
+    assert paper_quick_report.ok
     index = (out_dir / "index.html").read_text()
     assert "Model and equation audit" in index
     assert index.index("<section id='summary'>") < index.index("<h2 id='design'>") \
@@ -42,3 +39,22 @@ def test_quick_report(tmp_path, root):
     for c in res["claims"]:
         assert c["verdict"] in ("holds", "fails", "holds-after-correction", "inconclusive")
         assert c["reproduce"].startswith("python -m analysis")
+
+
+@pytest.mark.slow
+def test_sections_from_worker_processes_equal_the_serial_ones(paper_quick_sections):
+    """``collect`` with a pool of spawned workers (the default of ``report`` on several cores)
+    gives the sections computed one after another (the shared quick report's)."""
+    pool = build_mod.make_pool(2, 2)
+    assert pool is not None
+    try:
+        got = build_mod.collect(config_mod.load(None), True, ["lqr", "floquet"], pool)
+    finally:
+        pool.shutdown()
+    assert [s.key for s in got] == ["lqr", "floquet"]
+    for sec in got:
+        ref = paper_quick_sections[sec.key]
+        assert not sec.error and sec.title == ref.title
+        assert [(c.id, c.law, c.verdict, c.summary) for c in sec.claims] == \
+            [(c.id, c.law, c.verdict, c.summary) for c in ref.claims]
+        assert [f.kind for f in sec.figures] == [f.kind for f in ref.figures]

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 import sys
 from pathlib import Path
 
@@ -66,15 +64,13 @@ def test_config_differences_and_page(tmp_path):
 
 
 @pytest.mark.slow
-def test_report_compare_command(tmp_path, root):
+def test_report_compare_command(tmp_path, run_cli):
     other = tmp_path / "critical.toml"
     base = Path(load(None).source).read_text()
     other.write_text(base.replace("k_v = 0.16", "k_v = 1.876"))
     out = tmp_path / "r"
-    env = dict(os.environ, MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, "-m", "analysis", "report", "--quick", "--only",
-                           "floquet", "--compare", str(other), "--out", str(out), "--json"],
-                          cwd=root, capture_output=True, text=True, timeout=900, env=env)
+    proc = run_cli("report", "--quick", "--only", "floquet", "--compare", other, "--out", out,
+                   "--json")
     assert proc.returncode == 0, proc.stderr[-3000:]
     doc = json.loads(proc.stdout)
     cmp = doc["compare"]

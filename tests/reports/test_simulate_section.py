@@ -6,13 +6,12 @@ from analysis import config as config_mod
 from analysis.claims import catalog, registry
 from analysis.claims.experiment import LAW_CHANGE_CLAIMS
 from analysis.control import laws
-from reports.sections.simulate import report_section
 
 PAPER = config_mod.load()
 
 
-def test_report_section_quick():
-    sec = report_section(PAPER, quick=True)
+def test_report_section_quick(paper_quick_sections):
+    sec = paper_quick_sections["simulate"]  # report_section(PAPER, quick=True)
     assert sec.key == "simulate" and sec.order == 20
     assert sec.title == "Controller and the paper's experiment"
     kinds = {f.kind for f in sec.figures}
