@@ -5,7 +5,8 @@ over the spans of the batch run (see there), without events, and returns the
 final states (NaN rows: the peer failed on that start) and its RHS evaluations:
 
 * :func:`solve_ivp_run` -- SciPy ``solve_ivp``, RHS the CasADi Function from
-  Python (the reference path) or the compiled C RHS through ctypes;
+  Python or the compiled C RHS through ctypes (the accuracy reference: DOP853 at
+  rtol = atol = 1e-12 on the compiled RHS, checked against CasADi by :func:`rhs_agreement`);
 * :func:`python_control_run` -- python-control ``input_output_response``, defaults;
 * :func:`cvodes_run` -- CasADi ``integrator`` (SUNDIALS CVODES, Adams / functional
   iteration: the non-stiff choice) mapped over the starts (``Function.map``,
@@ -38,6 +39,29 @@ def _lqr_factory(wl):
     return lambda psi: (lambda t, x: g(t, x, P, psi, K))
 
 
+def _swing_compiled(wl):
+    law = wl.sim_kwargs.get("swing_law", "corrected") if wl.hybrid else wl.sim_kwargs["controller"]
+    return batch.compiled_rhs_callable(wl.params, wl.gains, law=law)
+
+
+def _lqr_factory_compiled(wl):
+    return lambda psi: batch.compiled_rhs_callable(wl.params, wl.gains, lqr=(psi, wl.catch.K))
+
+
+def rhs_agreement(wl, n: int = 1000) -> float:
+    """Worst relative difference of the compiled and the CasADi RHS of ``wl`` (swing-up law
+    and, for the hybrid, the LQR at a seeded heading) at ``n`` seeded states; raises
+    :class:`benchmarks.jax_rhs.RhsMismatch` above its tolerance."""
+    from benchmarks import jax_rhs
+
+    pairs = [(_swing_compiled(wl), _swing(wl))]
+    if wl.hybrid:
+        pairs.append((_lqr_factory_compiled(wl)(0.7), _lqr_factory(wl)(0.7)))
+    return max(jax_rhs.check_agreement(lambda x, f=f: f(0.0, x), lambda x, g=g: g(0.0, x),
+                                       name=f"{wl.key} compiled vs CasADi RHS", n=n)
+               for f, g in pairs)
+
+
 def _piecewise(integrate, wl, i, swing, lqr_factory):
     """Integrate start ``i`` of ``wl`` over its span(s); ``integrate(rhs, t0, t1, x0)``
     returns ``(x1 or None, nfev)``."""
@@ -58,12 +82,10 @@ def solve_ivp_run(wl, method: str, rtol: float, atol: float, rhs_kind: str = "ca
 
     if rhs_kind == "casadi":
         swing = _swing(wl)
+        lqr = _lqr_factory(wl) if wl.hybrid else None
     else:
-        if wl.hybrid:
-            raise ValueError("the compiled ctypes RHS covers the swing-up laws only")
-        swing = batch.compiled_rhs_callable(wl.params, wl.gains,
-                                            law=wl.sim_kwargs["controller"])
-    lqr = _lqr_factory(wl) if wl.hybrid else None
+        swing = _swing_compiled(wl)
+        lqr = _lqr_factory_compiled(wl) if wl.hybrid else None
 
     def integ(rhs, t0, t1, x0):
         sol = solve_ivp(rhs, (t0, t1), x0, method=method, rtol=rtol, atol=atol)

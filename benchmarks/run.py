@@ -25,7 +25,8 @@ Reported per workload and peer: trajectories per second *per core* (per CPU
 second for diffrax), the ratio ``peer time / batch time`` on the same starts
 (the batch with the same method and tolerance, 1 core), accuracy (max over
 ``n_acc`` starts of ``|x - x_ref| / (1 + |x_ref|)`` at the end of the span,
-reference ``solve_ivp`` DOP853 rtol = atol = 1e-12 on the CasADi RHS, failures
+reference ``solve_ivp`` DOP853 rtol = atol = 1e-12 on the compiled C RHS through ctypes
+(checked first against the CasADi RHS at 1000 seeded states to 1e-12), failures
 counted apart), the same at *equal accuracy* for CVODES and diffrax (the loosest
 tolerance of ``rtol x LADDER`` whose error on the accuracy starts is at most the
 batch's, then timed; solve_ivp runs the batch's own algorithm and matches its
@@ -75,6 +76,11 @@ RESULTS = Path("benchmarks") / "results"
 """Where the results go, relative to the working directory (read by the sweep report)."""
 SEED = 20260707
 CASES = {"RK45": (1e-6, 1e-9), "DOP853": (1e-9, 1e-12)}
+REFERENCE_RHS = "compiled"
+"""RHS of the accuracy reference (``solve_ivp`` DOP853, rtol = atol = 1e-12): the compiled C
+closed loop through ctypes, about 8x cheaper than the CasADi Function from Python (the W1 and
+W2 references, quick mode; the accuracies agree to 1e-12 relative); its agreement with the
+CasADi RHS is checked per workload (``reference_rhs_agreement``, 2e-16 measured)."""
 DIFFRAX = {"RK45": "Dopri5", "DOP853": "Dopri8"}
 TARGETS = {"python-control": 100.0, "solve_ivp": 50.0, "compute_limit": 0.5}
 RELAXED = batch.Bounds(singular_radius=1e-9, position_bound=1e12, speed_bound=1e12,
@@ -231,7 +237,8 @@ class Bench:
         ia = np.arange(min(self.n_acc, n))
         wa = wl.subset(ia)
         progress(f"[bench] {wl.key}: reference DOP853 rtol 1e-12 on {len(ia)} starts ...")
-        ref, _ = peers.solve_ivp_run(wa, "DOP853", 1e-12, 1e-12)
+        d["reference_rhs_agreement"] = peers.rhs_agreement(wl)
+        ref, _ = peers.solve_ivp_run(wa, "DOP853", 1e-12, 1e-12, REFERENCE_RHS)
         acc, fails = {}, {}
 
         def acc_of(name, Y):
@@ -249,7 +256,7 @@ class Bench:
                     ok = (rb.n_switches == 1) & rb.caught
                     ref_m = np.full_like(ref, np.nan)
                     ref_m[ok] = peers.solve_ivp_run(wb.subset(np.flatnonzero(ok)), "DOP853",
-                                                    1e-12, 1e-12)[0]
+                                                    1e-12, 1e-12, REFERENCE_RHS)[0]
                     Yb = np.where(ok[:, None], Yb, np.nan)
                     acc[f"batch {m}"], fails[f"batch {m}"] = _err(Yb, ref_m)
                 else:
@@ -294,9 +301,8 @@ class Bench:
         for m, (rtol, atol) in CASES.items():
             tb, rb = _timed(lambda m=m, r=rtol, a=atol: wl.simulate(
                 wr.X, method=m, rtol=r, atol=a, workers=1), 0.3, 30)
-            kinds = [("casadi", "CasADi Function RHS from Python")]
-            if not wl.hybrid:
-                kinds.insert(0, ("compiled", "compiled C RHS via ctypes"))
+            kinds = [("compiled", "compiled C RHS via ctypes"),
+                     ("casadi", "CasADi Function RHS from Python")]
             for kind, label in kinds:
                 progress(f"[bench] {wl.key}: solve_ivp {m} ({kind} RHS) on {len(ir)} starts ...")
                 ts, (_, nf) = _timed(lambda m=m, r=rtol, a=atol, k=kind:
@@ -382,7 +388,7 @@ class Bench:
         ref_m = np.full_like(rb.x_final, np.nan)
         if ok.any():
             ref_m[ok] = peers.solve_ivp_run(wb.subset(np.flatnonzero(ok)), "DOP853", 1e-12,
-                                            1e-12)[0]
+                                            1e-12, REFERENCE_RHS)[0]
         return _err(np.where(ok[:, None], rb.x_final, np.nan), ref_m)
 
     def diffrax(self, wl, base, bt, ia, ref, acc, fails) -> dict:

@@ -35,6 +35,7 @@ def test_quick_bench_runs_and_writes_the_json(tmp_path):
     assert doc["accuracy"]["batch DOP853"] < 1e-5
     assert "sos" not in doc   # --no-sos
     for w in doc["workloads"].values():
+        assert w["reference_rhs_agreement"] <= 1e-12  # compiled RHS of the reference = CasADi
         for m in ("RK45", "DOP853"):
             assert w[f"batch {m}"]["nfev_per_traj"] > 0
             assert f"batch {m}" in w["accuracy"]

@@ -78,14 +78,23 @@ def compiled_rhs_lanes(X, params, gains, *, law: str = "corrected", lqr: tuple |
     return xd, u
 
 
-def compiled_rhs_callable(params, gains, *, law: str = "corrected", e_ref: float = 0.0
-                          ) -> Callable:
+def compiled_rhs_callable(params, gains, *, law: str = "corrected", e_ref: float = 0.0,
+                          lqr: tuple | None = None) -> Callable:
     """A Python ``f(t, x) -> xdot`` calling the compiled closed-loop RHS through ctypes.
 
     The fastest RHS a Python-driven integrator can use (a benchmark baseline: it
-    isolates what compiling the integrator loop itself buys).
+    isolates what compiling the integrator loop itself buys).  ``lqr = (psi_ref, K)``: the
+    closed loop of the catch LQR instead of the swing-up law ``law``, as in
+    :func:`compiled_rhs`.
     """
-    X0, prm, opt = pack_inputs(np.zeros((1, NX)), params, gains, controller=law, e_ref=e_ref)
+    catch = None
+    if lqr is not None:
+        catch = CatchSpec(K=lqr[1], P=np.eye(6), rho_in=1.0, rho_out=2.0, catch_level=0.0)
+    X0, prm, opt = pack_inputs(np.zeros((1, NX)), params, gains,
+                               controller=law if lqr is None else "lqr", catch=catch,
+                               e_ref=e_ref)
+    mode = 0 if lqr is None else 1
+    psi_ref = 0.0 if lqr is None else float(lqr[0])
     load_library()
     lib = ctypes.CDLL(str(build_library()))  # own handle: raw-address argtypes (less overhead)
     fn = lib.wmr_rhs
@@ -100,7 +109,7 @@ def compiled_rhs_callable(params, gains, *, law: str = "corrected", e_ref: float
 
     def rhs(t, x):
         xc = np.ascontiguousarray(x, dtype=np.float64)
-        fn(xc.ctypes.data, a_prm, a_opt, 0, 0.0, a_xd, a_u)
+        fn(xc.ctypes.data, a_prm, a_opt, mode, psi_ref, a_xd, a_u)
         return xd.copy()
 
     rhs._keep = keep  # keep the buffers alive with the closure
