@@ -5,6 +5,9 @@
   native libraries write to fd 1 is caught as in a subprocess).  The real entry point in a
   fresh interpreter is tested by ``tests/test_layout.py`` (non-editable install) and the
   exit-status test of ``tests/config/test_config_rules.py``.
+* :func:`config_file` -- a config file at a path that depends only on its content (under
+  ``build/test-configs/``), so that results cached with the config's reproduce line (which
+  names the file) are found again in the next run.
 * :func:`paper_quick_report` -- ``report --quick`` of the paper's configuration, built once
   per test run and shared by every pytest-xdist worker (the first worker to ask builds it
   under a file lock, the others read it back), for the tests of the report and its sections.
@@ -13,6 +16,8 @@
 from __future__ import annotations
 
 import fcntl
+import hashlib
+import os
 import pickle
 import sys
 from dataclasses import dataclass
@@ -63,6 +68,25 @@ def run_cli(capfd):
         return CliRun(code, out, err)
 
     return run
+
+
+@pytest.fixture
+def config_file():
+    """``config_file(name, text) -> Path``: ``text`` written to
+    ``build/test-configs/<sha of text>/<name>`` (the working directory's ``build/``, where
+    the content-keyed caches live)."""
+
+    def write(name: str, text: str) -> Path:
+        folder = Path("build") / "test-configs" / hashlib.sha256(text.encode()).hexdigest()[:16]
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / name
+        if not (path.is_file() and path.read_text() == text):
+            tmp = folder / f".{name}.{os.getpid()}.tmp"
+            tmp.write_text(text)
+            tmp.replace(path)
+        return path
+
+    return write
 
 
 QUICK_REPORT_COMMAND = "python -m analysis report --quick"

@@ -84,13 +84,11 @@ def test_non_editable_install_runs_from_an_empty_folder(tmp_path):
     where = subprocess.run([sys.executable, "-c", "import analysis, sys; print(analysis.__file__)"],
                            cwd=work, env=env, capture_output=True, text=True, check=True)
     assert where.stdout.strip().startswith(str(target)), where.stdout
-    out = subprocess.run([sys.executable, "-m", "analysis", "audit", "--json"], cwd=work, env=env,
-                         capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
-    doc = json.loads(out.stdout)
-    assert doc["claims"], "audit --json carries its claim records"
-    rep = subprocess.run([sys.executable, "-m", "analysis", "report", "--quick", "--only", "audit"],
-                         cwd=work, env=env, capture_output=True, text=True, timeout=900)
+    rep = subprocess.run([sys.executable, "-m", "analysis", "report", "--quick", "--only", "audit",
+                          "--json"], cwd=work, env=env, capture_output=True, text=True,
+                         timeout=900)
     assert rep.returncode == 0, rep.stderr[-2000:]
+    doc = json.loads(rep.stdout)  # --json: one document on stdout, with the claim records
+    assert any(c["id"].startswith("audit.") for c in doc["claims"])
     assert (work / "reports" / "latest" / "index.html").is_file()
     assert not list(target.rglob("latest")), "nothing is written into the installed package"

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import PillowWriter
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.ticker import FixedLocator
+from PIL import Image
 
 from reports.plots import plotter
 
@@ -282,13 +283,27 @@ def animation(data: dict, path: Path) -> Path:
 
     fig.tight_layout()
     out = path.with_suffix(".gif")
-    writer = PillowWriter(fps=8)
-    with writer.saving(fig, str(out), dpi=50):  # one draw per frame
-        for i in range(n_frames):
-            frame(i)
-            writer.grab_frame()
+    # blitting: the axes, trails of the whole run and labels are drawn once; each frame
+    # redraws only the moving artists over that background (what PillowWriter would do with
+    # a full redraw per frame)
+    moving = [a for _, *arts in artists for a in arts]
+    for a in moving:
+        a.set_animated(True)
+    fig.set_dpi(50)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames = []
+    for i in range(n_frames):
+        canvas.restore_region(background)
+        for a in frame(i):
+            fig.draw_artist(a)
+        frames.append(Image.frombuffer("RGBA", canvas.get_width_height(),
+                                       bytes(canvas.buffer_rgba()), "raw", "RGBA", 0, 1))
+    frames[0].save(out, save_all=True, append_images=frames[1:], duration=1000 // 8, loop=0)
     if data.get("preview"):
-        frame(n_frames - 1)
+        for a in moving:
+            a.set_animated(False)
         fig.savefig(path.with_name(path.name + "_last.png"), dpi=50)
     plt.close(fig)
     return out

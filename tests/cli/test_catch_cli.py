@@ -123,15 +123,14 @@ def test_roa_runs_for_any_valid_design(tmp_path, capsys, design):
 
 
 @pytest.mark.slow
-def test_quick_report_runs_for_another_robot(tmp_path):
+def test_quick_report_runs_for_another_robot(tmp_path, config_file):
     # the robot of issue 12 (M = 2.5, m = 0.4, J = 0.05, l = 0.6, the paper's gains): every
     # section is written (no failed section, no traceback), the catch levels rest on this
     # robot's own certificates
     text = PAPER_TOML.read_text()
     for k, v in _design_family(0)[0].items():
         text = re.sub(rf"(?m)^{k} = .*$", f"{k} = {v!r}", text, count=1)
-    path = tmp_path / "robot.toml"
-    path.write_text(text)
+    path = config_file("robot.toml", text)
     out = tmp_path / "report"
     # --jobs 1: the sections one after another in this process (the pytest-xdist workers
     # already use the cores); the worker pool is tested in tests/reports/test_report_build.py

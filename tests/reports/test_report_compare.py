@@ -64,10 +64,9 @@ def test_config_differences_and_page(tmp_path):
 
 
 @pytest.mark.slow
-def test_report_compare_command(tmp_path, run_cli):
-    other = tmp_path / "critical.toml"
+def test_report_compare_command(tmp_path, run_cli, config_file):
     base = Path(load(None).source).read_text()
-    other.write_text(base.replace("k_v = 0.16", "k_v = 1.876"))
+    other = config_file("critical.toml", base.replace("k_v = 0.16", "k_v = 1.876"))
     out = tmp_path / "r"
     proc = run_cli("report", "--quick", "--only", "floquet", "--compare", other, "--out", out,
                    "--json")
