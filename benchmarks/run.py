@@ -82,7 +82,9 @@ closed loop through ctypes, about 8x cheaper than the CasADi Function from Pytho
 W2 references, quick mode; the accuracies agree to 1e-12 relative); its agreement with the
 CasADi RHS is checked per workload (``reference_rhs_agreement``, 2e-16 measured)."""
 DIFFRAX = {"RK45": "Dopri5", "DOP853": "Dopri8"}
-TARGETS = {"python-control": 100.0, "solve_ivp": 50.0, "compute_limit": 0.5}
+TARGETS = {"python-control": 100.0, "solve_ivp": 50.0, "diffrax": 10.0, "compute_limit": 0.9}
+"""Goals shown in the table's target column (issue 11: >= 10x diffrax per core at equal or
+better accuracy on W2 and W3, >= 0.9 of the scalar compute limit)."""
 RELAXED = batch.Bounds(singular_radius=1e-9, position_bound=1e12, speed_bound=1e12,
                        rate_bound=1e12)
 PI_BETA = 0.04
@@ -189,7 +191,8 @@ class Bench:
                 return (r, a, e), tried
         return None, tried
 
-    def equal_row(self, wl, label, m, hit, tried, n, t_peer, t_batch, rhs=None, extra=""):
+    def equal_row(self, wl, label, m, hit, tried, n, t_peer, t_batch, rhs=None, extra="",
+                  target=""):
         if hit is None:
             self.row(workload=wl.key, peer=f"{label} at equal accuracy: not reached", n=n,
                      note=f"no tolerance in rtol x {LADDER} reached the batch {m} accuracy; "
@@ -197,7 +200,7 @@ class Bench:
             return
         self.row(workload=wl.key, peer=f"{label} at equal accuracy (rtol {hit[0]:.0e})", n=n,
                  accuracy=hit[2], traj_per_s=n / t_peer, ratio=t_peer / t_batch,
-                 rhs=rhs if rhs is not None else "",
+                 rhs=rhs if rhs is not None else "", target=target,
                  note=f"loosest rtol x {LADDER} with error <= batch {m}'s; vs batch {m} on "
                       f"the same starts, 1 core{extra}")
 
@@ -360,7 +363,7 @@ class Bench:
             b["compute_limit_fraction"] = frac
             b["lane_compute_limit_fraction"] = b["nfev_per_traj"] * self.cost_lanes / t_traj
             self.row(workload=wl.key, peer=f"compute-limit fraction, batch {m}", n=n, ratio=frac,
-                     target=f">= {TARGETS['compute_limit']:g} (aim)",
+                     target=f">= {TARGETS['compute_limit']:g}",
                      note=f"{b['nfev_per_traj']:.0f} RHS/traj x {self.cost * 1e9:.0f} ns = "
                           f"{b['nfev_per_traj'] * self.cost * 1e6:.1f} us vs "
                           f"{t_traj * 1e6:.1f} us per trajectory (scalar RHS cost; over 1000 "
@@ -440,7 +443,7 @@ class Bench:
             self.row(workload=wl.key, peer=f"diffrax {solver} rtol {rtol:g} (jax.vmap, chunk "
                      f"{best['chunk']}, 1 thread)", n=n, accuracy=acc[name],
                      traj_per_s=best["traj_per_s_core"], ratio=t_peer / bt[m],
-                     rhs=best["nfev_per_traj"],
+                     rhs=best["nfev_per_traj"], target=f">= {TARGETS['diffrax']:g}x per core",
                      note=f"vs batch {m} on the same starts, 1 core; compile "
                           f"{compile_s:.1f} s apart; lockstep RHS/traj "
                           f"{best['lockstep_evals_per_traj']:.0f}; RHS agreement "
@@ -450,7 +453,7 @@ class Bench:
                 self.equal_row(wl, label, m, None, tried, n, 0, 0)
             else:
                 self.equal_row(wl, label, m, eq_row[0], eq_row[1], n, eq_row[2], bt[m],
-                               rhs=eq_row[3])
+                               rhs=eq_row[3], target=f">= {TARGETS['diffrax']:g}x per core")
         return out
 
     # ------------------------------------------------------------ whole run
