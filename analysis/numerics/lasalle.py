@@ -130,13 +130,6 @@ class LaSalleResult:
         return self.decided and self.n_stayed == 0
 
 
-def _wrap(x: np.ndarray, periodic_idx: Sequence[int]) -> np.ndarray:
-    x = np.array(x, dtype=float)
-    for i in periodic_idx:
-        x[..., i] = (x[..., i] + np.pi) % (2 * np.pi) - np.pi
-    return x
-
-
 def _distance(a: np.ndarray, b: np.ndarray, periodic_idx: Sequence[int],
               scale: np.ndarray) -> float:
     d = np.abs(a - b)

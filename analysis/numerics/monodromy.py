@@ -206,10 +206,6 @@ class FloquetResult:
     monodromy: Monodromy
     tolerances: dict[str, float]
 
-    def multiplier_pairs(self) -> list[list[float]]:
-        """Multipliers as ``[re, im]`` pairs (JSON)."""
-        return [[float(m.real), float(m.imag)] for m in self.multipliers]
-
 
 DEFAULT_TOLERANCES = {"trivial": 1e-6, "liouville": 1e-6, "fd": 1e-5}
 FD_ENOUGH = 0.1
