@@ -28,14 +28,21 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
+import casadi
 import numpy as np
+import scipy
 import sympy as sp
 
+import models
 from analysis.config.io import progress
 from analysis.config.sections.audit import AuditSettings
+from analysis.numerics import highprec
+from analysis.numerics.disk_cache import content_key, pickled, source_files
 from analysis.numerics.highprec import HighPrecisionValue, reevaluate
+from analysis.studies import equation_compare, model_checks
 from analysis.studies.equation_compare import (
     Comparison,
     Counterpart,
@@ -68,6 +75,8 @@ from models.parameters import PAPER_PARAMS
 from models.printed import PrintedEquation, PrintedLawEquation
 
 BODY_MASS = {"cm": s.m_c, "right_wheel": s.m_w, "left_wheel": s.m_w, "bob": s.m_p}
+_SOURCES = (__file__, *source_files(models, equation_compare, model_checks, highprec))
+"""Files of the code the audit runs (its disk-cache key)."""
 
 
 # ------------------------------------------------------------------ evidence for one equation
@@ -521,13 +530,22 @@ EQUATION_KEYS: tuple[str, ...] = tuple(e.key for e in printed.ALL)
 """Keys of the printed equations the audit knows, in audit order."""
 
 
+CACHE_DIR = Path("build") / "audit"
+"""On-disk cache of :func:`run_audit`, under the working directory's ``build/``."""
+
+
 @lru_cache(maxsize=8)
 def run_audit(settings: AuditSettings, keys: tuple[str, ...] | None = None,
               self_checks: bool = True) -> AuditStudy:
     """Audit the printed equations (all, or ``keys``) and run the model self-checks.
 
     Cached by its arguments (the settings are a frozen dataclass), so that the
-    report section and the registered claims of one process compute it once.
+    report section and the registered claims of one process compute it once, and on disk
+    under :data:`CACHE_DIR`, keyed by the arguments, the library versions and the source of
+    the code it runs (:mod:`models`, this module, :mod:`~analysis.studies.equation_compare`,
+    :mod:`~analysis.studies.model_checks`, :mod:`~analysis.numerics.highprec`): the audit
+    does not depend on the robot's parameters (``seconds`` is that of the run that
+    computed it).
 
     Parameters
     ----------
@@ -551,6 +569,15 @@ def run_audit(settings: AuditSettings, keys: tuple[str, ...] | None = None,
     unknown = sorted(set(keys or ()) - set(EQUATION_KEYS))
     if unknown:
         raise ValueError(f"keys: unknown equation(s) {unknown}; allowed {list(EQUATION_KEYS)}")
+    key = content_key((repr(settings), keys, self_checks, sp.__version__, np.__version__,
+                       scipy.__version__, casadi.__version__), _SOURCES)
+    return pickled(CACHE_DIR / f"audit-{key}.pkl", AuditStudy,
+                   lambda: compute_audit(settings, keys, self_checks))
+
+
+def compute_audit(settings: AuditSettings, keys: tuple[str, ...] | None = None,
+                  self_checks: bool = True) -> AuditStudy:
+    """:func:`run_audit` computed (``keys`` already checked)."""
     t0 = time.perf_counter()
     pt = sample_points(settings.n_samples, settings.seed)
     out = []

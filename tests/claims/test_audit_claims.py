@@ -122,3 +122,27 @@ def test_every_audit_claim_is_registered_and_its_check_decides():
     assert res.verdict == "fails" and res.numbers["n_samples"] == 40
     assert res.reproduce == "python -m analysis audit --json --equation 19"
     assert REGISTRY["audit.eq22_from_16_17"].check(CONFIG).verdict == "fails"
+
+
+def test_audit_is_cached_on_disk_and_decides_as_a_fresh_one(tmp_path, monkeypatch):
+    """``run_audit`` writes its study to disk and reads it back; the claims decided from the
+    stored study equal those from a fresh computation (verdict, summary, numbers)."""
+    monkeypatch.setattr(audit, "CACHE_DIR", tmp_path)
+    st, keys = AuditSettings(n_samples=20), ("19", "22")
+
+    def records(study):
+        return [(c.id, c.verdict, c.summary, c.numbers) for c in claims.audit_claims(study, CONFIG)]
+
+    audit.run_audit.cache_clear()
+    try:
+        first = audit.run_audit(st, keys=keys)  # computed, written
+        assert len(list(tmp_path.glob("audit-*.pkl"))) == 1
+        audit.run_audit.cache_clear()
+        again = audit.run_audit(st, keys=keys)  # read back
+        assert again is not first
+        fresh = records(audit.compute_audit(st, keys=keys))
+        assert records(first) == fresh and records(again) == fresh
+        audit.run_audit(AuditSettings(n_samples=21), keys=("19",))  # other settings, other file
+        assert len(list(tmp_path.glob("audit-*.pkl"))) == 2
+    finally:
+        audit.run_audit.cache_clear()

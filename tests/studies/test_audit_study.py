@@ -90,3 +90,4 @@ def test_eq22_difference_vanishes_at_the_paper_parameters(pt):
     r = audit.eq22_from_16_17(pt)
     assert not r.zero and r.zero_at_paper_parameters
     assert r.high_precision is not None and r.high_precision.sign != 0
+
