@@ -29,9 +29,13 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from analysis import cli  # noqa: E402
-from analysis import config as config_mod  # noqa: E402
-from reports import build as build_mod  # noqa: E402
+from analysis.numerics.lazy import lazy_module  # noqa: E402
+
+# loaded on first use: the pytest-xdist controller process loads this file too, but runs no
+# test; it should not pay for importing the suite before it starts the workers
+cli = lazy_module("analysis.cli")
+config_mod = lazy_module("analysis.config")
+build_mod = lazy_module("reports.build")
 
 
 @pytest.fixture(scope="session")
@@ -93,10 +97,11 @@ QUICK_REPORT_COMMAND = "python -m analysis report --quick"
 
 
 @pytest.fixture(scope="session")
-def paper_quick_report(tmp_path_factory, worker_id) -> build_mod.ReportRun:
-    """The paper's ``report --quick`` (:func:`reports.build.build`, sections computed one
-    after another in the worker that builds it), with its sections: written once per run
-    into the run's shared temporary folder."""
+def paper_quick_report(tmp_path_factory, worker_id):
+    """The paper's ``report --quick`` (a :class:`reports.build.ReportRun` of
+    :func:`reports.build.build`, sections computed one after another in the worker that
+    builds it), with its sections: written once per run into the run's shared temporary
+    folder."""
     base = tmp_path_factory.getbasetemp()
     if worker_id != "master":  # xdist: the run's folder, shared by the workers
         base = base.parent

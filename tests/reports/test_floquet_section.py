@@ -5,7 +5,6 @@ from __future__ import annotations
 import pytest
 
 from analysis.config import load
-from reports import plots
 
 
 @pytest.fixture(scope="module")
@@ -13,7 +12,7 @@ def cfg():
     return load()
 
 
-def test_report_section_quick(paper_quick_sections, tmp_path):
+def test_report_section_quick(paper_quick_sections, paper_quick_report):
     sec = paper_quick_sections["floquet"]  # section.report_section(cfg, quick=True)
     assert sec.key == "floquet" and sec.title == "Floquet analysis of the 1-D limit"
     assert sec.order == 50
@@ -26,6 +25,7 @@ def test_report_section_quick(paper_quick_sections, tmp_path):
     assert closing.title.startswith("Closing note")
     assert {row[0] for row in closing.rows} == {"-1", "-0.05", "0.05", "0.5"}
     assert {row[2] for row in closing.rows} == {"printed", "corrected"}
+    figdir = paper_quick_report.outdir / "figures"  # drawn by the shared report
     for fig in sec.figures:
-        out = plots.draw(fig, tmp_path)
-        assert out.exists() and out.stat().st_size > 1000
+        drawn = list(figdir.glob(f"floquet_{fig.name}.*"))
+        assert len(drawn) == 1 and drawn[0].stat().st_size > 1000

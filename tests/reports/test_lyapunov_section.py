@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from analysis.claims.stability import claim_ids
-from reports import plots
 from reports.sections import lyapunov as section
 
 
-def test_report_section_quick(tmp_path, paper_quick_sections):
+def test_report_section_quick(paper_quick_sections, paper_quick_report):
     sec = paper_quick_sections["lyapunov"]  # section.report_section(paper, quick=True)
     assert sec.key == "lyapunov" and sec.order == 30 and sec.title == "Stability claims"
     assert [r.id for r in sec.claims] == claim_ids()
@@ -32,8 +31,9 @@ def test_report_section_quick(tmp_path, paper_quick_sections):
     kinds = {f.kind for f in sec.figures}
     assert {"lyapunov.trajectory", "lyapunov.sign_map"} <= kinds
     assert "Closing note" in sec.data["closing_note"]
+    figdir = paper_quick_report.outdir / "figures"  # drawn by the shared report
     for f in sec.figures:
-        out = plots.draw(f, tmp_path)
-        assert out.exists() and out.stat().st_size > 1000
+        drawn = list(figdir.glob(f"lyapunov_{f.name}.*"))
+        assert len(drawn) == 1 and drawn[0].stat().st_size > 1000
     text = section.render_text(sec.claims)
     assert text.count("reproduce: ") == len(sec.claims) and "Closing note" in text
