@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import sympy as sp
 from scipy.integrate import quad
@@ -85,9 +86,12 @@ class SeparatrixTime:
     times: dict[str, float]
 
 
+@lru_cache(maxsize=8)
 def separatrix_time(params, energy: sp.Expr | None = None, theta0: float = math.pi / 2,
                     eps: tuple[float, ...] = (1e-2, 1e-4, 1e-8)) -> SeparatrixTime:
     """On ``energy = 0`` (default: (20)), how long does ``theta0 -> 0`` take?
+
+    Memoised by its arguments (two prose claims ask for the same level).
 
     The branch ``thetadot(theta) > 0`` of the level is solved exactly; the exponent of its
     leading term at ``theta = 0+`` decides finiteness (``int theta^-p`` converges iff
