@@ -97,13 +97,13 @@ QUICK_REPORT_COMMAND = "python -m analysis report --quick"
 
 
 @pytest.fixture(scope="session")
-def paper_quick_report(tmp_path_factory, worker_id):
+def paper_quick_report(tmp_path_factory, request):
     """The paper's ``report --quick`` (a :class:`reports.build.ReportRun` of
     :func:`reports.build.build`, sections computed one after another in the worker that
     builds it), with its sections: written once per run into the run's shared temporary
     folder."""
     base = tmp_path_factory.getbasetemp()
-    if worker_id != "master":  # xdist: the run's folder, shared by the workers
+    if hasattr(request.config, "workerinput"):  # a pytest-xdist worker: the run's folder
         base = base.parent
     done = base / "paper-quick-report.pkl"
     with open(base / "paper-quick-report.lock", "w") as lock:
