@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import casadi
+import mpmath
 import numpy as np
 import scipy
 import sympy as sp
@@ -570,7 +571,7 @@ def run_audit(settings: AuditSettings, keys: tuple[str, ...] | None = None,
     if unknown:
         raise ValueError(f"keys: unknown equation(s) {unknown}; allowed {list(EQUATION_KEYS)}")
     key = content_key((repr(settings), keys, self_checks, sp.__version__, np.__version__,
-                       scipy.__version__, casadi.__version__), _SOURCES)
+                       scipy.__version__, casadi.__version__, mpmath.__version__), _SOURCES)
     return pickled(CACHE_DIR / f"audit-{key}.pkl", AuditStudy,
                    lambda: compute_audit(settings, keys, self_checks))
 
