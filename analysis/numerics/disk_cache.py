@@ -5,15 +5,19 @@ among them) and the source files of the code that computes the result (:func:`so
 lists those of modules and packages), so any change to either gives a new key;
 :func:`pickled` returns the cached object of a key or computes and stores it.  A missing,
 corrupt or foreign file is recomputed, never trusted; a read-only directory only costs the
-cache.
+cache.  Processes that ask for the same missing result at once (pytest-xdist workers, report
+workers, a benchmark next to them) compute it once: the first holds an exclusive lock on
+``<file>.lock`` while it computes, the others wait for it and read the stored result.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import pickle
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from types import ModuleType
 from typing import TypeVar
@@ -39,8 +43,8 @@ def source_files(*modules: ModuleType) -> tuple[str, ...]:
     return tuple(out)
 
 
-def pickled(path: Path, kind: type[T], compute: Callable[[], T]) -> T:
-    """The object of type ``kind`` pickled at ``path``, or ``compute()`` stored there."""
+def _load(path: Path, kind: type[T]) -> T | None:
+    """The object of type ``kind`` pickled at ``path``; ``None`` if missing, corrupt or foreign."""
     if path.is_file():
         try:
             with path.open("rb") as fh:
@@ -49,13 +53,40 @@ def pickled(path: Path, kind: type[T], compute: Callable[[], T]) -> T:
                 return out
         except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
             pass
-    out = compute()
+    return None
+
+
+@contextmanager
+def _exclusive(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``<path>.lock`` (no lock where the folder cannot be written)."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")  # concurrent writers do not collide
-        with tmp.open("wb") as fh:
-            pickle.dump(out, fh)
-        tmp.replace(path)
+        fh = open(path.with_name(path.name + ".lock"), "a")  # held open while locked, below
     except OSError:
-        pass  # a read-only working directory: no cache
+        yield
+        return
+    with fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)  # released when fh closes
+        yield
+
+
+def pickled(path: Path, kind: type[T], compute: Callable[[], T]) -> T:
+    """The object of type ``kind`` pickled at ``path``, or ``compute()`` stored there (once
+    across processes: see the module docstring)."""
+    out = _load(path, kind)
+    if out is not None:
+        return out
+    with _exclusive(path):
+        out = _load(path, kind)  # computed by another process while this one waited
+        if out is not None:
+            return out
+        out = compute()
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")  # concurrent writers do not collide
+            with tmp.open("wb") as fh:
+                pickle.dump(out, fh)
+            tmp.replace(path)
+        except OSError:
+            pass  # a read-only working directory: no cache
     return out

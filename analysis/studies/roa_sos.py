@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import pickle
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
@@ -44,6 +43,7 @@ from analysis.config.sections.catch import LQRSettings, ROASettings
 from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
 from analysis.numerics import exact, sos, sos_verify
+from analysis.numerics.disk_cache import pickled
 from analysis.studies.roa_loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
 from models import derivation
 from models import symbols as s
@@ -360,26 +360,9 @@ def catch_certificate(params: ReducedParams, lqr_settings: LQRSettings,
     in-process and cached on disk under :data:`CACHE_DIR` by :func:`cache_key` (shared by
     the report, ``roa`` and the hybrid)."""
     key = cache_key(params, lqr_settings, settings, subsystem)
-    path = CACHE_DIR / f"{subsystem}-{key}.pkl"
-    if path.is_file():
-        try:
-            with path.open("rb") as fh:
-                cert = pickle.load(fh)
-            if isinstance(cert, Certificate):
-                return cert
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError):
-            pass
-    dsg = cached_design(params, lqr_settings)
-    cert = sos_certificate(subsystems(dsg)[subsystem], params, settings)
-    try:
-        CACHE_DIR.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        with tmp.open("wb") as fh:
-            pickle.dump(cert, fh)
-        tmp.replace(path)
-    except OSError:
-        pass  # a read-only working directory: in-process memoisation only
-    return cert
+    return pickled(CACHE_DIR / f"{subsystem}-{key}.pkl", Certificate,
+                   lambda: sos_certificate(subsystems(cached_design(params, lqr_settings))[
+                       subsystem], params, settings))
 
 
 def forward_certificate(params: ReducedParams, lqr_settings: LQRSettings,
