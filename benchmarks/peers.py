@@ -26,9 +26,13 @@ import numpy as np
 from analysis.simulation import batch
 
 
+def _swing_law(wl) -> str:
+    """The swing-up law of ``wl`` (its controller, or the hybrid's swing-up law)."""
+    return wl.sim_kwargs.get("swing_law", "corrected") if wl.hybrid else wl.sim_kwargs["controller"]
+
+
 def _swing(wl):
-    f = batch.casadi_rhs(wl.sim_kwargs.get("swing_law", "corrected")
-                         if wl.hybrid else wl.sim_kwargs["controller"])
+    f = batch.casadi_rhs(_swing_law(wl))
     P, G = wl.params, wl.gains
     return lambda t, x: f(t, x, P, G, 0.0)
 
@@ -40,8 +44,7 @@ def _lqr_factory(wl):
 
 
 def _swing_compiled(wl):
-    law = wl.sim_kwargs.get("swing_law", "corrected") if wl.hybrid else wl.sim_kwargs["controller"]
-    return batch.compiled_rhs_callable(wl.params, wl.gains, law=law)
+    return batch.compiled_rhs_callable(wl.params, wl.gains, law=_swing_law(wl))
 
 
 def _lqr_factory_compiled(wl):

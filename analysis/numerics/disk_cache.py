@@ -81,8 +81,7 @@ def pickled(path: Path, kind: type[T], compute: Callable[[], T]) -> T:
         if out is not None:
             return out
         out = compute()
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
+        try:  # the folder exists unless _exclusive could not create it (then this fails too)
             tmp = path.with_suffix(f".{os.getpid()}.tmp")  # concurrent writers do not collide
             with tmp.open("wb") as fh:
                 pickle.dump(out, fh)
