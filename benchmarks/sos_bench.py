@@ -11,10 +11,10 @@ from __future__ import annotations
 import time
 
 from analysis.config import load
-from analysis.config.sections.catch import LQRSettings, ROASettings
+from analysis.config.sections.roa import LQRSettings, ROASettings
 from analysis.control.lqr import cached_design
-from analysis.studies.roa_loop import subsystems
-from analysis.studies.roa_sos import sos_certificate
+from analysis.studies.roa.loop import subsystems
+from analysis.studies.roa.sos import sos_certificate
 
 
 def sos_rows(quick: bool = False) -> list[dict]:

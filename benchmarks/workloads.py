@@ -14,7 +14,7 @@ W3 ``tuned_hybrid``
     full report sweep in ``build/sweep/report_full_*.json`` when there is one,
     else :data:`TUNED_FALLBACK` (the values of such a run); catch set, LQR,
     hysteresis, wheels and bounds from the sweep context of the paper config
-    (:func:`analysis.studies.basins.context`), the sweep's integrator tolerances.
+    (:func:`analysis.studies.sweep.basins.context`), the sweep's integrator tolerances.
 
 Peers integrate each start over the *same* spans as the batch run of that
 start, without events: one swing-up segment ``[0, t_end]`` (W1, W2), or, for
@@ -107,7 +107,7 @@ def build(n: int, quick: bool = False) -> list[Workload]:
     """W1, W2, W3 on ``n`` seeded starts (W2 keeps only its full-horizon starts)."""
     from analysis.config.schema import load
     from analysis.config.sections.sweep import SweepSettings
-    from analysis.studies import basins
+    from analysis.studies.sweep import basins
 
     cfg = load()
     params = np.asarray(cfg.params.as_tuple(), float)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.claims.prose_common import SHARED_RESULTS
+from analysis.claims.prose.common import SHARED_RESULTS
 from analysis.config import Config
 from analysis.config.io import progress, to_jsonable
 from reports import compare as compare_mod
@@ -89,7 +89,7 @@ PROSE_KEY = "prose"
 def share_results(config: Config, quick: bool, sections: list[SectionResult]) -> None:
     """Leave the computed claims on ``config`` for the prose claims to reuse.
 
-    The prose claims (:mod:`analysis.claims.prose_common`) look results up under
+    The prose claims (:mod:`analysis.claims.prose.common`) look results up under
     ``config.__dict__[SHARED_RESULTS]`` keyed ``(id, law)`` (and ``(id, None)`` where the
     law is part of the id or absent) before they run a check again.
     """

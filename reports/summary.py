@@ -18,7 +18,7 @@ from analysis.claims.registry import EVIDENCE_KINDS, SEVERITIES, VERDICTS, Claim
 from reports.section import SectionResult
 
 try:  # the prose claims' module may not exist yet in every checkout
-    from analysis.claims.prose import HEADLINE_IDS
+    from analysis.claims.prose.abstract import HEADLINE_IDS
 except ImportError:  # pragma: no cover - depends on the checkout
     HEADLINE_IDS: tuple[str, ...] = ()
 

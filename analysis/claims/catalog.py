@@ -8,17 +8,17 @@ from __future__ import annotations
 
 from analysis.claims import (  # noqa: F401  (imported for their @register side effect)
     audit,
-    basins,
-    catch,
-    experiment,
-    limit_cycle,
-    prose,
+    floquet,
+    lqr,
+    lyapunov,
     roa,
-    stability,
+    simulate,
+    sweep,
 )
+from analysis.claims.prose import abstract as prose  # noqa: F401
 from analysis.claims.registry import REGISTRY, Claim
 
-TOPIC_MODULES = (audit, experiment, stability, catch, roa, limit_cycle, basins, prose)
+TOPIC_MODULES = (audit, simulate, lyapunov, lqr, roa, floquet, sweep, prose)
 
 
 def all_claims() -> list[Claim]:

@@ -22,7 +22,7 @@ import numpy as np
 
 from analysis.claims.registry import ClaimResult, register
 from analysis.config import Config, reproduce_command
-from analysis.config.sections.catch import HybridSettings, ROASettings
+from analysis.config.sections.roa import HybridSettings, ROASettings
 from analysis.studies.roa import (
     HybridRun,
     ROAAnalysis,

@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from analysis.claims.limit_cycle import decide_chung_hauser, decide_eq51
+from analysis.claims.floquet import decide_chung_hauser, decide_eq51
 from analysis.claims.registry import ClaimResult
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
@@ -26,7 +26,7 @@ from analysis.config.io import progress
 from analysis.config.sections.floquet import FloquetSettings
 from analysis.control import laws
 from analysis.studies.eq51 import reduction_study
-from analysis.studies.limit_cycle import OrbitStudy, analyse_orbit, floquet_study, orbit_reproduce
+from analysis.studies.floquet import OrbitStudy, analyse_orbit, floquet_study, orbit_reproduce
 from analysis.studies.reduced_loop import MODELS, check_e_ref, mgl
 from reports.sections.floquet import render_orbits, section_claims
 

@@ -1,7 +1,7 @@
 """``python -m analysis lqr [--config F] [--json] [--heading RAD]``.
 
 Linearisation at the upright equilibrium, controllability and the catch LQR
-(:mod:`analysis.studies.catch`); the JSON carries the claim records of the report's
+(:mod:`analysis.studies.lqr`); the JSON carries the claim records of the report's
 ``lqr`` section under ``"claims"``.
 """
 
@@ -11,12 +11,12 @@ import argparse
 import dataclasses
 import math
 
-from analysis.claims.catch import decide
+from analysis.claims.lqr import decide
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
 from analysis.config.io import progress
-from analysis.config.sections.catch import LQRConfigError, LQRSettings
-from analysis.studies.catch import analyse
+from analysis.config.sections.roa import LQRConfigError, LQRSettings
+from analysis.studies.lqr import analyse
 from reports.sections.lqr import to_json, to_text
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from analysis.claims.stability import claim_json, resolve_ids, run_claims
+from analysis.claims.lyapunov import claim_json, resolve_ids, run_claims
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
 from analysis.config.names import LAW_NAMES

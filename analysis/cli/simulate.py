@@ -5,7 +5,7 @@
 
 * a run (:func:`analysis.simulation.single.simulate`): the JSON document is
   :meth:`SimulationResult.summary` plus ``"assessment"``
-  (:func:`analysis.studies.experiment.assess`) and ``"claims"`` (empty: a single run of
+  (:func:`analysis.studies.simulate.assess`) and ``"claims"`` (empty: a single run of
   arbitrary settings decides no claim; the Section 4 claims need the robustness runs of
   the report, ``python -m analysis report --only simulate``);
 * ``--law-changes``: the changes printed -> corrected law, the parts kept, the corrected law,
@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import asdict
 
-from analysis.claims.experiment import decide_law_changes
+from analysis.claims.simulate import decide_law_changes
 from analysis.cli import simulate_hybrid
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
@@ -27,8 +27,8 @@ from analysis.config.io import progress
 from analysis.control import laws
 from analysis.control.corrected import derive_corrected
 from analysis.simulation.single import FORMS, simulate
-from analysis.studies.experiment import assess, config_identity_checks, config_law_changes
 from analysis.studies.law_changes import unchanged_parts
+from analysis.studies.simulate import assess, config_identity_checks, config_law_changes
 from reports.sections.simulate import render_law_changes, render_run
 
 

@@ -7,7 +7,7 @@
 Computes the requested maps and two-gain maps (:func:`analysis.studies.sweep.command_study`),
 saves them as NPZ + JSON under ``--out`` (default ``[sweep] out_dir``) and prints
 them; ``--json`` also carries the sweep claims decided from this run
-(:mod:`analysis.claims.basins`: the basin claims of the ``theta`` maps with the
+(:mod:`analysis.claims.sweep`: the basin claims of the ``theta`` maps with the
 paper's gains, the tuned-hybrid claim with ``--tune``).
 """
 
@@ -16,12 +16,12 @@ from __future__ import annotations
 import argparse
 import time
 
-from analysis.claims.basins import decide_all, reproduce
+from analysis.claims.sweep import decide_all, reproduce
 from analysis.cli.output import CommandOutput
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.sweep import SweepConfigError, SweepSettings, is_scheduler_address
-from analysis.studies.basins import context, parse_controllers, parse_grid
 from analysis.studies.sweep import command_study
+from analysis.studies.sweep.basins import context, parse_controllers, parse_grid
 from reports.sections.sweep import claims_text, run_json, run_text
 
 

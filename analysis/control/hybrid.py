@@ -9,7 +9,7 @@ Modes:
 * **catch** (mode 1) -- the catch law of :mod:`analysis.control.lqr`
   (:func:`~analysis.control.lqr.law_function`: the LQR gain on ``z_c(x; psi_ref)`` with
   ``sin theta`` in place of ``theta`` and the yaw terms compensated; the law whose region of
-  attraction :mod:`analysis.studies.roa_sos` certifies).
+  attraction :mod:`analysis.studies.roa.sos` certifies).
   Release: ``V(x; psi_ref)`` rises through ``rho_out > rho_in`` (the hysteresis), back to
   swing-up.
 
@@ -31,7 +31,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from analysis.config.sections.catch import HybridInputError, HybridSettings
+from analysis.config.sections.roa import HybridInputError, HybridSettings
 from analysis.control import laws
 from analysis.control import lqr as lqr_mod
 

@@ -12,7 +12,7 @@ linearisation: ``F = -K[0] z_c`` and a yaw torque that compensates the yaw equat
 inertia and Coriolis terms, with ``z_c`` the coordinates ``p = x cos psi_ref + y sin psi_ref``,
 ``e_psi = wrap(psi - psi_ref)`` and ``s(theta)`` (``= sin theta`` on ``cos theta >= 0``)
 in place of ``theta``; ``V = z_c^T P z_c``.  The study around the design (controllability
-at several headings, parameter errors, Brockett) is :mod:`analysis.studies.catch`.
+at several headings, parameter errors, Brockett) is :mod:`analysis.studies.lqr`.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import scipy
 import sympy as sp
 from scipy.linalg import solve_continuous_are
 
-from analysis.config.sections.catch import LQRSettings
+from analysis.config.sections.roa import LQRSettings
 from analysis.control import linearize as lin_mod
 from analysis.control.linearize import FORWARD, HEADING
 from analysis.numerics.disk_cache import content_key, pickled
@@ -240,7 +240,7 @@ def catch_angle(theta):
     beyond (``theta_w`` wrapped to ``(-pi, pi]``): continuous, odd, increasing on
     ``(-pi, pi)`` and ``s = theta + O(theta^3)``, so the law has the LQR's linearisation.
     On the catch region (``cos theta >= 0``, where the region-of-attraction certificate of
-    :mod:`analysis.studies.roa_sos` lives) ``s = sin theta`` exactly and the closed loop is
+    :mod:`analysis.studies.roa.sos` lives) ``s = sin theta`` exactly and the closed loop is
     polynomial in ``(sin theta, cos theta)``.
     """
     sn, cs = ca.sin(theta), ca.cos(theta)
@@ -290,7 +290,7 @@ def law_function() -> ca.Function:
     The law has the LQR's linearisation ``u = -K z`` (``s(theta) = theta + O(theta^3)``,
     ``D_y = D_y0 + O(theta^2)``, ``b_y = O(|z|^2)``) and is polynomial in
     ``(sin theta, cos theta)`` on ``cos theta >= 0``: the closed loop whose region of
-    attraction :mod:`analysis.studies.roa_sos` certifies, and the one the hybrid uses.
+    attraction :mod:`analysis.studies.roa.sos` certifies, and the one the hybrid uses.
     """
     X = ca.SX.sym("x", 7)
     pr = ca.SX.sym("psi_ref")

@@ -1,7 +1,7 @@
 """Symbolic computations that the paper's prose claims need (no study had them yet).
 
 Each function returns a small frozen record with the exact (sympy) result and the numbers
-derived from it; the verdicts are decided in :mod:`analysis.claims.prose`.
+derived from it; the verdicts are decided in :mod:`analysis.claims.prose.abstract`.
 
 * :func:`separatrix_time` -- the time to reach the upright state on a level set of the
   swing-up energy (20): the leading exponent ``p`` of ``thetadot ~ c theta^p`` on the level,

@@ -13,7 +13,7 @@
   closed form of ``e'' + k_psidot e' + k_psi e = 0`` and the share of time with the robot
   aimed away from the origin (``e_p > 0``) (l.181, l.196, l.213).
 
-Computation only: verdicts are decided in :mod:`analysis.claims.prose`.
+Computation only: verdicts are decided in :mod:`analysis.claims.prose.abstract`.
 """
 
 from __future__ import annotations

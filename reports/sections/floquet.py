@@ -1,7 +1,7 @@
 """The report's section "Floquet analysis of the 1-D limit" and the ``floquet`` text output.
 
-:func:`report_section` runs :func:`analysis.studies.limit_cycle.floquet_study` once,
-decides the claims of :mod:`analysis.claims.limit_cycle` from it and formats
+:func:`report_section` runs :func:`analysis.studies.floquet.floquet_study` once,
+decides the claims of :mod:`analysis.claims.floquet` from it and formats
 prose, tables and figure data; :func:`render_orbits` is the text the ``floquet``
 command prints.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from analysis.claims.limit_cycle import (
+from analysis.claims.floquet import (
     SECTION,
     decide_chung_hauser,
     decide_eq51,
@@ -21,7 +21,7 @@ from analysis.config import Config
 from analysis.config.sections.floquet import FloquetSettings
 from analysis.control import laws
 from analysis.studies.eq51 import CHECK_TOL
-from analysis.studies.limit_cycle import FloquetStudy, OrbitResult, floquet_study
+from analysis.studies.floquet import FloquetStudy, OrbitResult, floquet_study
 from reports.section import FigureData, SectionResult, Table
 
 TITLE = "Floquet analysis of the 1-D limit"
@@ -80,7 +80,7 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
 
 
 def section_result(study: FloquetStudy, config: Config, quick: bool = False) -> SectionResult:
-    """Format a computed :class:`~analysis.studies.limit_cycle.FloquetStudy` as the section.
+    """Format a computed :class:`~analysis.studies.floquet.FloquetStudy` as the section.
 
     ``quick`` is only recorded in the section's data.
     """

@@ -1,7 +1,7 @@
 """Report section ``lqr``: linearisation, controllability and the catch LQR.
 
 The section and the ``lqr`` command's text/JSON renderers; the numbers come from
-:func:`analysis.studies.catch.analyse`, the verdict from :mod:`analysis.claims.catch`.
+:func:`analysis.studies.lqr.analyse`, the verdict from :mod:`analysis.claims.lqr`.
 """
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.catch import decide
+from analysis.claims.lqr import decide
 from analysis.config import Config
 from analysis.config.names import CONTROLLABLE_COORDS
 from analysis.control.lqr import INPUT_NAMES
-from analysis.studies.catch import LQRAnalysis, UncontrollableDirection, analyse
+from analysis.studies.lqr import LQRAnalysis, UncontrollableDirection, analyse
 from models.dynamics import MINIMAL_STATE
 from reports.section import FigureData, SectionResult, Table
 

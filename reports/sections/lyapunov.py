@@ -1,6 +1,6 @@
 """Report section "Stability claims" (``lyapunov``) and the text rendering of its claims.
 
-The claim results come from :func:`analysis.claims.stability.run_claims`; the
+The claim results come from :func:`analysis.claims.lyapunov.run_claims`; the
 figures use the same (cached) study results: the Section 4 trajectories and the
 sign slices through the worst counterexamples of the failing sign checks.
 """
@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import time
 
+from analysis.claims.lyapunov import SECTION, run_claims
+from analysis.claims.lyapunov.energy import format_state, study_context
 from analysis.claims.registry import ClaimResult
-from analysis.claims.stability import SECTION, run_claims
-from analysis.claims.stability_energy import format_state, study_context
 from analysis.config import Config
 from analysis.config.names import LAW_NAMES
 from analysis.config.sections.lyapunov import LyapunovSettings
-from analysis.studies import stability as st
-from analysis.studies import stability_heading as sh
-from analysis.studies.stability_context import STATE, box_of
+from analysis.studies.lyapunov import energy as st
+from analysis.studies.lyapunov import heading as sh
+from analysis.studies.lyapunov.context import STATE, box_of
 from reports.section import FigureData, SectionResult, Table
 
 

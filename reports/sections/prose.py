@@ -1,7 +1,7 @@
 """The report's section "The paper's claims in words" (key ``prose``).
 
 Every statement the paper makes in prose that the suite can decide is a ``prose.*`` claim
-(:mod:`analysis.claims.prose`); the twelve headline claims come first, in their rank order,
+(:mod:`analysis.claims.prose.abstract`); the twelve headline claims come first, in their rank order,
 then the others in the paper's order.  The claim records are the section's only listing (the
 summary ranks the headline claims): no table repeats them.  The statements that are
 literature, opinion or an alias are listed in the text, not judged.
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from collections import Counter
 
-from analysis.claims.prose import HEADLINE_IDS, NOT_REGISTERED, ORDER, run_claims
-from analysis.claims.prose_common import SECTION
+from analysis.claims.prose.abstract import HEADLINE_IDS, NOT_REGISTERED, ORDER, run_claims
+from analysis.claims.prose.common import SECTION
 from analysis.config import Config
 from reports.section import SectionResult
 

@@ -16,12 +16,12 @@ from analysis.claims.roa import decide
 from analysis.config import Config
 from analysis.config.io import progress
 from analysis.config.names import CONTROLLABLE_COORDS
-from analysis.config.sections.catch import HybridSettings, LQRSettings, ROASettings
+from analysis.config.sections.roa import HybridSettings, LQRSettings, ROASettings
 from analysis.control import laws
 from analysis.control.lqr import cached_design
 from analysis.numerics.sos import SCS_TOL_FACTOR
 from analysis.simulation.hybrid import HybridResult
-from analysis.studies.catch import uncontrollable_direction
+from analysis.studies.lqr import uncontrollable_direction
 from analysis.studies.roa import (
     HybridRun,
     ROAAnalysis,
@@ -32,8 +32,8 @@ from analysis.studies.roa import (
     resolve_levels,
     section4_runs,
 )
-from analysis.studies.roa_loop import CONVERGED_FRACTION
-from analysis.studies.roa_sos import Certificate
+from analysis.studies.roa.loop import CONVERGED_FRACTION
+from analysis.studies.roa.sos import Certificate
 from reports.section import FigureData, SectionResult, Table
 
 SECTION_KEY = "roa"

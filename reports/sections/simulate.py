@@ -1,7 +1,7 @@
 """Report section "Controller and the paper's experiment" and the texts of ``simulate``.
 
-:func:`report_section` runs the Section 4 study (:func:`analysis.studies.experiment.run_experiment`)
-once, decides its claims (:func:`analysis.claims.experiment.decide_all`) and lays out the
+:func:`report_section` runs the Section 4 study (:func:`analysis.studies.simulate.run_experiment`)
+once, decides its claims (:func:`analysis.claims.simulate.decide_all`) and lays out the
 tables, figures and data.  :func:`render_run` and :func:`render_law_changes` are the
 texts ``python -m analysis simulate`` prints.
 """
@@ -13,13 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.experiment import decide_all
+from analysis.claims.simulate import decide_all
 from analysis.config import Config
 from analysis.config.sections.simulate import wheels_from_config
 from analysis.control import laws
 from analysis.control.corrected import derive_corrected
 from analysis.simulation.single import BOUND_KEYS, SimulationResult
-from analysis.studies.experiment import (
+from analysis.studies.simulate import (
     ExperimentSettings,
     RobustRun,
     assess,

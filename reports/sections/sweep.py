@@ -2,7 +2,7 @@
 
 The numbers come from :func:`analysis.studies.sweep.report_study` (basin maps,
 two-gain maps, tuning with its robustness and damping, the check against
-``solve_ivp``), the verdicts from :mod:`analysis.claims.basins`; this module only
+``solve_ivp``), the verdicts from :mod:`analysis.claims.sweep`; this module only
 formats them.
 """
 
@@ -16,13 +16,20 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.basins import decide_all, reproduce
+from analysis.claims.sweep import decide_all, reproduce
 from analysis.config import Config
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
 from analysis.config.sections.sweep import TUNED_PARAMS
 from analysis.simulation.batch import STATUS_NAMES
-from analysis.studies.basins import CLASS_NAMES, BasinMap, Context, GainMap, SweepRun, classify
 from analysis.studies.sweep import SweepStudy, report_study
+from analysis.studies.sweep.basins import (
+    CLASS_NAMES,
+    BasinMap,
+    Context,
+    GainMap,
+    SweepRun,
+    classify,
+)
 from reports.section import FigureData, SectionResult, Table
 
 SECTION_KEY = "sweep"

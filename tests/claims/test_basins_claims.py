@@ -5,10 +5,11 @@ from __future__ import annotations
 import pytest
 
 from analysis import config as config_mod
-from analysis.claims import basins as claims
+from analysis.claims import sweep as claims
 from analysis.claims.registry import REGISTRY
 from analysis.config.sections.sweep import SweepSettings
-from analysis.studies import basins, sweep
+from analysis.studies import sweep
+from analysis.studies.sweep import basins
 
 
 @pytest.fixture(scope="module")

@@ -16,9 +16,10 @@ import tomllib
 import pytest
 
 from analysis import config as config_mod
-from analysis.claims import basins as claims
+from analysis.claims import sweep as claims
 from analysis.config.sections.sweep import SweepSettings
-from analysis.studies import basins, sweep, tuning
+from analysis.studies import sweep
+from analysis.studies.sweep import basins, tuning
 
 COVERED: set[str] = {"sweep.basin.printed", "sweep.basin.corrected", "sweep.basin.hybrid",
                      "sweep.tuned_hybrid"}

@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 
 from analysis import config as config_mod
-from analysis.claims import catch as catch_claims
+from analysis.claims import lqr as catch_claims
 from analysis.claims import roa as roa_claims
 from analysis.claims.registry import REGISTRY
 from analysis.control.hybrid import Levels
-from analysis.studies import catch
+from analysis.studies import lqr as catch
 from analysis.studies.roa import HybridRun
 
 PAPER = config_mod.load()

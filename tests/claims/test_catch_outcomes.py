@@ -13,13 +13,15 @@ import pytest
 from scipy.linalg import solve_continuous_are
 
 from analysis import config as config_mod
-from analysis.claims import catch as catch_claims
+from analysis.claims import lqr as catch_claims
 from analysis.claims import roa as roa_claims
-from analysis.config.sections.catch import LQRSettings, ROASettings
+from analysis.config.sections.roa import LQRSettings, ROASettings
 from analysis.control import linearize as lin_mod
 from analysis.control.lqr import cached_design
-from analysis.studies import catch, roa, roa_loop
-from analysis.studies.experiment import critical_gains
+from analysis.studies import lqr as catch
+from analysis.studies import roa
+from analysis.studies.roa import loop as roa_loop
+from analysis.studies.simulate import critical_gains
 
 PAPER = config_mod.load()
 

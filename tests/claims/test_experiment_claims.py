@@ -1,14 +1,14 @@
 """Claims of the "simulate" section: robust decisions and the registered checks
-(:mod:`analysis.claims.experiment`)."""
+(:mod:`analysis.claims.simulate`)."""
 
 from __future__ import annotations
 
 import copy
 
 from analysis import config as config_mod
-from analysis.claims import experiment as claims_ex
 from analysis.claims import registry
-from analysis.studies.experiment import robust_run
+from analysis.claims import simulate as claims_ex
+from analysis.studies.simulate import robust_run
 
 PAPER = config_mod.load()
 NO_PD = {"k_p": 0.0, "k_v": 0.0}

@@ -4,7 +4,7 @@ Run claims go through the registered checks (``REGISTRY[id].check(config, quick=
 mutated configs: a state at rest upright far from the origin (an equilibrium of both laws with
 k_p = k_v = 0), the same at 5 cm from the origin, a coast into the origin, a heading offset
 with a short horizon, and the Section 4 values.  Law-change claims go through
-:func:`analysis.claims.experiment.law_change_check` with the corrected law and a mutated one.
+:func:`analysis.claims.simulate.law_change_check` with the corrected law and a mutated one.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import pytest
 import sympy as sp
 
 from analysis import config as config_mod
-from analysis.claims import experiment as cx
+from analysis.claims import simulate as cx
 from analysis.claims.registry import REGISTRY
 from analysis.control import laws
 from analysis.studies import law_changes as lc

@@ -1,14 +1,14 @@
-"""Tests of the Floquet claims (analysis.claims.limit_cycle): registration and decisions."""
+"""Tests of the Floquet claims (analysis.claims.floquet): registration and decisions."""
 
 from __future__ import annotations
 
 import pytest
 
-from analysis.claims import limit_cycle as claims
+from analysis.claims import floquet as claims
 from analysis.claims.registry import REGISTRY
 from analysis.config import load
 from analysis.config.sections.floquet import FloquetSettings
-from analysis.studies import limit_cycle as fq
+from analysis.studies import floquet as fq
 from analysis.studies.reduced_loop import mgl
 
 

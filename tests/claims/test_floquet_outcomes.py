@@ -1,4 +1,4 @@
-"""Two-outcome tests of the Floquet claims (analysis.claims.limit_cycle).
+"""Two-outcome tests of the Floquet claims (analysis.claims.floquet).
 
 Each claim is driven through its production ``decide_*`` function (on studies computed by
 the production study functions) to at least two verdicts, by a mutated reduction, law,
@@ -12,10 +12,10 @@ import dataclasses
 
 import pytest
 
-from analysis.claims import limit_cycle as claims
+from analysis.claims import floquet as claims
 from analysis.config import load
 from analysis.config.sections.floquet import FloquetSettings
-from analysis.studies import limit_cycle as fq
+from analysis.studies import floquet as fq
 from analysis.studies.eq51 import CHECK_TOL, reduction_study
 from analysis.studies.reduced_loop import mgl, reduced_function
 

@@ -1,4 +1,4 @@
-"""The paper's stability claims (analysis.claims.stability): verdicts and mutations."""
+"""The paper's stability claims (analysis.claims.lyapunov): verdicts and mutations."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.claims import stability as cl
-from analysis.claims.stability_energy import study_context
-from analysis.studies.stability_context import STATE
+from analysis.claims import lyapunov as cl
+from analysis.claims.lyapunov.energy import study_context
+from analysis.studies.lyapunov.context import STATE
 
 
 @pytest.fixture(scope="module")

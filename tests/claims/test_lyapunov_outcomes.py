@@ -16,14 +16,14 @@ import pytest
 import sympy as sp
 
 from analysis import config as config_mod
-from analysis.claims import stability as cl
-from analysis.claims import stability_energy as en
-from analysis.claims import stability_heading as hd
-from analysis.claims.stability_energy import study_context
-from analysis.studies import stability as st
-from analysis.studies import stability_heading as sh
-from analysis.studies import stability_symbolic as sy
-from analysis.studies.stability_context import context
+from analysis.claims import lyapunov as cl
+from analysis.claims.lyapunov import energy as en
+from analysis.claims.lyapunov import heading as hd
+from analysis.claims.lyapunov.energy import study_context
+from analysis.studies.lyapunov import energy as st
+from analysis.studies.lyapunov import heading as sh
+from analysis.studies.lyapunov import symbolic as sy
+from analysis.studies.lyapunov.context import context
 from models import printed as pr
 from models import symbols as s
 

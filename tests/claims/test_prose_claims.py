@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from analysis.claims import catalog
-from analysis.claims import prose as P
-from analysis.claims.prose_common import PROSE, resolve
+from analysis.claims.prose import abstract as P
+from analysis.claims.prose.common import PROSE, resolve
 from analysis.claims.registry import REGISTRY, claims
 
 

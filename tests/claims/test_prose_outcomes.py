@@ -14,10 +14,10 @@ import pytest
 import sympy as sp
 
 from analysis import config as config_mod
-from analysis.claims import prose as P
-from analysis.claims import prose_s3 as S3
-from analysis.claims import prose_s3b as S3B
-from analysis.claims import prose_s5 as S5
+from analysis.claims.prose import abstract as P
+from analysis.claims.prose import energy as S3
+from analysis.claims.prose import experiment as S5
+from analysis.claims.prose import heading as S3B
 from analysis.claims.registry import ClaimResult
 from analysis.studies import prose as st
 from analysis.studies import prose_runs as runs

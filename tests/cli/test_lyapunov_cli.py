@@ -6,7 +6,7 @@ import json
 
 from analysis import cli
 from analysis import config as config_mod
-from analysis.studies.stability_context import STATE
+from analysis.studies.lyapunov.context import STATE
 
 
 def test_cli_json_fields_and_errors(capsys):

@@ -9,7 +9,7 @@ import pytest
 
 from analysis import config as config_mod
 from analysis.config.schema import OPTIONAL_SECTIONS
-from analysis.config.sections.catch import (
+from analysis.config.sections.roa import (
     HybridInputError,
     HybridSettings,
     LQRConfigError,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from analysis.claims.stability import claim_ids
+from analysis.claims.lyapunov import claim_ids
 from reports.sections import lyapunov as section
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from analysis import config as config_mod
 from analysis.claims import catalog, registry
-from analysis.claims.experiment import LAW_CHANGE_CLAIMS
+from analysis.claims.simulate import LAW_CHANGE_CLAIMS
 from analysis.control import laws
 
 PAPER = config_mod.load()

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.catch import (
+from analysis.config.sections.roa import (
     HybridInputError,
     HybridSettings,
     LQRSettings,
@@ -21,8 +21,10 @@ from analysis.control import hybrid, laws, lqr
 from analysis.simulation import batch
 from analysis.simulation import single as sim
 from analysis.simulation.hybrid import simulate_hybrid
-from analysis.studies import roa, roa_loop, roa_sos
-from analysis.studies.experiment import critical_gains
+from analysis.studies import roa
+from analysis.studies.roa import loop as roa_loop
+from analysis.studies.roa import sos as roa_sos
+from analysis.studies.simulate import critical_gains
 from models import dynamics as dyn
 
 PAPER = config_mod.load()

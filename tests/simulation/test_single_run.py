@@ -13,7 +13,7 @@ from analysis import config as config_mod
 from analysis.config.sections.simulate import SimulationInputError, SimulationSettings
 from analysis.control import laws
 from analysis.simulation import single as sim
-from analysis.studies.experiment import energy_monotonicity
+from analysis.studies.simulate import energy_monotonicity
 from models import derivation
 from models import symbols as s
 

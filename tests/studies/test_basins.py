@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.catch import HybridSettings, ROASettings
+from analysis.config.sections.roa import HybridSettings, ROASettings
 from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.simulation import batch
-from analysis.studies import basins, sweep, sweep_store, tuning
+from analysis.studies import sweep
 from analysis.studies.roa import resolve_levels
+from analysis.studies.sweep import basins, tuning
+from analysis.studies.sweep import store as sweep_store
 
 
 def _config(tmp_path=None, **sweep_over):

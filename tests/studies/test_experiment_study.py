@@ -1,5 +1,5 @@
 """The Section 4 study: assessment, energy monotonicity, robust runs, PD damping
-(:mod:`analysis.studies.experiment`)."""
+(:mod:`analysis.studies.simulate`)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 from analysis import config as config_mod
 from analysis.control import laws
 from analysis.simulation.single import simulate
-from analysis.studies import experiment as ex
+from analysis.studies import simulate as ex
 from models.dynamics import functions
 
 PAPER = config_mod.load()

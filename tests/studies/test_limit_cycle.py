@@ -1,5 +1,5 @@
 """Tests of the reduced 1-D closed loop and its periodic orbits (analysis.studies.reduced_loop,
-analysis.studies.limit_cycle): known answers, shooting behaviour, mutations."""
+analysis.studies.floquet): known answers, shooting behaviour, mutations."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from analysis.config import load
 from analysis.config.sections.floquet import FloquetInputError, FloquetSettings
 from analysis.numerics.monodromy import floquet
 from analysis.numerics.periodic import NoPeriodicOrbitError, find_periodic_orbit
-from analysis.studies import limit_cycle as fq
+from analysis.studies import floquet as fq
 from analysis.studies import reduced_loop as rl
 
 

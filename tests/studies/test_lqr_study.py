@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.catch import LQRSettings
+from analysis.config.sections.roa import LQRSettings
 from analysis.control import linearize as lin
 from analysis.control import lqr
-from analysis.studies import catch
+from analysis.studies import lqr as catch
 from models.parameters import PAPER_PARAMS
 
 PAPER = config_mod.load()

@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.catch import HybridSettings, ROASettings
+from analysis.config.sections.roa import HybridSettings, ROASettings
 from analysis.control import lqr
 from analysis.numerics import sos
-from analysis.studies import roa, roa_loop, roa_sos
+from analysis.studies import roa
+from analysis.studies.roa import loop as roa_loop
+from analysis.studies.roa import sos as roa_sos
 from models.parameters import PAPER_PARAMS
 
 PAPER = config_mod.load()

@@ -1,4 +1,4 @@
-"""The stability study (analysis.studies.stability*): identities, mutations, known answers."""
+"""The stability study (analysis.studies.lyapunov.energy*): identities, mutations, known answers."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import pytest
 import sympy as sp
 
 from analysis import config as config_mod
-from analysis.claims.stability_energy import study_context
+from analysis.claims.lyapunov.energy import study_context
 from analysis.control import laws
 from analysis.numerics import signcheck
-from analysis.studies import stability as st
-from analysis.studies import stability_heading as sh
-from analysis.studies import stability_symbolic as sy
+from analysis.studies.lyapunov import energy as st
+from analysis.studies.lyapunov import heading as sh
+from analysis.studies.lyapunov import symbolic as sy
 from models import printed as pr
 from models import symbols as s
 
@@ -72,7 +72,7 @@ def test_quick_study_results_are_typed_and_cached(cfg):
 
 
 def test_exact_identities_of_the_corrected_law_and_their_mutations():
-    from analysis.studies import stability_symbolic as sy
+    from analysis.studies.lyapunov import symbolic as sy
     from models import printed as pr
     from models import symbols as s
 
@@ -91,7 +91,7 @@ def test_exact_identities_of_the_corrected_law_and_their_mutations():
 
 
 def test_high_precision_record_of_a_counterexample(cfg):
-    from analysis.studies import stability_symbolic as sy
+    from analysis.studies.lyapunov import symbolic as sy
 
     ctx = study_context(cfg, "printed", quick=True)
     res = st.study_eq30(ctx)

@@ -1,4 +1,4 @@
-"""``[lyapunov]``: settings of the stability claims (:mod:`analysis.studies.stability`).
+"""``[lyapunov]``: settings of the stability claims (:mod:`analysis.studies.lyapunov.energy`).
 
 Sign claims are decided on a box of minimal states (SI units, rad) by Sobol sampling;
 LaSalle sets from seeded starts; the steady-state claims on seeded ray states; the

@@ -2,7 +2,7 @@
 
 :class:`SimulationSettings` holds the event bounds, output sampling, evaluation budget and
 verdict tolerances of :func:`analysis.simulation.single.simulate` and of the Section 4
-experiment (:mod:`analysis.studies.experiment`); :class:`WheelSettings` the wheel geometry
+experiment (:mod:`analysis.studies.simulate`); :class:`WheelSettings` the wheel geometry
 used to split ``(F, tau)`` into wheel torques (the paper gives none: assumed values).
 """
 

@@ -11,7 +11,7 @@ second seeded set of starts (:func:`validate_tuned`), scored under +-``robust_er
 each of ``M, m, J, l`` (:func:`robust_score`: the 16 corners and seeded samples of that
 box, the catch LQR kept at its nominal design), and their position-loop damping ratio is
 set against the paper's critical-damping requirement ``zeta >= 1`` (:func:`damping`, by
-:func:`analysis.studies.stability_heading.damping_ratio` for ``M_eff`` in ``[M, M + m]``).
+:func:`analysis.studies.lyapunov.heading.damping_ratio` for ``M_eff`` in ``[M, M + m]``).
 
 The two-gain maps (:func:`gain_map`, :func:`gain_maps`) show where the base start (the
 Section 4 start) succeeds over ``(k_p, k_v)`` and ``(k_E, rho_in)``, the other gains the
@@ -33,7 +33,8 @@ from analysis.config.io import progress
 from analysis.config.names import GAIN_NAMES
 from analysis.config.sections.sweep import TUNED_PARAMS
 from analysis.simulation import batch
-from analysis.studies.basins import (
+from analysis.studies.lyapunov.heading import damping_ratio
+from analysis.studies.sweep.basins import (
     Context,
     GainMap,
     Recheck,
@@ -42,7 +43,6 @@ from analysis.studies.basins import (
     seeded_starts,
     summarize,
 )
-from analysis.studies.stability_heading import damping_ratio
 
 ROBUST_PARAMS: tuple[str, ...] = ("M", "m", "J", "l")
 """The parameters perturbed by +-``robust_error`` (the first four of ``(M, m, J, l, g)``)."""

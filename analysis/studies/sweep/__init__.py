@@ -24,8 +24,10 @@ from analysis.config.io import progress
 from analysis.config.sections.sweep import SweepSettings
 from analysis.simulation.batch import backends, build, codegen, layout
 from analysis.simulation.batch import run as batch_run
-from analysis.studies import basins, stability_heading, sweep_store, tuning
-from analysis.studies.basins import (
+from analysis.studies.lyapunov import heading as stability_heading
+from analysis.studies.sweep import basins, tuning
+from analysis.studies.sweep import store as sweep_store
+from analysis.studies.sweep.basins import (
     MAP_CONTROLLERS,
     Context,
     Grid,
@@ -37,7 +39,7 @@ from analysis.studies.basins import (
     context,
     named_grid,
 )
-from analysis.studies.tuning import TunedValidation, gain_maps, tune, validate_tuned
+from analysis.studies.sweep.tuning import TunedValidation, gain_maps, tune, validate_tuned
 
 BASIN_GRID = "theta"
 """The map the basin claims are decided on (paper gains)."""
@@ -56,9 +58,9 @@ def run(ctx: Context, grids: list, controllers: tuple[str, ...], do_tune: bool =
     ----------
     ctx : Context
     grids : list
-        :class:`~analysis.studies.basins.Grid` objects and ``"gains"`` (the two-gain maps).
+        :class:`~analysis.studies.sweep.basins.Grid` objects and ``"gains"`` (the two-gain maps).
     controllers : tuple of str
-        From :data:`~analysis.studies.basins.MAP_CONTROLLERS`.
+        From :data:`~analysis.studies.sweep.basins.MAP_CONTROLLERS`.
     do_tune : bool
         Tune the hybrid first and add a map of the tuned gains to every grid.
 
@@ -96,12 +98,12 @@ class SweepStudy:
     ctx : Context
     run : SweepRun
     map_checks : dict
-        Controller -> :class:`~analysis.studies.basins.MapCheck` of its
+        Controller -> :class:`~analysis.studies.sweep.basins.MapCheck` of its
         :data:`BASIN_GRID` map with the paper's gains (the maps the basin claims judge).
     tuned_check : TunedValidation or None
         The tuned gains on the validation starts (when the run tuned).
     agreement : dict or None
-        :func:`~analysis.studies.basins.agreement_check` (report only).
+        :func:`~analysis.studies.sweep.basins.agreement_check` (report only).
     reused : bool
         The run was loaded from a saved run with the same key.
     stem : pathlib.Path or None

@@ -16,7 +16,7 @@ Grids (``[sweep]``, :class:`analysis.config.sections.sweep.SweepSettings`): the
 ``(theta0, thetad0)`` map and the ``(x0, y0)`` map, the other coordinates from
 the base state (default: the config's initial state, i.e. the paper's Section 4
 start); any 2-D grid of minimal-state coordinates (:func:`parse_grid`); and
-two-gain maps (:class:`GainMap`, computed by :mod:`analysis.studies.tuning`) of the
+two-gain maps (:class:`GainMap`, computed by :mod:`analysis.studies.sweep.tuning`) of the
 Section 4 start over ``(k_p, k_v)`` and ``(k_E, rho_in)``; and seeded random starts for
 the tuning (the benchmark's distribution: ``x, y`` in ``[-start_xy, start_xy]``,
 ``psi, theta`` in ``[-pi, pi]``, rates in ``[-start_rate, start_rate]``).
@@ -29,8 +29,8 @@ back at ``V > rho_out``), its levels from :func:`analysis.studies.roa.resolve_le
 computes ``rho_sim``, the largest level at which all seeded starts on ``{V = rho}``
 (coupled loop, ``w = 0``) are caught by the LQR in simulation (:func:`simulated_level`).
 
-The tuning is :mod:`analysis.studies.tuning`; a whole run, its assessment and the
-saved results are :mod:`analysis.studies.sweep` and :mod:`analysis.studies.sweep_store`.
+The tuning is :mod:`analysis.studies.sweep.tuning`; a whole run, its assessment and the
+saved results are :mod:`analysis.studies.sweep` and :mod:`analysis.studies.sweep.store`.
 """
 
 from __future__ import annotations
@@ -44,13 +44,13 @@ import numpy as np
 
 from analysis.config import Config
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
-from analysis.config.sections.catch import HybridSettings, LQRSettings, ROASettings
+from analysis.config.sections.roa import HybridSettings, LQRSettings, ROASettings
 from analysis.config.sections.simulate import SimulationSettings, wheels_from_config
 from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.control import lqr as lqr_mod
 from analysis.simulation import batch
 from analysis.studies.roa import resolve_levels
-from analysis.studies.roa_loop import angle_of
+from analysis.studies.roa.loop import angle_of
 
 STATE = STATE_NAMES
 MAP_CONTROLLERS: tuple[str, ...] = ("printed", "corrected", "hybrid")
@@ -266,7 +266,7 @@ class Context:
 def boundary_starts(P: np.ndarray, rho: float, n: int, seed: int) -> np.ndarray:
     """Seeded states on ``{z_c' P z_c = rho}`` (coupled catch coordinates, sideways offset 0,
     psi_ref = 0; ``theta`` from the ``s(theta)`` coordinate by
-    :func:`analysis.studies.roa_loop.angle_of`, clipped to ``+-pi`` beyond ``|s| = 2``)."""
+    :func:`analysis.studies.roa.loop.angle_of`, clipped to ``+-pi`` beyond ``|s| = 2``)."""
     rng = np.random.default_rng(seed)
     U = rng.standard_normal((6, n))
     U /= np.linalg.norm(U, axis=0, keepdims=True)
@@ -529,7 +529,7 @@ class GainMap:
 # ---------------------------------------------------------------- tuning result, whole run
 @dataclass
 class TuneResult:
-    """Outcome of :func:`analysis.studies.tuning.tune`.
+    """Outcome of :func:`analysis.studies.sweep.tuning.tune`.
 
     Attributes
     ----------
@@ -538,7 +538,7 @@ class TuneResult:
     rho_in : float
         Tuned switch level.
     objective : float
-        Best objective (:func:`analysis.studies.tuning.objective_values`).
+        Best objective (:func:`analysis.studies.sweep.tuning.objective_values`).
     train, validation : dict
         ``{"paper": summary, "tuned": summary}`` on the tuning starts and on the
         validation starts.
@@ -553,9 +553,9 @@ class TuneResult:
     settings : dict
     robust : dict
         ``{"paper": score, "tuned": score}`` of
-        :func:`analysis.studies.tuning.robust_score` (parameter errors).
+        :func:`analysis.studies.sweep.tuning.robust_score` (parameter errors).
     damping : dict
-        ``{"paper": ..., "tuned": ...}`` of :func:`analysis.studies.tuning.damping`.
+        ``{"paper": ..., "tuned": ...}`` of :func:`analysis.studies.sweep.tuning.damping`.
     """
 
     gains: dict[str, float]

@@ -6,7 +6,7 @@
   (:func:`basin_verdict`): holds (after correction for the corrected law and
   the hybrid controller, which are not the printed law) when at least
   :data:`SUCCESS_THRESHOLD` of the starts are a success; fails when even
-  counting every undecided run (:data:`~analysis.studies.basins.UNDECIDED`:
+  counting every undecided run (:data:`~analysis.studies.sweep.basins.UNDECIDED`:
   not caught within the horizon, a stopped integration) as a success the share
   stays below it, and the witness (the first decided failure) keeps its status
   when re-simulated tightly; inconclusive otherwise and on an empty map.  The
@@ -35,8 +35,8 @@ import numpy as np
 from analysis.claims.registry import ClaimResult, register
 from analysis.config import Config, reproduce_command
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
-from analysis.studies.basins import TIGHT, UNDECIDED
 from analysis.studies.sweep import SweepStudy, report_study
+from analysis.studies.sweep.basins import TIGHT, UNDECIDED
 
 SECTION = "sweep"
 SUCCESS_THRESHOLD = 0.95

@@ -1,4 +1,4 @@
-"""Claims of the catch phase decided from the LQR study (:mod:`analysis.studies.catch`).
+"""Claims of the catch phase decided from the LQR study (:mod:`analysis.studies.lqr`).
 
 ``lqr.linear_catch``: "a linear controller takes over and stabilises the system".  For a
 fully controllable plant it holds if the design's closed loop is certified Hurwitz; for
@@ -14,7 +14,7 @@ import numpy as np
 from analysis.claims.registry import ClaimResult, register
 from analysis.config import Config, reproduce_command
 from analysis.numerics.exact import lyapunov_certificate
-from analysis.studies.catch import LQRAnalysis, analyse
+from analysis.studies.lqr import LQRAnalysis, analyse
 from models.dynamics import MINIMAL_STATE
 
 SECTION_KEY = "lqr"

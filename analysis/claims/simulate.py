@@ -1,6 +1,6 @@
 """Claims of the "Controller and the paper's experiment" section (report key ``simulate``).
 
-Every verdict is decided from a study result of :mod:`analysis.studies.experiment`:
+Every verdict is decided from a study result of :mod:`analysis.studies.simulate`:
 
 * ``simulate.section4.<law>.<kind>`` for :data:`RUN_KINDS` -- the Section 4 run
   (:func:`decide_experiment`);
@@ -35,7 +35,8 @@ from analysis.config import Config, reproduce_command
 from analysis.control import laws
 from analysis.numerics.highprec import reevaluate
 from analysis.simulation.single import BOUND_KEYS, SimulationResult
-from analysis.studies.experiment import (
+from analysis.studies.law_changes import IdentityCheck, LawChange, LawTerms, witness_point
+from analysis.studies.simulate import (
     Assessment,
     ExperimentResult,
     ExperimentSettings,
@@ -47,7 +48,6 @@ from analysis.studies.experiment import (
     experiment_run,
     pd_damping,
 )
-from analysis.studies.law_changes import IdentityCheck, LawChange, LawTerms, witness_point
 from models.dynamics import MINIMAL_STATE
 
 SECTION_KEY = "simulate"

@@ -3,7 +3,7 @@
 Registered: ``floquet.eq51_reduction`` (the suite's 1-D reduction on the ray, the
 prerequisite of the Floquet study; (51) *as printed* is judged by ``lyapunov.eq51``),
 ``floquet.chung_hauser`` and ``floquet.homoclinic_limit``.  Each verdict is decided
-from a study result of :mod:`analysis.studies.eq51` / :mod:`analysis.studies.limit_cycle`
+from a study result of :mod:`analysis.studies.eq51` / :mod:`analysis.studies.floquet`
 by a ``decide_*`` function, as an expression of the computed numbers; the report
 section and the ``floquet`` command call the same functions on the results they
 computed, and the registered ``check`` runs the smallest study that decides the claim.
@@ -19,7 +19,7 @@ from analysis.config import Config, reproduce_command
 from analysis.config.sections.floquet import FloquetSettings
 from analysis.control import laws
 from analysis.studies.eq51 import CHECK_TOL, ReductionStudy, reduction_study
-from analysis.studies.limit_cycle import (
+from analysis.studies.floquet import (
     COMMAND,
     HomoclinicStudy,
     OrbitResult,

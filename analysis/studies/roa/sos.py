@@ -39,12 +39,12 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from analysis.config.sections.catch import LQRSettings, ROASettings
+from analysis.config.sections.roa import LQRSettings, ROASettings
 from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
 from analysis.numerics import exact, sos, sos_verify
 from analysis.numerics.disk_cache import pickled
-from analysis.studies.roa_loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
+from analysis.studies.roa.loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
 from models import derivation
 from models import symbols as s
 from models.parameters import ReducedParams

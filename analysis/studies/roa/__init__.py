@@ -3,7 +3,7 @@
 Lyapunov function ``V = z_c^T P z_c`` from the Riccati solution of
 :mod:`analysis.control.lqr` (``z_c``: ``sin theta`` in place of ``theta`` on the catch
 region), on the nonlinear derived plant under the catch law
-(:mod:`analysis.studies.roa_loop`): the **forward cart-pendulum**
+(:mod:`analysis.studies.roa.loop`): the **forward cart-pendulum**
 ``z_f = (p, theta, v, thetad)`` (heading at its reference, ``psid = 0``: an invariant
 manifold of the closed loop on which the sideways offset stays constant) and the
 **coupled** closed loop ``z = (p, e_psi, theta, v, psid, thetad)``.
@@ -14,7 +14,7 @@ Three estimates of the largest good level ``rho`` of ``V``:
    ``rho`` is the smallest ``V`` at which ``Vdot >= 0`` was seen, refined by
    bisection along the rays of the worst samples (an *upper* estimate of the
    true largest level with ``Vdot < 0``);
-2. :func:`analysis.studies.roa_sos.sos_certificate` (both subsystems) -- a
+2. :func:`analysis.studies.roa.sos.sos_certificate` (both subsystems) -- a
    sum-of-squares proof, checked in exact arithmetic, that ``Vdot < 0`` on
    ``{V <= rho, cos theta >= 0}``;
 3. :func:`simulated_level` -- the largest level at which every seeded start
@@ -39,15 +39,14 @@ import numpy as np
 from analysis.config import Config
 from analysis.config.io import progress
 from analysis.config.names import CONTROLLABLE_COORDS, LAW_NAMES
-from analysis.config.sections.catch import HybridSettings, LQRSettings, ROASettings
+from analysis.config.sections.roa import HybridSettings, LQRSettings, ROASettings
 from analysis.control import linearize
 from analysis.control.hybrid import Levels, configured_levels, levels_from_base
 from analysis.control.lqr import LQRDesign, cached_design
 from analysis.numerics.disk_cache import content_key, pickled
 from analysis.numerics.exact import LyapunovCertificate, lyapunov_certificate
 from analysis.simulation.hybrid import HybridResult, simulate_hybrid
-from analysis.studies.experiment import critical_gains
-from analysis.studies.roa_loop import (
+from analysis.studies.roa.loop import (
     Subsystem,
     catch_coordinates,
     catch_value,
@@ -59,7 +58,7 @@ from analysis.studies.roa_loop import (
     theta_coordinates,
     unit_sphere,
 )
-from analysis.studies.roa_sos import (
+from analysis.studies.roa.sos import (
     CACHE_DIR,
     Certificate,
     cache_key,
@@ -67,6 +66,7 @@ from analysis.studies.roa_sos import (
     coupled_certificate,
     sos_certificate,
 )
+from analysis.studies.simulate import critical_gains
 from models import derivation, dynamics
 from models.parameters import ReducedParams
 
@@ -517,7 +517,7 @@ def section4_runs(config: Config, hybrid: HybridSettings, levels: Levels) -> lis
     """The Section 4 start under the hybrid controller.
 
     With the paper's gains and with ``k_v`` raised to the critically damped value
-    Section 3 asks for (:func:`analysis.studies.experiment.critical_gains`), for the swing-up
+    Section 3 asks for (:func:`analysis.studies.simulate.critical_gains`), for the swing-up
     law ``hybrid.law`` and (``hybrid.both_laws``) the other one; horizon
     ``[simulation] t_final`` capped by ``hybrid.t_cap``, ``hybrid.n_out`` output samples.
 

@@ -12,16 +12,16 @@ from typing import Any
 
 from analysis.claims import (  # noqa: F401  (their @register side effects fill REGISTRY)
     audit,
-    basins,
-    catch,
-    experiment,
-    limit_cycle,
+    floquet,
+    lqr,
+    lyapunov,
     roa,
-    stability,
+    simulate,
+    sweep,
 )
 from analysis.claims.registry import REGISTRY, ClaimResult
 from analysis.config import Config, reproduce_command
-from analysis.studies.experiment import ExperimentSettings, experiment_run
+from analysis.studies.simulate import ExperimentSettings, experiment_run
 
 SECTION = "prose"
 S4_SINGULAR = ("simulate.section4.corrected.avoids_singularity|"
@@ -253,10 +253,10 @@ def rest(config: Config, cid: str, law: str | None = None, *, quick: bool = Fals
 
 def _prefetch_section4(config: Config, law: str, quick: bool, memo: dict) -> None:
     """All ``simulate.section4.<law>.*`` claims from one robust run, by the simulate topic's
-    own :func:`analysis.claims.experiment.decide_experiment` (one run instead of one per
+    own :func:`analysis.claims.simulate.decide_experiment` (one run instead of one per
     claim)."""
     rr = experiment_run(config, "section4", law, ExperimentSettings.from_config(config, quick))
-    for c in experiment.decide_experiment(config, rr, "section4"):
+    for c in simulate.decide_experiment(config, rr, "section4"):
         memo.setdefault((c.id, None, bool(quick)), c)
 
 

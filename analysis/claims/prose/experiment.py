@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from analysis.claims.prose_common import (
+from analysis.claims.prose.common import (
     OK,
     PROSE,
     SECTION,
@@ -15,7 +15,7 @@ from analysis.claims.prose_common import (
     undecided,
     worst_severity,
 )
-from analysis.claims.prose_s3b import energy_at, start_lateral_velocity
+from analysis.claims.prose.heading import energy_at, start_lateral_velocity
 from analysis.claims.registry import ClaimResult, register
 from analysis.config import CONSTRAINT_TOL, Config
 

@@ -15,7 +15,7 @@ checks and a verdict (:mod:`analysis.numerics.monodromy`): an :class:`OrbitResul
 The sweeps (:func:`sweep_e_ref`, :func:`sweep_gains`, :func:`sweep_k_E`) and
 :func:`floquet_study` (everything the report's section shows, a
 :class:`FloquetStudy`) build on it.  Verdicts on the paper's claims are decided
-from these results in :mod:`analysis.claims.limit_cycle`.
+from these results in :mod:`analysis.claims.floquet`.
 
 All quantities are SI; ``e_ref`` is in joules (the tables also give ``e_ref /
 (m g l)``).

@@ -1,6 +1,6 @@
 """The paper's stability claims (Sections 3 and 5), computed numerically.
 
-One function per claim of :mod:`analysis.claims.stability`, each returning a typed
+One function per claim of :mod:`analysis.claims.lyapunov`, each returning a typed
 result, for the printed or the corrected control law (:mod:`analysis.control.laws`)
 on the derived model:
 
@@ -15,11 +15,11 @@ on the derived model:
 * the consistency of the AD derivatives along the Section 4 run.
 
 Derivatives of Lyapunov functions are taken by automatic differentiation along the
-closed-loop vector field (:mod:`analysis.studies.stability_context`); sign claims
+closed-loop vector field (:mod:`analysis.studies.lyapunov.context`); sign claims
 are decided on the ``[lyapunov]`` box by seeded Sobol sampling and local
 maximisation (:func:`analysis.numerics.signcheck.sign_check`); LaSalle sets by
 :func:`analysis.numerics.lasalle.largest_invariant_subset`.  Every study is cached in
-its :class:`~analysis.studies.stability_context.Context`.
+its :class:`~analysis.studies.lyapunov.context.Context`.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from analysis.numerics import lasalle as ls
 from analysis.numerics import signcheck as sc
 from analysis.numerics.signcheck import SignCheckResult
 from analysis.simulation.single import simulate
-from analysis.studies.stability_context import STATE, Context
+from analysis.studies.lyapunov.context import STATE, Context
 from models import printed as pr
 from models import symbols as s
 from models.dynamics import functions as model_functions

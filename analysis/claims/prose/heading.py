@@ -6,7 +6,7 @@ import math
 
 import sympy as sp
 
-from analysis.claims.prose_common import (
+from analysis.claims.prose.common import (
     OK,
     S4_SINGULAR,
     SECTION,

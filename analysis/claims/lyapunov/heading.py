@@ -1,13 +1,13 @@
 """Verdicts of the Section 5 stability claims: heading (31)-(39), PD (40), (43)-(51), the run.
 
 Each ``decide_*`` function turns a study result of
-:mod:`analysis.studies.stability_heading` (with the exact identities of
-:mod:`analysis.studies.stability_symbolic`, or the trajectory of
-:mod:`analysis.studies.stability`) into the claim's
+:mod:`analysis.studies.lyapunov.heading` (with the exact identities of
+:mod:`analysis.studies.lyapunov.symbolic`, or the trajectory of
+:mod:`analysis.studies.lyapunov.energy`) into the claim's
 :class:`~analysis.claims.registry.ClaimResult`, with the conventions of
-:mod:`analysis.claims.stability_energy` (evidence, computed severity, correction,
+:mod:`analysis.claims.lyapunov.energy` (evidence, computed severity, correction,
 50-digit re-evaluation of every counterexample state).  The claims are registered in
-:mod:`analysis.claims.stability`.
+:mod:`analysis.claims.lyapunov`.
 """
 
 from __future__ import annotations
@@ -17,8 +17,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from analysis.claims.registry import ClaimResult
-from analysis.claims.stability_energy import (
+from analysis.claims.lyapunov.energy import (
     LAW_CHANGE,
     check_json,
     fail_or_inconclusive,
@@ -32,12 +31,13 @@ from analysis.claims.stability_energy import (
     survives,
     witness_of,
 )
+from analysis.claims.registry import ClaimResult
 from analysis.numerics import signcheck as sc
 from analysis.numerics.signcheck import SignCheckResult
-from analysis.studies import stability_heading as sh
-from analysis.studies import stability_symbolic as sy
-from analysis.studies.stability import TRAJ_TOL, ResidualStudy, TrajectoryStudy
-from analysis.studies.stability_context import STATE, Context
+from analysis.studies.lyapunov import heading as sh
+from analysis.studies.lyapunov import symbolic as sy
+from analysis.studies.lyapunov.context import STATE, Context
+from analysis.studies.lyapunov.energy import TRAJ_TOL, ResidualStudy, TrajectoryStudy
 from models import printed as pr
 from models import symbols as s
 

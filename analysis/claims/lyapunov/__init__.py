@@ -6,11 +6,11 @@ about the closed loop is judged once per law, ``lyapunov.printed.<key>`` and
 ``lyapunov.corrected.<key>`` (its statement names the law).  Each check,
 ``check(config, *, quick=False)``, resolves the ``[lyapunov]`` settings once
 (:class:`~analysis.config.sections.lyapunov.LyapunovSettings`), takes the cached
-study result (:mod:`analysis.studies.stability`, :mod:`analysis.studies.stability_heading`)
+study result (:mod:`analysis.studies.lyapunov.energy`, :mod:`analysis.studies.lyapunov.heading`)
 and decides the verdict with the claim's ``decide_*`` function
-(:mod:`analysis.claims.stability_energy`, :mod:`analysis.claims.stability_heading`).
+(:mod:`analysis.claims.lyapunov.energy`, :mod:`analysis.claims.lyapunov.heading`).
 The report section and the CLI call :func:`run_claims`, so both see the same results.
-Identities are proved exactly (:mod:`analysis.studies.stability_symbolic`); a sign
+Identities are proved exactly (:mod:`analysis.studies.lyapunov.symbolic`); a sign
 claim that is no identity "holds on the sampled box" -- never as a proof.
 """
 
@@ -20,15 +20,15 @@ import time
 from functools import partial
 from typing import Any
 
-from analysis.claims import stability_energy as en
-from analysis.claims import stability_heading as hd
+from analysis.claims.lyapunov import energy as en
+from analysis.claims.lyapunov import heading as hd
 from analysis.claims.registry import ClaimResult, claims, register
 from analysis.config import Config, ConfigError
 from analysis.config.io import progress
 from analysis.config.names import LAW_NAMES
-from analysis.studies import stability as st
-from analysis.studies import stability_heading as sh
-from analysis.studies import stability_symbolic as sy
+from analysis.studies.lyapunov import energy as st
+from analysis.studies.lyapunov import heading as sh
+from analysis.studies.lyapunov import symbolic as sy
 
 SECTION = en.SECTION
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from analysis.config.io import to_jsonable
 from analysis.simulation import batch
-from analysis.studies.basins import (
+from analysis.studies.sweep.basins import (
     Axis,
     BasinMap,
     Context,
@@ -37,7 +37,7 @@ RES_FIELDS: tuple[str, ...] = (
     "nfev", "n_steps", "n_rejected", "mode_end")
 """The :class:`~analysis.simulation.batch.BatchResult` arrays saved per map."""
 GAIN_MAP_ARRAYS: tuple[str, ...] = ("values0", "values1", "base", "status", "success", "t_catch")
-"""The :class:`~analysis.studies.basins.GainMap` arrays saved per gain map."""
+"""The :class:`~analysis.studies.sweep.basins.GainMap` arrays saved per gain map."""
 _NOT_KEYED = ("workers", "chunk_size", "scheduler", "out_dir")
 """Settings that do not change the numbers (backend and output folder)."""
 

@@ -1,7 +1,7 @@
 """Settings of the catch phase: ``[lqr]``, ``[roa]`` and ``[hybrid]``.
 
 :class:`LQRSettings` holds the LQR weights and the linearisation checks
-(:mod:`analysis.control.lqr`, :mod:`analysis.studies.catch`), :class:`ROASettings` the
+(:mod:`analysis.control.lqr`, :mod:`analysis.studies.lqr`), :class:`ROASettings` the
 region-of-attraction estimates (:mod:`analysis.studies.roa`), :class:`HybridSettings` the
 hybrid swing-up/catch controller (:mod:`analysis.control.hybrid`,
 :mod:`analysis.simulation.hybrid`).  Each class is the one place its section's defaults live.

@@ -6,16 +6,18 @@ whose statement is the paper's own words (quote, section, line).  A prose claim 
 restates claims of other topics decides from their results (called through the
 registry, named in ``numbers["rests_on"]``); the computations no study had are in
 :mod:`analysis.studies.prose` and :mod:`analysis.studies.prose_runs`.  The claims are
-defined here (abstract, introduction), in :mod:`analysis.claims.prose_s3`,
-:mod:`analysis.claims.prose_s3b` (Section 3) and :mod:`analysis.claims.prose_s5`
+defined here (abstract, introduction), in :mod:`analysis.claims.prose.energy`,
+:mod:`analysis.claims.prose.heading` (Section 3) and :mod:`analysis.claims.prose.experiment`
 (Sections 4-5).  Statements that are literature, opinion or an alias are listed in
 :data:`NOT_REGISTERED`.
 """
 
 from __future__ import annotations
 
-from analysis.claims import prose_s3, prose_s3b, prose_s5  # noqa: F401  (their @register)
-from analysis.claims.prose_common import (
+from analysis.claims.prose import energy as prose_s3  # noqa: F401  (their @register)
+from analysis.claims.prose import experiment as prose_s5  # noqa: F401
+from analysis.claims.prose import heading as prose_s3b  # noqa: F401
+from analysis.claims.prose.common import (
     NOT_REGISTERED,
     OK,
     PROSE,
@@ -28,8 +30,8 @@ from analysis.claims.prose_common import (
     undecided,
     worst_severity,
 )
-from analysis.claims.prose_s3 import paper_has_catch
-from analysis.claims.prose_s3b import energy_at
+from analysis.claims.prose.energy import paper_has_catch
+from analysis.claims.prose.heading import energy_at
 from analysis.claims.registry import REGISTRY, ClaimResult, register
 from analysis.config import Config
 from analysis.control.linearize import brockett_gap

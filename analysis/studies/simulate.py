@@ -8,7 +8,7 @@ as a :class:`RobustRun`: at the config tolerances, at tighter tolerances and in 
 the numerics.  Both laws are also run on the paper's printed plant.  The list of changes
 from the printed to the corrected law (:func:`config_law_changes`) is part of the study.
 
-Computation only: the verdicts are decided in :mod:`analysis.claims.experiment`.  A
+Computation only: the verdicts are decided in :mod:`analysis.claims.simulate`.  A
 :class:`RobustRun` is deterministic; :func:`robust_run` caches it on disk under
 :data:`CACHE_DIR` (the report, the prose claims and the registered checks run the same
 experiments), keyed by its inputs, the library versions and the source of every module it

@@ -1,15 +1,15 @@
 """Verdicts of the Section 3 stability claims (energy (21)-(27), D (28), S (29)), and helpers.
 
-Each ``decide_*`` function turns a study result of :mod:`analysis.studies.stability`
-(exact identities of :mod:`analysis.studies.stability_symbolic`, sampled sign checks,
+Each ``decide_*`` function turns a study result of :mod:`analysis.studies.lyapunov.energy`
+(exact identities of :mod:`analysis.studies.lyapunov.symbolic`, sampled sign checks,
 LaSalle runs) into the claim's :class:`~analysis.claims.registry.ClaimResult`: the
 verdict is an expression of the computed values, every record names its evidence, every
 ``fails`` its severity (with the computed ``severity_basis`` in ``numbers``), every
 ``holds-after-correction`` its correction, and every counterexample *state* of a failing
 sign or identity check is re-evaluated in 50 digits from the exact sympy expression
 (``high_precision``): the fail stands only if the sign survives, else ``inconclusive``.
-The claims are registered in :mod:`analysis.claims.stability`; the helpers here are
-shared with :mod:`analysis.claims.stability_heading`.
+The claims are registered in :mod:`analysis.claims.lyapunov`; the helpers here are
+shared with :mod:`analysis.claims.lyapunov.heading`.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from analysis.config.sections.lyapunov import LyapunovSettings
 from analysis.numerics import signcheck as sc
 from analysis.numerics.lasalle import LaSalleResult
 from analysis.numerics.signcheck import SignCheckResult
-from analysis.studies import stability as st
-from analysis.studies import stability_symbolic as sy
-from analysis.studies.stability_context import Context, context
+from analysis.studies.lyapunov import energy as st
+from analysis.studies.lyapunov import symbolic as sy
+from analysis.studies.lyapunov.context import Context, context
 from models import printed as pr
 
 SECTION = "lyapunov"

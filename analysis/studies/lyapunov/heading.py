@@ -1,6 +1,6 @@
 """The paper's Section 5 stability claims, computed: heading (31)-(39), PD (40), (43)-(51).
 
-Companion of :mod:`analysis.studies.stability` (same context, same conventions):
+Companion of :mod:`analysis.studies.lyapunov.energy` (same context, same conventions):
 the heading claims exclude the disc ``x^2 + y^2 < min_radius^2`` around the
 singular origin of ``psi_d = atan2(y, x)``; the steady-state claims use seeded
 states on a ray ``psi = atan2(y, x)``, ``psidot = 0``.
@@ -19,8 +19,8 @@ import sympy as sp
 from analysis.numerics import lasalle as ls
 from analysis.numerics import signcheck as sc
 from analysis.numerics.signcheck import SignCheckResult
-from analysis.studies.stability import ResidualStudy, TrajectoryStudy, trajectory
-from analysis.studies.stability_context import STATE, Context
+from analysis.studies.lyapunov.context import STATE, Context
+from analysis.studies.lyapunov.energy import ResidualStudy, TrajectoryStudy, trajectory
 from models import printed as pr
 from models import symbols as s
 

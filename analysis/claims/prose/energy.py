@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from analysis.claims.prose_common import (
+from analysis.claims.prose.common import (
     OK,
     SECTION,
     inconclusive_from,

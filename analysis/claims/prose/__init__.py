@@ -1,0 +1,1 @@
+"""The prose claims (report section ``prose``)."""
