@@ -33,7 +33,7 @@ from fractions import Fraction
 import flint
 import numpy as np
 
-from analysis.numerics import sos as _sos
+from analysis.numerics import sos_program as _sos
 from analysis.numerics.exact import ROUND_BITS
 from analysis.numerics.exact import LyapunovCertificate as LyapunovCertificate
 from analysis.numerics.exact import lyapunov_certificate as lyapunov_certificate

@@ -42,7 +42,7 @@ import sympy as sp
 from analysis.config.sections.roa import LQRSettings, ROASettings
 from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
-from analysis.numerics import exact, sos, sos_verify
+from analysis.numerics import exact, sos, sos_program, sos_verify
 from analysis.numerics.disk_cache import pickled
 from analysis.studies.roa.loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
 from models import derivation
@@ -334,7 +334,8 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> C
 
 CACHE_DIR = Path("build") / "catch_level"
 """On-disk cache of :func:`catch_certificate`, under the working directory's ``build/``."""
-_SOURCES = (sos.__file__, sos_verify.__file__, exact.__file__, lqr_mod.__file__, __file__)
+_SOURCES = (sos.__file__, sos_program.__file__, sos_verify.__file__, exact.__file__,
+            lqr_mod.__file__, __file__)
 
 
 def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASettings,
