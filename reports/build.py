@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.claims.prose.common import SHARED_RESULTS
+from analysis.claims.registry import Session
 from analysis.config import Config
 from analysis.config.io import progress, to_jsonable
 from reports import compare as compare_mod
@@ -66,13 +66,17 @@ def check_sections(only: list[str] | None) -> list[str]:
     return [k for k in SECTIONS if k in only]
 
 
-def compute_section(key: str, config: Config, quick: bool) -> SectionResult:
-    """One section; an exception becomes a failed section carrying the error."""
+def compute_section(key: str, config: Config, quick: bool,
+                    session: Session | None = None) -> SectionResult:
+    """One section; an exception becomes a failed section carrying the error.
+
+    ``session`` (the prose section only) carries the claim results computed before."""
     progress(f"[report] computing section {key} ...")
     t0 = time.perf_counter()
     try:
         mod = importlib.import_module(f"reports.sections.{key}")
-        sec = mod.report_section(config, quick=quick)
+        sec = (mod.report_section(config, quick=quick) if session is None
+               else mod.report_section(config, quick=quick, session=session))
     except Exception as exc:  # one broken section must not hide the others
         sec = SectionResult(key=key, title=f"{key} (failed)", order=SECTIONS.index(key) * 10,
                             error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}")
@@ -84,24 +88,6 @@ def compute_section(key: str, config: Config, quick: bool) -> SectionResult:
 
 PROSE_KEY = "prose"
 """The section that restates other sections' claims: computed last, reusing their results."""
-
-
-def share_results(config: Config, quick: bool, sections: list[SectionResult]) -> None:
-    """Leave the computed claims on ``config`` for the prose claims to reuse.
-
-    The prose claims (:mod:`analysis.claims.prose.common`) look results up under
-    ``config.__dict__[SHARED_RESULTS]`` keyed ``(id, law)`` (and ``(id, None)`` where the
-    law is part of the id or absent) before they run a check again.
-    """
-    shared = config.__dict__.setdefault(SHARED_RESULTS, {"_quick": bool(quick)})
-    if shared.get("_quick") != bool(quick):
-        shared.clear()
-        shared["_quick"] = bool(quick)
-    for s in sections:
-        for c in s.claims:
-            shared[(c.id, c.law)] = c
-            if c.law is None or c.law in c.id.split("."):
-                shared[(c.id, None)] = c
 
 
 def _longest_first(keys: list[str]) -> list[str]:
@@ -136,10 +122,10 @@ def collect(config: Config, quick: bool, only: list[str] | None = None,
 
     With a ``pool`` (:func:`make_pool`) the sections other than :data:`PROSE_KEY` run in its
     worker processes, longest first; the prose section then runs here, reusing their claim
-    results (:func:`share_results`).  A section whose worker fails for a reason of its own
-    is recomputed here, so the result never depends on the number of workers.  ``on_done``
-    is called with each section as soon as it is computed (the report starts drawing its
-    figures then).
+    results (a :class:`~analysis.claims.registry.Session` passed to it).  A section whose
+    worker fails for a reason of its own is recomputed here, so the result never depends on
+    the number of workers.  ``on_done`` is called with each section as soon as it is
+    computed (the report starts drawing its figures then).
     """
     keys = check_sections(only)
     topic = [k for k in keys if k != PROSE_KEY]
@@ -163,8 +149,9 @@ def collect(config: Config, quick: bool, only: list[str] | None = None,
             if on_done is not None:
                 on_done(done[k])
     if PROSE_KEY in keys:
-        share_results(config, quick, list(done.values()))
-        done[PROSE_KEY] = compute_section(PROSE_KEY, config, quick)
+        session = Session(config, quick)
+        session.share(c for s in done.values() for c in s.claims)
+        done[PROSE_KEY] = compute_section(PROSE_KEY, config, quick, session)
         if on_done is not None:
             on_done(done[PROSE_KEY])
     return sorted(done.values(), key=lambda s: s.order)

@@ -9,11 +9,14 @@ reproduces it.  Later analyses add their claims with :func:`register`.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from analysis.config.io import to_jsonable
+
+if TYPE_CHECKING:
+    from analysis.config import Config
 
 Verdict = Literal["holds", "fails", "holds-after-correction", "inconclusive"]
 VERDICTS: tuple[str, ...] = ("holds", "fails", "holds-after-correction", "inconclusive")
@@ -138,27 +141,78 @@ class ClaimResult:
         return to_jsonable(asdict(self))
 
 
+@dataclass
+class Session:
+    """What one run shares between claims, passed explicitly (never stored on the config).
+
+    A :class:`~analysis.config.Config` is a pure value; the claim results a report has
+    already computed and the studies several claims reuse live here, for one config and
+    one mode.  A claim checked without a session gets a fresh one, so its result never
+    depends on what ran before.
+
+    Attributes
+    ----------
+    config : Config
+    quick : bool
+    results : dict
+        Claim id -> its :class:`ClaimResult` (computed in this session or shared into it).
+    memo : dict
+        Study results keyed by the claim module's own keys (:meth:`memoised`).
+    """
+
+    config: Config
+    quick: bool = False
+    results: dict[str, ClaimResult] = field(default_factory=dict)
+    memo: dict[Any, Any] = field(default_factory=dict)
+
+    def share(self, records: Iterable[ClaimResult]) -> None:
+        """Make computed records available to the claims that rest on them (a record whose
+        law is neither absent nor part of its id is judged per law and is not shared)."""
+        for c in records:
+            if c.law is None or c.law in c.id.split("."):
+                self.results[c.id] = c
+
+    def memoised(self, key: Any, compute: Callable[[], Any]) -> Any:
+        """``compute()`` once per session and ``key``."""
+        if key not in self.memo:
+            self.memo[key] = compute()
+        return self.memo[key]
+
+
 @dataclass(frozen=True)
 class Claim:
-    """A registered claim: metadata plus the callable that checks it."""
+    """A registered claim: metadata plus the function that decides it.
+
+    ``run`` takes the :class:`Session`; :meth:`check` is the one way to call it.
+    """
 
     id: str
     equations: tuple[str, ...]
     statement: str
     section: str
-    check: Callable[..., ClaimResult]
+    run: Callable[[Session], ClaimResult]
+
+    def check(self, config: Config, *, quick: bool = False,
+              session: Session | None = None) -> ClaimResult:
+        """The claim's record for ``config`` (``session``: the run's shared results)."""
+        return self.run(session if session is not None else Session(config, quick))
 
 
 REGISTRY: dict[str, Claim] = {}
 
 
-def register(id: str, equations: tuple[str, ...], statement: str, section: str):
-    """Decorator adding a check function to the registry under ``id``."""
+def register(id: str, equations: tuple[str, ...], statement: str, section: str, *,
+             session: bool = False):
+    """Decorator adding a check function to the registry under ``id``.
+
+    The function is ``fn(config, *, quick=False)``, or ``fn(session)`` with ``session``.
+    """
 
     def deco(fn: Callable[..., ClaimResult]) -> Callable[..., ClaimResult]:
         if id in REGISTRY:
             raise ValueError(f"claim id {id!r} registered twice")
-        REGISTRY[id] = Claim(id, tuple(equations), statement, section, fn)
+        run = fn if session else (lambda s: fn(s.config, quick=s.quick))
+        REGISTRY[id] = Claim(id, tuple(equations), statement, section, run)
         return fn
 
     return deco

@@ -86,9 +86,14 @@ def _eval(node: ast.AST) -> float:
     raise ValueError(f"unsupported element {ast.dump(node)}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Config:
-    """A validated configuration.
+    """A validated configuration: a pure value, nothing is written into it after construction.
+
+    The settings of every optional section are built (and their range rules checked, in
+    full and quick mode) when the config is constructed.  Shared results of a run live in
+    a :class:`~analysis.claims.registry.Session`, never on the config (it has no
+    ``__dict__``).
 
     Attributes
     ----------
@@ -112,27 +117,29 @@ class Config:
     sections: dict[str, dict[str, Any]] = field(default_factory=dict)
     source: str = "<dict>"
     raw: dict[str, Any] = field(default_factory=dict)
+    _settings: dict[tuple[str, bool], SectionSettings] = field(
+        init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        built = {}
+        for name, cls in SECTION_CLASSES.items():
+            for quick in (False, True):
+                try:
+                    built[(name, quick)] = cls.from_config(self, quick=quick)
+                except ConfigError:
+                    raise
+                except ValueError as exc:  # a section's own error type: same message, exit 2
+                    raise ConfigError(str(exc)) from None
+        object.__setattr__(self, "_settings", built)
 
     def section(self, name: str) -> dict[str, Any]:
         return self.sections[name]
 
     def settings(self, name: str, quick: bool = False) -> SectionSettings:
-        """The validated settings object of optional section ``name`` (cached per mode).
-
-        Raises :class:`ConfigError` (naming ``name.key``) when a value breaks its rule.
-        """
+        """The validated settings object of optional section ``name`` (built at construction)."""
         if name not in SECTION_CLASSES:
             raise KeyError(f"{name}: no settings class (known: {sorted(SECTION_CLASSES)})")
-        cache = self.__dict__.setdefault("_settings_cache", {})
-        key = (name, bool(quick))
-        if key not in cache:
-            try:
-                cache[key] = SECTION_CLASSES[name].from_config(self, quick=quick)
-            except ConfigError:
-                raise
-            except ValueError as exc:  # a section's own error type: same message, exit 2
-                raise ConfigError(str(exc)) from None
-        return cache[key]
+        return self._settings[(name, bool(quick))]
 
     def to_document(self) -> dict[str, Any]:
         """Every effective value as a TOML-ready mapping; ``validate`` of it gives this config."""
@@ -227,11 +234,7 @@ def validate(raw: dict[str, Any], source: str = "<dict>") -> Config:
             else:
                 merged[k] = val
         sections[name] = merged
-    config = Config(params, values["gains"], x0, sim, sections, source, raw)
-    for name in SECTION_CLASSES:  # range rules of every section, in both modes, at load time
-        for quick in (False, True):
-            config.settings(name, quick=quick)
-    return config
+    return Config(params, values["gains"], x0, sim, sections, source, raw)
 
 
 def check_initial_state(x8: np.ndarray, tol: float = CONSTRAINT_TOL) -> None:

@@ -13,6 +13,7 @@ from collections import Counter
 
 from analysis.claims.prose.abstract import HEADLINE_IDS, NOT_REGISTERED, ORDER, run_claims
 from analysis.claims.prose.common import SECTION
+from analysis.claims.registry import Session
 from analysis.config import Config
 from reports.section import SectionResult
 
@@ -53,6 +54,8 @@ def section_result(claims: list, quick: bool = False) -> SectionResult:
                                "quick": quick})
 
 
-def report_section(config: Config, quick: bool = False) -> SectionResult:
-    """Decide every prose claim and format the section."""
-    return section_result(run_claims(config, quick=quick), quick)
+def report_section(config: Config, quick: bool = False,
+                   session: Session | None = None) -> SectionResult:
+    """Decide every prose claim and format the section (``session``: the results of the
+    sections computed before, which the prose claims reuse)."""
+    return section_result(run_claims(session or Session(config, quick)), quick)

@@ -36,8 +36,8 @@ def test_not_registered_are_not_claims():
 
 
 def test_resolve_finds_law_specific_ids():
-    cid, takes = resolve("lyapunov.eq27", "printed")
-    assert cid in REGISTRY and "printed" in cid or takes
+    assert resolve("lyapunov.eq27", "printed") == "lyapunov.printed.eq27"
+    assert resolve("lyapunov.eq34_35", "printed") == "lyapunov.eq34_35"
     with pytest.raises(KeyError):
         resolve("no.such.claim")
 

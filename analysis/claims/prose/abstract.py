@@ -23,17 +23,18 @@ from analysis.claims.prose.common import (
     PROSE,
     S4_SINGULAR,
     SECTION,
+    claim,
     inconclusive_from,
     record,
     rest,
+    section4,
     statement,
     undecided,
     worst_severity,
 )
 from analysis.claims.prose.energy import paper_has_catch
 from analysis.claims.prose.heading import energy_at
-from analysis.claims.registry import REGISTRY, ClaimResult, register
-from analysis.config import Config
+from analysis.claims.registry import REGISTRY, ClaimResult, Session, register
 from analysis.control.linearize import brockett_gap
 from analysis.studies import prose as st
 from analysis.studies import prose_runs as runs
@@ -59,9 +60,10 @@ ORDER: tuple[str, ...] = tuple(PROSE)
 __all__ = ["HEADLINE_IDS", "NOT_REGISTERED", "ORDER", "run_claims"]
 
 
-def run_claims(config: Config, quick: bool = False) -> list[ClaimResult]:
-    """Every prose claim, in the paper's order."""
-    return [REGISTRY[cid].check(config, quick=quick) for cid in ORDER]
+def run_claims(session: Session) -> list[ClaimResult]:
+    """Every prose claim, in the paper's order, sharing ``session``'s results."""
+    return [REGISTRY[cid].check(session.config, quick=session.quick, session=session)
+            for cid in ORDER]
 
 
 def _reg(cid: str):
@@ -99,12 +101,11 @@ def decide_swing_up_and_regulate(s4: dict[str, ClaimResult],
                                  "task the paper proposes")
 
 
-@_reg("prose.abstract_swing_up_and_regulate")
-def check_swing_up_and_regulate(config: Config, *, quick: bool = False) -> ClaimResult:
-    s4 = {f"{law}.{k}": rest(config, f"simulate.section4.{law}.{k}", quick=quick)
+@claim("prose.abstract_swing_up_and_regulate")
+def check_swing_up_and_regulate(session: Session) -> ClaimResult:
+    s4 = {f"{law}.{k}": rest(session, f"simulate.section4.{law}.{k}")
           for law in ("printed", "corrected") for k in ("upright", "regulation")}
-    return decide_swing_up_and_regulate(s4, rest(config, "roa.hybrid.critically_damped",
-                                                 quick=quick))
+    return decide_swing_up_and_regulate(s4, rest(session, "roa.hybrid.critically_damped"))
 
 
 def decide_planar_base(eq9: ClaimResult, conservation: ClaimResult) -> ClaimResult:
@@ -123,10 +124,10 @@ def decide_planar_base(eq9: ClaimResult, conservation: ClaimResult) -> ClaimResu
         severity_basis="the severity of the claims it rests on")
 
 
-@_reg("prose.abstract_nonholonomic_planar_base")
-def check_planar_base(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_planar_base(rest(config, "audit.eq9", quick=quick),
-                              rest(config, "model.energy_conservation", quick=quick))
+@claim("prose.abstract_nonholonomic_planar_base")
+def check_planar_base(session: Session) -> ClaimResult:
+    return decide_planar_base(rest(session, "audit.eq9"),
+                              rest(session, "model.energy_conservation"))
 
 
 def decide_time_invariant(ti: st.TimeInvariance) -> ClaimResult:
@@ -144,8 +145,8 @@ def decide_time_invariant(ti: st.TimeInvariance) -> ClaimResult:
                "claim prose.abstract_static_law_regulates."])
 
 
-@_reg("prose.abstract_time_invariant_law")
-def check_time_invariant(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.abstract_time_invariant_law")
+def check_time_invariant(session: Session) -> ClaimResult:
     return decide_time_invariant(st.law_time_invariance("printed"))
 
 
@@ -172,12 +173,12 @@ def decide_static_regulates(ti: st.TimeInvariance, gap, well_posed: ClaimResult)
                        "(the suite's working designs are hybrid)")
 
 
-@_reg("prose.abstract_static_law_regulates")
-def check_static_regulates(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.abstract_static_law_regulates")
+def check_static_regulates(session: Session) -> ClaimResult:
+    n_starts = 4 if session.quick else 20
     return decide_static_regulates(st.law_time_invariance("printed"),
-                                   brockett_gap(config.params, n_starts=4 if quick else 20),
-                                   rest(config, S4_SINGULAR,
-                                        quick=quick))
+                                   brockett_gap(session.config.params, n_starts=n_starts),
+                                   rest(session, S4_SINGULAR))
 
 
 def _all_runs_ok(rs: list[ClaimResult]) -> bool:
@@ -214,18 +215,9 @@ def decide_effectiveness(s4: dict[str, list[ClaimResult]], cid: str =
         notes=["The paper's figures are empty, so what the author plotted cannot be compared."])
 
 
-def _s4(config: Config, quick: bool, kinds: tuple[str, ...]) -> dict[str, list[ClaimResult]]:
-    out: dict[str, list[ClaimResult]] = {}
-    for law in ("printed", "corrected"):
-        rs = [rest(config, "|".join(f"simulate.section4.{law}.{a}" for a in k.split("|")),
-                   quick=quick) for k in kinds]
-        out[law] = list({r.id: r for r in rs}.values())
-    return out
-
-
-@_reg("prose.abstract_effectiveness_demonstrated")
-def check_effectiveness(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_effectiveness(_s4(config, quick, (
+@claim("prose.abstract_effectiveness_demonstrated")
+def check_effectiveness(session: Session) -> ClaimResult:
+    return decide_effectiveness(section4(session, (
         "bounded|well_posed", "avoids_singularity|well_posed", "heading_converges|well_posed",
         "swing_up", "upright", "regulation")))
 
@@ -254,11 +246,11 @@ def decide_almost_all_ic(basins: tuple[ClaimResult, ...], tuned: ClaimResult) ->
                                  "sweep maps")
 
 
-@_reg("prose.intro_energy_shaping_almost_all_ic")
-def check_almost_all_ic(config: Config, *, quick: bool = False) -> ClaimResult:
-    basins = tuple(rest(config, f"sweep.basin.{k}", quick=quick)
+@claim("prose.intro_energy_shaping_almost_all_ic")
+def check_almost_all_ic(session: Session) -> ClaimResult:
+    basins = tuple(rest(session, f"sweep.basin.{k}")
                    for k in ("printed", "corrected", "hybrid"))
-    return decide_almost_all_ic(basins, rest(config, "sweep.tuned_hybrid", quick=quick))
+    return decide_almost_all_ic(basins, rest(session, "sweep.tuned_hybrid"))
 
 
 def decide_linear_catch(has_catch: bool, linear: ClaimResult, hybrid: ClaimResult
@@ -294,12 +286,12 @@ def decide_linear_catch(has_catch: bool, linear: ClaimResult, hybrid: ClaimResul
                   severity_basis="without a working catch the upright state is not stabilised")
 
 
-@_reg("prose.intro_linear_catch")
-def check_linear_catch(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.intro_linear_catch")
+def check_linear_catch(session: Session) -> ClaimResult:
     has = paper_has_catch()
     hybrid = "roa.hybrid.section4" if has else "roa.hybrid.critically_damped"
-    return decide_linear_catch(has, rest(config, "lqr.linear_catch", quick=quick),
-                               rest(config, hybrid, quick=quick))
+    return decide_linear_catch(has, rest(session, "lqr.linear_catch"),
+                               rest(session, hybrid))
 
 
 def decide_homoclinic(sep: st.SeparatrixTime, upright_eq: bool,
@@ -325,11 +317,11 @@ def decide_homoclinic(sep: st.SeparatrixTime, upright_eq: bool,
                   evidence=["symbolic"], numbers=num, rests=(homoclinic,))
 
 
-@_reg("prose.intro_E0_is_homoclinic")
-def check_homoclinic(config: Config, *, quick: bool = False) -> ClaimResult:
-    sep = st.separatrix_time(config.params)
-    return decide_homoclinic(sep, energy_at(0.0, 0.0, config.params) == 0.0,
-                             rest(config, "floquet.homoclinic_limit", quick=quick))
+@claim("prose.intro_E0_is_homoclinic")
+def check_homoclinic(session: Session) -> ClaimResult:
+    sep = st.separatrix_time(session.config.params)
+    return decide_homoclinic(sep, energy_at(0.0, 0.0, session.config.params) == 0.0,
+                             rest(session, "floquet.homoclinic_limit"))
 
 
 def decide_energy_square(eq27: tuple[ClaimResult, ClaimResult],
@@ -353,11 +345,11 @@ def decide_energy_square(eq27: tuple[ClaimResult, ClaimResult],
                   severity_basis="the severity of the claims it rests on")
 
 
-@_reg("prose.intro_energy_square_lyapunov")
-def check_energy_square(config: Config, *, quick: bool = False) -> ClaimResult:
-    eq27 = tuple(rest(config, "lyapunov.eq27", law, quick=quick)
+@claim("prose.intro_energy_square_lyapunov")
+def check_energy_square(session: Session) -> ClaimResult:
+    eq27 = tuple(rest(session, "lyapunov.eq27", law)
                  for law in ("printed", "corrected"))
-    rr = tuple(rest(config, f"simulate.swing_up_only.{law}.energy", quick=quick)
+    rr = tuple(rest(session, f"simulate.swing_up_only.{law}.energy")
                for law in ("printed", "corrected"))
     return decide_energy_square(eq27, rr)
 
@@ -386,12 +378,12 @@ def decide_not_stabilising(spec: st.EquilibriumSpectrum, esc: runs.UprightEscape
                   severity_basis="the paper's reason for a catch would be void")
 
 
-@_reg("prose.intro_homoclinic_orbit_not_stabilising")
-def check_not_stabilising(config: Config, *, quick: bool = False) -> ClaimResult:
-    g = dict(config.gains, k_p=0.0, k_v=0.0)
+@claim("prose.intro_homoclinic_orbit_not_stabilising")
+def check_not_stabilising(session: Session) -> ClaimResult:
+    g = dict(session.config.gains, k_p=0.0, k_v=0.0)
     return decide_not_stabilising(
-        st.equilibrium_spectrum("corrected", config.params, g, "upright"),
-        runs.upright_escape(config, "corrected"))
+        st.equilibrium_spectrum("corrected", session.config.params, g, "upright"),
+        runs.upright_escape(session.config, "corrected"))
 
 
 def decide_cart_pole(cartpole: ClaimResult) -> ClaimResult:
@@ -409,6 +401,6 @@ def decide_cart_pole(cartpole: ClaimResult) -> ClaimResult:
                          "literature, not decided here."])
 
 
-@_reg("prose.intro_closer_to_cart_pole_chung_hauser")
-def check_cart_pole(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_cart_pole(rest(config, "model.cartpole_limit", quick=quick))
+@claim("prose.intro_closer_to_cart_pole_chung_hauser")
+def check_cart_pole(session: Session) -> ClaimResult:
+    return decide_cart_pole(rest(session, "model.cartpole_limit"))

@@ -1,13 +1,13 @@
 """Shared parts of the prose claims: the paper's words, dependency look-ups, records.
 
 A prose claim that restates claims of other topics decides from *their* results: it calls
-their registered checks through :data:`analysis.claims.registry.REGISTRY` (memoised per
-config object and mode, :func:`rest`), and names them in ``numbers["rests_on"]``.
+their registered checks through :data:`analysis.claims.registry.REGISTRY` (once per
+:class:`~analysis.claims.registry.Session`, :func:`rest`), and names them in
+``numbers["rests_on"]``.
 """
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 from analysis.claims import (  # noqa: F401  (their @register side effects fill REGISTRY)
@@ -19,7 +19,7 @@ from analysis.claims import (  # noqa: F401  (their @register side effects fill 
     simulate,
     sweep,
 )
-from analysis.claims.registry import REGISTRY, ClaimResult
+from analysis.claims.registry import REGISTRY, ClaimResult, Session, register
 from analysis.config import Config, reproduce_command
 from analysis.studies.simulate import ExperimentSettings, experiment_run
 
@@ -203,15 +203,14 @@ def statement(cid: str) -> str:
     return f'"{quote}" ({where})'
 
 
-SHARED_RESULTS = "_report_claim_results"
-"""Key of ``config.__dict__`` under which a report build may leave the claim results of the
-sections it computed before (``{(id, law or None): ClaimResult, "_quick": bool}``); the
-prose claims then reuse them instead of re-running the checks."""
+def claim(cid: str):
+    """Register the prose claim ``cid`` (equations and statement from :data:`PROSE`); the
+    decorated function takes the :class:`~analysis.claims.registry.Session`."""
+    return register(cid, PROSE[cid][2], statement(cid), SECTION, session=True)
 
 
-def resolve(cid: str, law: str | None = None) -> tuple[str, bool]:
-    """The registered id that judges ``cid`` (for ``law``), and whether its check takes
-    ``law``.
+def resolve(cid: str, law: str | None = None) -> str:
+    """The registered id that judges ``cid`` (for ``law``).
 
     The other topics register law-specific claims as ``lyapunov.<law>.<eq>`` (or, formerly,
     one id checked per law); either form is found.  ``cid`` may also be a tuple-joined
@@ -222,42 +221,44 @@ def resolve(cid: str, law: str | None = None) -> tuple[str, bool]:
             head, tail = alt.split(".", 1)
             lawful = f"{head}.{law}.{tail}"
             if lawful in REGISTRY:
-                return lawful, False
+                return lawful
         if alt in REGISTRY:
-            takes = "law" in inspect.signature(REGISTRY[alt].check).parameters
-            return alt, takes and law is not None
+            return alt
     raise KeyError(f"no registered claim for {cid!r} (law {law})")
 
 
-def rest(config: Config, cid: str, law: str | None = None, *, quick: bool = False
-         ) -> ClaimResult:
-    """The result of registered claim ``cid`` (for ``law``), memoised on the config object.
-
-    The memo lives on the config instance (as :meth:`Config.settings` does), so a mutated
-    config gets fresh results.  See :func:`resolve` for the id forms.
-    """
-    real, with_law = resolve(cid, law)
-    memo = config.__dict__.setdefault("_prose_rest_memo", {})
-    key = (real, law if with_law else None, bool(quick))
-    shared = config.__dict__.get(SHARED_RESULTS, {})
-    if key not in memo and (real, key[1]) in shared and shared.get("_quick") == bool(quick):
-        memo[key] = shared[(real, key[1])]
-    if key not in memo and real.startswith("simulate.section4."):
-        _prefetch_section4(config, real.split(".")[2], quick, memo)
-    if key not in memo:
-        check = REGISTRY[real].check
-        memo[key] = (check(config, law, quick=quick) if with_law
-                     else check(config, quick=quick))
-    return memo[key]
+def rest(session: Session, cid: str, law: str | None = None) -> ClaimResult:
+    """The result of registered claim ``cid`` (for ``law``): the session's record if it has
+    one (computed before or shared by the report), else the claim's check, kept in the
+    session.  See :func:`resolve` for the id forms."""
+    real = resolve(cid, law)
+    if real not in session.results and real.startswith("simulate.section4."):
+        _prefetch_section4(session, real.split(".")[2])
+    if real not in session.results:
+        session.results[real] = REGISTRY[real].check(session.config, quick=session.quick,
+                                                     session=session)
+    return session.results[real]
 
 
-def _prefetch_section4(config: Config, law: str, quick: bool, memo: dict) -> None:
+def section4(session: Session, kinds: tuple[str, ...]) -> dict[str, list[ClaimResult]]:
+    """Law -> the Section 4 claims of ``kinds`` (``"a|b"``: the first registered of them)."""
+    out: dict[str, list[ClaimResult]] = {}
+    for law in ("printed", "corrected"):
+        rs = [rest(session, "|".join(f"simulate.section4.{law}.{a}" for a in k.split("|")))
+              for k in kinds]
+        out[law] = list({r.id: r for r in rs}.values())
+    return out
+
+
+def _prefetch_section4(session: Session, law: str) -> None:
     """All ``simulate.section4.<law>.*`` claims from one robust run, by the simulate topic's
     own :func:`analysis.claims.simulate.decide_experiment` (one run instead of one per
     claim)."""
-    rr = experiment_run(config, "section4", law, ExperimentSettings.from_config(config, quick))
+    config = session.config
+    rr = experiment_run(config, "section4", law,
+                        ExperimentSettings.from_config(config, session.quick))
     for c in simulate.decide_experiment(config, rr, "section4"):
-        memo.setdefault((c.id, None, bool(quick)), c)
+        session.results.setdefault(c.id, c)
 
 
 def ref(r: ClaimResult) -> str:

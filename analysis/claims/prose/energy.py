@@ -11,16 +11,14 @@ import sympy as sp
 
 from analysis.claims.prose.common import (
     OK,
-    SECTION,
+    claim,
     inconclusive_from,
     record,
     rest,
-    statement,
     undecided,
     worst_severity,
 )
-from analysis.claims.registry import ClaimResult, register
-from analysis.config import Config
+from analysis.claims.registry import ClaimResult, Session
 from analysis.studies import prose as st
 from analysis.studies import prose_runs as runs
 from models import printed as pr
@@ -32,13 +30,10 @@ RATE_RATIO = 0.5
 """Exponential decay: the last window's rate must be at least this share of the first's."""
 
 
-def _basin(config: Config, quick: bool) -> runs.PendulumBasin:
-    memo = config.__dict__.setdefault("_prose_study_memo", {})
-    key = ("basin", quick)
-    if key not in memo:
-        n = (12, 13) if quick else (24, 25)
-        memo[key] = runs.pendulum_basin(config, "corrected", n_theta=n[0], n_thetad=n[1])
-    return memo[key]
+def _basin(session: Session) -> runs.PendulumBasin:
+    n = (12, 13) if session.quick else (24, 25)
+    return session.memoised("basin", lambda: runs.pendulum_basin(
+        session.config, "corrected", n_theta=n[0], n_thetad=n[1]))
 
 
 # ---------------------------------------------------------------- l.126
@@ -59,9 +54,8 @@ def decide_goal_wlog(chk: st.SymbolicCheck) -> ClaimResult:
                "robot arrives on."])
 
 
-@register("prose.s3_goal_at_origin_wlog", ("16", "17", "18", "19", "31", "40", "42"),
-          statement("prose.s3_goal_at_origin_wlog"), SECTION)
-def check_goal_wlog(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s3_goal_at_origin_wlog")
+def check_goal_wlog(session: Session) -> ClaimResult:
     return decide_goal_wlog(st.translation_equivariance())
 
 
@@ -81,9 +75,8 @@ def decide_E_zero_upright(energy: sp.Expr) -> ClaimResult:
         severity_basis="the target level E = 0 of (24)-(30) would not contain the goal")
 
 
-@register("prose.s3_E_zero_at_upright_rest", ("20",), statement("prose.s3_E_zero_at_upright_rest"),
-          SECTION)
-def check_E_zero_upright(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s3_E_zero_at_upright_rest")
+def check_E_zero_upright(session: Session) -> ClaimResult:
     return decide_E_zero_upright(pr.LAW20.expr)
 
 
@@ -124,11 +117,10 @@ def paper_has_catch() -> bool:
                for k in pr.PRINTED_CONTROLLER)
 
 
-@register("prose.s3_E0_level_reaches_upright_in_finite_time", ("20", "24", "30"),
-          statement("prose.s3_E0_level_reaches_upright_in_finite_time"), SECTION)
-def check_finite_time(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_finite_time(st.separatrix_time(config.params),
-                              rest(config, "floquet.homoclinic_limit", quick=quick),
+@claim("prose.s3_E0_level_reaches_upright_in_finite_time")
+def check_finite_time(session: Session) -> ClaimResult:
+    return decide_finite_time(st.separatrix_time(session.config.params),
+                              rest(session, "floquet.homoclinic_limit"),
                               paper_has_catch())
 
 
@@ -148,9 +140,8 @@ def decide_al(chk: st.SymbolicCheck) -> ClaimResult:
         severity_basis="(23)-(30) identify a_l with the forward acceleration")
 
 
-@register("prose.s3_al_is_forward_acceleration", ("9", "23"),
-          statement("prose.s3_al_is_forward_acceleration"), SECTION)
-def check_al(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s3_al_is_forward_acceleration")
+def check_al(session: Session) -> ClaimResult:
     return decide_al(st.forward_acceleration_identity())
 
 
@@ -182,11 +173,10 @@ def decide_F_realises_al(printed: ClaimResult, corrected: ClaimResult) -> ClaimR
                   severity_basis="the severity of the claims it rests on", notes=note)
 
 
-@register("prose.s3_F_can_realise_al_for_any_kE", ("22", "24", "30"),
-          statement("prose.s3_F_can_realise_al_for_any_kE"), SECTION)
-def check_F_realises_al(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_F_realises_al(rest(config, "lyapunov.eq30", "printed", quick=quick),
-                                rest(config, "lyapunov.eq30", "corrected", quick=quick))
+@claim("prose.s3_F_can_realise_al_for_any_kE")
+def check_F_realises_al(session: Session) -> ClaimResult:
+    return decide_F_realises_al(rest(session, "lyapunov.eq30", "printed"),
+                                rest(session, "lyapunov.eq30", "corrected"))
 
 
 def decide_exponential(printed_run: ClaimResult, decay: runs.EnergyDecay,
@@ -238,12 +228,11 @@ def decide_exponential(printed_run: ClaimResult, decay: runs.EnergyDecay,
         notes=["Holds with 'asymptotically' in place of 'exponentially' for the corrected law."])
 
 
-@register("prose.s3_energy_converges_exponentially", ("24", "25", "27", "30"),
-          statement("prose.s3_energy_converges_exponentially"), SECTION)
-def check_exponential(config: Config, *, quick: bool = False) -> ClaimResult:
-    pr_run = rest(config, "simulate.swing_up_only.printed.energy", quick=quick)
-    pdec = runs.energy_decay(config, "printed") if pr_run.verdict == "holds" else None
-    return decide_exponential(pr_run, runs.energy_decay(config, "corrected"), pdec)
+@claim("prose.s3_energy_converges_exponentially")
+def check_exponential(session: Session) -> ClaimResult:
+    pr_run = rest(session, "simulate.swing_up_only.printed.energy")
+    pdec = runs.energy_decay(session.config, "printed") if pr_run.verdict == "holds" else None
+    return decide_exponential(pr_run, runs.energy_decay(session.config, "corrected"), pdec)
 
 
 def decide_almost_all(bottom_printed: st.EquilibriumSpectrum,
@@ -297,13 +286,12 @@ def decide_almost_all(bottom_printed: st.EquilibriumSpectrum,
                   "converge", evidence=ev, numbers=num)
 
 
-@register("prose.s3_energy_converges_almost_all_ic", ("24", "25", "30"),
-          statement("prose.s3_energy_converges_almost_all_ic"), SECTION)
-def check_almost_all(config: Config, *, quick: bool = False) -> ClaimResult:
-    g = dict(config.gains, k_p=0.0, k_v=0.0)
-    return decide_almost_all(st.equilibrium_spectrum("printed", config.params, g, "bottom"),
-                             st.equilibrium_spectrum("corrected", config.params, g, "bottom"),
-                             _basin(config, quick))
+@claim("prose.s3_energy_converges_almost_all_ic")
+def check_almost_all(session: Session) -> ClaimResult:
+    p, g = session.config.params, dict(session.config.gains, k_p=0.0, k_v=0.0)
+    return decide_almost_all(st.equilibrium_spectrum("printed", p, g, "bottom"),
+                             st.equilibrium_spectrum("corrected", p, g, "bottom"),
+                             _basin(session))
 
 
 def decide_VE_proof(eq26: tuple[ClaimResult, ClaimResult], eq27: tuple[ClaimResult, ClaimResult],
@@ -334,11 +322,10 @@ def decide_VE_proof(eq26: tuple[ClaimResult, ClaimResult], eq27: tuple[ClaimResu
                   "it rests on")
 
 
-@register("prose.s3_VE_proves_energy_convergence", ("26", "27"),
-          statement("prose.s3_VE_proves_energy_convergence"), SECTION)
-def check_VE_proof(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s3_VE_proves_energy_convergence")
+def check_VE_proof(session: Session) -> ClaimResult:
     def pair(cid):
-        return tuple(rest(config, cid, law, quick=quick) for law in ("printed", "corrected"))
+        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
     return decide_VE_proof(pair("lyapunov.eq26"), pair("lyapunov.eq27"),
                            pair("lyapunov.eq29_lasalle"))
 
@@ -367,12 +354,11 @@ def decide_D(eq28: ClaimResult, basin: runs.PendulumBasin, start_in_D: bool) -> 
                         "the Section 4 start is in D"))
 
 
-@register("prose.s3_feasible_set_D_matches_exceptions", ("28", "29"),
-          statement("prose.s3_feasible_set_D_matches_exceptions"), SECTION)
-def check_D(config: Config, *, quick: bool = False) -> ClaimResult:
-    x8 = config.initial_state
+@claim("prose.s3_feasible_set_D_matches_exceptions")
+def check_D(session: Session) -> ClaimResult:
+    x8 = session.config.initial_state
     start_in_D = bool(x8[7] != 0 and abs(float(sp.cos(x8[6])) + 1) > 1e-12)
-    return decide_D(rest(config, "lyapunov.eq28", "corrected", quick=quick), _basin(config, quick),
+    return decide_D(rest(session, "lyapunov.eq28", "corrected"), _basin(session),
                     start_in_D)
 
 
@@ -406,9 +392,8 @@ def decide_lasalle_D(printed: ClaimResult, corrected: ClaimResult,
                   severity_basis="the severity of the claims it rests on")
 
 
-@register("prose.s3_lasalle_energy_all_D", ("26", "27", "28", "29"),
-          statement("prose.s3_lasalle_energy_all_D"), SECTION)
-def check_lasalle_D(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_lasalle_D(rest(config, "lyapunov.eq29_lasalle", "printed", quick=quick),
-                            rest(config, "lyapunov.eq29_lasalle", "corrected", quick=quick),
-                            _basin(config, quick))
+@claim("prose.s3_lasalle_energy_all_D")
+def check_lasalle_D(session: Session) -> ClaimResult:
+    return decide_lasalle_D(rest(session, "lyapunov.eq29_lasalle", "printed"),
+                            rest(session, "lyapunov.eq29_lasalle", "corrected"),
+                            _basin(session))

@@ -8,16 +8,18 @@ from analysis.claims.prose.common import (
     OK,
     PROSE,
     SECTION,
+    claim,
     inconclusive_from,
     record,
     rest,
+    section4,
     statement,
     undecided,
     worst_severity,
 )
 from analysis.claims.prose.heading import energy_at, start_lateral_velocity
-from analysis.claims.registry import ClaimResult, register
-from analysis.config import CONSTRAINT_TOL, Config
+from analysis.claims.registry import ClaimResult, Session, register
+from analysis.config import CONSTRAINT_TOL
 
 PSI_D_DDOT_TOL = 1e-6
 """``|psi_d ddot|`` above this on the aligned set refutes "(46) gives psi_d ddot = 0"."""
@@ -53,9 +55,9 @@ def decide_initial_state(x8: dict[str, float], params) -> ClaimResult:
         severity_basis="the start would violate (9), the runs would not be of the model")
 
 
-@_reg("prose.s4_initial_state_admissible")
-def check_initial_state(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_initial_state(config.initial_state_dict(), config.params)
+@claim("prose.s4_initial_state_admissible")
+def check_initial_state(session: Session) -> ClaimResult:
+    return decide_initial_state(session.config.initial_state_dict(), session.config.params)
 
 
 def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
@@ -80,26 +82,17 @@ def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
                          "section."])
 
 
-def _s4(config: Config, quick: bool, kinds: tuple[str, ...]) -> dict[str, list[ClaimResult]]:
-    out: dict[str, list[ClaimResult]] = {}
-    for law in ("printed", "corrected"):
-        rs = [rest(config, "|".join(f"simulate.section4.{law}.{a}" for a in k.split("|")),
-                   quick=quick) for k in kinds]
-        out[law] = list({r.id: r for r in rs}.values())
-    return out
-
-
-@_reg("prose.s4_fig2_state_evolution")
-def check_fig2(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s4_fig2_state_evolution")
+def check_fig2(session: Session) -> ClaimResult:
     return decide_figure("prose.s4_fig2_state_evolution",
-                         _s4(config, quick, ("bounded|well_posed", "avoids_singularity|well_posed",
+                         section4(session, ("bounded|well_posed", "avoids_singularity|well_posed",
                                               "upright", "regulation")))
 
 
-@_reg("prose.s4_fig3_path_phase_energy")
-def check_fig3(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s4_fig3_path_phase_energy")
+def check_fig3(session: Session) -> ClaimResult:
     return decide_figure("prose.s4_fig3_path_phase_energy",
-                         _s4(config, quick, ("swing_up", "regulation")))
+                         section4(session, ("swing_up", "regulation")))
 
 
 # ---------------------------------------------------------------- Section 5
@@ -125,9 +118,9 @@ def decide_pd_break(eq27: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
                   severity_basis="the paper would merely have missed an easier proof")
 
 
-@_reg("prose.s5_pd_terms_break_energy_lyapunov")
-def check_pd_break(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_pd_break(tuple(rest(config, "lyapunov.eq27", law, quick=quick)
+@claim("prose.s5_pd_terms_break_energy_lyapunov")
+def check_pd_break(session: Session) -> ClaimResult:
+    return decide_pd_break(tuple(rest(session, "lyapunov.eq27", law)
                                  for law in ("printed", "corrected")))
 
 
@@ -155,10 +148,10 @@ def decide_heading_constant(eq43: ClaimResult, hybrid: ClaimResult) -> ClaimResu
                         "the inference is invalid and no run shows the conclusion"))
 
 
-@_reg("prose.s5_heading_tends_to_constant")
-def check_heading_constant(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_heading_constant(rest(config, "lyapunov.eq43_46", "corrected", quick=quick),
-                                   rest(config, "roa.hybrid.critically_damped", quick=quick))
+@claim("prose.s5_heading_tends_to_constant")
+def check_heading_constant(session: Session) -> ClaimResult:
+    return decide_heading_constant(rest(session, "lyapunov.eq43_46", "corrected"),
+                                   rest(session, "roa.hybrid.critically_damped"))
 
 
 def decide_reduction(eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
@@ -190,12 +183,12 @@ def decide_reduction(eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
                   "it rests on")
 
 
-@_reg("prose.s5_reduction_to_1d_cart_pole")
-def check_reduction(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_reduction(tuple(rest(config, "lyapunov.eq51", law, quick=quick)
+@claim("prose.s5_reduction_to_1d_cart_pole")
+def check_reduction(session: Session) -> ClaimResult:
+    return decide_reduction(tuple(rest(session, "lyapunov.eq51", law)
                                   for law in ("printed", "corrected")),
-                            rest(config, "floquet.eq51_reduction", quick=quick),
-                            rest(config, "model.cartpole_limit", quick=quick))
+                            rest(session, "floquet.eq51_reduction"),
+                            rest(session, "model.cartpole_limit"))
 
 
 def decide_floquet(ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
@@ -209,10 +202,10 @@ def decide_floquet(ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
         correction=ch.correction or {"kind": "restricted claim", "text": ch.summary[:200]})
 
 
-@_reg("prose.s5_stability_by_floquet_chung_hauser")
-def check_floquet(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_floquet(rest(config, "floquet.chung_hauser", quick=quick),
-                          rest(config, "floquet.homoclinic_limit", quick=quick))
+@claim("prose.s5_stability_by_floquet_chung_hauser")
+def check_floquet(session: Session) -> ClaimResult:
+    return decide_floquet(rest(session, "floquet.chung_hauser"),
+                          rest(session, "floquet.homoclinic_limit"))
 
 
 def decide_argument(links: tuple[ClaimResult, ...]) -> ClaimResult:
@@ -233,10 +226,10 @@ def decide_argument(links: tuple[ClaimResult, ...]) -> ClaimResult:
                   evidence=["sampled", "simulated"], rests=links)
 
 
-@_reg("prose.s5_task_achieved_by_the_argument")
-def check_argument(config: Config, *, quick: bool = False) -> ClaimResult:
-    links = (rest(config, "lyapunov.eq39", "printed", quick=quick),
-             rest(config, "lyapunov.eq43_46", "printed", quick=quick),
-             rest(config, "lyapunov.eq51", "printed", quick=quick),
-             rest(config, "floquet.chung_hauser", quick=quick))
+@claim("prose.s5_task_achieved_by_the_argument")
+def check_argument(session: Session) -> ClaimResult:
+    links = (rest(session, "lyapunov.eq39", "printed"),
+             rest(session, "lyapunov.eq43_46", "printed"),
+             rest(session, "lyapunov.eq51", "printed"),
+             rest(session, "floquet.chung_hauser"))
     return decide_argument(links)

@@ -9,16 +9,14 @@ import sympy as sp
 from analysis.claims.prose.common import (
     OK,
     S4_SINGULAR,
-    SECTION,
+    claim,
     inconclusive_from,
     record,
     rest,
-    statement,
     undecided,
     worst_severity,
 )
-from analysis.claims.registry import ClaimResult, register
-from analysis.config import Config
+from analysis.claims.registry import ClaimResult, Session
 from analysis.numerics.highprec import reevaluate
 from analysis.studies import prose as st
 from analysis.studies import prose_runs as runs
@@ -28,11 +26,8 @@ HEADING_TOL = 1e-6
 """Agreement of the simulated heading error with the closed form [rad]."""
 
 
-def _track(config: Config, law: str) -> runs.HeadingTrack:
-    memo = config.__dict__.setdefault("_prose_study_memo", {})
-    if ("track", law) not in memo:
-        memo[("track", law)] = runs.heading_track(config, law)
-    return memo[("track", law)]
+def _track(session: Session, law: str) -> runs.HeadingTrack:
+    return session.memoised(("track", law), lambda: runs.heading_track(session.config, law))
 
 
 def decide_pd_regulate(s4: tuple[ClaimResult, ClaimResult],
@@ -63,12 +58,11 @@ def decide_pd_regulate(s4: tuple[ClaimResult, ClaimResult],
                   severity_basis="no run with the paper's structure reaches the origin")
 
 
-@register("prose.s3_pd_terms_regulate_to_origin", ("38", "40", "41", "42"),
-          statement("prose.s3_pd_terms_regulate_to_origin"), SECTION)
-def check_pd_regulate(config: Config, *, quick: bool = False) -> ClaimResult:
-    s4 = tuple(rest(config, f"simulate.section4.{law}.regulation", quick=quick)
+@claim("prose.s3_pd_terms_regulate_to_origin")
+def check_pd_regulate(session: Session) -> ClaimResult:
+    s4 = tuple(rest(session, f"simulate.section4.{law}.regulation")
                for law in ("printed", "corrected"))
-    damped = tuple(rest(config, f"simulate.critically_damped.{law}.task", quick=quick)
+    damped = tuple(rest(session, f"simulate.critically_damped.{law}.task")
                    for law in ("printed", "corrected"))
     return decide_pd_regulate(s4, damped)
 
@@ -89,10 +83,9 @@ def decide_F_alone(chk: st.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
         "motivated by this statement")
 
 
-@register("prose.s3_F_alone_cannot_regulate", ("9", "16", "17", "18", "19"),
-          statement("prose.s3_F_alone_cannot_regulate"), SECTION)
-def check_F_alone(config: Config, *, quick: bool = False) -> ClaimResult:
-    return decide_F_alone(st.lateral_offset_rate(), rest(config, "lqr.linear_catch", quick=quick))
+@claim("prose.s3_F_alone_cannot_regulate")
+def check_F_alone(session: Session) -> ClaimResult:
+    return decide_F_alone(st.lateral_offset_rate(), rest(session, "lqr.linear_catch"))
 
 
 AIM_EXPR = sp.cos(s.psi - sp.atan2(s.y, s.x))
@@ -131,13 +124,12 @@ def decide_aims_away(track: runs.HeadingTrack, x0: dict[str, float],
                "after the heading transient."])
 
 
-@register("prose.s3_heading_aims_away_from_origin", ("31", "34", "35", "38"),
-          statement("prose.s3_heading_aims_away_from_origin"), SECTION)
-def check_aims_away(config: Config, *, quick: bool = False) -> ClaimResult:
-    x8 = config.initial_state_dict()
-    return decide_aims_away(_track(config, "corrected"),
+@claim("prose.s3_heading_aims_away_from_origin")
+def check_aims_away(session: Session) -> ClaimResult:
+    x8 = session.config.initial_state_dict()
+    return decide_aims_away(_track(session, "corrected"),
                             {k: x8[k] for k in ("x", "y", "psi")},
-                            rest(config, "lyapunov.eq34_35", "corrected", quick=quick))
+                            rest(session, "lyapunov.eq34_35", "corrected"))
 
 
 def decide_heading(eq39: tuple[ClaimResult, ClaimResult], eq38: tuple[ClaimResult, ClaimResult],
@@ -176,14 +168,12 @@ def decide_heading(eq39: tuple[ClaimResult, ClaimResult], eq38: tuple[ClaimResul
                   "it rests on")
 
 
-@register("prose.s3_heading_converges_asymptotically",
-          ("31", "32", "33", "34", "35", "36", "37", "38", "39"),
-          statement("prose.s3_heading_converges_asymptotically"), SECTION)
-def check_heading(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s3_heading_converges_asymptotically")
+def check_heading(session: Session) -> ClaimResult:
     def pair(cid):
-        return tuple(rest(config, cid, law, quick=quick) for law in ("printed", "corrected"))
+        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
     return decide_heading(pair("lyapunov.eq39"), pair("lyapunov.eq38"),
-                          _track(config, "corrected"))
+                          _track(session, "corrected"))
 
 
 def decide_vpsi(printed_w: st.HeadingRate, unit_w: st.HeadingRate,
@@ -218,13 +208,12 @@ def decide_vpsi(printed_w: st.HeadingRate, unit_w: st.HeadingRate,
                   "the heading loop remains")
 
 
-@register("prose.s3_Vpsi_for_positive_gains", ("36", "37", "38"),
-          statement("prose.s3_Vpsi_for_positive_gains"), SECTION)
-def check_vpsi(config: Config, *, quick: bool = False) -> ClaimResult:
-    rests = (rest(config, "lyapunov.eq36_37", "corrected", quick=quick),
-             rest(config, "lyapunov.eq38", "corrected", quick=quick))
-    return decide_vpsi(st.heading_lyapunov_rate(config.gains, "k_psidot"),
-                       st.heading_lyapunov_rate(config.gains, "1"), rests)
+@claim("prose.s3_Vpsi_for_positive_gains")
+def check_vpsi(session: Session) -> ClaimResult:
+    rests = (rest(session, "lyapunov.eq36_37", "corrected"),
+             rest(session, "lyapunov.eq38", "corrected"))
+    return decide_vpsi(st.heading_lyapunov_rate(session.config.gains, "k_psidot"),
+                       st.heading_lyapunov_rate(session.config.gains, "1"), rests)
 
 
 def decide_critical(cc: st.CriticalCrossing, damped: ClaimResult,
@@ -259,13 +248,12 @@ def decide_critical(cc: st.CriticalCrossing, damped: ClaimResult,
                        "well-posedness it is stated for")
 
 
-@register("prose.s3_critical_damping_prevents_singularity", ("32", "40", "41", "42", "51"),
-          statement("prose.s3_critical_damping_prevents_singularity"), SECTION)
-def check_critical(config: Config, *, quick: bool = False) -> ClaimResult:
-    p = config.params
-    return decide_critical(st.critical_crossing(config.gains["k_p"], p.M + p.m),
-                           rest(config, "simulate.critically_damped.corrected.task", quick=quick),
-                           rest(config, S4_SINGULAR, quick=quick))
+@claim("prose.s3_critical_damping_prevents_singularity")
+def check_critical(session: Session) -> ClaimResult:
+    p = session.config.params
+    return decide_critical(st.critical_crossing(session.config.gains["k_p"], p.M + p.m),
+                           rest(session, "simulate.critically_damped.corrected.task"),
+                           rest(session, S4_SINGULAR))
 
 
 def decide_gains_used(damping: ClaimResult, s4: ClaimResult, damped: ClaimResult
@@ -293,14 +281,12 @@ def decide_gains_used(damping: ClaimResult, s4: ClaimResult, damped: ClaimResult
                         f"critical gains: {d_st} ({damped.verdict})"))
 
 
-@register("prose.s3_pd_gains_used_satisfy_condition", ("40", "51"),
-          statement("prose.s3_pd_gains_used_satisfy_condition"), SECTION)
-def check_gains_used(config: Config, *, quick: bool = False) -> ClaimResult:
-    damping = rest(config, "lyapunov.pd_damping|simulate.pd_gains.damping", quick=quick)
+@claim("prose.s3_pd_gains_used_satisfy_condition")
+def check_gains_used(session: Session) -> ClaimResult:
+    damping = rest(session, "lyapunov.pd_damping|simulate.pd_gains.damping")
     return decide_gains_used(damping,
-                             rest(config, S4_SINGULAR, quick=quick),
-                             rest(config, "simulate.critically_damped.corrected.task",
-                                  quick=quick))
+                             rest(session, S4_SINGULAR),
+                             rest(session, "simulate.critically_damped.corrected.task"))
 
 
 def decide_radial(chk: st.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
@@ -317,11 +303,10 @@ def decide_radial(chk: st.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
         severity="changes-a-conclusion", severity_basis="(51) uses e_p, e_v as radial terms")
 
 
-@register("prose.s3_error_terms_radial", ("41", "42", "47", "48", "49", "50", "51"),
-          statement("prose.s3_error_terms_radial"), SECTION)
-def check_radial(config: Config, *, quick: bool = False) -> ClaimResult:
+@claim("prose.s3_error_terms_radial")
+def check_radial(session: Session) -> ClaimResult:
     return decide_radial(st.radial_error_terms(),
-                         rest(config, "floquet.eq51_reduction", quick=quick))
+                         rest(session, "floquet.eq51_reduction"))
 
 
 def start_lateral_velocity(x8: dict[str, float]):
