@@ -48,11 +48,9 @@ def test_lqr_defaults_are_the_reported_six_headings():
 
 
 def test_roa_settings_validation():
-    with pytest.raises(ROAConfigError, match="multiplier_degree"):
-        ROASettings(multiplier_degree=3)
     with pytest.raises(ROAConfigError, match="sos_degree"):
         ROASettings(sos_degree=5)
-    assert ROASettings(sos_degree=4, multiplier_degree=3).sos_degree == 4
+    assert ROASettings(sos_degree=4).sos_degree == 4
     raw = copy.deepcopy(PAPER.raw)
     raw["roa"] = {"n_samples": "many"}
     with pytest.raises(config_mod.ConfigError, match="roa.n_samples"):

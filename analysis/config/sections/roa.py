@@ -117,10 +117,9 @@ class ROASettings(SectionSettings):
         Quick mode: the horizon is ``min(t_sim, quick_t_sim)``.
     sos_degree : int
         Smallest Gram-basis degree of the SOS multiplier ``sigma_0`` (3 or 4; raised to
-        half the degree of the program's data when that is larger).
-    multiplier_degree : int
-        Smallest Gram-basis degree of the other multipliers (in ``[1, sos_degree - 1]``;
-        raised to ``sigma_0``'s degree - 1 when that is larger).
+        half the degree of the program's data when that is larger).  The other multipliers
+        take ``sigma_0``'s degree - 1 (the largest the program's degree allows), so they have
+        no setting of their own.
     bisection_tol : float
         Relative tolerance of the SOS level bisection (in (0, 0.5)).
     quick_bisection_tol : float
@@ -154,7 +153,6 @@ class ROASettings(SectionSettings):
     t_sim: float = 20.0
     quick_t_sim: float = 15.0
     sos_degree: int = 3
-    multiplier_degree: int = 2
     bisection_tol: float = 1e-2
     quick_bisection_tol: float = 0.15
     psd_tol: float = 1e-8
@@ -175,9 +173,6 @@ class ROASettings(SectionSettings):
             raise ROAConfigError(f"roa.t_sim: must be > 0 s, got {self.t_sim}")
         if self.sos_degree not in (3, 4):
             raise ROAConfigError(f"roa.sos_degree: must be 3 or 4, got {self.sos_degree}")
-        if not 1 <= self.multiplier_degree <= self.sos_degree - 1:
-            raise ROAConfigError(f"roa.multiplier_degree: must be in [1, sos_degree - 1 = "
-                                 f"{self.sos_degree - 1}], got {self.multiplier_degree}")
         if not 0 < self.bisection_tol < 0.5:
             raise ROAConfigError(f"roa.bisection_tol: must be in (0, 0.5), got "
                                  f"{self.bisection_tol}")

@@ -237,7 +237,7 @@ def level_problem(pm: PolynomialModel, st: ROASettings, description: str) -> sos
     caps = ((iu,), 1), *(((tuple(iy), 0),) if iy else ())
     return sos.LevelProblem(pm.variables, pm.vdot, pm.V, margin_poly, pm.inequalities,
                             pm.equalities, degree=d0,
-                            multiplier_degree=max(st.multiplier_degree, d0 - 1),
+                            multiplier_degree=d0 - 1,
                             basis0_blocks=_blocks(pm.variables, d0, math.ceil(deg_y / 2)),
                             parity_groups=groups, multiplier_caps=caps,
                             description=description, exact=pm.exact)
@@ -344,7 +344,7 @@ def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASet
     the settings the certificate depends on, and the source of the code that computes it
     (a code change invalidates the cache)."""
     relevant = {k: getattr(settings, k) for k in (
-        "sos_degree", "multiplier_degree", "bisection_tol", "psd_tol",
+        "sos_degree", "bisection_tol", "psd_tol",
         "residual_tol", "margin", "cross_check", "quick")}
     h = hashlib.sha256(repr((subsystem, sorted(params.as_dict().items()), repr(lqr_settings),
                              sorted(relevant.items()))).encode())
