@@ -17,11 +17,13 @@ computed effect on the motion (:func:`equation_severity`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import sympy as sp
 
-from analysis.claims.registry import ClaimResult, register
+from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.audit import AuditSettings
 from analysis.studies.audit import (
@@ -280,11 +282,10 @@ def decide_equation(a: EquationAudit, config: Config) -> ClaimResult:
         correction = {"kind": "typo", "text": fix.description}
     elif verdict == "inconclusive" and cmp_.zero != a.numeric_agreement:
         evidence.append("sampled")
-    return ClaimResult(
-        id=claim_id(eq.key), equations=list(eq.equations), statement=equation_statement(eq),
-        verdict=verdict, summary=summary, numbers=numbers, witness=witness,
+    return record(
+        claim_id(eq.key), verdict=verdict, summary=summary, numbers=numbers, witness=witness,
         differing_terms=differing, notes=_notes(a), reproduce=_reproduce(config, eq.key),
-        section=SECTION, evidence=evidence, severity=severity, correction=correction,
+        evidence=evidence, severity=severity, correction=correction,
         high_precision=high if verdict in ("fails", "inconclusive") else None)
 
 
@@ -329,12 +330,12 @@ def decide_eq22(r: Eq22Check, config: Config) -> ClaimResult:
                     "parameters, else changes-the-motion"}
     if r.high_precision is not None:
         high = _hp_record(r.high_precision, quantity="(16)cos + (17)sin - (22) at the witness")
-    return ClaimResult(
-        id=cid, equations=list(eqs), statement=statement, verdict=verdict, summary=summary,
+    return record(
+        cid, verdict=verdict, summary=summary,
         numbers=numbers, witness=r.witness,
         differing_terms=[{"side": "(16)cos+(17)sin minus (22)", "term": str(t)}
                          for t in sp.Add.make_args(d) if t != 0],
-        reproduce=_reproduce(config, "22"), section=SECTION, evidence=evidence,
+        reproduce=_reproduce(config, "22"), evidence=evidence,
         severity=severity, high_precision=high)
 
 
@@ -381,10 +382,10 @@ def decide_sign_convention(r: SignConventionCheck, config: Config) -> ClaimResul
     if r.high_precision is not None:
         high = _hp_record(r.high_precision,
                           quantity="d/dtheta of the offending potential difference")
-    return ClaimResult(
-        id=cid, equations=list(eqs), statement=statement, verdict=verdict, summary=summary,
+    return record(
+        cid, verdict=verdict, summary=summary,
         numbers=numbers, witness=r.witness, reproduce=_reproduce(config, "4", "13"),
-        section=SECTION, evidence=evidence, severity=severity, high_precision=high)
+        evidence=evidence, severity=severity, high_precision=high)
 
 
 # ------------------------------------------------------------------ model self-checks
@@ -426,15 +427,15 @@ def decide_reduction(r: ReductionCheck, config: Config) -> ClaimResult:
     high = None if r.high_precision is None else _hp_record(
         r.high_precision, quantity=f"row {r.high_precision_row} of the symbolic difference at "
         "the witness, with the full model's accelerations")
-    return ClaimResult(
-        id=cid, equations=list(eqs), statement=statement, verdict=verdict,
+    return record(
+        cid, verdict=verdict,
         summary=(f"symbolic difference {'0 (exact)' if r.symbolic_zero else 'nonzero'}; max "
                  f"relative acceleration difference {r.max_err:.2e} over {r.n} random states "
                  f"(tolerance {r.tolerance:g})"),
         numbers=numbers, witness=r.witness if verdict != "holds" else None,
         notes=[f"derived parameter map: M = {r.M}, J = {r.J}, m = m_p",
                f"derived input map: F = {r.F}, tau = {r.tau}"],
-        reproduce=_reproduce(config), section=SECTION, evidence=evidence, severity=severity,
+        reproduce=_reproduce(config), evidence=evidence, severity=severity,
         high_precision=high)
 
 
@@ -464,14 +465,13 @@ def decide_energy_conservation(r: EnergyCheck, config: Config) -> ClaimResult:
         numbers["severity_basis"] = {"drifting_runs": bad,
                                      "rule": "the unforced motion does not conserve energy "
                                              "(or the constraint)"}
-    return ClaimResult(
-        id=cid, equations=list(eqs), statement=statement,
-        verdict="holds" if ok else "fails",
+    return record(
+        cid, verdict="holds" if ok else "fails",
         summary=", ".join(f"{d.form}: max |dE/E0| = {d.max_rel_drift:.2e}" for d in runs)
         + f"; max lateral velocity (paper form) {paper.max_lateral:.2e} m/s"
         + f" (tolerance {r.tolerance:g}, {r.method} at rtol {r.rtol:g})",
-        numbers=numbers, witness=witness, reproduce=_reproduce(config), section=SECTION,
-        evidence=evidence, severity=severity)
+        numbers=numbers, witness=witness, reproduce=_reproduce(config), evidence=evidence,
+        severity=severity)
 
 
 def decide_cartpole(r: CartpoleCheck, config: Config) -> ClaimResult:
@@ -496,13 +496,13 @@ def decide_cartpole(r: CartpoleCheck, config: Config) -> ClaimResult:
         severity = "changes-the-motion"
         numbers["severity_basis"] = {"max_relative_error": r.max_err, "tolerance": r.tolerance,
                                      "rule": "the accelerations differ from the cart-pole's"}
-    return ClaimResult(
-        id=cid, equations=list(eqs), statement=statement, verdict=verdict,
+    return record(
+        cid, verdict=verdict,
         summary=f"exact symbolic match {r.symbolic_zero}, yaw decoupled {r.yaw_decoupled}; "
                 f"max relative acceleration error {r.max_err:.2e} over {r.n} random states "
                 f"(tolerance {r.tolerance:g})",
         numbers=numbers, witness=r.witness if verdict != "holds" else None,
-        reproduce=_reproduce(config), section=SECTION, evidence=evidence, severity=severity,
+        reproduce=_reproduce(config), evidence=evidence, severity=severity,
         high_precision=None if hp is None else _hp_record(
             hp, quantity="largest entry of (cart-pole - model) equations at the witness"))
 
@@ -525,47 +525,24 @@ def audit_claims(study: AuditStudy, config: Config) -> list[ClaimResult]:
 
 
 # ------------------------------------------------------------------ registry
-def _equation_check(key: str):
-    def check(config: Config, *, quick: bool = False) -> ClaimResult:
-        study = run_audit(AuditSettings.from_config(config, quick), keys=(key,),
-                          self_checks=False)
-        return decide_equation(study.equations[0], config)
-
-    check.__doc__ = f"Decide the claim {claim_id(key)} (the printed equation {key})."
-    return check
+def _audit(config: Config, quick: bool, key: str) -> AuditStudy:
+    """The audit of the printed equation ``key`` alone, at the config's sample points."""
+    return run_audit(AuditSettings.from_config(config, quick), keys=(key,), self_checks=False)
 
 
-for _eq in printed.ALL:
-    register(claim_id(_eq.key), _eq.equations, equation_statement(_eq), SECTION)(
-        _equation_check(_eq.key))
+CLAIMS: tuple[tuple[str, tuple[str, ...], str, Callable[..., ClaimResult]], ...] = (
+    *((claim_id(eq.key), eq.equations, equation_statement(eq),
+       partial(lambda key, config, quick: decide_equation(
+           _audit(config, quick, key).equations[0], config), eq.key))
+      for eq in printed.ALL),
+    (*EQ22, lambda config, quick: decide_eq22(_audit(config, quick, "22").eq22, config)),
+    (*SIGN, lambda config, quick: decide_sign_convention(potential_sign_convention(), config)),
+    (*REDUCTION, lambda config, quick: decide_reduction(reduction_check(), config)),
+    (*CARTPOLE, lambda config, quick: decide_cartpole(cartpole_check(), config)),
+    (*ENERGY, lambda config, quick: decide_energy_conservation(energy_conservation_check(),
+                                                               config)),
+)
+"""Id, equations, statement and check ``(config, quick)`` of every audit and model claim."""
 
-
-@register(*EQ22, SECTION)
-def check_eq22(config: Config, *, quick: bool = False) -> ClaimResult:
-    """Decide ``audit.eq22_from_16_17`` at the config's audit sample points."""
-    study = run_audit(AuditSettings.from_config(config, quick), keys=("22",), self_checks=False)
-    return decide_eq22(study.eq22, config)
-
-
-@register(*SIGN, SECTION)
-def check_sign_convention(config: Config, *, quick: bool = False) -> ClaimResult:
-    """Decide ``audit.eq4_eq13_sign_convention``."""
-    return decide_sign_convention(potential_sign_convention(), config)
-
-
-@register(*REDUCTION, SECTION)
-def check_reduction(config: Config, *, quick: bool = False) -> ClaimResult:
-    """Decide ``model.reduction``."""
-    return decide_reduction(reduction_check(), config)
-
-
-@register(*CARTPOLE, SECTION)
-def check_cartpole(config: Config, *, quick: bool = False) -> ClaimResult:
-    """Decide ``model.cartpole_limit``."""
-    return decide_cartpole(cartpole_check(), config)
-
-
-@register(*ENERGY, SECTION)
-def check_energy_conservation(config: Config, *, quick: bool = False) -> ClaimResult:
-    """Decide ``model.energy_conservation``."""
-    return decide_energy_conservation(energy_conservation_check(), config)
+for _row in CLAIMS:
+    register(*_row[:3], SECTION)(_row[3])

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from analysis.claims.registry import ClaimResult, register
+from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.floquet import FloquetSettings
 from analysis.control import laws
@@ -130,9 +130,9 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
                             "dimensions": dims}}
     if basis is not None:
         numbers["severity_basis"] = basis
-    return ClaimResult(
-        id="floquet.eq51_reduction", equations=list(EQ_RAY), statement=STMT_51,
-        verdict=verdict, summary=summary, numbers=numbers, witness=witness,
+    return record(
+        "floquet.eq51_reduction", verdict=verdict, summary=summary, numbers=numbers,
+        witness=witness,
         notes=[
             "Reduction: the minimal state x7 = (s cos psi, s sin psi, psi, theta, s_dot, 0, "
             "theta_dot) with the law's F and tau = 0 on the derived plant; compared with "
@@ -146,7 +146,7 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
             "s > 0; its periodic orbits (s = 0) sit at the origin, where (31)-(33) are "
             "undefined."],
         reproduce=reproduce_command(COMMAND, config, "--check-reduction", "--json"),
-        section=SECTION, evidence=(["symbolic"] if proved else []) + (["sampled"] if n else []),
+        evidence=(["symbolic"] if proved else []) + (["sampled"] if n else []),
         severity=severity)
 
 
@@ -243,8 +243,8 @@ def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printe
                               f"checked, all stable) only; the target level itself is "
                               f"homoclinic (no period), so it is not covered."}
     evidence = ["simulated", "symbolic"] + (["counterexample"] if verdict == "fails" else [])
-    return ClaimResult(
-        id="floquet.chung_hauser", equations=["51"], statement=STMT_CH, verdict=verdict,
+    return record(
+        "floquet.chung_hauser", verdict=verdict,
         summary=summary, numbers=numbers,
         witness=None if worst is None else {
             "e_ref": worst.e_ref, "e_ref_mgl": worst.e_ref_mgl, "law": worst.law,
@@ -267,7 +267,7 @@ def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printe
                "orbits; it says nothing about a homoclinic target or the full 3-D closed loop "
                "away from the ray (see floquet.homoclinic_limit)."],
         reproduce=reproduce_command(COMMAND, config, f"--law {law}", "--json"),
-        section=SECTION, evidence=evidence, severity=severity, correction=correction)
+        evidence=evidence, severity=severity, correction=correction)
 
 
 # ------------------------------------------------------------------ homoclinic limit
@@ -311,9 +311,8 @@ def decide_homoclinic(study: HomoclinicStudy, config: Config) -> ClaimResult:
             "rule": "the ln(1/|E_ref|) divergence is what makes the target's period infinite "
                     "(no Floquet theory, no finite-time arrival); a slope off the theory "
                     "leaves those conclusions unconfirmed"}
-    return ClaimResult(
-        id="floquet.homoclinic_limit", equations=["20", "51"], statement=STMT_HOM,
-        verdict=verdict,
+    return record(
+        "floquet.homoclinic_limit", verdict=verdict,
         summary=(f"T = a ln(m g l/|E_ref|) + b fitted for |E_ref| <= {fit_max:g} m g l: "
                  + "; ".join(parts)
                  + f"; shooting periods equal the elliptic periods to {maxdef:.1e} (relative)."),
@@ -325,26 +324,20 @@ def decide_homoclinic(study: HomoclinicStudy, config: Config) -> ClaimResult:
                "simulated (shooting periods at the stated tolerances, checked against the "
                "closed form)."],
         reproduce=reproduce_command(COMMAND, config, "--e-ref 1e-4", "--json"),
-        section=SECTION, evidence=["fit", "simulated"], severity=severity)
+        evidence=["fit", "simulated"], severity=severity)
 
 
 # ------------------------------------------------------------------ registered checks
-@register("floquet.eq51_reduction", EQ_RAY, STMT_51, SECTION)
-def check_eq51(config: Config, *, quick: bool = False) -> ClaimResult:
-    """The ray reduction at ``n_check`` (quick: ``quick_n_check``) seeded states."""
-    st = FloquetSettings.from_config(config, quick)
-    return decide_eq51(reduction_study(config, st), config)
+CLAIMS = (
+    ("floquet.eq51_reduction", EQ_RAY, STMT_51,  # the ray reduction at n_check seeded states
+     lambda config, st: decide_eq51(reduction_study(config, st), config)),
+    ("floquet.chung_hauser", ("51",), STMT_CH,  # decided from the multiplier table alone
+     lambda config, st: decide_chung_hauser(OrbitStudy(multiplier_table(config, st)), config)),
+    ("floquet.homoclinic_limit", ("20", "51"), STMT_HOM,  # the corrected law's E_ref sweep
+     lambda config, st: decide_homoclinic(homoclinic_study(config, st), config)),
+)
+"""Id, equations, statement and decide ``(config, [floquet] settings)`` of every claim."""
 
-
-@register("floquet.chung_hauser", ("51",), STMT_CH, SECTION)
-def check_chung_hauser(config: Config, *, quick: bool = False) -> ClaimResult:
-    """The appeal to Chung & Hauser, decided from the multiplier table alone."""
-    st = FloquetSettings.from_config(config, quick)
-    return decide_chung_hauser(OrbitStudy(multiplier_table(config, st)), config)
-
-
-@register("floquet.homoclinic_limit", ("20", "51"), STMT_HOM, SECTION)
-def check_homoclinic(config: Config, *, quick: bool = False) -> ClaimResult:
-    """The homoclinic limit from the corrected law's E_ref sweep."""
-    st = FloquetSettings.from_config(config, quick)
-    return decide_homoclinic(homoclinic_study(config, st), config)
+for _cid, _eqs, _stmt, _decide in CLAIMS:
+    register(_cid, _eqs, _stmt, SECTION)(
+        lambda config, quick, d=_decide: d(config, FloquetSettings.from_config(config, quick)))

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, register
+from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.numerics.exact import lyapunov_certificate
 from analysis.studies.lqr import LQRAnalysis, analyse
@@ -123,9 +123,8 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
              "arithmetic for the double-precision AD linearisation and gain."]
     if evidence == ["sampled"]:
         notes.append("No certificate: the verdict rests on the computed eigenvalues only.")
-    return ClaimResult(
-        id=LINEAR_CATCH_ID, equations=list(LINEAR_CATCH_EQUATIONS),
-        statement=LINEAR_CATCH_STATEMENT, verdict=verdict, summary=summary, numbers=numbers,
+    return record(
+        LINEAR_CATCH_ID, verdict=verdict, summary=summary, numbers=numbers,
         witness={"state": dict(zip(MINIMAL_STATE, an.lin.x0.tolist(), strict=True)),
                  "uncontrollable_direction": unc.vector if unc else None,
                  "brockett_min_distance": an.brockett.min_distance,
@@ -133,7 +132,7 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
         | ({"unstable_eigenvalue": [float(ev[k_bad].real), float(ev[k_bad].imag)]}
            if unstable else {}),
         notes=notes, reproduce=reproduce_command("lqr", config, "--json"), law="lqr",
-        section=SECTION_KEY, evidence=evidence, severity=severity, correction=correction)
+        evidence=evidence, severity=severity, correction=correction)
 
 
 def decide(an: LQRAnalysis, config: Config) -> list[ClaimResult]:

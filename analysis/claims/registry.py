@@ -218,6 +218,15 @@ def register(id: str, equations: tuple[str, ...], statement: str, section: str, 
     return deco
 
 
+def record(id: str, **fields: Any) -> ClaimResult:
+    """The :class:`ClaimResult` of registered claim ``id``: its equations, statement and
+    section stamped from the registration, the rest (verdict, evidence, numbers, witness,
+    summary, reproduce...) from ``fields``."""
+    c = REGISTRY[id]
+    return ClaimResult(id=id, equations=list(c.equations), statement=c.statement,
+                       section=c.section, **fields)
+
+
 def claims(section: str | None = None) -> list[Claim]:
     """Registered claims, optionally of one report section, in registration order."""
     return [c for c in REGISTRY.values() if section is None or c.section == section]

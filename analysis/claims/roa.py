@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, register
+from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.roa import HybridSettings, ROASettings
 from analysis.studies.roa import (
@@ -117,10 +117,10 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     ClaimResult
     """
     if isinstance(an, CheckFailure):
-        return ClaimResult(
-            id=CATCH_REGION_ID, equations=[], statement=CATCH_REGION_STATEMENT,
-            verdict="inconclusive", reproduce=reproduce_command("roa", config, "--json"),
-            law="lqr", section=SECTION_KEY, evidence=["simulated"], **_failure_fields(an))
+        return record(
+            CATCH_REGION_ID, verdict="inconclusive",
+            reproduce=reproduce_command("roa", config, "--json"), law="lqr",
+            evidence=["simulated"], **_failure_fields(an))
     fw, co = an.forward, an.coupled
     cert = fw.certificate
     certified = bool(cert is not None and cert.certified and cert.rho > 0)
@@ -199,11 +199,10 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     for r in (fw, co):
         if r.batch_note:
             notes.append(f"{r.sub.name}: {r.batch_note}")
-    return ClaimResult(
-        id=CATCH_REGION_ID, equations=[], statement=CATCH_REGION_STATEMENT, verdict=verdict,
-        summary=summary, numbers=numbers, witness=witness,
-        reproduce=reproduce_command("roa", config, "--json"), law="lqr", section=SECTION_KEY,
-        notes=notes, evidence=evidence, severity=severity)
+    return record(
+        CATCH_REGION_ID, verdict=verdict, summary=summary, numbers=numbers, witness=witness,
+        reproduce=reproduce_command("roa", config, "--json"), law="lqr", notes=notes,
+        evidence=evidence, severity=severity)
 
 
 @dataclass(frozen=True)
@@ -270,11 +269,10 @@ def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
         For the ``reproduce`` command.
     """
     if isinstance(runs, CheckFailure):
-        return ClaimResult(
-            id=SECTION4_ID, equations=list(SECTION4_EQUATIONS), statement=SECTION4_STATEMENT,
-            verdict="inconclusive", reproduce=reproduce_command("simulate", config,
+        return record(
+            SECTION4_ID, verdict="inconclusive", reproduce=reproduce_command("simulate", config,
                                                                 "--law hybrid"),
-            section=SECTION_KEY, evidence=["simulated"], **_failure_fields(runs))
+            evidence=["simulated"], **_failure_fields(runs))
     paper = [r for r in runs if r.gains_label == "paper"]
     main = paper[0]
     lv = main.result.levels
@@ -292,9 +290,8 @@ def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
         bad = next(r.outcome for r in paper if r.outcome["status"] not in STOPPED
                    and not r.outcome["ends_upright_at_origin"])
         numbers["severity_basis"] = _severity_basis(bad)
-    return ClaimResult(
-        id=SECTION4_ID, equations=list(SECTION4_EQUATIONS), statement=SECTION4_STATEMENT,
-        verdict=verdict,
+    return record(
+        SECTION4_ID, verdict=verdict,
         summary=why[0].upper() + why[1:] + ". " + "; ".join(
             f"{r.label}: {r.outcome['status']} at t = {r.outcome['t_end']:.4g} s, "
             + _caught(r.outcome)
@@ -303,7 +300,7 @@ def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
         numbers=numbers,
         witness={"final_state": mo["final_state"], "message": mo["message"]},
         reproduce=reproduce_command("simulate", config, "--law hybrid"),
-        law=f"hybrid/{main.result.law}", section=SECTION_KEY,
+        law=f"hybrid/{main.result.law}",
         evidence=["simulated"] + (["counterexample"] if verdict == "fails" else []),
         severity=severity,
         notes=[f"switch levels: {lv.source}"])
@@ -323,11 +320,10 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config
         For the ``reproduce`` command.
     """
     if isinstance(runs, CheckFailure):
-        return ClaimResult(
-            id=DAMPED_ID, equations=list(DAMPED_EQUATIONS), statement=DAMPED_STATEMENT,
-            verdict="inconclusive", reproduce=reproduce_command("simulate", config,
+        return record(
+            DAMPED_ID, verdict="inconclusive", reproduce=reproduce_command("simulate", config,
                                                                 "--law hybrid"),
-            section=SECTION_KEY, evidence=["simulated"], **_failure_fields(runs))
+            evidence=["simulated"], **_failure_fields(runs))
     damped = [r for r in runs if r.gains_label != "paper"]
     dm = damped[0]
     repro = reproduce_command("simulate", config, "--law hybrid")
@@ -339,9 +335,8 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config
     if verdict == "fails":
         severity = "changes-the-motion"
         numbers["severity_basis"] = _severity_basis(dm.outcome)
-    return ClaimResult(
-        id=DAMPED_ID, equations=list(DAMPED_EQUATIONS), statement=DAMPED_STATEMENT,
-        verdict=verdict,
+    return record(
+        DAMPED_ID, verdict=verdict,
         summary=f"{dm.label}: {why}. " + "; ".join(
             f"{r.label}: {r.outcome['status']}, " + _caught(r.outcome)
             + f", final distance {r.outcome['final_distance_to_origin']:.3g} m, sideways "
@@ -349,7 +344,7 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config
         numbers=numbers,
         witness={"final_state": dm.outcome["final_state"]},
         reproduce=repro + f"  # with [gains] k_v = {dm.result.gains['k_v']:.6g}",
-        law=f"hybrid/{dm.result.law}", section=SECTION_KEY,
+        law=f"hybrid/{dm.result.law}",
         evidence=["simulated"] + (["counterexample"] if verdict == "fails" else []),
         severity=severity)
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, register
+from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
 from analysis.studies.sweep import SweepStudy, report_study
@@ -172,9 +172,8 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
         correction = {"kind": "law change", "text": CORRECTIONS[controller].format(
             law=ctx.swing_law, rho_in=m.rho_in,
             rho_out=m.rho_in * ctx.catch.rho_out / ctx.catch.rho_in)}
-    return ClaimResult(
-        id=f"sweep.basin.{controller}", equations=list(BASIN_EQUATIONS),
-        statement=BASIN_STATEMENTS[controller], verdict=verdict,
+    return record(
+        f"sweep.basin.{controller}", verdict=verdict,
         summary=(f"{controller}: {100 * s['success_rate']:.1f} % of {n} starts on the "
                  f"(theta0, thetadot0) map around the Section 4 start are caught upright at "
                  f"the origin within {ctx.settings.t_final:g} s (threshold "
@@ -190,7 +189,7 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
             "swing-up law (31) is undefined there, the law defines no motion beyond it; a run "
             "leaving the position/speed/rate bounds counts as diverged."],
         reproduce=repro + f" --grid theta --controller {controller}", law=controller,
-        section=SECTION, evidence=evidence, severity=severity, correction=correction)
+        evidence=evidence, severity=severity, correction=correction)
 
 
 def tuned_verdict(n_validate: int, paper_rate: float, tuned_rate: float,
@@ -246,9 +245,8 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
     rob_txt = (f"; under +-{100 * rob['error']:.0f} % in M, m, J, l "
                f"{100 * rob['robust_success']:.1f} % (worst {rob['worst_set']}: "
                f"{100 * rob['worst']:.1f} %)" if rob else "")
-    return ClaimResult(
-        id="sweep.tuned_hybrid", equations=list(TUNED_EQUATIONS), statement=TUNED_STATEMENT,
-        verdict=verdict,
+    return record(
+        "sweep.tuned_hybrid", verdict=verdict,
         summary=(f"Tuned hybrid ({ctx.swing_law} swing-up law, gains and switch level by seeded "
                  f"differential evolution on {t.settings.get('n_starts')} starts): "
                  f"{100 * rate:.1f} % of {n_validate} held-out seeded starts caught upright at "
@@ -278,7 +276,7 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                "16 corners and seeded samples of +-robust_error in M, m, J, l; it is reported, "
                "not part of the verdict."],
         reproduce=repro + " --grid theta,xy --controller hybrid --tune --json",
-        law="hybrid", section=SECTION, evidence=evidence, correction=correction)
+        law="hybrid", evidence=evidence, correction=correction)
 
 
 def decide_all(study: SweepStudy, repro: str) -> list[ClaimResult]:
@@ -290,25 +288,15 @@ def decide_all(study: SweepStudy, repro: str) -> list[ClaimResult]:
     return out
 
 
-@register("sweep.basin.printed", BASIN_EQUATIONS, BASIN_STATEMENTS["printed"], SECTION)
-def check_basin_printed(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``sweep.basin.printed`` on the report's sweep study."""
-    return decide_basin(report_study(config, quick), "printed", reproduce(config, quick))
+CLAIMS = (
+    *((f"sweep.basin.{c}", BASIN_EQUATIONS, BASIN_STATEMENTS[c],
+       lambda study, repro, c=c: decide_basin(study, c, repro))
+      for c in ("printed", "corrected", "hybrid")),
+    ("sweep.tuned_hybrid", TUNED_EQUATIONS, TUNED_STATEMENT, decide_tuned),
+)
+"""Id, equations, statement and decide ``(report study, reproduce)`` of every claim; each
+is checked on the report's sweep study (:func:`report_study`)."""
 
-
-@register("sweep.basin.corrected", BASIN_EQUATIONS, BASIN_STATEMENTS["corrected"], SECTION)
-def check_basin_corrected(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``sweep.basin.corrected`` on the report's sweep study."""
-    return decide_basin(report_study(config, quick), "corrected", reproduce(config, quick))
-
-
-@register("sweep.basin.hybrid", BASIN_EQUATIONS, BASIN_STATEMENTS["hybrid"], SECTION)
-def check_basin_hybrid(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``sweep.basin.hybrid`` on the report's sweep study."""
-    return decide_basin(report_study(config, quick), "hybrid", reproduce(config, quick))
-
-
-@register("sweep.tuned_hybrid", TUNED_EQUATIONS, TUNED_STATEMENT, SECTION)
-def check_tuned(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``sweep.tuned_hybrid`` on the report's sweep study."""
-    return decide_tuned(report_study(config, quick), reproduce(config, quick))
+for _cid, _eqs, _stmt, _decide in CLAIMS:
+    register(_cid, _eqs, _stmt, SECTION)(
+        lambda config, quick, d=_decide: d(report_study(config, quick), reproduce(config, quick)))

@@ -15,8 +15,8 @@ from analysis.claims.registry import ClaimResult
 from analysis.config import Config
 from analysis.config.names import LAW_NAMES
 from analysis.config.sections.lyapunov import LyapunovSettings
-from analysis.studies.lyapunov import energy as st
-from analysis.studies.lyapunov import heading as sh
+from analysis.studies.lyapunov import energy as est
+from analysis.studies.lyapunov import heading as hst
 from analysis.studies.lyapunov.context import STATE, box_of
 from reports.section import FigureData, SectionResult, Table
 
@@ -138,7 +138,7 @@ def _tables(results: list[ClaimResult]) -> list[Table]:
 
 
 def _trajectory_figure(config: Config, quick: bool) -> FigureData:
-    traj = {law: st.trajectory(study_context(config, law, quick)) for law in LAW_NAMES}
+    traj = {law: est.trajectory(study_context(config, law, quick)) for law in LAW_NAMES}
     return FigureData(
         "lyapunov_trajectory", "lyapunov.trajectory",
         "V_E, V_psi (unit weight) and their AD derivatives (lines) with central differences of "
@@ -151,16 +151,16 @@ def _trajectory_figure(config: Config, quick: bool) -> FigureData:
 
 
 def _sign_figures(config: Config, quick: bool) -> list[FigureData]:
-    maps = [("printed", "eq27_sign", st.eq27_sign, "VE_dot", True,
+    maps = [("printed", "eq27_sign", est.eq27_sign, "VE_dot", True,
              "V_E dot, law (30) (k_p = k_v = 0)"),
-            ("printed", "Vunit", sh.vunit_sign, "Vunit_dot", False,
+            ("printed", "Vunit", hst.vunit_sign, "Vunit_dot", False,
              "V_psi dot (unit weight), law (40)+(38)"),
-            ("corrected", "V36", sh.v36_sign, "V36_dot", False,
+            ("corrected", "V36", hst.v36_sign, "V36_dot", False,
              "d/dt V_psi (36), corrected law")]
     figures = []
     for law, key, check, qname, swing, label in maps:
         ctx = study_context(config, law, quick)
-        sl = st.sign_slice(ctx, check(ctx), qname, swing=swing)
+        sl = est.sign_slice(ctx, check(ctx), qname, swing=swing)
         if sl is None:
             continue
         i, j = sl.i, sl.j

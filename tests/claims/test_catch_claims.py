@@ -18,7 +18,7 @@ PAPER = config_mod.load()
 
 
 def test_catch_claims_are_registered():
-    assert REGISTRY["lqr.linear_catch"].check is catch_claims.check_linear_catch
+    assert REGISTRY["lqr.linear_catch"].section == "lqr"
     for cid in ("roa.catch_region", "roa.hybrid.section4", "roa.hybrid.critically_damped"):
         assert REGISTRY[cid].section == "roa"
     assert REGISTRY["lqr.linear_catch"].equations == ("16", "17", "18", "19")
@@ -26,7 +26,7 @@ def test_catch_claims_are_registered():
 
 def test_linear_catch_registry_check_equals_the_decision():
     an = catch.analyse(PAPER)
-    a = catch_claims.check_linear_catch(PAPER).to_json()
+    a = REGISTRY["lqr.linear_catch"].check(PAPER).to_json()
     b = catch_claims.decide_linear_catch(an, PAPER).to_json()
     assert a == b and a["verdict"] == "holds-after-correction"
 

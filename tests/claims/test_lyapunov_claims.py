@@ -22,16 +22,16 @@ def test_one_record_per_statement_ids_and_reproduce(cfg):
     assert ids[0] == "lyapunov.eq21" and ids[-1] == "lyapunov.corrected.trajectory"
     assert {"lyapunov.printed.eq27", "lyapunov.corrected.eq27", "lyapunov.eq51"} <= set(ids)
     assert "lyapunov.eq27" not in ids and "lyapunov.printed.eq51" not in ids
-    r = cl.check_eq21(cfg, quick=True)
+    r = cl.check("eq21", cfg, quick=True)
     assert r.law is None and r.id == "lyapunov.eq21"
     assert "--claim lyapunov.eq21" in r.reproduce and "--law" not in r.reproduce
-    rc = cl.check_eq27(cfg, "corrected", quick=True)
+    rc = cl.check("eq27", cfg, "corrected", quick=True)
     assert rc.law == "corrected" and "--law corrected --claim lyapunov.corrected.eq27" \
         in rc.reproduce
 
 
 def test_printed_law_energy_claim_fails_with_named_terms(cfg):
-    r = cl.check_eq27(cfg, "printed", quick=True)
+    r = cl.check("eq27", cfg, "printed", quick=True)
     assert r.verdict == "fails" and r.law == "printed"
     sc_ = r.numbers["sign_check"]
     assert sc_["max_vdot"] > 1.0 and sc_["violation_fraction"] > 0.3
@@ -42,14 +42,14 @@ def test_printed_law_energy_claim_fails_with_named_terms(cfg):
     assert "energy shaping (k_E term)" in sc_["positive_terms"]
     # the 50-digit value re-evaluates the same state from the exact expression
     assert float(r.high_precision["value"]) == pytest.approx(sc_["vdot"], rel=1e-9)
-    rc = cl.check_eq27(cfg, "corrected", quick=True)
+    rc = cl.check("eq27", cfg, "corrected", quick=True)
     assert rc.verdict == "holds-after-correction" and rc.numbers["identity"]["proved"]
     assert rc.numbers["closed_form_check"]["max_vdot"] < 1e-12
     assert "proved" in rc.summary and "k_p = k_v = 0" in rc.summary
 
 
 def test_eq23_sign_error_is_one_law_independent_record(cfg):
-    r = cl.check_eq23(cfg, quick=True)
+    r = cl.check("eq23", cfg, quick=True)
     assert r.verdict == "fails" and r.law is None
     assert r.numbers["residual_check"]["max_vdot"] > 1.0
     assert r.numbers["sign_flipped"]["proved"]
@@ -57,17 +57,17 @@ def test_eq23_sign_error_is_one_law_independent_record(cfg):
 
 
 def test_set_S_and_lasalle(cfg):
-    r = cl.check_eq29(cfg, quick=True)
+    r = cl.check("eq29", cfg, quick=True)
     assert r.verdict == "fails" and r.numbers["S_not_subset_of_D"]
     b = r.numbers["zeros_of_VE_dot_outside_S"][0]
     assert b["vdot_zero"] and not b["in_S"] and b["E"] == "0"
-    lc = cl.check_eq29_lasalle(cfg, "corrected", quick=True)
+    lc = cl.check("eq29_lasalle", cfg, "corrected", quick=True)
     assert lc.verdict == "holds-after-correction"
     assert lc.numbers["lasalle"]["n_stayed"] > 0 and lc.numbers["stayed_on_E0"]
 
 
 def test_eq51_against_the_reduction(cfg):
-    rp = cl.check_eq51(cfg, quick=True)
+    rp = cl.check("eq51", cfg, quick=True)
     assert rp.verdict == "fails" and rp.law is None
     assert rp.numbers["max_abs_residual_printed"] > 1.0
     cp = rp.numbers["max_abs_residual_corrections"]

@@ -60,7 +60,7 @@ def _ctx(cfg, law="printed"):
 
 # --------------------------------------------------------------------------- law-independent
 def test_eq21_proved_and_a_mutated_21_fails(cfg):
-    r = _complete(cl.check_eq21(cfg, quick=True))
+    r = _complete(cl.check("eq21", cfg, quick=True))
     assert r.verdict == "holds" and r.evidence == ["symbolic"] and "proved" in r.summary
     ctx = _ctx(cfg)
     bad = sy.EQ21 + 2 * s.m * s.g * s.l * sp.sin(s.theta) * s.thetad   # gravity sign flipped
@@ -70,7 +70,7 @@ def test_eq21_proved_and_a_mutated_21_fails(cfg):
 
 
 def test_eq22_derivation_step_fails_and_holds_for_the_sign_flipped_23(cfg):
-    r = _complete(cl.check_eq22(cfg, quick=True))
+    r = _complete(cl.check("eq22", cfg, quick=True))
     assert r.verdict == "fails" and r.numbers["sign_flipped_step"]["proved"]
     assert r.numbers["step_uses_22"] is False and r.high_precision["sign_survives"]
     assert abs(float(r.high_precision["value"])) > 1e-3
@@ -81,7 +81,7 @@ def test_eq22_derivation_step_fails_and_holds_for_the_sign_flipped_23(cfg):
 
 
 def test_eq23_fails_and_holds_for_the_sign_flipped_form(cfg):
-    r = _complete(cl.check_eq23(cfg, quick=True))
+    r = _complete(cl.check("eq23", cfg, quick=True))
     assert r.verdict == "fails" and r.severity == "changes-the-motion"
     assert r.numbers["severity_basis"]["E_moves_away_from_0"] is True
     ctx = _ctx(cfg)
@@ -90,7 +90,7 @@ def test_eq23_fails_and_holds_for_the_sign_flipped_form(cfg):
 
 
 def test_eq26_exact_zero_off_upright_or_inconclusive(cfg):
-    r = _complete(cl.check_eq26(cfg, quick=True))
+    r = _complete(cl.check("eq26", cfg, quick=True))
     assert r.verdict == "fails" and r.numbers["exact_zero"]
     ctx = _ctx(cfg)
     V = pr.LAW26.expr + sp.Rational(1, 2) * s.theta**2
@@ -99,16 +99,16 @@ def test_eq26_exact_zero_off_upright_or_inconclusive(cfg):
 
 
 def test_eq28_initial_condition_outside_and_inside_D(cfg):
-    r = _complete(cl.check_eq28(cfg, quick=True))
+    r = _complete(cl.check("eq28", cfg, quick=True))
     assert r.verdict == "fails" and set(r.numbers["swing_up_runs"]) == {"printed", "corrected"}
     run = r.numbers["swing_up_runs"]["corrected"]
     assert abs(run["E_end"]) < 0.1 * abs(run["E0"])
-    r2 = _complete(cl.check_eq28(_with(initial_state={"thetadot": 0.5}), quick=True))
+    r2 = _complete(cl.check("eq28", _with(initial_state={"thetadot": 0.5}), quick=True))
     assert r2.verdict == "holds"
 
 
 def test_eq29_fails_exactly_and_holds_for_the_corrected_sets(cfg):
-    r = _complete(cl.check_eq29(cfg, quick=True))
+    r = _complete(cl.check("eq29", cfg, quick=True))
     assert r.verdict == "fails" and r.numbers["S_not_subset_of_D"]
     assert r.numbers["zeros_of_VE_dot_outside_S"][0]["E"] == "0"
     ctx = _ctx(cfg)
@@ -118,7 +118,7 @@ def test_eq29_fails_exactly_and_holds_for_the_corrected_sets(cfg):
 
 
 def test_eq32_33_proved_and_a_mutated_32_fails(cfg):
-    r = _complete(cl.check_eq32_33(cfg, quick=True))
+    r = _complete(cl.check("eq32_33", cfg, quick=True))
     assert r.verdict == "holds" and r.numbers["identity_33"]["proved"]
     ctx = _ctx(cfg)
     bad = (s.x * s.yd + s.y * s.xd) / (s.x**2 + s.y**2)
@@ -127,9 +127,9 @@ def test_eq32_33_proved_and_a_mutated_32_fails(cfg):
 
 
 def test_eq34_35_three_outcomes(cfg):
-    r = _complete(cl.check_eq34_35(cfg, quick=True))
+    r = _complete(cl.check("eq34_35", cfg, quick=True))
     assert r.verdict == "holds-after-correction" and r.correction["kind"] == "typo"
-    r2 = _complete(cl.check_eq34_35(_with(lyapunov={"box_x": [1.0, 30.0]}), quick=True))
+    r2 = _complete(cl.check("eq34_35", _with(lyapunov={"box_x": [1.0, 30.0]}), quick=True))
     assert r2.verdict == "holds"
     ctx = _ctx(cfg)
     bad = s.psid + pr.psi_d_dot_s
@@ -138,22 +138,23 @@ def test_eq34_35_three_outcomes(cfg):
 
 
 def test_eq36_37_corrected_V_and_unit_gain(cfg):
-    r = _complete(cl.check_eq36_37(cfg, quick=True))
+    r = _complete(cl.check("eq36_37", cfg, quick=True))
     assert r.verdict == "holds-after-correction"
     assert r.correction["kind"] == "different Lyapunov function"
-    r2 = _complete(cl.check_eq36_37(_with(gains={"k_psidot": 1.0}), quick=True))
+    r2 = _complete(cl.check("eq36_37", _with(gains={"k_psidot": 1.0}), quick=True))
     assert r2.verdict == "holds"
 
 
 def test_pd_damping_exact_and_a_critical_gain(cfg):
-    r = _complete(cl.check_pd_damping(cfg, quick=True))
+    r = _complete(cl.check("pd_damping", cfg, quick=True))
     assert r.verdict == "fails" and r.severity == "changes-the-motion"
     kv = 2 * math.sqrt(0.8 * 1.1) + 1e-9
-    assert _complete(cl.check_pd_damping(_with(gains={"k_v": kv}), quick=True)).verdict == "holds"
+    damped = cl.check("pd_damping", _with(gains={"k_v": kv}), quick=True)
+    assert _complete(damped).verdict == "holds"
 
 
 def test_eq51_fails_validated_and_holds_for_the_equation_that_follows(cfg):
-    r = _complete(cl.check_eq51(cfg, quick=True))
+    r = _complete(cl.check("eq51", cfg, quick=True))
     assert r.verdict == "fails" and r.law is None and r.high_precision["sign_survives"]
     ctx = _ctx(cfg)
     rm = _complete(hd.decide_eq51(ctx, sh.study_eq51(ctx, pr.EQ51.corrections[1].expr)))
@@ -177,7 +178,7 @@ def test_energy_claims_by_law(cfg, key, printed, corrected):
 
 
 def test_eq27_corrected_is_restricted_and_a_negative_k_E_fails(cfg):
-    rc = _complete(cl.check_eq27(cfg, "corrected", quick=True))
+    rc = _complete(cl.check("eq27", cfg, "corrected", quick=True))
     assert rc.correction["kind"] == "restricted claim" and "k_p = k_v = 0" in rc.correction["text"]
     assert rc.numbers["with_pd_terms"]["verdict"] == "fails"
     assert rc.numbers["with_pd_terms_high_precision"]["sign_survives"]
@@ -203,7 +204,7 @@ def test_heading_claims_by_law(cfg, key):
 
 @pytest.mark.parametrize("law", ["printed", "corrected"])
 def test_eq43_46_holds_and_a_mutated_46_fails(cfg, law):
-    r = _complete(cl.check_eq43_46(cfg, law, quick=True))
+    r = _complete(cl.check("eq43_46", cfg, law, quick=True))
     assert r.verdict == "holds" and all(i["proved"] for i in r.numbers["identities"].values())
     ctx = _ctx(cfg, law)
     bad = {"46": s.xd * s.y + s.yd * s.x}
@@ -213,7 +214,7 @@ def test_eq43_46_holds_and_a_mutated_46_fails(cfg, law):
 
 @pytest.mark.parametrize("law", ["printed", "corrected"])
 def test_trajectory_holds_or_inconclusive_without_a_run(cfg, law):
-    r = _complete(cl.check_trajectory(cfg, law, quick=True))
+    r = _complete(cl.check("trajectory", cfg, law, quick=True))
     assert r.verdict == "holds"
     rn = _complete(hd.decide_trajectory(_ctx(cfg, law), None))
     assert rn.verdict == "inconclusive" and rn.id == f"lyapunov.{law}.trajectory"

@@ -17,20 +17,21 @@ claim that is no identity "holds on the sampled box" -- never as a proof.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from functools import partial
 from typing import Any
 
-from analysis.claims.lyapunov import energy as en
-from analysis.claims.lyapunov import heading as hd
+from analysis.claims.lyapunov import energy as ecl
+from analysis.claims.lyapunov import heading as hcl
 from analysis.claims.registry import ClaimResult, claims, register
 from analysis.config import Config, ConfigError
 from analysis.config.io import progress
 from analysis.config.names import LAW_NAMES
-from analysis.studies.lyapunov import energy as st
-from analysis.studies.lyapunov import heading as sh
-from analysis.studies.lyapunov import symbolic as sy
+from analysis.studies.lyapunov import energy as est
+from analysis.studies.lyapunov import heading as hst
+from analysis.studies.lyapunov import symbolic as sym
 
-SECTION = en.SECTION
+SECTION = ecl.SECTION
 
 STMT_21 = "The swing-up energy rate is Edot = (m l^2 thetaddot - m g l sin theta) thetadot (21)."
 STMT_22 = ("Derivation step: substituting (18) and (22) into (21) gives (23) (the printed "
@@ -68,165 +69,71 @@ STMT_TRAJ = ("Consistency (suite): along the Section 4 trajectory the AD derivat
              "and V_psi agree with finite differences of V(x(t)).")
 
 
-def _ctx(config: Config, law: str, quick: bool):
-    return en.study_context(config, law, quick)
+def check(key: str, config: Config, law: str = "printed", *,
+          quick: bool = False) -> ClaimResult:
+    """The record of claim ``key`` (``"eq27"``) under ``law``: the ``[lyapunov]`` settings
+    resolved once (the study context), the study, the decide function of :data:`CLAIMS`.
+    A law-independent claim ignores ``law`` (its study runs under the printed law)."""
+    ctx = ecl.study_context(config, law if key in ecl.LAW_DEPENDENT else "printed", quick)
+    return DECIDE[key](ctx)
 
 
-def check_eq21(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(21): the exact chain rule and the AD residual (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return en.decide_eq21(ctx, st.study_eq21(ctx), sy.eq21())
+def _eq28(ctx) -> ClaimResult:
+    """(28) with both laws' swing-up runs."""
+    other = ecl.study_context(ctx.config, "corrected", ctx.st.quick)
+    return ecl.decide_eq28(ctx, est.study_eq28(ctx, (other,)))
 
 
-def check_eq22(config: Config, *, quick: bool = False) -> ClaimResult:
-    """The derivation step (21) -> (23) from (18) and (22) (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return en.decide_eq22(ctx, st.study_eq22(ctx), sy.eq22_derivation(),
-                          st.study_eq23(ctx).residual)
-
-
-def check_eq23(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(23) along the derived model (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return en.decide_eq23(ctx, st.study_eq23(ctx), sy.eq23())
-
-
-def check_eq25(config: Config, law: str = "printed", *, quick: bool = False) -> ClaimResult:
-    """(25) under F of (30) of ``law``."""
-    ctx = _ctx(config, law, quick)
-    return en.decide_eq25(ctx, st.study_eq25(ctx), sy.eq25(law))
-
-
-def check_eq30(config: Config, law: str = "printed", *, quick: bool = False) -> ClaimResult:
-    """(30) of ``law`` realises a_d."""
-    ctx = _ctx(config, law, quick)
-    return en.decide_eq30(ctx, st.study_eq30(ctx), sy.eq30(law))
-
-
-def check_eq26(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(26): zeros of V_E off the upright (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return en.decide_eq26(ctx, st.study_eq26(ctx))
-
-
-def check_eq27(config: Config, law: str = "printed", *, quick: bool = False) -> ClaimResult:
-    """(27) under F of (30) of ``law``."""
-    ctx = _ctx(config, law, quick)
-    return en.decide_eq27(ctx, st.study_eq27(ctx), sy.eq27(law))
-
-
-def check_eq28(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(28): the initial condition in D, with both laws' swing-up runs (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return en.decide_eq28(ctx, st.study_eq28(ctx, (_ctx(config, "corrected", quick),)))
-
-
-def check_eq29(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(29): S, D and the zero set of (27) at exact points (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return en.decide_eq29(ctx, st.study_eq29(ctx))
-
-
-def check_eq29_lasalle(config: Config, law: str = "printed", *,
-                       quick: bool = False) -> ClaimResult:
-    """LaSalle on {V_E dot = 0} for ``law``."""
-    ctx = _ctx(config, law, quick)
-    return en.decide_eq29_lasalle(ctx, st.study_eq29_lasalle(ctx), sy.eq27(law))
-
-
-def check_eq32_33(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(32)-(33): the derivatives of atan2(y, x) (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return hd.decide_eq32_33(ctx, sh.study_eq32_33(ctx), sy.eq32_33())
-
-
-def check_eq34_35(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(34)-(35): the heading-error rate, the reading of (31) (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return hd.decide_eq34_35(ctx, sh.study_eq34_35(ctx), sy.eq35())
-
-
-def check_eq36_37(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(37) is the derivative of (36), at the configured k_psidot (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return hd.decide_eq36_37(ctx, sh.study_eq36_37(ctx), sy.eq37(float(ctx.k[4])))
-
-
-def check_eq38(config: Config, law: str = "printed", *, quick: bool = False) -> ClaimResult:
-    """(38): the sign of V_psi dot under the torque of ``law``."""
-    ctx = _ctx(config, law, quick)
-    return hd.decide_eq38(ctx, sh.study_eq38(ctx), sy.eq38_unit(law))
-
-
-def check_eq39(config: Config, law: str = "printed", *, quick: bool = False) -> ClaimResult:
-    """(39): LaSalle on S^1 for ``law``."""
-    ctx = _ctx(config, law, quick)
-    return hd.decide_eq39(ctx, sh.study_eq39(ctx), sy.eq38_unit(law))
-
-
-def check_pd_damping(config: Config, *, quick: bool = False) -> ClaimResult:
-    """The PD gains' damping (law-independent)."""
-    ctx = _ctx(config, "printed", quick)
-    return hd.decide_pd_damping(ctx, sh.study_pd_damping(ctx))
-
-
-def check_eq43_46(config: Config, law: str = "printed", *, quick: bool = False) -> ClaimResult:
-    """(43)-(46) on the ray for ``law``."""
-    ctx = _ctx(config, law, quick)
-    return hd.decide_eq43_46(ctx, sh.study_eq43_46(ctx))
-
-
-def check_eq51(config: Config, *, quick: bool = False) -> ClaimResult:
-    """(51) as printed from the printed law (40) on the ray."""
-    ctx = _ctx(config, "printed", quick)
-    return hd.decide_eq51(ctx, sh.study_eq51(ctx))
-
-
-def check_trajectory(config: Config, law: str = "printed", *,
-                     quick: bool = False) -> ClaimResult:
-    """AD vs finite differences along the Section 4 run of ``law``."""
-    ctx = _ctx(config, law, quick)
-    return hd.decide_trajectory(ctx, st.trajectory(ctx))
-
-
-CLAIMS: tuple[tuple[str, tuple[str, ...], str, Any], ...] = (
-    ("eq21", ("21",), STMT_21, check_eq21),
-    ("eq22", ("18", "21", "22", "23"), STMT_22, check_eq22),
-    ("eq23", ("18", "23"), STMT_23, check_eq23),
-    ("eq25", ("24", "25", "30"), STMT_25, check_eq25),
-    ("eq30", ("22", "24", "30"), STMT_30, check_eq30),
-    ("eq26", ("26",), STMT_26, check_eq26),
-    ("eq27", ("26", "27", "30", "40"), STMT_27, check_eq27),
-    ("eq28", ("28",), STMT_28, check_eq28),
-    ("eq29", ("28", "29"), STMT_29, check_eq29),
-    ("eq29_lasalle", ("26", "27", "29"), STMT_29L, check_eq29_lasalle),
-    ("eq32_33", ("31", "32", "33"), STMT_32, check_eq32_33),
-    ("eq34_35", ("31", "34", "35"), STMT_35, check_eq34_35),
-    ("eq36_37", ("36", "37"), STMT_37, check_eq36_37),
-    ("eq38", ("36", "37", "38"), STMT_38, check_eq38),
-    ("eq39", ("37", "38", "39"), STMT_39, check_eq39),
-    ("pd_damping", ("40", "41", "42"), STMT_PD, check_pd_damping),
-    ("eq43_46", ("43", "44", "45", "46"), STMT_43, check_eq43_46),
-    ("eq51", ("40", "47", "48", "49", "50", "51"), STMT_51, check_eq51),
-    ("trajectory", ("26", "36", "37"), STMT_TRAJ, check_trajectory),
+CLAIMS: tuple[tuple[str, tuple[str, ...], str, Callable[[Any], ClaimResult]], ...] = (
+    ("eq21", ("21",), STMT_21, lambda c: ecl.decide_eq21(c, est.study_eq21(c), sym.eq21())),
+    ("eq22", ("18", "21", "22", "23"), STMT_22, lambda c: ecl.decide_eq22(
+        c, est.study_eq22(c), sym.eq22_derivation(), est.study_eq23(c).residual)),
+    ("eq23", ("18", "23"), STMT_23, lambda c: ecl.decide_eq23(c, est.study_eq23(c), sym.eq23())),
+    ("eq25", ("24", "25", "30"), STMT_25,
+     lambda c: ecl.decide_eq25(c, est.study_eq25(c), sym.eq25(c.law))),
+    ("eq30", ("22", "24", "30"), STMT_30,
+     lambda c: ecl.decide_eq30(c, est.study_eq30(c), sym.eq30(c.law))),
+    ("eq26", ("26",), STMT_26, lambda c: ecl.decide_eq26(c, est.study_eq26(c))),
+    ("eq27", ("26", "27", "30", "40"), STMT_27,
+     lambda c: ecl.decide_eq27(c, est.study_eq27(c), sym.eq27(c.law))),
+    ("eq28", ("28",), STMT_28, _eq28),
+    ("eq29", ("28", "29"), STMT_29, lambda c: ecl.decide_eq29(c, est.study_eq29(c))),
+    ("eq29_lasalle", ("26", "27", "29"), STMT_29L,
+     lambda c: ecl.decide_eq29_lasalle(c, est.study_eq29_lasalle(c), sym.eq27(c.law))),
+    ("eq32_33", ("31", "32", "33"), STMT_32,
+     lambda c: hcl.decide_eq32_33(c, hst.study_eq32_33(c), sym.eq32_33())),
+    ("eq34_35", ("31", "34", "35"), STMT_35,
+     lambda c: hcl.decide_eq34_35(c, hst.study_eq34_35(c), sym.eq35())),
+    ("eq36_37", ("36", "37"), STMT_37,
+     lambda c: hcl.decide_eq36_37(c, hst.study_eq36_37(c), sym.eq37(float(c.k[4])))),
+    ("eq38", ("36", "37", "38"), STMT_38,
+     lambda c: hcl.decide_eq38(c, hst.study_eq38(c), sym.eq38_unit(c.law))),
+    ("eq39", ("37", "38", "39"), STMT_39,
+     lambda c: hcl.decide_eq39(c, hst.study_eq39(c), sym.eq38_unit(c.law))),
+    ("pd_damping", ("40", "41", "42"), STMT_PD,
+     lambda c: hcl.decide_pd_damping(c, hst.study_pd_damping(c))),
+    ("eq43_46", ("43", "44", "45", "46"), STMT_43,
+     lambda c: hcl.decide_eq43_46(c, hst.study_eq43_46(c))),
+    ("eq51", ("40", "47", "48", "49", "50", "51"), STMT_51,
+     lambda c: hcl.decide_eq51(c, hst.study_eq51(c))),
+    ("trajectory", ("26", "36", "37"), STMT_TRAJ,
+     lambda c: hcl.decide_trajectory(c, est.trajectory(c))),
 )
-"""Key, equations, statement and check of every stability claim (report order)."""
+"""Key, equations, statement and decide function (of the study context) of every
+stability claim, in report order: one row per claim."""
+DECIDE: dict[str, Callable[[Any], ClaimResult]] = {k: d for k, _, _, d in CLAIMS}
 
 LAW_OF: dict[str, str | None] = {}
 """Claim id -> the law it is judged under (None: a law-independent statement)."""
 KEY_OF: dict[str, str] = {}
 """Claim id -> its key (``"eq27"``)."""
 
-for _key, _eqs, _stmt, _check in CLAIMS:
-    if _key in en.LAW_DEPENDENT:
-        for _law in LAW_NAMES:
-            _id = en.claim_id(_key, _law)
-            register(_id, _eqs, f"{_stmt} ({_law} law)", SECTION)(partial(_check, law=_law))
-            LAW_OF[_id], KEY_OF[_id] = _law, _key
-    else:
-        _id = en.claim_id(_key, None)
-        register(_id, _eqs, _stmt, SECTION)(_check)
-        LAW_OF[_id], KEY_OF[_id] = None, _key
+for _key, _eqs, _stmt, _ in CLAIMS:
+    for _law in LAW_NAMES if _key in ecl.LAW_DEPENDENT else (None,):
+        _id = ecl.claim_id(_key, _law)
+        register(_id, _eqs, f"{_stmt} ({_law} law)" if _law else _stmt, SECTION)(
+            partial(check, _key, law=_law or "printed"))
+        LAW_OF[_id], KEY_OF[_id] = _law, _key
 
 
 # --------------------------------------------------------------------------- running

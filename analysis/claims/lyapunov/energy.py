@@ -24,8 +24,8 @@ from analysis.config.sections.lyapunov import LyapunovSettings
 from analysis.numerics import signcheck as sc
 from analysis.numerics.lasalle import LaSalleResult
 from analysis.numerics.signcheck import SignCheckResult
-from analysis.studies.lyapunov import energy as st
-from analysis.studies.lyapunov import symbolic as sy
+from analysis.studies.lyapunov import energy as est
+from analysis.studies.lyapunov import symbolic as sym
 from analysis.studies.lyapunov.context import Context, context
 from models import printed as pr
 
@@ -78,7 +78,7 @@ def lasalle_json(r: LaSalleResult) -> dict[str, Any]:
             "n_roots_in_excluded_disc": r.n_equilibria_outside_region}
 
 
-def identity_json(i: sy.Identity) -> dict[str, Any]:
+def identity_json(i: sym.Identity) -> dict[str, Any]:
     """An exact identity as JSON: its text, whether it is proved, the residual (sympy)."""
     return {"identity": i.text, "proved": i.proved,
             "residual": "0" if i.proved else sp.sstr(i.residual)[:400],
@@ -101,7 +101,7 @@ def format_state(d: dict[str, float] | None) -> str:
 
 def hp(ctx: Context, expr: sp.Expr, r: SignCheckResult, k=None) -> dict[str, Any] | None:
     """50-digit re-evaluation of ``expr`` at the worst state of ``r`` (in ``r.sense``)."""
-    return sy.high_precision(expr, r.counterexample, ctx.p, ctx.k if k is None else k,
+    return sym.high_precision(expr, r.counterexample, ctx.p, ctx.k if k is None else k,
                              r.sense, double=r.vdot)
 
 
@@ -164,12 +164,12 @@ def passed(r: SignCheckResult) -> bool:
     return r.verdict != sc.FAILS
 
 
-def identity_verdict(i: sy.Identity, h: dict | None) -> str:
+def identity_verdict(i: sym.Identity, h: dict | None) -> str:
     """``holds`` for a proved identity; else ``fails`` if the witness survives 50 digits."""
     return "holds" if i.proved else fail_or_inconclusive(h)
 
 
-def proof_text(i: sy.Identity) -> str:
+def proof_text(i: sym.Identity) -> str:
     return "proved (exact)" if i.proved else "not an identity"
 
 
@@ -181,7 +181,7 @@ def energy_severity(ctx: Context) -> tuple[str, dict[str, Any]]:
     """Severity of an error in the energy rate: does the printed law's swing-up run move E
     away from 0 (the motion changes), or only the argument?"""
     pctx = study_context(ctx.config, "printed", ctx.st.quick)
-    run = st.swing_simulation(pctx, pctx.st.swing_t_final)
+    run = est.swing_simulation(pctx, pctx.st.swing_t_final)
     away = abs(run["E_end"]) > abs(run["E0"])
     return ("changes-the-motion" if away else "changes-a-conclusion",
             {"printed_law_swing_up_run": dict(run), "E_moves_away_from_0": away,
@@ -190,10 +190,10 @@ def energy_severity(ctx: Context) -> tuple[str, dict[str, Any]]:
 
 
 # --------------------------------------------------------------------------- energy
-def decide_eq21(ctx: Context, res: st.ResidualStudy, ident: sy.Identity) -> ClaimResult:
+def decide_eq21(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> ClaimResult:
     """(21) is the chain rule of (20): proved exactly, or a counterexample state."""
     r = res.residual
-    h = None if ident.proved else hp(ctx, sy.with_loop(ident.residual, sy.closed_loop(ctx.law)),
+    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
                                      r)
     verdict = identity_verdict(ident, h)
     return result(
@@ -205,8 +205,8 @@ def decide_eq21(ctx: Context, res: st.ResidualStudy, ident: sy.Identity) -> Clai
         severity=energy_severity(ctx) if verdict == "fails" else None, high_precision=h)
 
 
-def decide_eq22(ctx: Context, res: st.ResidualStudy,
-                step: tuple[sy.Identity, sy.Identity, bool],
+def decide_eq22(ctx: Context, res: est.ResidualStudy,
+                step: tuple[sym.Identity, sym.Identity, bool],
                 at: SignCheckResult | None = None) -> ClaimResult:
     """The derivation step (21) -> (23) from (18) and (22): exact.
 
@@ -217,7 +217,7 @@ def decide_eq22(ctx: Context, res: st.ResidualStudy,
     h = None
     if not ident.proved:
         state = (at or r).counterexample
-        h = sy.high_precision(sy.with_loop(ident.residual, sy.closed_loop(ctx.law)), state,
+        h = sym.high_precision(sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), state,
                               ctx.p, ctx.k, "==0")
         h = h if h is None else {**h, "quantity": "(21)|(18) - (23) at the state, accelerations "
                                  "of the closed loop"}
@@ -239,12 +239,12 @@ def decide_eq22(ctx: Context, res: st.ResidualStudy,
                "model equation (22) is judged once, by audit.eq22."])
 
 
-def decide_eq23(ctx: Context, res: st.ResidualStudy,
-                ids: tuple[sy.Identity, sy.Identity]) -> ClaimResult:
+def decide_eq23(ctx: Context, res: est.ResidualStudy,
+                ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
     """(23) along the derived model (any input): exact, with the sign-flipped form."""
     ident, flipped = ids
     r = res.residual
-    h = None if ident.proved else hp(ctx, sy.with_loop(ident.residual, sy.closed_loop(ctx.law)),
+    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
                                      r)
     verdict = identity_verdict(ident, h)
     return result(
@@ -263,8 +263,8 @@ def decide_eq23(ctx: Context, res: st.ResidualStudy,
                "derivation step and simulate.law_change.a_d.energy_sign for (24)."])
 
 
-def decide_eq25(ctx: Context, res: st.Eq25Study,
-                ids: tuple[sy.Identity, sy.Identity]) -> ClaimResult:
+def decide_eq25(ctx: Context, res: est.Eq25Study,
+                ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
     """(25) under F of (30): exact as printed, exact with the factor E, or a counterexample."""
     printed, factor_E = ids
     r, rc, rs = res.residual, res.with_factor_E, res.sign_Edot
@@ -291,7 +291,7 @@ def decide_eq25(ctx: Context, res: st.Eq25Study,
         {"identity_25": identity_json(printed), "identity_with_factor_E": identity_json(factor_E),
          "residual_check": check_json(r), "with_factor_E": check_json(rc),
          "sign_Edot_nonpositive": check_json(rs),
-         "sign_Edot_high_precision": hp(ctx, sy.no_pd(sy.energy_rate(sy.closed_loop(ctx.law))),
+         "sign_Edot_high_precision": hp(ctx, sym.no_pd(sym.energy_rate(sym.closed_loop(ctx.law))),
                                         rs, ctx.k_swing) if rs.verdict == sc.FAILS else None,
          "E_initial": res.E_initial, "gains": dict(res.gains)},
         evidence=["symbolic"] + (["counterexample"] if verdict in ("fails", "inconclusive")
@@ -304,7 +304,7 @@ def decide_eq25(ctx: Context, res: st.Eq25Study,
                "simulate.law_change.Edot.factor_E is the correction record of this claim."])
 
 
-def decide_eq30(ctx: Context, res: st.ResidualStudy, ident: sy.Identity) -> ClaimResult:
+def decide_eq30(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> ClaimResult:
     """(30) gives ``a_l = a_d`` exactly, or a counterexample state."""
     r, rc = res.residual, res.alternative
     h = None if ident.proved else hp(ctx, ident.residual, r, ctx.k_swing)
@@ -330,7 +330,7 @@ def decide_eq30(ctx: Context, res: st.ResidualStudy, ident: sy.Identity) -> Clai
                "from (24) (sign of the k_E term, no cos theta on the centripetal term)."])
 
 
-def decide_eq26(ctx: Context, res: st.Eq26Study) -> ClaimResult:
+def decide_eq26(ctx: Context, res: est.Eq26Study) -> ClaimResult:
     """(26) fails if V_E vanishes exactly at a state other than the upright one."""
     w = res.witness
     zero = res.exact_zero
@@ -359,17 +359,17 @@ def decide_eq26(ctx: Context, res: st.Eq26Study) -> ClaimResult:
                "floating-point re-evaluation is needed."])
 
 
-def decide_eq27(ctx: Context, res: st.Eq27Study, ident: sy.Identity) -> ClaimResult:
+def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimResult:
     """(27): the closed form exactly and its sign by factorisation, else the sampled sign."""
     r, rpd = res.sign, res.with_pd
-    c, _ = sy.eq27_sign_factor()
-    c_val = sy.coefficient_value(c, ctx.p, ctx.k)
-    loop = sy.closed_loop(ctx.law)
+    c, _ = sym.eq27_sign_factor()
+    c_val = sym.coefficient_value(c, ctx.p, ctx.k)
+    loop = sym.closed_loop(ctx.law)
     E = pr.LAW20.expr
-    vdot_exact = E * sy.no_pd(sy.energy_rate(loop))
+    vdot_exact = E * sym.no_pd(sym.energy_rate(loop))
     h = h_pd = None
     if rpd.verdict == sc.FAILS:
-        h_pd = hp(ctx, E * sy.energy_rate(loop), rpd)
+        h_pd = hp(ctx, E * sym.energy_rate(loop), rpd)
     if ident.proved:
         sign_ok = c_val >= 0
         verdict = "holds" if sign_ok else "fails"
@@ -419,7 +419,7 @@ def decide_eq27(ctx: Context, res: st.Eq27Study, ident: sy.Identity) -> ClaimRes
 
 
 # --------------------------------------------------------------------------- D, S
-def decide_eq28(ctx: Context, res: st.Eq28Study) -> ClaimResult:
+def decide_eq28(ctx: Context, res: est.Eq28Study) -> ClaimResult:
     """(28): the paper's initial condition is in D (exact membership), with both runs."""
     th0, thd0, in_D = res.theta0, res.thetad0, res.in_D
     runs = "; ".join(f"{law} law E {r['E0']:.3f} J -> {r['E_end']:.3g} J in {r['t_final']:g} s"
@@ -442,7 +442,7 @@ def decide_eq28(ctx: Context, res: st.Eq28Study) -> ClaimResult:
                "(gravity); only the equilibria (theta = 0 or pi, thetadot = 0) are fixed."])
 
 
-def decide_eq29(ctx: Context, res: st.Eq29Study) -> ClaimResult:
+def decide_eq29(ctx: Context, res: est.Eq29Study) -> ClaimResult:
     """(29): S = {V_E dot = 0} and S subset of D, at exact test points."""
     a, b, c = res.S_not_in_D, res.zeros_outside_S, res.S_with_nonzero_vdot
     bad = bool(a or b or c)
@@ -477,12 +477,12 @@ def decide_eq29(ctx: Context, res: st.Eq29Study) -> ClaimResult:
                "re-evaluation is needed."])
 
 
-def decide_eq29_lasalle(ctx: Context, res: st.Eq29LaSalleStudy,
-                        ident27: sy.Identity) -> ClaimResult:
+def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
+                        ident27: sym.Identity) -> ClaimResult:
     """LaSalle on ``{V_E dot = 0}``: the premise V_E dot <= 0, then the starts that stay."""
     lres, sign, E_st = res.lasalle, res.sign, res.stayed_abs_E
-    c, _ = sy.eq27_sign_factor()
-    c_val = sy.coefficient_value(c, ctx.p, ctx.k)
+    c, _ = sym.eq27_sign_factor()
+    c_val = sym.coefficient_value(c, ctx.p, ctx.k)
     proved = ident27.proved and c_val >= 0
     h = None
     if proved or passed(sign):
@@ -496,7 +496,7 @@ def decide_eq29_lasalle(ctx: Context, res: st.Eq29LaSalleStudy,
             on_E0 = max(E_st) < 1e-3
             verdict, why = ("holds" if on_E0 else "fails"), ""
     else:
-        h = hp(ctx, pr.LAW20.expr * sy.no_pd(sy.energy_rate(sy.closed_loop(ctx.law))), sign,
+        h = hp(ctx, pr.LAW20.expr * sym.no_pd(sym.energy_rate(sym.closed_loop(ctx.law))), sign,
                ctx.k_swing)
         prereq = f"fails (max {sign.max_vdot:.3g})"
         verdict = fail_or_inconclusive(h)

@@ -34,8 +34,8 @@ from analysis.claims.lyapunov.energy import (
 from analysis.claims.registry import ClaimResult
 from analysis.numerics import signcheck as sc
 from analysis.numerics.signcheck import SignCheckResult
-from analysis.studies.lyapunov import heading as sh
-from analysis.studies.lyapunov import symbolic as sy
+from analysis.studies.lyapunov import heading as hst
+from analysis.studies.lyapunov import symbolic as sym
 from analysis.studies.lyapunov.context import STATE, Context
 from analysis.studies.lyapunov.energy import TRAJ_TOL, ResidualStudy, TrajectoryStudy
 from models import printed as pr
@@ -51,16 +51,16 @@ def _identity_severity(r: SignCheckResult, what: str) -> tuple[str, dict]:
 
 
 def decide_eq32_33(ctx: Context, res: ResidualStudy,
-                   ids: tuple[sy.Identity, sy.Identity]) -> ClaimResult:
+                   ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
     """(32) and (33) are the derivatives of atan2(y, x): exact, or a counterexample."""
     i32, i33 = ids
     r1, r2 = res.residual, res.alternative
-    loop = sy.closed_loop(ctx.law)
+    loop = sym.closed_loop(ctx.law)
     h = None
     if not i32.proved:
-        h = hp(ctx, sy.with_loop(i32.residual, loop), r1)
+        h = hp(ctx, sym.with_loop(i32.residual, loop), r1)
     elif not i33.proved:
-        h = hp(ctx, sy.with_loop(i33.residual, loop), r2)
+        h = hp(ctx, sym.with_loop(i33.residual, loop), r2)
     verdict = "holds" if i32.proved and i33.proved else fail_or_inconclusive(h)
     worst = r1 if not i32.proved else r2
     return result(
@@ -78,11 +78,11 @@ def decide_eq32_33(ctx: Context, res: ResidualStudy,
                "like v^2 / r."])
 
 
-def decide_eq34_35(ctx: Context, res: sh.Eq35Study, ident: sy.Identity) -> ClaimResult:
+def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> ClaimResult:
     """(35) is the rate of (34) (exact); (31) read as atan2 points away from the origin."""
     r = res.rate
     frac = res.fraction_towards_origin
-    h = None if ident.proved else hp(ctx, sy.with_loop(ident.residual, sy.closed_loop(ctx.law)),
+    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
                                      r)
     if not ident.proved:
         verdict = fail_or_inconclusive(h)
@@ -110,8 +110,8 @@ def decide_eq34_35(ctx: Context, res: sh.Eq35Study, ident: sy.Identity) -> Claim
                "not differentiable."])
 
 
-def decide_eq36_37(ctx: Context, res: sh.Eq37Study,
-                   ids: tuple[sy.Identity, sy.Identity]) -> ClaimResult:
+def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
+                   ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
     """(37) is d/dt (36) exactly, or of the unit-weight V (a different V), or neither."""
     i36, iu = ids
     r, ru = res.vs_36, res.vs_unit_weight
@@ -124,7 +124,7 @@ def decide_eq36_37(ctx: Context, res: sh.Eq37Study,
         x = np.array([r.counterexample[n] for n in STATE])
         atoms = {pr.e_psidot_s: float(ctx.fn("e_psidot")(x)), s.psidd: float(ctx.fn("psidd")(x)),
                  pr.psi_d_ddot_s: float(ctx.fn("psi_d_ddot")(x))}
-        h = sy.high_precision(i36.residual, r.counterexample, ctx.p, ctx.k, "==0", extra=atoms)
+        h = sym.high_precision(i36.residual, r.counterexample, ctx.p, ctx.k, "==0", extra=atoms)
         verdict = fail_or_inconclusive(h)
     return result(
         ctx, "eq36_37", verdict,
@@ -143,7 +143,7 @@ def decide_eq36_37(ctx: Context, res: sh.Eq37Study,
                                  "of this claim (D6)."])
 
 
-def _heading_premise(ctx: Context, iu: sy.Identity, ru: SignCheckResult
+def _heading_premise(ctx: Context, iu: sym.Identity, ru: SignCheckResult
                      ) -> tuple[bool, dict | None, str]:
     """V_psi dot <= 0 (unit weight): proved, sampled, or failed (with its 50-digit value)."""
     kd = float(ctx.k[4])
@@ -151,17 +151,17 @@ def _heading_premise(ctx: Context, iu: sy.Identity, ru: SignCheckResult
         return True, None, f"proved: V_psi dot = -k_psidot e_psidot^2, k_psidot = {kd:g} >= 0"
     if passed(ru):
         return True, None, f"holds on the sampled box (max {ru.max_vdot:.3g})"
-    h = hp(ctx, sy.unit_heading_rate(sy.closed_loop(ctx.law)), ru)
+    h = hp(ctx, sym.unit_heading_rate(sym.closed_loop(ctx.law)), ru)
     return False, h, (f"fails (max {ru.max_vdot:.3g}, {100 * ru.violation_fraction:.1f} % of "
                       f"the samples)")
 
 
-def decide_eq38(ctx: Context, res: sh.Eq38Study, iu: sy.Identity) -> ClaimResult:
+def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResult:
     """(38): V_psi dot <= 0 for (36), or for the unit-weight V (proved), or a counterexample."""
     r36, ru = res.V36, res.V_unit_weight
-    loop = sy.closed_loop(ctx.law)
+    loop = sym.closed_loop(ctx.law)
     ok_u, h_u, utext = _heading_premise(ctx, iu, ru)
-    h36 = hp(ctx, sy.v36_rate(loop), r36) if r36.verdict == sc.FAILS else None
+    h36 = hp(ctx, sym.v36_rate(loop), r36) if r36.verdict == sc.FAILS else None
     if passed(r36):
         verdict = "holds"
     elif ok_u:
@@ -205,7 +205,7 @@ def decide_eq38(ctx: Context, res: sh.Eq38Study, iu: sy.Identity) -> ClaimResult
                "k_psi (1 - k_psidot) e e' - k_psidot^2 e'^2: indefinite unless k_psidot = 1."])
 
 
-def decide_eq39(ctx: Context, res: sh.Eq39Study, iu: sy.Identity) -> ClaimResult:
+def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResult:
     """LaSalle on S^1: the premise, S^1 = {V_psi dot = 0}, and only aligned starts stay."""
     r_set, r_vdot, ru = res.on_set, res.on_vdot_zero, res.prerequisite
     stayed_e, extra, exits = res.stayed_abs_e_psi, res.zeros_outside_S1, res.aligned_exit_times
@@ -265,7 +265,7 @@ def decide_eq39(ctx: Context, res: sh.Eq39Study, iu: sy.Identity) -> ClaimResult
                "equilibrium away from the origin."])
 
 
-def decide_pd_damping(ctx: Context, res: sh.PDStudy) -> ClaimResult:
+def decide_pd_damping(ctx: Context, res: hst.PDStudy) -> ClaimResult:
     """zeta >= 1 on M_eff in [M, M + m], exactly: k_v^2 >= 4 k_p (M + m) (k_p > 0)."""
     lo, hi, M_, m_ = res.at_M, res.at_M_plus_m, res.M, res.m
     def q(v):
@@ -298,19 +298,19 @@ def decide_pd_damping(ctx: Context, res: sh.PDStudy) -> ClaimResult:
                f"{res.k_v / (2 * math.sqrt(res.k_p)) if res.k_p > 0 else float('inf'):.4f}."])
 
 
-def decide_eq43_46(ctx: Context, res: sh.Eq43Study) -> ClaimResult:
+def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
     """(43)-(46) on the ray: the algebra exactly, the invariance of the ray sampled."""
     traj = res.trajectory
-    ids = {k: sy.ray_identity(f"({k}) on the ray psi = atan2(y, x)", e)
+    ids = {k: sym.ray_identity(f"({k}) on the ray psi = atan2(y, x)", e)
            for k, e in res.expressions.items()}
-    ids["32"] = sy.ray_identity("psi_d dot (32) on the ray", pr.LAW32.expr)
+    ids["32"] = sym.ray_identity("psi_d dot (32) on the ray", pr.LAW32.expr)
     rates = max(res.max_psi_d_dot, res.max_psi_d_ddot, res.max_psiddot_on_ray)
     h = None
     bad = [k for k, i in ids.items() if not i.proved and k in res.worst_states]
     if res.n_states == 0:
         verdict = "inconclusive"
     elif bad:
-        h = sy.high_precision(res.expressions[bad[0]], res.worst_states[bad[0]], ctx.p, ctx.k,
+        h = sym.high_precision(res.expressions[bad[0]], res.worst_states[bad[0]], ctx.p, ctx.k,
                               "==0")
         verdict = fail_or_inconclusive(h)
     elif rates >= res.tolerance or not ids["32"].proved:
@@ -346,14 +346,14 @@ def decide_eq43_46(ctx: Context, res: sh.Eq43Study) -> ClaimResult:
                "(43) needs xdot != 0 and (44)-(50) 'tan psi finite' exclude the y axis."])
 
 
-def decide_eq51(ctx: Context, res: sh.Eq51Study) -> ClaimResult:
+def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
     """(51) as printed follows from (40) on the ray, or not (a validated ray state)."""
     ok = res.max_abs_residual_printed < 1e-9
     cdesc = ("; ".join(pr.EQ51.corrections[j].description for j in res.matching)
              if res.matching else "none")
     h = None
     if not ok:
-        h = sy.high_precision(sy.eq51_residual(res.expr, ctx.law), res.witness["state"], ctx.p,
+        h = sym.high_precision(sym.eq51_residual(res.expr, ctx.law), res.witness["state"], ctx.p,
                               ctx.k, "==0")
     verdict = "holds" if ok else fail_or_inconclusive(h)
     return result(

@@ -36,7 +36,7 @@ from analysis.claims.prose.energy import paper_has_catch
 from analysis.claims.prose.heading import energy_at
 from analysis.claims.registry import REGISTRY, ClaimResult, Session, register
 from analysis.control.linearize import brockett_gap
-from analysis.studies import prose as st
+from analysis.studies import prose as pst
 from analysis.studies import prose_runs as runs
 
 # The twelve headline claims, in rank order.
@@ -130,7 +130,7 @@ def check_planar_base(session: Session) -> ClaimResult:
                               rest(session, "model.energy_conservation"))
 
 
-def decide_time_invariant(ti: st.TimeInvariance) -> ClaimResult:
+def decide_time_invariant(ti: pst.TimeInvariance) -> ClaimResult:
     cid = "prose.abstract_time_invariant_law"
     return record(
         cid, "holds" if ti.time_free else "fails",
@@ -147,10 +147,10 @@ def decide_time_invariant(ti: st.TimeInvariance) -> ClaimResult:
 
 @claim("prose.abstract_time_invariant_law")
 def check_time_invariant(session: Session) -> ClaimResult:
-    return decide_time_invariant(st.law_time_invariance("printed"))
+    return decide_time_invariant(pst.law_time_invariance("printed"))
 
 
-def decide_static_regulates(ti: st.TimeInvariance, gap, well_posed: ClaimResult) -> ClaimResult:
+def decide_static_regulates(ti: pst.TimeInvariance, gap, well_posed: ClaimResult) -> ClaimResult:
     cid = "prose.abstract_static_law_regulates"
     num = {"psi_d_limits_at_goal": ti.psi_d_limits, "brockett_min_distance": gap.min_distance,
            "brockett_bound": gap.bound, "eta": gap.eta, "radius": gap.radius,
@@ -176,7 +176,7 @@ def decide_static_regulates(ti: st.TimeInvariance, gap, well_posed: ClaimResult)
 @claim("prose.abstract_static_law_regulates")
 def check_static_regulates(session: Session) -> ClaimResult:
     n_starts = 4 if session.quick else 20
-    return decide_static_regulates(st.law_time_invariance("printed"),
+    return decide_static_regulates(pst.law_time_invariance("printed"),
                                    brockett_gap(session.config.params, n_starts=n_starts),
                                    rest(session, S4_SINGULAR))
 
@@ -294,7 +294,7 @@ def check_linear_catch(session: Session) -> ClaimResult:
                                rest(session, hybrid))
 
 
-def decide_homoclinic(sep: st.SeparatrixTime, upright_eq: bool,
+def decide_homoclinic(sep: pst.SeparatrixTime, upright_eq: bool,
                       homoclinic: ClaimResult) -> ClaimResult:
     cid = "prose.intro_E0_is_homoclinic"
     ok = sep.on_level_residual == "0" and upright_eq
@@ -319,7 +319,7 @@ def decide_homoclinic(sep: st.SeparatrixTime, upright_eq: bool,
 
 @claim("prose.intro_E0_is_homoclinic")
 def check_homoclinic(session: Session) -> ClaimResult:
-    sep = st.separatrix_time(session.config.params)
+    sep = pst.separatrix_time(session.config.params)
     return decide_homoclinic(sep, energy_at(0.0, 0.0, session.config.params) == 0.0,
                              rest(session, "floquet.homoclinic_limit"))
 
@@ -354,7 +354,7 @@ def check_energy_square(session: Session) -> ClaimResult:
     return decide_energy_square(eq27, rr)
 
 
-def decide_not_stabilising(spec: st.EquilibriumSpectrum, esc: runs.UprightEscape
+def decide_not_stabilising(spec: pst.EquilibriumSpectrum, esc: runs.UprightEscape
                            ) -> ClaimResult:
     cid = "prose.intro_homoclinic_orbit_not_stabilising"
     num = {"jacobian": spec.jacobian, "eigenvalues": [str(e) for e in spec.eigenvalues],
@@ -382,7 +382,7 @@ def decide_not_stabilising(spec: st.EquilibriumSpectrum, esc: runs.UprightEscape
 def check_not_stabilising(session: Session) -> ClaimResult:
     g = dict(session.config.gains, k_p=0.0, k_v=0.0)
     return decide_not_stabilising(
-        st.equilibrium_spectrum("corrected", session.config.params, g, "upright"),
+        pst.equilibrium_spectrum("corrected", session.config.params, g, "upright"),
         runs.upright_escape(session.config, "corrected"))
 
 

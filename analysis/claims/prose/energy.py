@@ -19,7 +19,7 @@ from analysis.claims.prose.common import (
     worst_severity,
 )
 from analysis.claims.registry import ClaimResult, Session
-from analysis.studies import prose as st
+from analysis.studies import prose as pst
 from analysis.studies import prose_runs as runs
 from models import printed as pr
 from models import symbols as s
@@ -37,7 +37,7 @@ def _basin(session: Session) -> runs.PendulumBasin:
 
 
 # ---------------------------------------------------------------- l.126
-def decide_goal_wlog(chk: st.SymbolicCheck) -> ClaimResult:
+def decide_goal_wlog(chk: pst.SymbolicCheck) -> ClaimResult:
     cid = "prose.s3_goal_at_origin_wlog"
     ok = chk.holds
     return record(
@@ -56,7 +56,7 @@ def decide_goal_wlog(chk: st.SymbolicCheck) -> ClaimResult:
 
 @claim("prose.s3_goal_at_origin_wlog")
 def check_goal_wlog(session: Session) -> ClaimResult:
-    return decide_goal_wlog(st.translation_equivariance())
+    return decide_goal_wlog(pst.translation_equivariance())
 
 
 # ---------------------------------------------------------------- l.131
@@ -80,7 +80,7 @@ def check_E_zero_upright(session: Session) -> ClaimResult:
     return decide_E_zero_upright(pr.LAW20.expr)
 
 
-def decide_finite_time(sep: st.SeparatrixTime, homoclinic: ClaimResult,
+def decide_finite_time(sep: pst.SeparatrixTime, homoclinic: ClaimResult,
                        paper_has_catch: bool) -> ClaimResult:
     cid = "prose.s3_E0_level_reaches_upright_in_finite_time"
     times = ", ".join(f"{v:.3g} s to {k} rad" for k, v in sep.times.items())
@@ -119,13 +119,13 @@ def paper_has_catch() -> bool:
 
 @claim("prose.s3_E0_level_reaches_upright_in_finite_time")
 def check_finite_time(session: Session) -> ClaimResult:
-    return decide_finite_time(st.separatrix_time(session.config.params),
+    return decide_finite_time(pst.separatrix_time(session.config.params),
                               rest(session, "floquet.homoclinic_limit"),
                               paper_has_catch())
 
 
 # ---------------------------------------------------------------- l.146-151
-def decide_al(chk: st.SymbolicCheck) -> ClaimResult:
+def decide_al(chk: pst.SymbolicCheck) -> ClaimResult:
     cid = "prose.s3_al_is_forward_acceleration"
     ok = chk.holds
     return record(
@@ -142,7 +142,7 @@ def decide_al(chk: st.SymbolicCheck) -> ClaimResult:
 
 @claim("prose.s3_al_is_forward_acceleration")
 def check_al(session: Session) -> ClaimResult:
-    return decide_al(st.forward_acceleration_identity())
+    return decide_al(pst.forward_acceleration_identity())
 
 
 def decide_F_realises_al(printed: ClaimResult, corrected: ClaimResult) -> ClaimResult:
@@ -235,8 +235,8 @@ def check_exponential(session: Session) -> ClaimResult:
     return decide_exponential(pr_run, runs.energy_decay(session.config, "corrected"), pdec)
 
 
-def decide_almost_all(bottom_printed: st.EquilibriumSpectrum,
-                      bottom_corrected: st.EquilibriumSpectrum,
+def decide_almost_all(bottom_printed: pst.EquilibriumSpectrum,
+                      bottom_corrected: pst.EquilibriumSpectrum,
                       basin: runs.PendulumBasin) -> ClaimResult:
     cid = "prose.s3_energy_converges_almost_all_ic"
     num = {"bottom_eigenvalues_printed": [str(e) for e in bottom_printed.eigenvalues],
@@ -289,8 +289,8 @@ def decide_almost_all(bottom_printed: st.EquilibriumSpectrum,
 @claim("prose.s3_energy_converges_almost_all_ic")
 def check_almost_all(session: Session) -> ClaimResult:
     p, g = session.config.params, dict(session.config.gains, k_p=0.0, k_v=0.0)
-    return decide_almost_all(st.equilibrium_spectrum("printed", p, g, "bottom"),
-                             st.equilibrium_spectrum("corrected", p, g, "bottom"),
+    return decide_almost_all(pst.equilibrium_spectrum("printed", p, g, "bottom"),
+                             pst.equilibrium_spectrum("corrected", p, g, "bottom"),
                              _basin(session))
 
 

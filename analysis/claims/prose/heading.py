@@ -18,7 +18,7 @@ from analysis.claims.prose.common import (
 )
 from analysis.claims.registry import ClaimResult, Session
 from analysis.numerics.highprec import reevaluate
-from analysis.studies import prose as st
+from analysis.studies import prose as pst
 from analysis.studies import prose_runs as runs
 from models import symbols as s
 
@@ -67,7 +67,7 @@ def check_pd_regulate(session: Session) -> ClaimResult:
     return decide_pd_regulate(s4, damped)
 
 
-def decide_F_alone(chk: st.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
+def decide_F_alone(chk: pst.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
     cid = "prose.s3_F_alone_cannot_regulate"
     ok = chk.holds and chk.facts.get("F_in_rate") == "False"
     return record(
@@ -85,7 +85,7 @@ def decide_F_alone(chk: st.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
 
 @claim("prose.s3_F_alone_cannot_regulate")
 def check_F_alone(session: Session) -> ClaimResult:
-    return decide_F_alone(st.lateral_offset_rate(), rest(session, "lqr.linear_catch"))
+    return decide_F_alone(pst.lateral_offset_rate(), rest(session, "lqr.linear_catch"))
 
 
 AIM_EXPR = sp.cos(s.psi - sp.atan2(s.y, s.x))
@@ -176,7 +176,7 @@ def check_heading(session: Session) -> ClaimResult:
                           _track(session, "corrected"))
 
 
-def decide_vpsi(printed_w: st.HeadingRate, unit_w: st.HeadingRate,
+def decide_vpsi(printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
                 rests: tuple[ClaimResult, ...]) -> ClaimResult:
     cid = "prose.s3_Vpsi_for_positive_gains"
     num = {"vdot_with_36": printed_w.vdot, "vdot_unit_weight": unit_w.vdot,
@@ -186,7 +186,7 @@ def decide_vpsi(printed_w: st.HeadingRate, unit_w: st.HeadingRate,
                       evidence=["symbolic"], numbers=num, rests=rests)
     hp = None
     if printed_w.witness:
-        e, ed = st.HEADING_SYMBOLS
+        e, ed = pst.HEADING_SYMBOLS
         hp = reevaluate(printed_w.expr, {e: printed_w.witness["e"], ed: 1.0},
                         double=printed_w.witness["vdot"]).record("<=0")
     if unit_w.nsd:
@@ -212,11 +212,11 @@ def decide_vpsi(printed_w: st.HeadingRate, unit_w: st.HeadingRate,
 def check_vpsi(session: Session) -> ClaimResult:
     rests = (rest(session, "lyapunov.eq36_37", "corrected"),
              rest(session, "lyapunov.eq38", "corrected"))
-    return decide_vpsi(st.heading_lyapunov_rate(session.config.gains, "k_psidot"),
-                       st.heading_lyapunov_rate(session.config.gains, "1"), rests)
+    return decide_vpsi(pst.heading_lyapunov_rate(session.config.gains, "k_psidot"),
+                       pst.heading_lyapunov_rate(session.config.gains, "1"), rests)
 
 
-def decide_critical(cc: st.CriticalCrossing, damped: ClaimResult,
+def decide_critical(cc: pst.CriticalCrossing, damped: ClaimResult,
                     s4: ClaimResult) -> ClaimResult:
     cid = "prose.s3_critical_damping_prevents_singularity"
     crossing = next((c for c in cc.crossings if c["t_cross"] is not None), None)
@@ -225,7 +225,7 @@ def decide_critical(cc: st.CriticalCrossing, damped: ClaimResult,
     if crossing is None:
         return record(cid, "holds", "no critically damped start crosses the origin",
                       evidence=["symbolic"], numbers=num, rests=rests)
-    t, lam, s0, s0d = st.CROSS_SYMBOLS
+    t, lam, s0, s0d = pst.CROSS_SYMBOLS
     hp = reevaluate(cc.speed_expr, {t: crossing["t_cross"], lam: cc.lam, s0: crossing["s0"],
                                     s0d: crossing["s0_dot"]},
                     double=crossing["speed_at_cross"]).record("==0")
@@ -251,7 +251,7 @@ def decide_critical(cc: st.CriticalCrossing, damped: ClaimResult,
 @claim("prose.s3_critical_damping_prevents_singularity")
 def check_critical(session: Session) -> ClaimResult:
     p = session.config.params
-    return decide_critical(st.critical_crossing(session.config.gains["k_p"], p.M + p.m),
+    return decide_critical(pst.critical_crossing(session.config.gains["k_p"], p.M + p.m),
                            rest(session, "simulate.critically_damped.corrected.task"),
                            rest(session, S4_SINGULAR))
 
@@ -289,7 +289,7 @@ def check_gains_used(session: Session) -> ClaimResult:
                              rest(session, "simulate.critically_damped.corrected.task"))
 
 
-def decide_radial(chk: st.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
+def decide_radial(chk: pst.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
     cid = "prose.s3_error_terms_radial"
     ok = chk.holds
     return record(
@@ -305,7 +305,7 @@ def decide_radial(chk: st.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
 
 @claim("prose.s3_error_terms_radial")
 def check_radial(session: Session) -> ClaimResult:
-    return decide_radial(st.radial_error_terms(),
+    return decide_radial(pst.radial_error_terms(),
                          rest(session, "floquet.eq51_reduction"))
 
 
