@@ -11,7 +11,8 @@ from __future__ import annotations
 import time
 
 from analysis.config import load
-from analysis.config.sections.roa import LQRSettings, ROASettings
+from analysis.config.sections.lqr import LQRSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.control.lqr import cached_design
 from analysis.studies.roa.loop import subsystems
 from analysis.studies.roa.sos import sos_certificate

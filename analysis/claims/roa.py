@@ -22,7 +22,8 @@ import numpy as np
 
 from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
-from analysis.config.sections.roa import HybridSettings, ROASettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.studies.roa import (
     HybridRun,
     ROAAnalysis,

@@ -15,7 +15,7 @@ from analysis.claims.lqr import decide
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
 from analysis.config.io import progress
-from analysis.config.sections.roa import LQRConfigError, LQRSettings
+from analysis.config.sections.lqr import LQRConfigError, LQRSettings
 from analysis.studies.lqr import analyse
 from reports.sections.lqr import to_json, to_text
 

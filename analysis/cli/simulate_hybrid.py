@@ -16,7 +16,8 @@ import argparse
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
 from analysis.config.io import progress
-from analysis.config.sections.roa import HybridSettings, ROASettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.simulation.hybrid import simulate_hybrid
 from analysis.studies.roa import resolve_levels
 from reports.sections.roa import hybrid_text

@@ -31,7 +31,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from analysis.config.sections.roa import HybridInputError, HybridSettings
+from analysis.config.sections.hybrid import HybridInputError, HybridSettings
 from analysis.control import laws
 from analysis.control import lqr as lqr_mod
 

@@ -29,7 +29,7 @@ import scipy
 import sympy as sp
 from scipy.linalg import solve_continuous_are
 
-from analysis.config.sections.roa import LQRSettings
+from analysis.config.sections.lqr import LQRSettings
 from analysis.control import linearize as lin_mod
 from analysis.control.linearize import FORWARD, HEADING
 from analysis.numerics.disk_cache import content_key, pickled

@@ -27,7 +27,8 @@ import numpy as np
 import sympy as sp
 
 from analysis.config import Config, check_initial_state
-from analysis.config.sections.roa import HybridInputError, HybridSettings, LQRSettings
+from analysis.config.sections.hybrid import HybridInputError, HybridSettings
+from analysis.config.sections.lqr import LQRSettings
 from analysis.config.sections.simulate import SimulationSettings, wheels_from_config
 from analysis.control import laws
 from analysis.control.hybrid import CATCH, SWING, HybridLaw, Levels

@@ -21,7 +21,7 @@ import numpy as np
 import scipy
 
 from analysis.config import Config
-from analysis.config.sections.roa import LQRSettings
+from analysis.config.sections.lqr import LQRSettings
 from analysis.control import linearize as lin_mod
 from analysis.control.lqr import LQRDesign, cached_design
 from analysis.numerics.disk_cache import content_key, pickled

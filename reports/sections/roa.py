@@ -16,7 +16,9 @@ from analysis.claims.roa import decide
 from analysis.config import Config
 from analysis.config.io import progress
 from analysis.config.names import CONTROLLABLE_COORDS
-from analysis.config.sections.roa import HybridSettings, LQRSettings, ROASettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.lqr import LQRSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.control import laws
 from analysis.control.lqr import cached_design
 from analysis.numerics.sos import SCS_TOL_FACTOR

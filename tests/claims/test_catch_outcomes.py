@@ -15,7 +15,8 @@ from scipy.linalg import solve_continuous_are
 from analysis import config as config_mod
 from analysis.claims import lqr as catch_claims
 from analysis.claims import roa as roa_claims
-from analysis.config.sections.roa import LQRSettings, ROASettings
+from analysis.config.sections.lqr import LQRSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.control import linearize as lin_mod
 from analysis.control.lqr import cached_design
 from analysis.studies import lqr as catch

@@ -9,14 +9,9 @@ import pytest
 
 from analysis import config as config_mod
 from analysis.config.schema import OPTIONAL_SECTIONS
-from analysis.config.sections.roa import (
-    HybridInputError,
-    HybridSettings,
-    LQRConfigError,
-    LQRSettings,
-    ROAConfigError,
-    ROASettings,
-)
+from analysis.config.sections.hybrid import HybridInputError, HybridSettings
+from analysis.config.sections.lqr import LQRConfigError, LQRSettings
+from analysis.config.sections.roa import ROAConfigError, ROASettings
 
 PAPER = config_mod.load()
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_are
 
-from analysis.config.sections.roa import LQRSettings
+from analysis.config.sections.lqr import LQRSettings
 from analysis.control import lqr
 from models.parameters import PAPER_PARAMS
 

@@ -10,12 +10,9 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.roa import (
-    HybridInputError,
-    HybridSettings,
-    LQRSettings,
-    ROASettings,
-)
+from analysis.config.sections.hybrid import HybridInputError, HybridSettings
+from analysis.config.sections.lqr import LQRSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.config.sections.simulate import SimulationSettings
 from analysis.control import hybrid, laws, lqr
 from analysis.simulation import batch

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.roa import HybridSettings, ROASettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.simulation import batch
 from analysis.studies import sweep

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.roa import LQRSettings
+from analysis.config.sections.lqr import LQRSettings
 from analysis.control import linearize as lin
 from analysis.control import lqr
 from analysis.studies import lqr as catch

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from analysis import config as config_mod
-from analysis.config.sections.roa import HybridSettings, ROASettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.control import lqr
 from analysis.numerics import sos
 from analysis.studies import roa

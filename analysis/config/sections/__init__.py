@@ -16,8 +16,10 @@ from __future__ import annotations
 from analysis.config.sections.audit import AuditSettings
 from analysis.config.sections.base import SectionSettings
 from analysis.config.sections.floquet import FloquetSettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.lqr import LQRSettings
 from analysis.config.sections.lyapunov import LyapunovSettings
-from analysis.config.sections.roa import HybridSettings, LQRSettings, ROASettings
+from analysis.config.sections.roa import ROASettings
 from analysis.config.sections.simulate import SimulationSettings, WheelSettings
 from analysis.config.sections.sweep import SweepSettings
 

@@ -39,7 +39,9 @@ import numpy as np
 from analysis.config import Config
 from analysis.config.io import progress
 from analysis.config.names import CONTROLLABLE_COORDS, LAW_NAMES
-from analysis.config.sections.roa import HybridSettings, LQRSettings, ROASettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.lqr import LQRSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.control import linearize
 from analysis.control.hybrid import Levels, configured_levels, levels_from_base
 from analysis.control.lqr import LQRDesign, cached_design

@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from analysis.config.sections.roa import LQRSettings, ROASettings
+from analysis.config.sections.lqr import LQRSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
 from analysis.numerics import exact, sos, sos_program, sos_verify

@@ -44,7 +44,9 @@ import numpy as np
 
 from analysis.config import Config
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
-from analysis.config.sections.roa import HybridSettings, LQRSettings, ROASettings
+from analysis.config.sections.hybrid import HybridSettings
+from analysis.config.sections.lqr import LQRSettings
+from analysis.config.sections.roa import ROASettings
 from analysis.config.sections.simulate import SimulationSettings, wheels_from_config
 from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.control import lqr as lqr_mod
