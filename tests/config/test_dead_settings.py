@@ -7,7 +7,8 @@ output must not change, e.g. worker counts), or in a section whose probe is not 
 yet (:data:`NOT_PROBED`, each with its reason).  A new key must be classified.
 
 A key ``k`` with a quick sibling ``quick_k`` is probed in full mode, ``quick_k`` in quick
-mode.  The ``[roa]`` probe is the SOS program and the solver settings that
+mode.  The ``[lqr]`` probe is the LQR study (gain, closed loop, heading checks, parameter
+errors); the ``[roa]`` probe is the SOS program and the solver settings that
 :func:`analysis.studies.roa.sos.sos_certificate` hands to
 :func:`analysis.numerics.sos.max_level` (captured, not solved): a setting absorbed before
 it reaches the program -- as ``multiplier_degree`` was, by ``max(multiplier_degree,
@@ -29,6 +30,7 @@ from analysis.config.sections.audit import AuditSettings
 from analysis.control.lqr import cached_design
 from analysis.numerics import sos
 from analysis.studies.audit import run_audit
+from analysis.studies.lqr import analyse
 from analysis.studies.roa import loop as roa_loop
 from analysis.studies.roa import sos as roa_sos
 
@@ -48,7 +50,6 @@ COST_ONLY: dict[str, str] = {}
 NOT_PROBED: dict[str, str] = {
     "lyapunov": "probe not written yet: every setting feeds a sampled or simulated study "
                 "(a quick study run per setting)",
-    "lqr": "probe not written yet (the LQR design and the catch studies)",
     "hybrid": "probe not written yet (hybrid runs)",
     "wheels": "probe not written yet (wheel torques of the runs)",
     "simulate": "probe not written yet (Section 4 runs)",
@@ -76,6 +77,12 @@ def _audit_probe(config, quick: bool) -> Any:
     return rec.verdict, repr(numbers), repr(rec.witness)
 
 
+def _lqr_probe(config, quick: bool) -> Any:
+    an = analyse(config)  # the same study in quick mode
+    return (repr(an.design.K), an.lin.fd_error, repr(an.eig_closed_full), repr(an.perturbed),
+            [(h.rank, h.fd_error, h.uncontrollable, h.lateral_alignment) for h in an.headings])
+
+
 def _roa_probe(config, quick: bool, monkeypatch: pytest.MonkeyPatch) -> Any:
     calls = []
 
@@ -91,7 +98,8 @@ def _roa_probe(config, quick: bool, monkeypatch: pytest.MonkeyPatch) -> Any:
     return calls
 
 
-PROBES: dict[str, Callable[..., Any]] = {"audit": _audit_probe, "roa": _roa_probe}
+PROBES: dict[str, Callable[..., Any]] = {"audit": _audit_probe, "lqr": _lqr_probe,
+                                         "roa": _roa_probe}
 """Section -> ``probe(config, quick[, monkeypatch])``: the computed output a setting must
 change."""
 
