@@ -169,9 +169,8 @@ def test_eq51_fails_validated_and_holds_for_the_equation_that_follows(cfg):
     ("eq29_lasalle", "fails", "holds-after-correction"),
 ])
 def test_energy_claims_by_law(cfg, key, printed, corrected):
-    check = getattr(cl, f"check_{key}")
-    rp = _complete(check(cfg, "printed", quick=True))
-    rc = _complete(check(cfg, "corrected", quick=True))
+    rp = _complete(cl.check(key, cfg, "printed", quick=True))
+    rc = _complete(cl.check(key, cfg, "corrected", quick=True))
     assert (rp.verdict, rc.verdict) == (printed, corrected)
     assert rp.id == f"lyapunov.printed.{key}" and rc.id == f"lyapunov.corrected.{key}"
     assert rp.high_precision["sign_survives"]
@@ -194,9 +193,8 @@ def test_eq27_corrected_is_restricted_and_a_negative_k_E_fails(cfg):
 @pytest.mark.slow
 @pytest.mark.parametrize("key", ["eq38", "eq39"])
 def test_heading_claims_by_law(cfg, key):
-    check = getattr(cl, f"check_{key}")
-    rp = _complete(check(cfg, "printed", quick=True))
-    rc = _complete(check(cfg, "corrected", quick=True))
+    rp = _complete(cl.check(key, cfg, "printed", quick=True))
+    rc = _complete(cl.check(key, cfg, "corrected", quick=True))
     assert rp.verdict == "fails" and rc.verdict == "holds-after-correction"
     assert rp.high_precision["sign_survives"] and rc.numbers["violation_fraction"] == 0.0
     assert "proved" in rc.summary
