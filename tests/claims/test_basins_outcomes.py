@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import functools
 import json
-import tomllib
 
 import pytest
+from config_factory import make_config
 
-from analysis import config as config_mod
 from analysis.claims import basins as claims
 from analysis.config.sections.sweep import SweepSettings
 from analysis.studies import basins, sweep, tuning
@@ -32,10 +31,7 @@ WEAK = {"k_E": 1.0, "k_p": 0.01, "k_v": 0.16, "k_psi": 1.0, "k_psidot": 2.0}
 
 
 def _config(sweep_over: dict, **top):
-    raw = tomllib.loads(config_mod.PAPER_CONFIG.read_text())
-    raw.update(top)
-    raw["sweep"] = dict(sweep_over)
-    return config_mod.validate(raw, "configs/mutated.toml")
+    return make_config("configs/mutated.toml", sweep=sweep_over, **top)
 
 
 @functools.cache

@@ -10,6 +10,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from config_factory import make_config
 from scipy.linalg import solve_continuous_are
 
 from analysis import config as config_mod
@@ -25,13 +26,6 @@ PAPER = config_mod.load()
 
 COVERED: set[str] = {"lqr.linear_catch", "roa.catch_region", "roa.hybrid.section4",
                      "roa.hybrid.critically_damped"}
-
-
-def _cfg(**sections) -> config_mod.Config:
-    raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in PAPER.raw.items()}
-    for k, v in sections.items():
-        raw[k] = dict(raw.get(k, {})) | v
-    return config_mod.validate(raw, "<test>")
 
 
 # ------------------------------------------------------------------ lqr.linear_catch
@@ -111,26 +105,26 @@ LEVELS = {"rho_in": 0.4, "rho_out": 0.8}  # configured: no SOS solve in these te
 
 
 def test_hybrid_section4_paper_gains_stop_and_damped_gains_hold():
-    r = roa_claims.check_hybrid_section4(_cfg(hybrid=LEVELS), quick=True)
+    r = roa_claims.check_hybrid_section4(make_config(hybrid=LEVELS), quick=True)
     assert r.verdict == "inconclusive" and "stopped" in r.summary and r.problems() == []
     kv = critical_gains(PAPER)["k_v"]
-    r2 = roa_claims.check_hybrid_section4(_cfg(hybrid=LEVELS, gains={"k_v": kv}), quick=True)
+    r2 = roa_claims.check_hybrid_section4(make_config(hybrid=LEVELS, gains={"k_v": kv}), quick=True)
     assert r2.verdict == "holds" and r2.evidence == ["simulated"] and r2.problems() == []
 
 
 def test_hybrid_section4_fails_when_the_run_ends_before_the_catch():
     # a horizon of 2 s: the run completes without a catch, not upright at the origin
-    cfg = _cfg(hybrid=LEVELS, simulation={"t_final": 2.0})
+    cfg = make_config(hybrid=LEVELS, simulation={"t_final": 2.0})
     r = roa_claims.check_hybrid_section4(cfg, quick=True)
     assert r.verdict == "fails" and r.severity == "changes-the-motion"
     assert "severity_basis" in r.numbers and r.problems() == []
 
 
 def test_hybrid_critically_damped_holds_and_stops_with_the_printed_law():
-    r = roa_claims.check_hybrid_critically_damped(_cfg(hybrid=LEVELS), quick=True)
+    r = roa_claims.check_hybrid_critically_damped(make_config(hybrid=LEVELS), quick=True)
     assert r.verdict == "holds" and r.problems() == []
     r2 = roa_claims.check_hybrid_critically_damped(
-        _cfg(hybrid=LEVELS | {"law": "printed"}), quick=True)
+        make_config(hybrid=LEVELS | {"law": "printed"}), quick=True)
     assert r2.verdict in ("inconclusive", "fails") and r2.verdict != r.verdict
     assert r2.problems() == []
 

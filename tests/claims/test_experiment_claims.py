@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-import copy
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.claims import experiment as claims_ex
@@ -14,15 +14,8 @@ PAPER = config_mod.load()
 NO_PD = {"k_p": 0.0, "k_v": 0.0}
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 def test_robust_decision_is_inconclusive_when_the_runs_disagree():
-    cfg = _cfg(gains={"k_E": 0.0, **NO_PD})
+    cfg = make_config(gains={"k_E": 0.0, **NO_PD})
     rr = robust_run(cfg, "coast", "corrected", t_final=2.0)
     assert rr.consistent
     d, per = claims_ex.robust_decision("bounded", rr)

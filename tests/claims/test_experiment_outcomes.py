@@ -9,11 +9,11 @@ with a short horizon, and the Section 4 values.  Law-change claims go through
 
 from __future__ import annotations
 
-import copy
 import math
 
 import pytest
 import sympy as sp
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.claims import experiment as cx
@@ -28,31 +28,26 @@ LAWS = laws.LAW_NAMES
 NO_PD = {"k_p": 0.0, "k_v": 0.0}
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 def _state(x, y, psi, v=0.0, theta=0.0):
     return {"x": x, "y": y, "psi": psi, "xdot": v * math.cos(psi), "ydot": v * math.sin(psi),
             "psidot": 0.0, "theta": theta, "thetadot": 0.0}
 
 
 # at rest upright, heading away from the origin: an equilibrium of both laws (k_p = k_v = 0)
-REST = _cfg(gains=NO_PD, initial_state=_state(20.0, 30.0, math.atan2(30.0, 20.0)),
-            simulation={"t_final": 2.0})
+REST = make_config(gains=NO_PD, initial_state=_state(20.0, 30.0, math.atan2(30.0, 20.0)),
+                   simulation={"t_final": 2.0})
 # the same 5 cm from the origin: at the goal, at rest
-AT_GOAL = _cfg(gains=NO_PD, initial_state=_state(0.05, 0.0, 0.0), simulation={"t_final": 1.0})
+AT_GOAL = make_config(gains=NO_PD, initial_state=_state(0.05, 0.0, 0.0),
+                      simulation={"t_final": 1.0})
 # pendulum hanging, no energy law: the robot coasts backwards into the origin (singular)
-COAST = _cfg(gains={"k_E": 0.0, **NO_PD}, initial_state=_state(1.0, 0.0, 0.0, v=-1.0,
-                                                                theta=math.pi),
-             simulation={"t_final": 3.0})
+COAST = make_config(gains={"k_E": 0.0, **NO_PD}, initial_state=_state(1.0, 0.0, 0.0, v=-1.0,
+                                                                       theta=math.pi),
+                    simulation={"t_final": 3.0})
 # heading 1 rad off psi_d, otherwise at rest upright; 0.5 s is too short for e_psi -> 0
-HEADING_OFF = _cfg(gains=NO_PD, initial_state=_state(20.0, 30.0, math.atan2(30.0, 20.0) + 1.0),
-                   simulation={"t_final": 0.5})
-SHORT = _cfg(simulation={"t_final": 3.0})
+HEADING_OFF = make_config(gains=NO_PD,
+                          initial_state=_state(20.0, 30.0, math.atan2(30.0, 20.0) + 1.0),
+                          simulation={"t_final": 0.5})
+SHORT = make_config(simulation={"t_final": 3.0})
 
 
 def _verdict(cid: str, config: config_mod.Config) -> str:
@@ -138,9 +133,9 @@ def test_critically_damped_stop_at_goal_is_not_a_pass_for_the_pendulum():
     """A run that ends at the goal while the pendulum still swings: regulation holds (the
     goal was reached at rest) but rest upright is beyond the stop: the task is inconclusive,
     and verdict and summary agree."""
-    rr_cfg = _cfg(gains={"k_E": 0.0, **NO_PD}, initial_state=_state(0.3, 0.0, 0.0, v=-0.04,
-                                                                    theta=math.pi / 2),
-                  simulation={"t_final": 20.0})
+    rr_cfg = make_config(gains={"k_E": 0.0, **NO_PD},
+                         initial_state=_state(0.3, 0.0, 0.0, v=-0.04, theta=math.pi / 2),
+                         simulation={"t_final": 20.0})
     c = REGISTRY["simulate.critically_damped.corrected.task"].check(config=rr_cfg, quick=True)
     assert c.numbers["status"] == "singular" and c.numbers["reached_goal"]
     assert c.verdict == "inconclusive" and "regulation: holds" in c.summary

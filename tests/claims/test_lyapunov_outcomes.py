@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 
 import pytest
 import sympy as sp
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.claims import stability as cl
@@ -40,13 +40,6 @@ COVERED: set[str] = {
 @pytest.fixture(scope="module")
 def cfg():
     return config_mod.load(None)
-
-
-def _with(**changes):
-    raw = tomllib.loads(config_mod.PAPER_CONFIG.read_text())
-    for sec, vals in changes.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
 
 
 def _complete(r):
@@ -103,7 +96,7 @@ def test_eq28_initial_condition_outside_and_inside_D(cfg):
     assert r.verdict == "fails" and set(r.numbers["swing_up_runs"]) == {"printed", "corrected"}
     run = r.numbers["swing_up_runs"]["corrected"]
     assert abs(run["E_end"]) < 0.1 * abs(run["E0"])
-    r2 = _complete(cl.check_eq28(_with(initial_state={"thetadot": 0.5}), quick=True))
+    r2 = _complete(cl.check_eq28(make_config(initial_state={"thetadot": 0.5}), quick=True))
     assert r2.verdict == "holds"
 
 
@@ -129,7 +122,7 @@ def test_eq32_33_proved_and_a_mutated_32_fails(cfg):
 def test_eq34_35_three_outcomes(cfg):
     r = _complete(cl.check_eq34_35(cfg, quick=True))
     assert r.verdict == "holds-after-correction" and r.correction["kind"] == "typo"
-    r2 = _complete(cl.check_eq34_35(_with(lyapunov={"box_x": [1.0, 30.0]}), quick=True))
+    r2 = _complete(cl.check_eq34_35(make_config(lyapunov={"box_x": [1.0, 30.0]}), quick=True))
     assert r2.verdict == "holds"
     ctx = _ctx(cfg)
     bad = s.psid + pr.psi_d_dot_s
@@ -141,7 +134,7 @@ def test_eq36_37_corrected_V_and_unit_gain(cfg):
     r = _complete(cl.check_eq36_37(cfg, quick=True))
     assert r.verdict == "holds-after-correction"
     assert r.correction["kind"] == "different Lyapunov function"
-    r2 = _complete(cl.check_eq36_37(_with(gains={"k_psidot": 1.0}), quick=True))
+    r2 = _complete(cl.check_eq36_37(make_config(gains={"k_psidot": 1.0}), quick=True))
     assert r2.verdict == "holds"
 
 
@@ -149,7 +142,8 @@ def test_pd_damping_exact_and_a_critical_gain(cfg):
     r = _complete(cl.check_pd_damping(cfg, quick=True))
     assert r.verdict == "fails" and r.severity == "changes-the-motion"
     kv = 2 * math.sqrt(0.8 * 1.1) + 1e-9
-    assert _complete(cl.check_pd_damping(_with(gains={"k_v": kv}), quick=True)).verdict == "holds"
+    r2 = _complete(cl.check_pd_damping(make_config(gains={"k_v": kv}), quick=True))
+    assert r2.verdict == "holds"
 
 
 def test_eq51_fails_validated_and_holds_for_the_equation_that_follows(cfg):

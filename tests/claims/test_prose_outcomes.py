@@ -7,11 +7,11 @@ records they rest on, with the verdicts those claims can take.
 
 from __future__ import annotations
 
-import copy
 import math
 
 import pytest
 import sympy as sp
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.claims import prose as P
@@ -47,13 +47,6 @@ COVERED: set[str] = {
 }
 
 PAPER = config_mod.load()
-
-
-def _cfg(**sections) -> config_mod.Config:
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
 
 
 def dep(cid: str, verdict: str, law: str | None = None, **numbers) -> ClaimResult:
@@ -177,7 +170,7 @@ def test_almost_all_mutated_gain():
     a = S3.decide_almost_all(st.equilibrium_spectrum("printed", PAPER.params, g),
                              st.equilibrium_spectrum("corrected", PAPER.params, g),
                              runs.pendulum_basin(PAPER, n_theta=8, n_thetad=9))
-    cfg = _cfg(gains={"k_E": 0.0})
+    cfg = make_config(gains={"k_E": 0.0})
     g0 = dict(cfg.gains, k_p=0.0, k_v=0.0)
     b = S3.decide_almost_all(st.equilibrium_spectrum("printed", cfg.params, g0),
                              st.equilibrium_spectrum("corrected", cfg.params, g0),
@@ -188,7 +181,7 @@ def test_almost_all_mutated_gain():
 
 def test_D_and_lasalle_mutated_gain():
     basin = runs.pendulum_basin(PAPER, n_theta=8, n_thetad=9)
-    cfg = _cfg(gains={"k_E": 0.0})
+    cfg = make_config(gains={"k_E": 0.0})
     basin0 = runs.pendulum_basin(cfg, n_theta=7, n_thetad=9, t_final=10.0)  # no (0, 0) start
     eq28 = dep("lyapunov.eq28", "fails")
     _two(S3.decide_D(eq28, basin, False), S3.decide_D(dep("lyapunov.eq28", "holds"), basin0,
@@ -212,24 +205,24 @@ def test_exponential_mutated_reference():
 def test_aims_away_mutated_start():
     x0 = {k: PAPER.initial_state_dict()[k] for k in ("x", "y", "psi")}
     eq35 = dep("lyapunov.eq34_35", "holds-after-correction")
-    a = S3B.decide_aims_away(runs.heading_track(_cfg(simulation={"t_final": 1.0})), x0, eq35)
+    a = S3B.decide_aims_away(runs.heading_track(make_config(simulation={"t_final": 1.0})), x0, eq35)
     aimed = math.atan2(30.0, 20.0)
-    cfg = _cfg(initial_state={"psi": aimed, "xdot": 0.5 * math.cos(aimed),
-                              "ydot": 0.5 * math.sin(aimed), "psidot": 0.0},
-               simulation={"t_final": 1.0})
+    cfg = make_config(initial_state={"psi": aimed, "xdot": 0.5 * math.cos(aimed),
+                                     "ydot": 0.5 * math.sin(aimed), "psidot": 0.0},
+                      simulation={"t_final": 1.0})
     b = S3B.decide_aims_away(runs.heading_track(cfg), dict(x0, psi=aimed), eq35)
     _two(a, b)
 
 
 @pytest.mark.slow
 def test_heading_two_outcomes():
-    track = runs.heading_track(_cfg(simulation={"t_final": 2.0}))
+    track = runs.heading_track(make_config(simulation={"t_final": 2.0}))
     p39, c39 = dep("lyapunov.printed.eq39", "fails"), dep("lyapunov.corrected.eq39",
                                                           "holds-after-correction")
     p38, c38 = dep("lyapunov.printed.eq38", "fails"), dep("lyapunov.corrected.eq38",
                                                           "holds-after-correction")
     a = S3B.decide_heading((p39, c39), (p38, c38), track)
-    bad = runs.heading_track(_cfg(simulation={"t_final": 2.0}), "printed")
+    bad = runs.heading_track(make_config(simulation={"t_final": 2.0}), "printed")
     b = S3B.decide_heading((p39, c39), (p38, c38), bad)
     _two(a, b)
 

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 
 import pytest
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.config.schema import OPTIONAL_SECTIONS
@@ -21,13 +21,6 @@ from analysis.config.sections.catch import (
 PAPER = config_mod.load()
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 def test_lqr_settings_validation():
     with pytest.raises(LQRConfigError, match="lqr.Q"):
         LQRSettings(Q=(1.0, 1.0, -1.0, 1.0, 1.0, 1.0))
@@ -38,7 +31,7 @@ def test_lqr_settings_validation():
     with pytest.raises(LQRConfigError, match="lqr.heading"):
         dataclasses.replace(LQRSettings(), heading=float("nan"))
     with pytest.raises(config_mod.ConfigError, match="lqr.Q"):
-        _cfg(lqr={"Q": "big"})
+        make_config(lqr={"Q": "big"})
 
 
 def test_lqr_defaults_are_the_reported_six_headings():
@@ -53,10 +46,8 @@ def test_roa_settings_validation():
     with pytest.raises(ROAConfigError, match="sos_degree"):
         ROASettings(sos_degree=5)
     assert ROASettings(sos_degree=4, multiplier_degree=3).sos_degree == 4
-    raw = copy.deepcopy(PAPER.raw)
-    raw["roa"] = {"n_samples": "many"}
     with pytest.raises(config_mod.ConfigError, match="roa.n_samples"):
-        config_mod.validate(raw)
+        make_config(roa={"n_samples": "many"})
 
 
 def test_roa_quick_presets():
@@ -69,7 +60,7 @@ def test_roa_quick_presets():
                                                                                0.15)
     assert not quick.cross_check and quick.level_rel_tol == 0.3 and quick.quick
     # quick mode never lengthens the horizon nor tightens the bisection
-    q2 = ROASettings.from_config(_cfg(roa={"t_sim": 5.0, "bisection_tol": 0.3}), quick=True)
+    q2 = ROASettings.from_config(make_config(roa={"t_sim": 5.0, "bisection_tol": 0.3}), quick=True)
     assert (q2.t_sim, q2.bisection_tol) == (5.0, 0.3)
     assert "quick" not in OPTIONAL_SECTIONS["roa"]
 
@@ -84,7 +75,7 @@ def test_hybrid_settings_validation():
     with pytest.raises(HybridInputError, match="hysteresis"):
         HybridSettings(hysteresis=1.0)
     with pytest.raises(config_mod.ConfigError, match="hybrid.max_switches"):
-        _cfg(hybrid={"max_switches": 0})
+        make_config(hybrid={"max_switches": 0})
 
 
 def test_hybrid_quick_presets():

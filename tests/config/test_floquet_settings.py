@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from config_factory import make_config
 
-from analysis.config import OPTIONAL_SECTIONS, ConfigError, load, validate
+from analysis.config import OPTIONAL_SECTIONS, ConfigError, load
 from analysis.config.sections.floquet import FloquetInputError, FloquetSettings
 
 # the effective defaults before the section moved to its settings class
@@ -44,8 +45,6 @@ def test_quick_presets_and_tolerances():
     ("e_ref_mgl", [0.0], r"floquet\.e_ref_mgl"),
 ])
 def test_invalid_values_name_the_key(key, value, match):
-    raw = dict(load().raw)
-    raw["floquet"] = {key: value}
     with pytest.raises(ConfigError, match=match):  # at load or when the settings are built
-        FloquetSettings.from_config(validate(raw))
+        FloquetSettings.from_config(make_config(floquet={key: value}))
     assert issubclass(FloquetInputError, ConfigError)

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import copy
-
 import pytest
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.config.sections.simulate import (
@@ -17,13 +16,6 @@ from analysis.config.sections.simulate import (
 PAPER = config_mod.load()
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 def test_defaults_are_the_sections_of_the_schema():
     assert config_mod.OPTIONAL_SECTIONS["simulate"] == SimulationSettings.defaults()
     assert config_mod.OPTIONAL_SECTIONS["wheels"] == {"d": 0.2, "R": 0.05}
@@ -34,7 +26,7 @@ def test_defaults_are_the_sections_of_the_schema():
 
 
 def test_config_values_and_overrides():
-    cfg = _cfg(simulate={"energy_tol": 0.5}, wheels={"d": 0.3})
+    cfg = make_config(simulate={"energy_tol": 0.5}, wheels={"d": 0.3})
     assert SimulationSettings.from_config(cfg).energy_tol == 0.5
     assert wheels_from_config(cfg) == {"d": 0.3, "R": 0.05}
     assert wheels_from_config(cfg, {"R": 0.1}) == {"d": 0.3, "R": 0.1}

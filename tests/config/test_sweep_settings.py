@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import tomllib
-
 import pytest
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.config.sections.sweep import (
@@ -15,13 +14,10 @@ from analysis.config.sections.sweep import (
 
 
 def _config(tmp_path=None, **sweep_over):
-    raw = tomllib.loads(config_mod.PAPER_CONFIG.read_text())
     sec = dict(sweep_over)
     if tmp_path is not None:
         sec.setdefault("out_dir", str(tmp_path))
-    if sec:
-        raw["sweep"] = sec
-    return config_mod.validate(raw, "configs/paper.toml")
+    return make_config("configs/paper.toml", **({"sweep": sec} if sec else {}))
 
 
 @pytest.mark.parametrize("over,field", [

@@ -3,11 +3,11 @@ wrapper over the compiled batch simulator vs the solve_ivp reference."""
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
 import pytest
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.config.sections.catch import (
@@ -141,13 +141,6 @@ def test_levels_are_required():
         simulate_hybrid(PAPER, t_final=1.0)  # the simulation never computes ROA levels
 
 
-def _cfg(**sections):
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 def _reference(cfg, design, lv, x0, t_final, **kw):
     """batch.reference_hybrid with the settings simulate_hybrid takes from ``cfg``."""
     st, ss = HybridSettings.from_config(cfg), SimulationSettings.from_config(cfg)
@@ -167,7 +160,7 @@ def test_series_and_switches_equal_the_reference(design, max_switches, status):
     samples (grid + the states before/after each switch), modes, switches and status; a
     catch at t = 0, a release, a later catch -- or, with max_switches = 2, chattering at
     that third switch."""
-    cfg = _cfg(hybrid={"max_switches": max_switches})
+    cfg = make_config(hybrid={"max_switches": max_switches})
     x0, lv = _releasing_start(design)
     r = simulate_hybrid(cfg, levels=lv, initial_state=x0, t_final=10.0)
     ref = _reference(cfg, design, lv, x0, 10.0)
@@ -192,7 +185,7 @@ def test_input_bound_ends_the_run(design):
     lv = hybrid.Levels(1e-3, 2e-3, "test")
     free = simulate_hybrid(PAPER, levels=lv, t_final=5.0)
     f_half = 0.5 * float(np.max(np.abs(free.F)))
-    cfg = _cfg(simulate={"force_bound": f_half})
+    cfg = make_config(simulate={"force_bound": f_half})
     r = simulate_hybrid(cfg, levels=lv, t_final=5.0)
     ref = _reference(cfg, design, lv, np.asarray(dyn.functions().paper_to_min(
         np.asarray(cfg.initial_state, float))).ravel(), 5.0)

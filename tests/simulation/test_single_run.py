@@ -3,11 +3,11 @@ heading error, input errors (:mod:`analysis.simulation.single`)."""
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
 import pytest
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.config.sections.simulate import SimulationInputError, SimulationSettings
@@ -21,13 +21,6 @@ PAPER = config_mod.load()
 NO_PD = {"k_p": 0.0, "k_v": 0.0}
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 # ---------------------------------------------------------------- swing-up energy
 @pytest.mark.parametrize("x0", [
     [20.0, 30.0, math.pi, 0.5, 0.0, -1.5, math.pi / 4, 0.0],   # the paper's
@@ -35,7 +28,7 @@ def _cfg(**sections) -> config_mod.Config:
     [-6.0, 1.0, -2.0, 0.7 * math.cos(-2.0), 0.7 * math.sin(-2.0), 0.0, -0.3, -2.0],
 ])
 def test_corrected_energy_converges_monotonically(x0):
-    cfg = _cfg(gains=NO_PD)
+    cfg = make_config(gains=NO_PD)
     res = sim.simulate(cfg, law="corrected", initial_state=np.array(x0), t_final=25.0)
     assert res.status == "completed"
     monotone, rise = energy_monotonicity(res.E, 0.0, tol=1e-8)
@@ -58,7 +51,7 @@ def _coast_state(x: float, v: float) -> np.ndarray:
 
 
 def test_singular_run_ends_with_status_and_time():
-    cfg = _cfg(gains={"k_E": 0.0, **NO_PD})
+    cfg = make_config(gains={"k_E": 0.0, **NO_PD})
     r0 = SimulationSettings.from_config(cfg).singular_radius
     res = sim.simulate(cfg, law="corrected", initial_state=_coast_state(1.0, -1.0), t_final=5.0)
     assert res.status == "singular" and res.stop_reason == "singular"
@@ -68,7 +61,7 @@ def test_singular_run_ends_with_status_and_time():
 
 
 def test_diverged_run_ends_with_status_and_time():
-    cfg = _cfg(gains={"k_E": 0.0, **NO_PD}, simulate={"position_bound": 5.0})
+    cfg = make_config(gains={"k_E": 0.0, **NO_PD}, simulate={"position_bound": 5.0})
     res = sim.simulate(cfg, law="corrected", initial_state=_coast_state(1.0, 1.0), t_final=10.0)
     assert res.status == "diverged" and res.stop_reason == "bound"
     assert res.t_end == pytest.approx(4.0, abs=1e-7)  # x(t) = 1 + t reaches 5 m at t = 4 s
@@ -76,17 +69,17 @@ def test_diverged_run_ends_with_status_and_time():
 
 
 def test_input_bound_divergence():
-    cfg = _cfg(simulate={"force_bound": 30.0})
+    cfg = make_config(simulate={"force_bound": 30.0})
     res = sim.simulate(cfg, law="corrected", t_final=5.0)
     assert res.status == "diverged" and "|F|" in res.message
     assert abs(res.F[-1]) == pytest.approx(30.0, rel=1e-6)
     assert np.all(np.abs(res.F[:-1]) < 30.0)
     with pytest.raises(SimulationInputError, match="already at or beyond"):
-        sim.simulate(_cfg(simulate={"force_bound": 2.0}), law="corrected", t_final=5.0)
+        sim.simulate(make_config(simulate={"force_bound": 2.0}), law="corrected", t_final=5.0)
 
 
 def test_evaluation_budget_ends_cleanly():
-    cfg = _cfg(gains=NO_PD, simulate={"max_rhs_evals": 1000})
+    cfg = make_config(gains=NO_PD, simulate={"max_rhs_evals": 1000})
     res = sim.simulate(cfg, law="corrected", t_final=60.0)
     assert res.status == "diverged" and "budget" in res.message
     assert res.stop_reason == "budget"
@@ -94,7 +87,7 @@ def test_evaluation_budget_ends_cleanly():
 
 
 def test_paper_form_agrees_with_minimal_form():
-    cfg = _cfg(gains=NO_PD)
+    cfg = make_config(gains=NO_PD)
     a = sim.simulate(cfg, law="corrected", form="minimal", t_final=5.0)
     b = sim.simulate(cfg, law="corrected", form="paper", t_final=5.0)
     assert np.allclose(a.t, b.t)
@@ -115,7 +108,7 @@ def test_wheel_torques_reproduce_the_inputs():
 def test_heading_error_follows_the_closed_form():
     """Corrected law: e'' + k_psi e + k_psidot e' = 0; k_psi = 1, k_psidot = 2 (critical):
     e(t) = (e0 + (e0' + e0) t) exp(-t)."""
-    cfg = _cfg(gains=NO_PD)
+    cfg = make_config(gains=NO_PD)
     x0 = np.array([10.0, 5.0, 2.0, 0.3, 0.4, 0.2, -0.5])
     res = sim.simulate(cfg, law="corrected", initial_state=x0, t_final=6.0)
     assert res.status == "completed"
@@ -172,4 +165,4 @@ def test_bare_params_require_gains_and_state():
 def test_bad_config_sections(section, match):
     # rejected when the config is validated (range rules of every section at load time)
     with pytest.raises(ValueError, match=match):
-        sim.simulate(_cfg(**section), law="corrected", t_final=0.1)
+        sim.simulate(make_config(**section), law="corrected", t_final=0.1)

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-import tomllib
 
 import numpy as np
 import pytest
+from config_factory import make_config
 
-from analysis import config as config_mod
 from analysis.config.sections.catch import HybridSettings, ROASettings
 from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.simulation import batch
@@ -17,13 +16,10 @@ from analysis.studies.roa import resolve_levels
 
 
 def _config(tmp_path=None, **sweep_over):
-    raw = tomllib.loads(config_mod.PAPER_CONFIG.read_text())
     sec = dict(sweep_over)
     if tmp_path is not None:
         sec.setdefault("out_dir", str(tmp_path))
-    if sec:
-        raw["sweep"] = sec
-    return config_mod.validate(raw, "configs/paper.toml")
+    return make_config("configs/paper.toml", **({"sweep": sec} if sec else {}))
 
 
 def _ctx(cfg):
@@ -174,14 +170,11 @@ def test_levels_are_the_roa_studys(ctx):
                         ROASettings.from_config(ctx.config, quick=True))
     assert (ctx.catch.rho_in, ctx.catch.rho_out) == (lv.rho_in, lv.rho_out)
     assert ctx.levels.source == lv.source
-    cfg = _config(catch_level=0.001)
-    raw = dict(cfg.raw)
-    raw["hybrid"] = {"rho_in": 0.5, "rho_out": 0.75}
-    c2 = _ctx(config_mod.validate(raw))
+    sweep_catch = {"catch_level": 0.001}
+    c2 = _ctx(make_config(sweep=sweep_catch, hybrid={"rho_in": 0.5, "rho_out": 0.75}))
     assert (c2.catch.rho_in, c2.catch.rho_out) == (0.5, 0.75)
-    raw["hybrid"] = {"rho_in": 0.5, "rho_out": 0.4}
     with pytest.raises(ValueError, match="hybrid.rho_out"):
-        _ctx(config_mod.validate(raw))
+        _ctx(make_config(sweep=sweep_catch, hybrid={"rho_in": 0.5, "rho_out": 0.4}))
 
 
 # ----------------------------------------------------------------- saving and the report

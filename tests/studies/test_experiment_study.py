@@ -3,11 +3,11 @@
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
 import pytest
+from config_factory import make_config
 from scipy.integrate import solve_ivp
 
 from analysis import config as config_mod
@@ -20,15 +20,8 @@ PAPER = config_mod.load()
 NO_PD = {"k_p": 0.0, "k_v": 0.0}
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = copy.deepcopy(PAPER.raw)
-    for sec, vals in sections.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 def test_printed_energy_law_drives_the_pendulum_to_the_bottom():
-    res = simulate(_cfg(gains=NO_PD), law="printed", t_final=25.0)
+    res = simulate(make_config(gains=NO_PD), law="printed", t_final=25.0)
     a = ex.assess(res)
     assert res.status == "completed"
     assert a.energy_final_level == "bottom" and not a.energy_monotone
@@ -57,7 +50,7 @@ def test_flipped_k_E_law_is_caught_by_the_monotonicity_check():
 
 
 def test_robust_run_variants():
-    cfg = _cfg(gains={"k_E": 0.0, **NO_PD})
+    cfg = make_config(gains={"k_E": 0.0, **NO_PD})
     rr = ex.robust_run(cfg, "coast", "corrected", t_final=2.0)
     assert rr.consistent and set(rr.variants) == {"tight", "paper_form"}
     assert rr.variants["tight"].rtol == pytest.approx(cfg.simulation["rtol"] * 0.1)
@@ -67,7 +60,7 @@ def test_robust_run_variants():
 
 def test_robust_run_is_cached_on_disk_by_its_inputs_and_equals_a_fresh_run(tmp_path, monkeypatch):
     monkeypatch.setattr(ex, "CACHE_DIR", tmp_path)
-    cfg = _cfg(gains={"k_E": 0.0, **NO_PD})
+    cfg = make_config(gains={"k_E": 0.0, **NO_PD})
     first = ex.robust_run(cfg, "coast", "corrected", t_final=1.0)
     assert len(list(tmp_path.glob("coast-corrected-*.pkl"))) == 1
     again = ex.robust_run(cfg, "coast", "corrected", t_final=1.0)  # read back
@@ -80,7 +73,7 @@ def test_robust_run_is_cached_on_disk_by_its_inputs_and_equals_a_fresh_run(tmp_p
                                       first.variants["paper_form"].x_paper)
     other = ex.robust_run(cfg, "coast", "corrected", t_final=1.5)  # another horizon: a new key
     assert other.base.t[-1] == pytest.approx(1.5)
-    ex.robust_run(_cfg(gains={"k_E": 0.1, **NO_PD}), "coast", "corrected", t_final=1.0)
+    ex.robust_run(make_config(gains={"k_E": 0.1, **NO_PD}), "coast", "corrected", t_final=1.0)
     assert len(list(tmp_path.glob("coast-corrected-*.pkl"))) == 3
 
 
@@ -88,7 +81,7 @@ def test_critical_gains_and_pd_damping():
     assert ex.critical_gains(PAPER)["k_v"] == pytest.approx(2 * math.sqrt(0.8 * 1.1))
     d = ex.pd_damping(PAPER)
     assert not d.damped and max(d.zetas) < 1
-    assert ex.pd_damping(_cfg(gains={"k_v": 3.0})).damped
+    assert ex.pd_damping(make_config(gains={"k_v": 3.0})).damped
     assert ex.experiment_gains(PAPER, "section4") is None
     assert ex.experiment_gains(PAPER, "swing_up_only")["k_p"] == 0.0
     with pytest.raises(ValueError, match="experiment"):
@@ -100,5 +93,5 @@ def test_settings_resolve_quick_mode():
     quick = ex.ExperimentSettings.from_config(PAPER, quick=True)
     assert full.t_final is None and full.law_change_states == laws.CHECK_STATES
     assert quick.t_final == pytest.approx(10.0) and quick.law_change_states == 40
-    short = _cfg(simulation={"t_final": 3.0})
+    short = make_config(simulation={"t_final": 3.0})
     assert ex.ExperimentSettings.from_config(short, quick=True).t_final == pytest.approx(3.0)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.config.sections.catch import HybridSettings, ROASettings
@@ -172,14 +173,8 @@ def test_simulation_flags_a_start_far_outside(subs):
     assert b.converged.tolist() == [True, False]
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = dict(PAPER.raw)
-    raw.update(sections)
-    return config_mod.validate(raw, "<test>")
-
-
 def test_resolve_levels_from_config_and_from_the_coupled_certificate(coupled_cert):
-    cfg = _cfg(hybrid={"rho_in": 0.5})
+    cfg = make_config(hybrid={"rho_in": 0.5})
     lv = roa.resolve_levels(cfg, HybridSettings.from_config(cfg), ROASettings.from_config(cfg))
     assert (lv.rho_in, lv.rho_out, lv.source, lv.rho_certified) == (0.5, 1.0, "config", None)
     hst = HybridSettings.from_config(PAPER)
