@@ -19,7 +19,7 @@ import tomllib
 import numpy as np
 import pytest
 import tomli_w
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, find, given, settings
 from hypothesis import strategies as st
 
 from analysis import config as cfg
@@ -104,16 +104,21 @@ def test_command_line_exits_2_naming_the_field(tmp_path_factory, case):
         assert code == 2 and err.startswith(f"error: {expected}"), err
 
 
-def test_property_test_sees_both_outcomes():
-    """The strategy reaches accepted and rejected documents (so both branches are tested)."""
-    ok = bad = 0
-    for doc in (BASE, {**copy.deepcopy(BASE), "params": {**BASE["params"], "M": -1.0}}):
-        try:
-            cfg.validate(copy.deepcopy(doc))
-            ok += 1
-        except cfg.ConfigError:
-            bad += 1
-    assert ok == 1 and bad == 1
+def _accepted(case) -> bool:
+    try:
+        cfg.validate(copy.deepcopy(case[0]))
+        return True
+    except cfg.ConfigError:
+        return False
+
+
+@pytest.mark.parametrize("accepted", [True, False])
+def test_property_test_sees_both_outcomes(accepted):
+    """The strategy itself draws accepted and rejected documents (so both branches of the
+    property tests run): hypothesis searches ``documents()`` for one of each."""
+    doc, changed = find(documents(), lambda case: _accepted(case) is accepted,
+                        settings=settings(max_examples=300, database=None, deadline=None))
+    assert changed
 
 
 def test_every_optional_default_comes_from_one_settings_class():

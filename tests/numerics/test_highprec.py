@@ -20,13 +20,19 @@ def test_known_value_to_50_digits():
 
 
 def test_cancellation_that_doubles_get_wrong():
-    # (1 + x) - 1 - x at x = 1e-17: exactly 1e-17 (as binary) - 1e-17 = 0 in exact arithmetic,
-    # but the double evaluation gives -1e-17 (1 + 1e-17 rounds to 1)
-    expr = (1 + x) - 1 - y
-    r = reevaluate(expr, {x: 1e-17, y: 1e-17}, double=-1e-17)
-    assert r.sign == 0 and not r.violates(">=0") and r.relative_difference > 1
-    r2 = reevaluate(expr, {x: 2e-17, y: 1e-17}, double=-1e-17)
-    assert r2.sign == 1 and r2.violates("<=0") and not r2.violates(">=0")
+    # (1 + x)^2 - 1 - 2x = x^2: sympy keeps the power unexpanded, so the default path
+    # evaluates the cancelling form in doubles (1 + 2x + x^2 rounds to 1 + 2x) and then in
+    # 50 digits (every float read as the exact binary number it is)
+    expr = (1 + x) ** 2 - 1 - 2 * x
+    assert expr != x**2 and expr.is_Add  # nothing folded before evaluation
+    r = reevaluate(expr, {x: 1e-8})
+    assert r.double == pytest.approx(-1.1102230246251565e-16, rel=1e-12)  # the wrong sign
+    assert r.sign == 1 and r.value.startswith("1.00000000000000004")  # x^2 of the binary 1e-8
+    assert r.violates(">=0") is False and r.violates("<=0") and r.relative_difference > 1
+    # an exact zero that doubles report as positive: no violation of "<= 0" survives
+    zero = (1 + x) ** 2 - 1 - 2 * x - x**2
+    r0 = reevaluate(zero, {x: 1e-9})
+    assert r0.double > 0 and r0.sign == 0 and r0.value == "0.0" and not r0.violates("<=0")
 
 
 def test_bad_input():

@@ -49,6 +49,11 @@ def test_lasalle_detects_nontrivial_invariant_set():
                                          band=1e-6, t_max=3.0)
     assert r.n_stayed > 0 and not r.only_equilibria
     assert r.n_equilibria == 1  # the origin
+    # what stayed is the invariant circle: every such start lies on r = 1 (|r^2 - 1| < band)
+    # and no start on the circle left it
+    radii = [np.hypot(p["x"], p["y"]) for p in r.stayed]
+    assert len(radii) == min(r.n_stayed, 10)
+    assert max(abs(rad - 1.0) for rad in radii) < 1e-6 and r.n_left == 0
 
 
 def test_undecided_run_is_not_only_equilibria():
