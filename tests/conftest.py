@@ -8,6 +8,11 @@
 * :func:`config_file` -- a config file at a path that depends only on its content (under
   ``build/test-configs/``), so that results cached with the config's reproduce line (which
   names the file) are found again in the next run.
+* :mod:`claim_coverage` (registered here) -- the (claim id, verdict) pairs production code
+  builds while ``tests/claims`` runs; a full run of ``tests/claims`` fails unless every
+  registered id reaches two distinct verdicts under its own id.
+* :mod:`config_factory` -- :func:`~config_factory.make_config`, the one way a test builds a
+  mutated configuration.
 * :func:`paper_quick_report` -- ``report --quick`` of the paper's configuration, built once
   per test run and shared by every pytest-xdist worker (the first worker to ask builds it
   under a file lock, the others read it back), for the tests of the report and its sections.
@@ -29,6 +34,8 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from claim_coverage import ClaimCoverage  # noqa: E402
+
 from analysis.numerics.lazy import lazy_module  # noqa: E402
 
 # loaded on first use: the pytest-xdist controller process loads this file too, but runs no
@@ -41,6 +48,12 @@ build_mod = lazy_module("reports.build")
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
+
+
+def pytest_configure(config):
+    """Measured claim coverage (:mod:`claim_coverage`): every registered id must reach two
+    verdicts while ``tests/claims`` runs."""
+    config.pluginmanager.register(ClaimCoverage(config), "claim-coverage")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -125,7 +125,9 @@ def test_hybrid_critically_damped_holds_and_stops_with_the_printed_law():
     assert r.verdict == "holds" and r.problems() == []
     r2 = roa_claims.check_hybrid_critically_damped(
         make_config(hybrid=LEVELS | {"law": "printed"}), quick=True)
-    assert r2.verdict in ("inconclusive", "fails") and r2.verdict != r.verdict
+    # the printed swing-up diverges (a [simulate] bound at t = 9.2 s) before the end state
+    # the claim is about: a stopped run decides nothing
+    assert r2.verdict == "inconclusive" and "diverged" in r2.summary
     assert r2.problems() == []
 
 

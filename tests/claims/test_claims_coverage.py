@@ -1,37 +1,42 @@
-"""Every registered claim is driven to two outcomes by some topic's outcome tests.
+"""The measured two-outcome coverage (``tests/claim_coverage.py``, registered by the root
+``conftest.py``).
 
-Each ``tests/claims/test_*_outcomes.py`` declares ``COVERED``: the claim ids its tests
-drive, through the production check, to at least two verdicts.  This test checks that
-the union covers the whole registry, and that no module claims an id that does not exist.
+The coverage itself is checked at the end of every session that runs all of
+``tests/claims`` (the summary prints "claim coverage: ..." and the session fails naming
+each id with fewer than two verdicts).  These tests pin the rule it applies and what it
+records.
 """
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+import dataclasses
+
+from claim_coverage import missing_two_outcomes
+from config_factory import make_config
 
 from analysis.claims.catalog import all_claims
-
-HERE = Path(__file__).resolve().parent
-
-
-def _covered() -> dict[str, set[str]]:
-    out = {}
-    for path in sorted(HERE.glob("test_*_outcomes.py")):
-        spec = importlib.util.spec_from_file_location(f"_outcomes_{path.stem}", path)
-        mod = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(mod)
-        out[path.name] = set(mod.COVERED)
-    return out
+from analysis.claims.registry import REGISTRY, ClaimResult
 
 
-def test_every_registered_claim_has_a_two_outcome_test():
-    ids = {c.id for c in all_claims()}
-    covered = set().union(*_covered().values())
-    assert not ids - covered, f"claims without a two-outcome test: {sorted(ids - covered)}"
+def test_an_id_with_one_verdict_is_named_with_it():
+    pairs = [("a", "holds"), ("a", "fails"), ("b", "fails"), ("b", "fails"),
+             ("c.printed", "holds"), ("c.corrected", "fails")]
+    assert missing_two_outcomes(pairs, ["a", "b", "c.printed", "d"]) == {
+        "b": ["fails"], "c.printed": ["holds"], "d": []}
+    assert missing_two_outcomes(pairs, ["a"]) == {}
 
 
-def test_covered_ids_exist():
-    ids = {c.id for c in all_claims()}
-    for name, cov in _covered().items():
-        assert cov <= ids, f"{name} covers unknown ids {sorted(cov - ids)}"
+def test_only_records_built_by_production_code_are_counted(request):
+    plugin = request.config.pluginmanager.get_plugin("claim-coverage")
+    n = plugin.n_recorded
+    made_up = ClaimResult("audit.no_such_claim", [], "", "holds", evidence=["symbolic"])
+    dataclasses.replace(made_up, verdict="fails")
+    assert plugin.n_recorded == n  # built in this file: not counted
+    r = REGISTRY["lyapunov.pd_damping"].check(make_config(), quick=True)
+    assert plugin.n_recorded > n and (r.id, r.verdict) in plugin.pairs  # the registered check
+    assert ("audit.no_such_claim", "holds") not in plugin.pairs
+
+
+def test_every_registered_id_is_unique_and_has_a_check():
+    ids = [c.id for c in all_claims()]
+    assert len(ids) == len(set(ids)) and all(callable(c.check) for c in all_claims())

@@ -20,6 +20,7 @@ from analysis.claims import stability as cl
 from analysis.claims import stability_energy as en
 from analysis.claims import stability_heading as hd
 from analysis.claims.stability_energy import study_context
+from analysis.control import laws
 from analysis.studies import stability as st
 from analysis.studies import stability_heading as sh
 from analysis.studies import stability_symbolic as sy
@@ -234,3 +235,66 @@ def test_empty_heading_set_is_inconclusive(cfg):
                                                           zeros_outside_S1=[]),
                                  sy.eq38_unit("corrected")))
     assert r.verdict == "inconclusive" and "Inconclusive" in r.summary
+
+
+# --------------------------------------------------------------------------- own second outcomes
+# Each law-dependent claim below reaches a second verdict under its own id (its sibling of
+# the other law is a different claim); the mutation is of the printed equation or law the
+# claim is about, or of a gain the config refuses.
+def test_printed_eq25_holds_when_25_is_the_printed_laws_own_rate(cfg):
+    ctx = _ctx(cfg, "printed")
+    own_rate = sy.no_pd(sy.energy_rate(sy.closed_loop("printed")))
+    r = _complete(en.decide_eq25(ctx, st.study_eq25(ctx), sy.eq25("printed", own_rate)))
+    assert r.id == "lyapunov.printed.eq25" and r.verdict == "holds"
+    assert r.numbers["identity_25"]["proved"] and r.severity is None
+
+
+def test_corrected_eq25_fails_for_a_sign_flipped_25(cfg):
+    ctx = _ctx(cfg, "corrected")
+    r = _complete(en.decide_eq25(ctx, st.study_eq25(ctx), sy.eq25("corrected", -pr.LAW25.expr)))
+    assert r.id == "lyapunov.corrected.eq25" and r.verdict == "fails"
+    assert r.high_precision["sign_survives"] and not r.numbers["identity_25"]["proved"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("law,sign,verdict", [("printed", -1, "holds"), ("corrected", 1, "fails")])
+def test_eq30_with_the_centripetal_force_moved_in_nu_1(cfg, law, sign, verdict):
+    """nu_1 of (30) shifted by sign * m l psidot^2 sin theta, the bob's centripetal force that
+    (22) omits: the printed law with the force taken out realises a_d exactly (proved); the
+    corrected law with it put in does not (a 50-digit counterexample)."""
+    ctx = _ctx(cfg, law)
+    shift = sign * s.m * s.l * s.psid**2 * sp.sin(s.theta)
+    records = tuple(dataclasses.replace(r, expr=r.expr + shift) if r.defines == pr.nu_1_s
+                    else r for r in laws.law_records(law))
+    loop = sy.closed_loop_of(law, records)
+    ident = sy.identity(f"vdot - a_d ({law} law, nu_1 shifted)", sy.no_pd(loop.vd - loop.a_d))
+    r = _complete(en.decide_eq30(ctx, st.study_eq30(ctx), ident))
+    assert r.id == f"lyapunov.{law}.eq30" and r.verdict == verdict
+    assert ident.proved is (verdict == "holds")
+    if verdict == "fails":
+        assert r.high_precision["sign_survives"]
+
+
+def test_printed_eq27_is_inconclusive_when_its_witness_does_not_survive(cfg):
+    """The worst sampled state moved to thetadot = 0, where V_E dot = E Edot is exactly 0:
+    the double-precision violation is not confirmed in 50 digits."""
+    ctx = _ctx(cfg, "printed")
+    res = st.study_eq27(ctx)
+    at_rest = dict(res.sign.counterexample, thetad=0.0)
+    moved = dataclasses.replace(res, sign=dataclasses.replace(res.sign, counterexample=at_rest))
+    r = _complete(en.decide_eq27(ctx, moved, sy.eq27("printed")))
+    assert _complete(en.decide_eq27(ctx, res, sy.eq27("printed"))).verdict == "fails"
+    assert r.id == "lyapunov.printed.eq27" and r.verdict == "inconclusive"
+    assert r.high_precision["value"] == "0.0" and not r.high_precision["sign_survives"]
+
+
+@pytest.mark.slow
+def test_corrected_eq38_fails_for_a_negative_k_psidot(cfg):
+    """k_psidot < 0 (which the config refuses): V_psi dot = -k_psidot e_psidot^2 > 0."""
+    ctx = _ctx(cfg, "corrected")
+    k = ctx.k.copy()
+    k[4] = -k[4]
+    bad = context(cfg, "corrected", ctx.st, k=k)
+    r = _complete(hd.decide_eq38(bad, sh.study_eq38(bad), sy.eq38_unit("corrected")))
+    assert r.id == "lyapunov.corrected.eq38" and r.verdict == "fails"
+    assert r.high_precision["sign_survives"] and r.severity == "changes-a-conclusion"
