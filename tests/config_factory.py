@@ -9,7 +9,10 @@ new meta key) is made here once.
 from __future__ import annotations
 
 import copy
+import hashlib
+import os
 import tomllib
+from pathlib import Path
 from typing import Any
 
 from analysis import config as config_mod
@@ -40,3 +43,18 @@ def make_config(source: str = "<test>", **sections: dict[str, Any]) -> config_mo
     for sec, table in sections.items():
         raw.setdefault(sec, {}).update(copy.deepcopy(table))
     return config_mod.validate(raw, source)
+
+
+def config_file(name: str, text: str) -> Path:
+    """``text`` written to ``build/test-configs/<sha of text>/<name>`` (the working
+    directory's ``build/``, where the content-keyed caches live): a path that depends only on
+    the content, so results cached with a config's reproduce line (which names the file) are
+    found again in the next run."""
+    folder = Path("build") / "test-configs" / hashlib.sha256(text.encode()).hexdigest()[:16]
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / name
+    if not (path.is_file() and path.read_text() == text):
+        tmp = folder / f".{name}.{os.getpid()}.tmp"
+        tmp.write_text(text)
+        tmp.replace(path)
+    return path

@@ -21,8 +21,6 @@
 from __future__ import annotations
 
 import fcntl
-import hashlib
-import os
 import pickle
 import sys
 from dataclasses import dataclass
@@ -34,6 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+import config_factory  # noqa: E402
 from claim_coverage import ClaimCoverage  # noqa: E402
 
 from analysis.numerics.lazy import lazy_module  # noqa: E402
@@ -89,21 +88,8 @@ def run_cli(capfd):
 
 @pytest.fixture
 def config_file():
-    """``config_file(name, text) -> Path``: ``text`` written to
-    ``build/test-configs/<sha of text>/<name>`` (the working directory's ``build/``, where
-    the content-keyed caches live)."""
-
-    def write(name: str, text: str) -> Path:
-        folder = Path("build") / "test-configs" / hashlib.sha256(text.encode()).hexdigest()[:16]
-        folder.mkdir(parents=True, exist_ok=True)
-        path = folder / name
-        if not (path.is_file() and path.read_text() == text):
-            tmp = folder / f".{name}.{os.getpid()}.tmp"
-            tmp.write_text(text)
-            tmp.replace(path)
-        return path
-
-    return write
+    """``config_file(name, text) -> Path``: :func:`config_factory.config_file`."""
+    return config_factory.config_file
 
 
 QUICK_REPORT_COMMAND = "python -m analysis report --quick"

@@ -47,9 +47,27 @@ def _decide(eq, pt):
     return _complete(claims.decide_equation(audit.audit_equation(eq, pt=pt), CONFIG))
 
 
+def _disguised(e):
+    """``e`` times ``sin^2 psi + cos^2 psi``: the same function in another form (sympy does
+    not fold it; dimensionless, so units are kept), which only an identity proof sees as
+    equal."""
+    e = sp.sympify(e)
+    return e if e == 0 else e * (sp.sin(s.psi) ** 2 + sp.cos(s.psi) ** 2)
+
+
 def _derived(eq):
-    """The printed equation replaced by its derived counterpart (so it must hold)."""
-    return dataclasses.replace(eq, expr=ec.derived_counterpart(eq.key).expr, corrections=())
+    """The printed equation replaced by its derived counterpart restated in another form (so
+    it must hold, and the comparison has to prove it: not the counterpart compared with
+    itself)."""
+    d = ec.derived_counterpart(eq.key).expr
+    if eq.form == "vector":
+        new = sp.Matrix([_disguised(c) for c in d])
+    elif eq.form == "map":
+        new = tuple(_disguised(c) for c in d)
+    else:
+        new = _disguised(d)
+    assert sp.srepr(new) != sp.srepr(d)
+    return dataclasses.replace(eq, expr=new, corrections=())
 
 
 def _broken(eq):

@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import sys
 from pathlib import Path
 
 import pytest
+from config_factory import config_file
 
 from analysis.claims.registry import ClaimResult
+from analysis.cli import main
 from analysis.config import load
 from reports import compare as C
 from reports import html as H
 from reports.section import SectionResult
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_browser import assert_page_ok, chromium, probe_page  # noqa: E402
+from test_browser import assert_page_ok, probe_page  # noqa: E402
 
 
 def _sections(verdict: str, residual: float, extra: bool = False) -> list[SectionResult]:
@@ -63,24 +67,50 @@ def test_config_differences_and_page(tmp_path):
     assert_page_ok(res)
 
 
-@pytest.mark.slow
-def test_report_compare_command(tmp_path, run_cli, config_file):
-    base = Path(load(None).source).read_text()
+LEVELS = "\n[hybrid]\nrho_in = 0.4\nrho_out = 0.8\n"
+"""Configured switch levels: the roa section then solves no SOS program."""
+
+
+@pytest.fixture(scope="module")
+def compare_run(tmp_path_factory):
+    """``report --quick --only roa --compare``: the paper with configured switch levels
+    against the same with the critically damped k_v = 1.876 (the CLI's JSON and the folder)."""
+    base = Path(load(None).source).read_text() + LEVELS
+    mine = config_file("paper-levels.toml", base)
     other = config_file("critical.toml", base.replace("k_v = 0.16", "k_v = 1.876"))
-    out = tmp_path / "r"
-    proc = run_cli("report", "--quick", "--only", "floquet", "--compare", other, "--out", out,
-                   "--json")
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    doc = json.loads(proc.stdout)
+    out = tmp_path_factory.mktemp("compare") / "r"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(["report", "--quick", "--only", "roa", "--config", str(mine), "--compare",
+                     str(other), "--out", str(out), "--json"])
+    assert code == 0
+    return json.loads(buf.getvalue()), out
+
+
+@pytest.mark.slow
+def test_report_compare_command(compare_run):
+    doc, out = compare_run
     cmp = doc["compare"]
-    assert cmp["labels"][1] == "critical.toml"
+    assert cmp["labels"] == ["paper-levels.toml", "critical.toml"]
     assert {"key": "gains.k_v", "a": 0.16, "b": 1.876} in cmp["config_differences"]
-    assert cmp["counts"]["statements"] >= 3
-    assert isinstance(cmp["differences"], list)
+    # the paper gains' hybrid run stops; with the critically damped k_v it ends upright at
+    # the origin: the one verdict the change moves
+    assert cmp["counts"]["verdict_changes"] == 1
+    (changed,) = [d for d in cmp["differences"] if d["verdict_a"] != d["verdict_b"]]
+    assert (changed["id"], changed["verdict_a"], changed["verdict_b"]) == (
+        "roa.hybrid.section4", "inconclusive", "holds")
     assert (out / "compare.html").is_file() and (out / "index.html").is_file()
     full = json.loads((out / "compare.json").read_text())
-    assert len(full["rows"]) == cmp["counts"]["statements"]
+    assert len(full["rows"]) == cmp["counts"]["statements"] >= 3
+    row = next(r for r in full["rows"] if r["id"] == "roa.hybrid.section4")
+    assert row["verdict_differs"] and (row["verdict_a"], row["verdict_b"]) == (
+        "inconclusive", "holds")
     assert "compare.html" in (out / "index.html").read_text()
-    if chromium() is not None:
-        for name in ("compare.html", "index.html"):
-            assert_page_ok(probe_page(out / name, tmp_path))
+
+
+@pytest.mark.slow
+def test_report_compare_pages_in_a_browser(compare_run, tmp_path):
+    """Skips, with the reason, where no headless Chromium is installed (``-ra`` lists it)."""
+    _, out = compare_run
+    for name in ("compare.html", "index.html"):
+        assert_page_ok(probe_page(out / name, tmp_path))
