@@ -13,6 +13,8 @@
   registered id reaches two distinct verdicts under its own id.
 * :mod:`config_factory` -- :func:`~config_factory.make_config`, the one way a test builds a
   mutated configuration.
+* :func:`fresh_caches` -- the working directory moved to the test's temporary folder, so the
+  study caches under ``build/`` start empty (for tests that compare with a fresh computation).
 * :func:`paper_quick_report` -- ``report --quick`` of the paper's configuration, built once
   per test run and shared by every pytest-xdist worker (the first worker to ask builds it
   under a file lock, the others read it back), for the tests of the report and its sections.
@@ -90,6 +92,17 @@ def run_cli(capfd):
 def config_file():
     """``config_file(name, text) -> Path``: :func:`config_factory.config_file`."""
     return config_factory.config_file
+
+
+@pytest.fixture
+def fresh_caches(tmp_path, monkeypatch) -> Path:
+    """A test that compares a cached result with a fresh computation runs in ``tmp_path``:
+    every study cache (``build/<study>/``, relative to the working directory) starts empty
+    there, so neither side reads what another run or checkout stored.  The derivation pickles
+    and the compiled simulator (``$WMR_DERIVATION_CACHE``, ``$WMR_AUDIT_CACHE``, default
+    ``~/.cache/wmr-pendulum-audit``) stay shared: see README, "Caches and the tests"."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
 
 
 QUICK_REPORT_COMMAND = "python -m analysis report --quick"

@@ -63,10 +63,9 @@ def test_cached_design_is_keyed_by_settings():
     assert d1 is not d0 and not np.allclose(d1.K, d0.K)
 
 
-def test_disk_cached_design_equals_a_fresh_design(tmp_path, monkeypatch):
+def test_disk_cached_design_equals_a_fresh_design(tmp_path, monkeypatch, fresh_caches):
     import dataclasses
 
-    monkeypatch.chdir(tmp_path)
     st = LQRSettings(Q=(1.0, 2.0, 10.0, 1.0, 1.0, 1.0))
     fresh = lqr.design(PAPER_PARAMS, st)
     lqr._cached_design.cache_clear()

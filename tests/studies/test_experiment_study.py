@@ -58,7 +58,8 @@ def test_robust_run_variants():
     assert set(rr.assessments) == {"base", "tight", "paper_form"}
 
 
-def test_robust_run_is_cached_on_disk_by_its_inputs_and_equals_a_fresh_run(tmp_path, monkeypatch):
+def test_robust_run_is_cached_on_disk_by_its_inputs_and_equals_a_fresh_run(tmp_path, monkeypatch,
+                                                                           fresh_caches):
     monkeypatch.setattr(ex, "CACHE_DIR", tmp_path)
     cfg = make_config(gains={"k_E": 0.0, **NO_PD})
     first = ex.robust_run(cfg, "coast", "corrected", t_final=1.0)

@@ -147,7 +147,7 @@ def test_printed51_equals_hypothesis_free_reading(cfg):
 
 
 
-def test_solved_51_is_cached_on_disk_and_equals_a_fresh_solve(tmp_path, monkeypatch):
+def test_solved_51_is_cached_on_disk_and_equals_a_fresh_solve(tmp_path, monkeypatch, fresh_caches):
     monkeypatch.setattr(rl, "CACHE_DIR", tmp_path)
     rl.printed51_exprs.cache_clear()
     try:
@@ -159,7 +159,8 @@ def test_solved_51_is_cached_on_disk_and_equals_a_fresh_solve(tmp_path, monkeypa
         rl.printed51_exprs.cache_clear()
 
 
-def test_floquet_study_is_cached_on_disk_and_equals_a_fresh_one(cfg, tmp_path, monkeypatch):
+def test_floquet_study_is_cached_on_disk_and_equals_a_fresh_one(cfg, tmp_path, monkeypatch,
+                                                                fresh_caches):
     monkeypatch.setattr(fq, "CACHE_DIR", tmp_path)
     quick = FloquetSettings.from_config(cfg, quick=True)
     first = fq.floquet_study(cfg, quick)

@@ -44,8 +44,8 @@ def test_study_checks_every_configured_heading_and_the_sideways_direction():
     assert an2.design.K == pytest.approx(lqr.cached_design(PAPER.params, st).K, abs=1e-9)
 
 
-def test_brockett_gap_is_cached_on_disk_and_equals_a_fresh_search(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def test_brockett_gap_is_cached_on_disk_and_equals_a_fresh_search(tmp_path, monkeypatch,
+                                                                  fresh_caches):
     fresh = lin.brockett_gap(PAPER_PARAMS, 0.0)
     first = catch.cached_brockett_gap(PAPER_PARAMS, 0.0)
     assert list((tmp_path / catch.CACHE_DIR).glob("brockett-*.pkl"))

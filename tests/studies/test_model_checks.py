@@ -32,7 +32,8 @@ def test_zero_input_energy_and_constraint_conserved(form):
 
 
 
-def test_energy_drift_is_cached_on_disk_by_the_functions_it_integrates(tmp_path, monkeypatch):
+def test_energy_drift_is_cached_on_disk_by_the_functions_it_integrates(tmp_path, monkeypatch,
+                                                                      fresh_caches):
     monkeypatch.setattr(mc, "CACHE_DIR", tmp_path)
     first = mc.energy_drift("minimal", t_final=2.0)
     again = mc.energy_drift("minimal", t_final=2.0)  # read back

@@ -208,8 +208,8 @@ def test_catch_level_is_computed_once_and_cached_on_disk(tmp_path, monkeypatch):
     roa_sos.catch_certificate.cache_clear()
 
 
-def test_coupled_sampling_is_cached_on_disk_and_equals_a_fresh_estimate(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def test_coupled_sampling_is_cached_on_disk_and_equals_a_fresh_estimate(tmp_path, monkeypatch,
+                                                                       fresh_caches):
     lst = lqr.LQRSettings.from_config(PAPER)
     sub = roa_loop.subsystems(lqr.cached_design(PAPER.params, lst))["coupled"]
     fresh = roa.sampling_estimate(sub, PAPER.params, QUICK.n_samples, QUICK.seed,

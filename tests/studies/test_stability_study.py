@@ -103,7 +103,7 @@ def test_high_precision_record_of_a_counterexample(cfg):
     assert sy.high_precision(sy.eq30("printed").residual, None, ctx.p, ctx.k, "==0") is None
 
 
-def test_exact_results_are_cached_on_disk_and_equal_fresh_ones(tmp_path, monkeypatch):
+def test_exact_results_are_cached_on_disk_and_equal_fresh_ones(tmp_path, monkeypatch, fresh_caches):
     monkeypatch.setattr(sy, "CACHE_DIR", tmp_path)
     sy.closed_loop.cache_clear()
     try:
