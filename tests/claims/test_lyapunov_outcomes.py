@@ -52,6 +52,15 @@ def _ctx(cfg, law="printed"):
     return study_context(cfg, law, quick=True)
 
 
+def _flipped_gain(cfg, law: str, index: int):
+    """The quick context of ``law`` with gain ``index`` of (k_E, k_p, k_v, k_psi, k_psidot)
+    negated (a gain the config refuses)."""
+    ctx = _ctx(cfg, law)
+    k = ctx.k.copy()
+    k[index] = -k[index]
+    return context(cfg, law, ctx.st, k=k)
+
+
 # --------------------------------------------------------------------------- law-independent
 def test_eq21_proved_and_a_mutated_21_fails(cfg):
     r = _complete(cl.check_eq21(cfg, quick=True))
@@ -177,10 +186,7 @@ def test_eq27_corrected_is_restricted_and_a_negative_k_E_fails(cfg):
     assert rc.numbers["with_pd_terms"]["verdict"] == "fails"
     assert rc.numbers["with_pd_terms_high_precision"]["sign_survives"]
     # a mutated gain (k_E < 0, which the config refuses): the same decision fails
-    ctx = _ctx(cfg, "corrected")
-    k = ctx.k.copy()
-    k[0] = -k[0]
-    bad = context(cfg, "corrected", ctx.st, k=k)
+    bad = _flipped_gain(cfg, "corrected", 0)
     rn = _complete(en.decide_eq27(bad, st.study_eq27(bad), sy.eq27("corrected")))
     assert rn.verdict == "fails" and rn.severity == "changes-a-conclusion"
 
@@ -291,10 +297,7 @@ def test_printed_eq27_is_inconclusive_when_its_witness_does_not_survive(cfg):
 @pytest.mark.slow
 def test_corrected_eq38_fails_for_a_negative_k_psidot(cfg):
     """k_psidot < 0 (which the config refuses): V_psi dot = -k_psidot e_psidot^2 > 0."""
-    ctx = _ctx(cfg, "corrected")
-    k = ctx.k.copy()
-    k[4] = -k[4]
-    bad = context(cfg, "corrected", ctx.st, k=k)
+    bad = _flipped_gain(cfg, "corrected", 4)
     r = _complete(hd.decide_eq38(bad, sh.study_eq38(bad), sy.eq38_unit("corrected")))
     assert r.id == "lyapunov.corrected.eq38" and r.verdict == "fails"
     assert r.high_precision["sign_survives"] and r.severity == "changes-a-conclusion"
