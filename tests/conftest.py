@@ -8,6 +8,13 @@
 * :func:`config_file` -- a config file at a path that depends only on its content (under
   ``build/test-configs/``), so that results cached with the config's reproduce line (which
   names the file) are found again in the next run.
+* :mod:`claim_coverage` (registered here) -- the (claim id, verdict) pairs production code
+  builds while ``tests/claims`` runs; a full run of ``tests/claims`` fails unless every
+  registered id reaches two distinct verdicts under its own id.
+* :mod:`config_factory` -- :func:`~config_factory.make_config`, the one way a test builds a
+  mutated configuration.
+* :func:`fresh_caches` -- the working directory moved to the test's temporary folder, so the
+  study caches under ``build/`` start empty (for tests that compare with a fresh computation).
 * :func:`paper_quick_report` -- ``report --quick`` of the paper's configuration, built once
   per test run and shared by every pytest-xdist worker (the first worker to ask builds it
   under a file lock, the others read it back), for the tests of the report and its sections.
@@ -16,8 +23,6 @@
 from __future__ import annotations
 
 import fcntl
-import hashlib
-import os
 import pickle
 import sys
 from dataclasses import dataclass
@@ -28,6 +33,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+import config_factory  # noqa: E402
+from claim_coverage import ClaimCoverage  # noqa: E402
 
 from analysis.numerics.lazy import lazy_module  # noqa: E402
 
@@ -41,6 +49,12 @@ build_mod = lazy_module("reports.build")
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
+
+
+def pytest_configure(config):
+    """Measured claim coverage (:mod:`claim_coverage`): every registered id must reach two
+    verdicts while ``tests/claims`` runs."""
+    config.pluginmanager.register(ClaimCoverage(config), "claim-coverage")
 
 
 def pytest_collection_modifyitems(config, items):
@@ -76,21 +90,19 @@ def run_cli(capfd):
 
 @pytest.fixture
 def config_file():
-    """``config_file(name, text) -> Path``: ``text`` written to
-    ``build/test-configs/<sha of text>/<name>`` (the working directory's ``build/``, where
-    the content-keyed caches live)."""
+    """``config_file(name, text) -> Path``: :func:`config_factory.config_file`."""
+    return config_factory.config_file
 
-    def write(name: str, text: str) -> Path:
-        folder = Path("build") / "test-configs" / hashlib.sha256(text.encode()).hexdigest()[:16]
-        folder.mkdir(parents=True, exist_ok=True)
-        path = folder / name
-        if not (path.is_file() and path.read_text() == text):
-            tmp = folder / f".{name}.{os.getpid()}.tmp"
-            tmp.write_text(text)
-            tmp.replace(path)
-        return path
 
-    return write
+@pytest.fixture
+def fresh_caches(tmp_path, monkeypatch) -> Path:
+    """A test that compares a cached result with a fresh computation runs in ``tmp_path``:
+    every study cache (``build/<study>/``, relative to the working directory) starts empty
+    there, so neither side reads what another run or checkout stored.  The derivation pickles
+    and the compiled simulator (``$WMR_DERIVATION_CACHE``, ``$WMR_AUDIT_CACHE``, default
+    ``~/.cache/wmr-pendulum-audit``) stay shared: see README, "Caches and the tests"."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
 
 
 QUICK_REPORT_COMMAND = "python -m analysis report --quick"

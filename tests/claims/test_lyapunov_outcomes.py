@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 
 import pytest
 import sympy as sp
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.claims import lyapunov as cl
 from analysis.claims.lyapunov import energy as en
 from analysis.claims.lyapunov import heading as hd
 from analysis.claims.lyapunov.energy import study_context
+from analysis.control import laws
 from analysis.studies.lyapunov import energy as st
 from analysis.studies.lyapunov import heading as sh
 from analysis.studies.lyapunov import symbolic as sy
@@ -42,13 +43,6 @@ def cfg():
     return config_mod.load(None)
 
 
-def _with(**changes):
-    raw = tomllib.loads(config_mod.PAPER_CONFIG.read_text())
-    for sec, vals in changes.items():
-        raw.setdefault(sec, {}).update(vals)
-    return config_mod.validate(raw, "<test>")
-
-
 def _complete(r):
     assert r.problems() == [], (r.id, r.problems())
     return r
@@ -56,6 +50,15 @@ def _complete(r):
 
 def _ctx(cfg, law="printed"):
     return study_context(cfg, law, quick=True)
+
+
+def _flipped_gain(cfg, law: str, index: int):
+    """The quick context of ``law`` with gain ``index`` of (k_E, k_p, k_v, k_psi, k_psidot)
+    negated (a gain the config refuses)."""
+    ctx = _ctx(cfg, law)
+    k = ctx.k.copy()
+    k[index] = -k[index]
+    return context(cfg, law, ctx.st, k=k)
 
 
 # --------------------------------------------------------------------------- law-independent
@@ -103,7 +106,7 @@ def test_eq28_initial_condition_outside_and_inside_D(cfg):
     assert r.verdict == "fails" and set(r.numbers["swing_up_runs"]) == {"printed", "corrected"}
     run = r.numbers["swing_up_runs"]["corrected"]
     assert abs(run["E_end"]) < 0.1 * abs(run["E0"])
-    r2 = _complete(cl.check("eq28", _with(initial_state={"thetadot": 0.5}), quick=True))
+    r2 = _complete(cl.check("eq28", make_config(initial_state={"thetadot": 0.5}), quick=True))
     assert r2.verdict == "holds"
 
 
@@ -129,7 +132,7 @@ def test_eq32_33_proved_and_a_mutated_32_fails(cfg):
 def test_eq34_35_three_outcomes(cfg):
     r = _complete(cl.check("eq34_35", cfg, quick=True))
     assert r.verdict == "holds-after-correction" and r.correction["kind"] == "typo"
-    r2 = _complete(cl.check("eq34_35", _with(lyapunov={"box_x": [1.0, 30.0]}), quick=True))
+    r2 = _complete(cl.check("eq34_35", make_config(lyapunov={"box_x": [1.0, 30.0]}), quick=True))
     assert r2.verdict == "holds"
     ctx = _ctx(cfg)
     bad = s.psid + pr.psi_d_dot_s
@@ -141,7 +144,7 @@ def test_eq36_37_corrected_V_and_unit_gain(cfg):
     r = _complete(cl.check("eq36_37", cfg, quick=True))
     assert r.verdict == "holds-after-correction"
     assert r.correction["kind"] == "different Lyapunov function"
-    r2 = _complete(cl.check("eq36_37", _with(gains={"k_psidot": 1.0}), quick=True))
+    r2 = _complete(cl.check("eq36_37", make_config(gains={"k_psidot": 1.0}), quick=True))
     assert r2.verdict == "holds"
 
 
@@ -149,7 +152,7 @@ def test_pd_damping_exact_and_a_critical_gain(cfg):
     r = _complete(cl.check("pd_damping", cfg, quick=True))
     assert r.verdict == "fails" and r.severity == "changes-the-motion"
     kv = 2 * math.sqrt(0.8 * 1.1) + 1e-9
-    damped = cl.check("pd_damping", _with(gains={"k_v": kv}), quick=True)
+    damped = cl.check("pd_damping", make_config(gains={"k_v": kv}), quick=True)
     assert _complete(damped).verdict == "holds"
 
 
@@ -182,10 +185,7 @@ def test_eq27_corrected_is_restricted_and_a_negative_k_E_fails(cfg):
     assert rc.numbers["with_pd_terms"]["verdict"] == "fails"
     assert rc.numbers["with_pd_terms_high_precision"]["sign_survives"]
     # a mutated gain (k_E < 0, which the config refuses): the same decision fails
-    ctx = _ctx(cfg, "corrected")
-    k = ctx.k.copy()
-    k[0] = -k[0]
-    bad = context(cfg, "corrected", ctx.st, k=k)
+    bad = _flipped_gain(cfg, "corrected", 0)
     rn = _complete(en.decide_eq27(bad, st.study_eq27(bad), sy.eq27("corrected")))
     assert rn.verdict == "fails" and rn.severity == "changes-a-conclusion"
 
@@ -239,3 +239,63 @@ def test_empty_heading_set_is_inconclusive(cfg):
                                                           zeros_outside_S1=[]),
                                  sy.eq38_unit("corrected")))
     assert r.verdict == "inconclusive" and "Inconclusive" in r.summary
+
+
+# --------------------------------------------------------------------------- own second outcomes
+# Each law-dependent claim below reaches a second verdict under its own id (its sibling of
+# the other law is a different claim); the mutation is of the printed equation or law the
+# claim is about, or of a gain the config refuses.
+def test_printed_eq25_holds_when_25_is_the_printed_laws_own_rate(cfg):
+    ctx = _ctx(cfg, "printed")
+    own_rate = sy.no_pd(sy.energy_rate(sy.closed_loop("printed")))
+    r = _complete(en.decide_eq25(ctx, st.study_eq25(ctx), sy.eq25("printed", own_rate)))
+    assert r.id == "lyapunov.printed.eq25" and r.verdict == "holds"
+    assert r.numbers["identity_25"]["proved"] and r.severity is None
+
+
+def test_corrected_eq25_fails_for_a_sign_flipped_25(cfg):
+    ctx = _ctx(cfg, "corrected")
+    r = _complete(en.decide_eq25(ctx, st.study_eq25(ctx), sy.eq25("corrected", -pr.LAW25.expr)))
+    assert r.id == "lyapunov.corrected.eq25" and r.verdict == "fails"
+    assert r.high_precision["sign_survives"] and not r.numbers["identity_25"]["proved"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("law,sign,verdict", [("printed", -1, "holds"), ("corrected", 1, "fails")])
+def test_eq30_with_the_centripetal_force_moved_in_nu_1(cfg, law, sign, verdict):
+    """nu_1 of (30) shifted by sign * m l psidot^2 sin theta, the bob's centripetal force that
+    (22) omits: the printed law with the force taken out realises a_d exactly (proved); the
+    corrected law with it put in does not (a 50-digit counterexample)."""
+    ctx = _ctx(cfg, law)
+    shift = sign * s.m * s.l * s.psid**2 * sp.sin(s.theta)
+    records = tuple(dataclasses.replace(r, expr=r.expr + shift) if r.defines == pr.nu_1_s
+                    else r for r in laws.law_records(law))
+    loop = sy.closed_loop_of(law, records)
+    ident = sy.identity(f"vdot - a_d ({law} law, nu_1 shifted)", sy.no_pd(loop.vd - loop.a_d))
+    r = _complete(en.decide_eq30(ctx, st.study_eq30(ctx), ident))
+    assert r.id == f"lyapunov.{law}.eq30" and r.verdict == verdict
+    assert ident.proved is (verdict == "holds")
+    if verdict == "fails":
+        assert r.high_precision["sign_survives"]
+
+
+def test_printed_eq27_is_inconclusive_when_its_witness_does_not_survive(cfg):
+    """The worst sampled state moved to thetadot = 0, where V_E dot = E Edot is exactly 0:
+    the double-precision violation is not confirmed in 50 digits."""
+    ctx = _ctx(cfg, "printed")
+    res = st.study_eq27(ctx)
+    at_rest = dict(res.sign.counterexample, thetad=0.0)
+    moved = dataclasses.replace(res, sign=dataclasses.replace(res.sign, counterexample=at_rest))
+    r = _complete(en.decide_eq27(ctx, moved, sy.eq27("printed")))
+    assert _complete(en.decide_eq27(ctx, res, sy.eq27("printed"))).verdict == "fails"
+    assert r.id == "lyapunov.printed.eq27" and r.verdict == "inconclusive"
+    assert r.high_precision["value"] == "0.0" and not r.high_precision["sign_survives"]
+
+
+@pytest.mark.slow
+def test_corrected_eq38_fails_for_a_negative_k_psidot(cfg):
+    """k_psidot < 0 (which the config refuses): V_psi dot = -k_psidot e_psidot^2 > 0."""
+    bad = _flipped_gain(cfg, "corrected", 4)
+    r = _complete(hd.decide_eq38(bad, sh.study_eq38(bad), sy.eq38_unit("corrected")))
+    assert r.id == "lyapunov.corrected.eq38" and r.verdict == "fails"
+    assert r.high_precision["sign_survives"] and r.severity == "changes-a-conclusion"

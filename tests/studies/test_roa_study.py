@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from config_factory import make_config
 
 from analysis import config as config_mod
 from analysis.config.sections.hybrid import HybridSettings
@@ -175,14 +176,8 @@ def test_simulation_flags_a_start_far_outside(subs):
     assert b.converged.tolist() == [True, False]
 
 
-def _cfg(**sections) -> config_mod.Config:
-    raw = dict(PAPER.raw)
-    raw.update(sections)
-    return config_mod.validate(raw, "<test>")
-
-
 def test_resolve_levels_from_config_and_from_the_coupled_certificate(coupled_cert):
-    cfg = _cfg(hybrid={"rho_in": 0.5})
+    cfg = make_config(hybrid={"rho_in": 0.5})
     lv = roa.resolve_levels(cfg, HybridSettings.from_config(cfg), ROASettings.from_config(cfg))
     assert (lv.rho_in, lv.rho_out, lv.source, lv.rho_certified) == (0.5, 1.0, "config", None)
     hst = HybridSettings.from_config(PAPER)
@@ -216,8 +211,8 @@ def test_catch_level_is_computed_once_and_cached_on_disk(tmp_path, monkeypatch):
     roa_sos.catch_certificate.cache_clear()
 
 
-def test_coupled_sampling_is_cached_on_disk_and_equals_a_fresh_estimate(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def test_coupled_sampling_is_cached_on_disk_and_equals_a_fresh_estimate(tmp_path, monkeypatch,
+                                                                       fresh_caches):
     lst = lqr.LQRSettings.from_config(PAPER)
     sub = roa_loop.subsystems(lqr.cached_design(PAPER.params, lst))["coupled"]
     fresh = roa.sampling_estimate(sub, PAPER.params, QUICK.n_samples, QUICK.seed,
