@@ -8,12 +8,12 @@ STAMP  := $(VENV)/.installed
 # module from source again (test collection: 13 s -> 4.5 s per worker with the caches warm).
 unexport PYTHONDONTWRITEBYTECODE
 
-.PHONY: venv report test lint bench clean
+.PHONY: venv report test lint bench docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,distributed]'
+	$(PY) -m pip install --quiet -e '.[dev,distributed,docs]'
 	@touch $(STAMP)
 
 venv: $(STAMP)
@@ -32,5 +32,12 @@ bench: $(STAMP)
 	$(PY) -m pip install --quiet -e '.[bench]'
 	$(PY) -m benchmarks
 
+# The documentation site: docs/_build/html (git-ignored), every warning an error; the `docs`
+# extra (Sphinx, numpydoc, sphinx-argparse, furo) is part of the venv, as the tests of the
+# docs build need it.  The API pages are generated into docs/api/ (git-ignored); the
+# tutorial's commands run at build time.
+docs: $(STAMP)
+	$(PY) -m sphinx -W --keep-going -q -b html docs docs/_build/html
+
 clean:
-	rm -rf reports/latest .pytest_cache
+	rm -rf reports/latest .pytest_cache docs/_build docs/api

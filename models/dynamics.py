@@ -1,7 +1,7 @@
 """CasADi dynamics generated from the symbolic derivation (never retyped).
 
-State forms
------------
+.. rubric:: State forms
+
 * minimal: ``(x, y, psi, theta, v, psid, thetad)`` with ``xdot = v cos psi``,
   ``ydot = v sin psi`` (the constraint (9) holds by construction);
 * paper (8-state): ``[x, y, psi, xdot, ydot, psidot, theta, thetadot]``; the

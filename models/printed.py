@@ -8,8 +8,8 @@ intended.  The audit (:mod:`analysis.studies.audit`) decides the equation as pri
 and then each correction, so a correction is a claim that is checked, never an
 assumption that is silently applied.
 
-Forms
------
+.. rubric:: Forms
+
 ``residual``
     ``LHS - RHS`` of an equation of motion, in the coordinates, velocities and
     accelerations of :mod:`models.symbols` (``lambda`` is the lateral

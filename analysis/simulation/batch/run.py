@@ -1,7 +1,7 @@
 """Run N closed loops at once on the compiled batch simulator: inputs, results, the call.
 
-What is simulated
------------------
+.. rubric:: What is simulated
+
 Each trajectory is the derived plant (:func:`models.dynamics.functions`
 ``f_min``, minimal state ``x = (x, y, psi, theta, v, psid, thetad)``) closed
 by one of the :data:`CONTROLLERS`:
@@ -49,8 +49,8 @@ and the switch logs (:mod:`analysis.simulation.batch.sampled`; the same steps). 
 one simulation path of the hybrid controller: the sweeps and basins run it unsampled,
 :func:`analysis.simulation.hybrid.simulate_hybrid` sampled on one trajectory.
 
-Integrators
------------
+.. rubric:: Integrators
+
 ``RK45`` (Dormand-Prince 5(4), 4th-order continuous extension) and ``DOP853``
 (Dormand-Prince 8(5,3), 7th-order continuous extension, 3 extra stages per
 located event), with the step-size control of :mod:`scipy.integrate`
@@ -59,8 +59,8 @@ selection); the Butcher tables are SciPy's (:mod:`analysis.simulation.batch.code
 ``step_beta > 0`` selects the PI step-size controller of Hairer's DOPRI5 instead
 (fewer rejected steps; measured in ``make bench``).
 
-Why compiled
-------------
+.. rubric:: Why compiled
+
 The *whole* loop (stages, error control, events, metrics) runs in C
 (``driver.c`` + CasADi-generated straight-line C of the derivation,
 :mod:`analysis.simulation.batch.codegen`, compiled by
