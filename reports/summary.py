@@ -1,10 +1,11 @@
 """What a reviewer reads first, computed from the sections' claim records and data.
 
 Nothing here is a hard-coded result: the bottom line, the ranked headline claims, the lead
-figures and the recommended design are read from :class:`~analysis.claims.registry.
-ClaimResult` records (verdicts, ``numbers``, severities, corrections) and from the sections'
-``data``.  A piece whose source is absent (a section not computed, ``--only``) is left out
-rather than invented.  The text is plain (claim ids in it become links when rendered).
+figures and the recommended design are read from
+:class:`~analysis.claims.registry.ClaimResult` records (verdicts, ``numbers``, severities,
+corrections) and from the sections' ``data``.  A piece whose source is absent (a section not
+computed, ``--only``) is left out rather than invented.  The text is plain (claim ids in it
+become links when rendered).
 """
 
 from __future__ import annotations

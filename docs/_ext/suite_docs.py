@@ -430,6 +430,21 @@ def check_docstring(app, what, name, obj, options, lines) -> None:
                     type="numpydoc")
 
 
+_BARS = re.compile(r"(?<![\\\w|])\|(?=[^\s|])([^|`\n]*?[^\s|\\])\|(?![\w|])")
+_LITERAL = re.compile(r"(``.+?``|`[^`]+`)")
+
+
+def escape_bars(app, what, name, obj, options, lines) -> None:
+    """``|x|`` in a docstring is an absolute value or a norm, not a substitution reference:
+    escape the bars outside literals (a line of a grid table is left alone)."""
+    for i, line in enumerate(lines):
+        if line.lstrip().startswith(("|", "+-", "+=")):
+            continue
+        parts = _LITERAL.split(line)
+        lines[i] = "".join(p if j % 2 else _BARS.sub(r"\\|\1\\|", p)
+                           for j, p in enumerate(parts))
+
+
 def _reset(app, env, docnames) -> None:
     env.suite_figures = {}
 
@@ -440,6 +455,7 @@ def setup(app) -> dict[str, Any]:
     app.add_role("fig", fig_role)
     app.connect("env-before-read-docs", _reset)
     app.connect("autodoc-process-docstring", check_docstring, priority=400)  # numpydoc: 500
+    app.connect("autodoc-process-docstring", escape_bars, priority=450)
     app.connect("missing-reference", resolve_by_name)
     return {"version": "1", "parallel_read_safe": False, "parallel_write_safe": True}
 
@@ -447,9 +463,12 @@ def setup(app) -> dict[str, Any]:
 # -- cross-references that name a real object without a page of its own --------------------
 
 
-def object_exists(dotted: str) -> bool:
-    """Whether ``dotted`` names an importable module or an attribute of one (a dataclass
-    field without a default counts: it is declared on the class)."""
+_MISSING = object()
+
+
+def lookup(dotted: str) -> object:
+    """The object ``dotted`` names (an importable module or an attribute of one; a dataclass
+    field without a default is its ``Field``), or ``_MISSING``."""
     import importlib
 
     parts = dotted.split(".")
@@ -460,25 +479,29 @@ def object_exists(dotted: str) -> bool:
             continue
         for name in parts[i:]:
             fields = getattr(obj, "__dataclass_fields__", {})
-            if name in fields or name in getattr(obj, "__annotations__", {}):
-                obj = fields.get(name, None)
-                continue
-            if not hasattr(obj, name):
-                return False
-            obj = getattr(obj, name)
-        return True
-    return False
+            if name in fields:
+                obj = fields[name]
+            elif hasattr(obj, name):
+                obj = getattr(obj, name)
+            elif name in getattr(obj, "__annotations__", {}):
+                obj = None
+            else:
+                return _MISSING
+        return obj
+    return _MISSING
 
 
 def resolve_by_name(app, env, node, contnode):
     """Resolve a Python reference that Sphinx found no target for.
 
-    1. The one documented object whose dotted name ends with the target (a re-export
-       such as ``analysis.config.PAPER_CONFIG``, a bare name used outside its module)
-       gets a link.
+    1. A documented object whose dotted name ends with the target (a re-export such as
+       ``analysis.config.PAPER_CONFIG``, a bare name used outside its module) gets a link;
+       when several do, they must all be the same Python object (one re-exported).
     2. A target that names a real object of the suite without a documented entry of its
-       own (a module constant outside ``__all__``, a dataclass field, a private helper),
-       looked up in the module and class where the reference stands, is shown as text.
+       own (a module constant outside ``__all__``, a dataclass field, a private helper) is
+       shown as text.  It is looked up in the module and class where the reference stands,
+       and as an attribute of the one documented object its first component names
+       (``PeriodicOrbit.points``).
     3. Anything else -- a name that exists nowhere -- stays unresolved: a warning, hence an
        error under ``-W``.
     """
@@ -486,17 +509,27 @@ def resolve_by_name(app, env, node, contnode):
         return None
     target = node["reftarget"].lstrip("~.")
     domain = env.get_domain("py")
-    found = [name for name in domain.objects if name == target or name.endswith("." + target)]
-    if len(found) == 1:
+
+    def documented(name: str) -> list[str]:
+        return [n for n in domain.objects if n == name or n.endswith("." + name)]
+
+    found = documented(target)
+    if found and len({id(lookup(n)) for n in found}) == 1:
         from sphinx.util.nodes import make_refnode
 
-        obj = domain.objects[found[0]]
+        best = min(found, key=len)
+        obj = domain.objects[best]
         return make_refnode(app.builder, node["refdoc"], obj.docname, obj.node_id, contnode,
-                            found[0])
+                            best)
     module, cls = node.get("py:module"), node.get("py:class")
     scopes = [p for p in (f"{module}.{cls}" if module and cls else None, module) if p]
     candidates = [f"{scope}.{target}" for scope in scopes] + [target]
-    if any(c.split(".")[0] in ("models", "analysis", "reports") and object_exists(c)
+    head, _, rest = target.partition(".")
+    if rest:
+        owners = documented(head)
+        if len(owners) == 1:
+            candidates.append(f"{owners[0]}.{rest}")
+    if any(c.split(".")[0] in ("models", "analysis", "reports") and lookup(c) is not _MISSING
            for c in candidates):
         return contnode
     return None

@@ -49,3 +49,9 @@ def test_probing_finds_a_rule_only_where_the_loader_has_one():
     assert suite_docs.key_rules(base, "lqr", "fd_step", 1e-6) == ["must be in (0, 1e-2)"]
     # the heading is any finite angle: no probe of finite values is refused
     assert suite_docs.key_rules(base, "lqr", "heading", 0.0) == []
+
+
+def test_absolute_value_bars_are_escaped_outside_literals_only():
+    lines = ["at most |x - y| of ``|a|``", "| a | b |", "||x|| stays"]
+    suite_docs.escape_bars(None, "function", "f", None, {}, lines)
+    assert lines == [r"at most \|x - y\| of ``|a|``", "| a | b |", "||x|| stays"]
