@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import dataclasses
+import importlib
 import io
 import os
 import re
@@ -35,7 +36,15 @@ from typing import Any
 
 from docutils import nodes
 from docutils.parsers.rst import Directive, directives
+from docutils.statemachine import StringList
+from numpydoc.docscrape import NumpyDocString
 from sphinx.util import logging
+from sphinx.util.nodes import make_refnode
+
+from analysis import cli
+from analysis import config as cfg
+from analysis.config import ConfigError, validate
+from models.parameters import ReducedParams
 
 LOG = logging.getLogger(__name__)
 DOCS = Path(__file__).resolve().parent.parent
@@ -72,8 +81,6 @@ def key_rules(base: dict[str, Any], section: str, key: str, default: Any) -> lis
     counts when it names this key (``section.key`` or ``section.key[i]``); the value it
     quotes (``got ...``) is cut off.
     """
-    from analysis.config import ConfigError, validate
-
     pattern = re.compile(rf"^(?:\w+\.)?{re.escape(key)}(\[\d+\])?: ")
     rules: list[str] = []
     for value in _probes(default):
@@ -96,8 +103,6 @@ def key_rules(base: dict[str, Any], section: str, key: str, default: Any) -> lis
 
 def _attribute_docs(cls: type) -> dict[str, str]:
     """``{name: description}`` from the numpydoc ``Attributes``/``Parameters`` of ``cls``."""
-    from numpydoc.docscrape import NumpyDocString
-
     doc = NumpyDocString(cls.__doc__ or "")
     out: dict[str, str] = {}
     for part in ("Parameters", "Attributes"):
@@ -131,8 +136,6 @@ class KeyRow:
 
 def section_rows() -> list[tuple[str, str, list[KeyRow], type | None]]:
     """``(section, intro, rows, settings class)`` for every section the schema enumerates."""
-    from analysis import config as cfg
-    from models.parameters import ReducedParams
 
     base = tomllib.loads(cfg.PAPER_CONFIG.read_text())
     paper = cfg.load(None)
@@ -171,8 +174,6 @@ class ConfigReference(Directive):
 
     def _parse(self, text: str, owner: type | None = None) -> list[nodes.Node]:
         """``text`` parsed as reST; its references resolved as inside ``owner``'s docstring."""
-        from docutils.statemachine import StringList
-
         ref = self.state.document.settings.env.ref_context
         saved = dict(ref)
         if owner is not None:
@@ -315,8 +316,6 @@ def workdir(outdir: Path) -> Path:
 
 def run_command(argv: list[str], cwd: Path) -> tuple[int, str, str]:
     """``python -m analysis ARGV`` in this process, in ``cwd``: ``(status, stdout, stderr)``."""
-    from analysis import cli
-
     out, err = io.StringIO(), io.StringIO()
     here = Path.cwd()
     os.chdir(cwd)
@@ -417,8 +416,6 @@ def fig_role(name, rawtext, text, lineno, inliner, options=None, content=None):
 def check_docstring(app, what, name, obj, options, lines) -> None:
     """Report what numpydoc's parser objects to in a docstring (an unknown section, a
     section twice, ...) as a Sphinx warning; numpydoc itself only issues a Python warning."""
-    from numpydoc.docscrape import NumpyDocString
-
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -469,8 +466,6 @@ _MISSING = object()
 def lookup(dotted: str) -> object:
     """The object ``dotted`` names (an importable module or an attribute of one; a dataclass
     field without a default is its ``Field``), or ``_MISSING``."""
-    import importlib
-
     parts = dotted.split(".")
     for i in range(len(parts), 0, -1):
         try:
@@ -515,8 +510,6 @@ def resolve_by_name(app, env, node, contnode):
 
     found = documented(target)
     if found and len({id(lookup(n)) for n in found}) == 1:
-        from sphinx.util.nodes import make_refnode
-
         best = min(found, key=len)
         obj = domain.objects[best]
         return make_refnode(app.builder, node["refdoc"], obj.docname, obj.node_id, contnode,
