@@ -151,6 +151,10 @@ def section_rows() -> list[tuple[str, str, list[KeyRow], type | None]]:
                                param_docs.get(key, "") if section == "params" else ""))
         intro = ("Required; the values shown are the paper's (the packaged default config)."
                  if not optional else "Required (``t_final``); ``rtol`` and ``atol`` optional.")
+        if section == "initial_state":
+            intro += (" Jointly, the state must satisfy the nonholonomic constraint (9): "
+                      f"``|-xdot sin psi + ydot cos psi| <= {cfg.CONSTRAINT_TOL}`` m/s "
+                      "(:func:`analysis.config.check_initial_state`).")
         out.append((section, intro, rows, ReducedParams if section == "params" else None))
     for section, cls in cfg.SECTION_CLASSES.items():
         full, quick = cls.from_config(paper, False), cls.from_config(paper, True)
@@ -363,6 +367,7 @@ class SuiteRun(Directive):
         if spec.redirect:
             (work / spec.redirect).write_text(out)
         text = err if spec.stream == "stderr" else out
+        text = text.replace(f"{work.resolve()}/", "").replace(f"{work}/", "")  # as the reader's
         if code != spec.exit_code:
             LOG.warning("%s: %r exited with %d, the page says %d", where, spec.command, code,
                         spec.exit_code, location=(env.docname, self.lineno))
