@@ -4,8 +4,9 @@ The page is built for review: every claim row has an anchor (:func:`claim_anchor
 table and figure a number and a caption (figures an ``alt`` text taken from the caption),
 a claim id mentioned in running text links to that claim's row, long tables collapse into
 ``<details>``, and nothing is wider than the window (wide tables scroll inside their own
-box).  :func:`page_problems` checks a rendered page for broken internal links, duplicate or
-invalid ids and images without a real ``alt`` text.
+box).  Printed (A4), collapsed tables, claim rows and evidence print as their titles, with a
+pointer to ``results.json`` for the numbers.  :func:`page_problems` checks a rendered page
+for broken internal links, duplicate or invalid ids and images without a real ``alt`` text.
 
 Text from the sections is plain text; it is escaped here and only then decorated
 (superscripts for ``x**2`` and ``m^2``, ``code`` for backtick spans, claim links), so a
@@ -83,6 +84,15 @@ overflow:hidden;text-overflow:ellipsis}
 #summary table{font-size:.8em;width:100%} #summary td,#summary th{padding:.15em .35em}
 @media (max-width:1200px){#summary{grid-template-columns:minmax(0,1fr)}
 #summary .lead{display:grid;grid-template-columns:1fr 1fr;gap:0 1em}}
+.print-only{display:none}
+@page{size:A4;margin:12mm}
+@media print{body{max-width:none;margin:0;padding:0;font-size:9pt;line-height:1.25}
+details:not([open])>:not(summary),details.evidence>:not(summary){display:none}
+.print-only{display:block}
+#summary{display:block} .figs{display:block} figure{break-inside:avoid}
+img{max-height:95mm;width:auto} h2,h3{break-after:avoid} tr{break-inside:avoid}
+.scroll{overflow:visible} pre{max-height:none;white-space:pre-wrap}
+a{color:inherit;text-decoration:none}}
 """
 
 _JS = """
@@ -93,8 +103,6 @@ for(var p=e.parentElement;p;p=p.parentElement){if(p.tagName==='DETAILS')p.open=t
 e.scrollIntoView();}
 window.addEventListener('hashchange',openTo);
 window.addEventListener('DOMContentLoaded',openTo);
-window.addEventListener('beforeprint',function(){
-document.querySelectorAll('details').forEach(function(d){d.open=true;});});
 })();
 """
 

@@ -328,7 +328,10 @@ def render_page(sections: list[SectionResult], figure_files: dict[str, Path],
         f"<body><header><h1 id='top'>{esc(title)}</h1>",
         f"<p class='meta'>Generated {esc(meta.get('generated', ''))} from "
         f"<code>{esc(meta.get('config', ''))}</code>{took} ({mode} mode). "
-        f"Reproduce: <code>{esc(meta.get('command', ''))}</code>.{cmp_link}</p></header>",
+        f"Reproduce: <code>{esc(meta.get('command', ''))}</code>.{cmp_link}</p>"
+        "<p class='meta print-only'>Printed view: collapsed tables, claim rows and evidence "
+        "print as their titles; every number of every record is in <code>results.json</code> "
+        "next to this page.</p></header>",
         render_summary(sections, figure_files, page),
         render_design(sections, page),
         render_overview(sections, anchors),

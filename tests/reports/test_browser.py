@@ -102,6 +102,26 @@ def probe_page(page: Path, tmp: Path, width: int = WIDTH, height: int = 1000) ->
     return json.loads(html.unescape(found.group(1)))
 
 
+PRINT_PAGES = 25
+"""Most A4 pages the printed report may take (issue 23: a reviewer prints it)."""
+
+
+def printed_pages(page: Path, tmp: Path) -> int:
+    """Pages of ``page`` printed to PDF by headless Chromium (A4 from the page's ``@page``)."""
+    exe = chromium()
+    if exe is None:
+        pytest.skip("headless Chromium not found on PATH (`chromium` or `chromium-browser`)")
+    pdf = tmp / "printed.pdf"
+    cmd = [exe, "--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run",
+           "--disable-extensions", f"--user-data-dir={tmp / 'profile-print'}",
+           "--no-pdf-header-footer", f"--print-to-pdf={pdf}", page.as_uri()]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    assert pdf.exists(), f"no PDF (rc {proc.returncode}): {proc.stderr[-2000:]}"
+    data = pdf.read_bytes()
+    assert re.search(rb"/MediaBox \[0 0 59[45]\.?\d* 84[12]\.?\d*\]", data), "not A4"
+    return len(re.findall(rb"/Type\s*/Page(?![s\w])", data))
+
+
 def assert_page_ok(res: dict, width: int = WIDTH) -> None:
     assert not res["errors"], res["errors"]
     assert not res["broken_images"], res["broken_images"]
@@ -189,6 +209,21 @@ def test_probe_catches_problems(tmp_path):
     assert res["closed"]["scroll_width"] > WIDTH
     with pytest.raises(AssertionError):
         assert_page_ok(res)
+
+
+def test_printed_page_count_probe(tmp_path):
+    """The page counter is not blind: 30 forced page breaks print as 30 A4 pages."""
+    page = tmp_path / "pages.html"
+    body = "".join(f"<div style='break-after:page'>page {i}</div>" for i in range(30))
+    page.write_text(f"<!doctype html><html><head><style>@page{{size:A4}}</style></head>"
+                    f"<body>{body}</body></html>")
+    assert printed_pages(page, tmp_path) == 30
+
+
+def test_printed_report_pages(tmp_path, paper_quick_report):
+    """Printed from a browser (A4), the report fits a reviewer's stack of paper."""
+    n = printed_pages(paper_quick_report.outdir / "index.html", tmp_path)
+    assert 3 <= n <= PRINT_PAGES, n
 
 
 def test_quick_report_in_browser(tmp_path, paper_quick_report):
