@@ -13,8 +13,10 @@ final states (NaN rows: the peer failed on that start) and its RHS evaluations:
   serial); the per-start span enters as a time scaling ``dx/ds = T f(x)``, ``s`` in [0, 1];
 * :class:`DiffraxPeer` -- diffrax ``Dopri5`` / ``Dopri8`` with a PID step-size
   controller, ``jax.vmap`` over the starts, chunked, jit-compiled once per chunk
-  size (compile time reported apart); its RHS is the CasADi graph replayed in
-  ``jax.numpy`` (:mod:`benchmarks.jax_rhs`), checked against the reference first.
+  size (compile time reported apart, steady-state time the minimum of repetitions
+  after a warm-up); its RHS is written by hand in JAX as a diffrax user would
+  (:mod:`benchmarks.handwritten`, the default) or the CasADi graph replayed in
+  ``jax.numpy`` (:mod:`benchmarks.jax_rhs`), either checked against the reference first.
 """
 
 from __future__ import annotations
@@ -160,40 +162,61 @@ def cvodes_run(wl, rtol: float, atol: float, count_nfev: bool = False):
     return Y, nfev
 
 
+DIFFRAX_RHS = ("handwritten", "replay")
+"""The diffrax peer's vector fields: written by hand in JAX (:mod:`benchmarks.handwritten`,
+what a diffrax user writes), or the CasADi graph replayed op by op (:mod:`benchmarks.jax_rhs`)."""
+
+
+def _diffrax_fields(law: str, rhs: str):
+    """``(swing-up closed loop (x, p, k, e_ref), catch closed loop (x, psi_ref, K, p))`` in JAX."""
+    import jax.numpy as jnp
+
+    from analysis.control import laws
+    from analysis.control import lqr as lqr_mod
+    from benchmarks import handwritten, jax_rhs
+
+    if rhs == "handwritten":
+        if law != "corrected":
+            raise ValueError(f"hand-written diffrax RHS: only the corrected law, got {law!r}")
+        return handwritten.corrected(jnp), handwritten.lqr(jnp)
+    if rhs == "replay":
+        return (jax_rhs.to_jax(laws.closed_loop(law, "derived")),
+                jax_rhs.to_jax(lqr_mod.closed_loop_function()))
+    raise ValueError(f"diffrax rhs: one of {DIFFRAX_RHS}, got {rhs!r}")
+
+
 class DiffraxPeer:
-    """diffrax ``solver`` (``"Dopri5"`` or ``"Dopri8"``) over the starts of a workload."""
+    """diffrax ``solver`` (``"Dopri5"`` or ``"Dopri8"``) over the starts of a workload, with
+    the vector field ``rhs`` (:data:`DIFFRAX_RHS`)."""
 
     MAX_STEPS = 200_000
 
-    def __init__(self, wl, solver: str, rtol: float, atol: float):
+    def __init__(self, wl, solver: str, rtol: float, atol: float, rhs: str = "handwritten"):
         import diffrax as dfx
         import jax
         import jax.numpy as jnp
 
-        from analysis.control import laws
-        from analysis.control import lqr as lqr_mod
         from benchmarks import jax_rhs
 
-        self.wl, self.name, self.rtol, self.atol = wl, solver, rtol, atol
+        self.wl, self.name, self.rtol, self.atol, self.rhs = wl, solver, rtol, atol, rhs
         law = wl.sim_kwargs.get("swing_law", "corrected") if wl.hybrid else \
             wl.sim_kwargs["controller"]
-        fsw = jax_rhs.to_jax(laws.closed_loop(law, "derived"))
+        fsw, flq = _diffrax_fields(law, rhs)
         P, G = jnp.asarray(wl.params), jnp.asarray(wl.gains)
         # the identical vector field, or no comparison at all
         fsw_j = jax.jit(fsw)
         ref = batch.casadi_rhs(law)
         self.agreement = {"swing": jax_rhs.check_agreement(
             lambda x: fsw_j(x, P, G, 0.0), lambda x: ref(0.0, x, wl.params, wl.gains, 0.0),
-            name=f"diffrax {solver} swing-up RHS")}
+            name=f"diffrax {solver} ({rhs}) swing-up RHS")}
         hybrid = wl.hybrid
         if hybrid:
-            flq = jax_rhs.to_jax(lqr_mod.closed_loop_function())
             K = jnp.asarray(wl.catch.K)
             flq_j = jax.jit(flq)
             rl = batch.casadi_rhs("lqr")
             self.agreement["lqr"] = jax_rhs.check_agreement(
                 lambda x: flq_j(x, 0.3, K, P), lambda x: rl(0.0, x, wl.params, 0.3, wl.catch.K),
-                name=f"diffrax {solver} LQR RHS")
+                name=f"diffrax {solver} ({rhs}) LQR RHS")
         sv = getattr(dfx, solver)()
         tab = sv.tableau
         self.stages = len(tab.c) + 1
@@ -232,6 +255,18 @@ class DiffraxPeer:
             self._call(X, T, ts)
             self._compiled[chunk] = time.perf_counter() - t0
         return self._compiled[chunk]
+
+    def steady(self, chunk: int, reps: int):
+        """:meth:`run` after the warm-up :meth:`compile`, ``reps`` times: ``(result of the
+        last run, minimum wall seconds, minimum CPU seconds)`` (steady state, compile apart)."""
+        self.compile(chunk)
+        walls, cpus, out = [], [], None
+        for _ in range(max(1, reps)):
+            c0, t0 = time.process_time(), time.perf_counter()
+            out = self.run(chunk)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+        return out, min(walls), min(cpus)
 
     def _chunk_inputs(self, idx, chunk):
         wl = self.wl

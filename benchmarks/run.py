@@ -16,10 +16,13 @@ same per-start spans:
   ``input_output_response`` (defaults), CasADi ``integrator`` CVODES (Adams) mapped
   over the starts -- single-threaded, on the first ``n_ref`` starts (CVODES on ``4 n_ref``);
 * diffrax ``Dopri5`` (vs RK45) and ``Dopri8`` (vs DOP853), same tolerances,
-  ``jax.vmap`` over all starts in chunks (best chunk size reported, compile time
-  apart), XLA limited to one thread; only when jax + diffrax are installed (the
-  ``bench`` extra) and only after :mod:`benchmarks.jax_rhs` has checked that its
-  right-hand side agrees with the CasADi one at 1000 seeded states to 1e-12.
+  ``jax.vmap`` over all starts in chunks up to the whole workload (best chunk size
+  reported, steady-state time: the minimum of :data:`DIFFRAX_REPS` runs after a warm-up,
+  compile time apart), XLA limited to one thread, with the vector field written by hand
+  in JAX (:mod:`benchmarks.handwritten`: the peer at its best) and, as a second row, the
+  CasADi graph replayed op by op; only when jax + diffrax are installed (the ``bench``
+  extra) and only after :mod:`benchmarks.jax_rhs` has checked that each right-hand side
+  agrees with the CasADi one at 1000 seeded states to 1e-12.
 
 Reported per workload and peer: trajectories per second *per core* (per CPU
 second for diffrax), the ratio ``peer time / batch time`` on the same starts
@@ -82,6 +85,10 @@ closed loop through ctypes, about 8x cheaper than the CasADi Function from Pytho
 W2 references, quick mode; the accuracies agree to 1e-12 relative); its agreement with the
 CasADi RHS is checked per workload (``reference_rhs_agreement``, 2e-16 measured)."""
 DIFFRAX = {"RK45": "Dopri5", "DOP853": "Dopri8"}
+DIFFRAX_CHUNKS = (8, 32, 128, 512)
+"""Chunk sizes of the diffrax peer's ``jax.vmap`` (and the whole workload)."""
+DIFFRAX_REPS = 3
+"""Timed runs per diffrax chunk after the warm-up; the minimum is reported."""
 TARGETS = {"python-control": 100.0, "solve_ivp": 50.0, "diffrax": 10.0, "compute_limit": 0.9}
 """Goals shown in the table's target column (issue 11: >= 10x diffrax per core at equal or
 better accuracy on W2 and W3, >= 0.9 of the scalar compute limit)."""
@@ -395,65 +402,81 @@ class Bench:
         return _err(np.where(ok[:, None], rb.x_final, np.nan), ref_m)
 
     def diffrax(self, wl, base, bt, ia, ref, acc, fails) -> dict:
+        """diffrax rows of ``wl``: for each vector field of :data:`peers.DIFFRAX_RHS` (the
+        hand-written one first: the peer at its best) and each method, the best chunk size
+        (chunks up to the whole workload), steady-state time = minimum of
+        :data:`DIFFRAX_REPS` runs after a warm-up call (compile time apart), then the same at
+        equal accuracy."""
         from benchmarks import peers
 
         n = len(wl.X)
+        chunks = [min(16, n)] if self.quick else sorted({min(c, n) for c in DIFFRAX_CHUNKS}
+                                                        | {n})
+        reps = 1 if self.quick else DIFFRAX_REPS
         out = {}
-        chunks = [min(16, n)] if self.quick else sorted({min(c, n) for c in (8, 32, 128)})
-        for m, (rtol, atol) in CASES.items():
-            solver = DIFFRAX[m]
-            if self.quick and (m != "RK45" or wl.key != "W1"):
+        for rhs in peers.DIFFRAX_RHS:
+            if self.quick and rhs != "handwritten":
                 continue
-            progress(f"[bench] {wl.key}: diffrax {solver} rtol {rtol:g}, chunks {chunks} ...")
-            p = peers.DiffraxPeer(wl, solver, rtol, atol)
-            per = []
-            for c in chunks:
-                tcomp = p.compile(c)
-                c0, t0 = time.process_time(), time.perf_counter()
-                Y, nf, lock = p.run(c)
-                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-                per.append({"chunk": c, "wall_s": wall, "cpu_s": cpu, "first_call_s": tcomp,
-                            "traj_per_s_core": n / max(wall, cpu), "nfev_per_traj": nf / n,
-                            "lockstep_evals_per_traj": lock / n,
-                            "failed": int((~np.all(np.isfinite(Y), axis=1)).sum())})
-            best = max(per, key=lambda r: r["traj_per_s_core"])
-            Ya, _, _ = p.run(best["chunk"], ia)
-            name = f"diffrax {solver}"
-            acc[name], fails[name] = _err(Ya, ref)
-            compile_s = best["first_call_s"] - best["wall_s"] * min(best["chunk"], n) / n
-            out[solver] = {"chunks": per, "best_chunk": best["chunk"], "compile_s": compile_s,
-                           "rhs_agreement": p.agreement}
-            t_peer = n / best["traj_per_s_core"]
-            target = acc[f"batch {m}"]
+            for m, (rtol, atol) in CASES.items():
+                if self.quick and (m != "RK45" or wl.key != "W1"):
+                    continue
+                out[f"{DIFFRAX[m]} {rhs}"] = self._diffrax_case(wl, rhs, m, rtol, atol, chunks,
+                                                                reps, bt, ia, ref, acc, fails)
+        return out
 
-            def err_at(r, a, p=p, c=best["chunk"]):
-                p.rtol, p.atol = r, a
-                return _err(p.run(c, ia)[0], ref)
+    def _diffrax_case(self, wl, rhs, m, rtol, atol, chunks, reps, bt, ia, ref, acc,
+                      fails) -> dict:
+        from benchmarks import peers
 
-            hit, tried = self.equal_accuracy(rtol, atol, target, err_at)
-            out[solver]["equal_accuracy"] = {"hit": hit, "tried": tried}
-            eq_row = None
-            if hit is not None:
-                p.rtol, p.atol = hit[0], hit[1]
-                c0, t0 = time.process_time(), time.perf_counter()
-                _, nfq, _ = p.run(best["chunk"])
-                tq = max(time.perf_counter() - t0, time.process_time() - c0)
-                eq_row = (hit, tried, tq, nfq / n)
-            p.rtol, p.atol = rtol, atol
-            self.row(workload=wl.key, peer=f"diffrax {solver} rtol {rtol:g} (jax.vmap, chunk "
-                     f"{best['chunk']}, 1 thread)", n=n, accuracy=acc[name],
-                     traj_per_s=best["traj_per_s_core"], ratio=t_peer / bt[m],
-                     rhs=best["nfev_per_traj"], target=f">= {TARGETS['diffrax']:g}x per core",
-                     note=f"vs batch {m} on the same starts, 1 core; compile "
-                          f"{compile_s:.1f} s apart; lockstep RHS/traj "
-                          f"{best['lockstep_evals_per_traj']:.0f}; RHS agreement "
-                          f"{max(p.agreement.values()):.1e}; failed {best['failed']}/{n}")
-            label = f"diffrax {solver} (chunk {best['chunk']})"
-            if eq_row is None:
-                self.equal_row(wl, label, m, None, tried, n, 0, 0)
-            else:
-                self.equal_row(wl, label, m, eq_row[0], eq_row[1], n, eq_row[2], bt[m],
-                               rhs=eq_row[3], target=f">= {TARGETS['diffrax']:g}x per core")
+        n, solver = len(wl.X), DIFFRAX[m]
+        progress(f"[bench] {wl.key}: diffrax {solver} ({rhs} RHS) rtol {rtol:g}, chunks "
+                 f"{chunks}, {reps} timed runs each ...")
+        p = peers.DiffraxPeer(wl, solver, rtol, atol, rhs=rhs)
+        per = []
+        for c in chunks:
+            (Y, nf, lock), wall, cpu = p.steady(c, reps)
+            per.append({"chunk": c, "wall_s": wall, "cpu_s": cpu, "first_call_s": p.compile(c),
+                        "traj_per_s_core": n / max(wall, cpu), "nfev_per_traj": nf / n,
+                        "lockstep_evals_per_traj": lock / n,
+                        "failed": int((~np.all(np.isfinite(Y), axis=1)).sum())})
+        best = max(per, key=lambda r: r["traj_per_s_core"])
+        Ya, _, _ = p.run(best["chunk"], ia)
+        name = f"diffrax {solver} {rhs}"
+        acc[name], fails[name] = _err(Ya, ref)
+        compile_s = best["first_call_s"] - best["wall_s"] * min(best["chunk"], n) / n
+        out = {"rhs": rhs, "chunks": per, "best_chunk": best["chunk"], "compile_s": compile_s,
+               "timed_runs": reps, "rhs_agreement": p.agreement}
+        t_peer = n / best["traj_per_s_core"]
+        target = acc[f"batch {m}"]
+
+        def err_at(r, a, p=p, c=best["chunk"]):
+            p.rtol, p.atol = r, a
+            return _err(p.run(c, ia)[0], ref)
+
+        hit, tried = self.equal_accuracy(rtol, atol, target, err_at)
+        out["equal_accuracy"] = {"hit": hit, "tried": tried}
+        eq_row = None
+        if hit is not None:
+            p.rtol, p.atol = hit[0], hit[1]
+            (_, nfq, _), wq, cq = p.steady(best["chunk"], reps)
+            eq_row = (hit, tried, max(wq, cq), nfq / n)
+        p.rtol, p.atol = rtol, atol
+        rhs_note = ("hand-written JAX RHS" if rhs == "handwritten"
+                    else "CasADi graph replayed in jax.numpy")
+        self.row(workload=wl.key, peer=f"diffrax {solver} rtol {rtol:g} ({rhs_note}; jax.vmap, "
+                 f"chunk {best['chunk']}, 1 thread)", n=n, accuracy=acc[name],
+                 traj_per_s=best["traj_per_s_core"], ratio=t_peer / bt[m],
+                 rhs=best["nfev_per_traj"], target=f">= {TARGETS['diffrax']:g}x per core",
+                 note=f"vs batch {m} on the same starts, 1 core; steady state (min of {reps} "
+                      f"runs after a warm-up), compile {compile_s:.1f} s apart; lockstep "
+                      f"RHS/traj {best['lockstep_evals_per_traj']:.0f}; RHS agreement "
+                      f"{max(p.agreement.values()):.1e}; failed {best['failed']}/{n}")
+        label = f"diffrax {solver} {rhs} (chunk {best['chunk']})"
+        if eq_row is None:
+            self.equal_row(wl, label, m, None, tried, n, 0, 0)
+        else:
+            self.equal_row(wl, label, m, eq_row[0], eq_row[1], n, eq_row[2], bt[m],
+                           rhs=eq_row[3], target=f">= {TARGETS['diffrax']:g}x per core")
         return out
 
     # ------------------------------------------------------------ whole run

@@ -113,3 +113,30 @@ def test_diffrax_rows_are_skipped_without_jax(tmp_path):
     assert p.returncode == 0, p.stderr
     assert p.stdout.splitlines()[0] == "False"
     assert ".[bench]" in p.stdout
+
+
+def test_handwritten_rhs_equals_the_casadi_closed_loops():
+    """The diffrax peer's hand-written vector fields (:mod:`benchmarks.handwritten`, run here
+    with numpy) equal the CasADi closed loops at 1000 seeded states, for the corrected law
+    and for the catch law with a seeded gain; a field with one term dropped is refused."""
+    from analysis.simulation import batch
+    from benchmarks import handwritten, jax_rhs, workloads
+    from models.parameters import PAPER_PARAMS
+
+    P = np.asarray(PAPER_PARAMS.as_tuple(), float)
+    G = workloads.PAPER_GAINS
+    ref, rl = batch.casadi_rhs("corrected"), batch.casadi_rhs("lqr")
+    f, g = handwritten.corrected(np), handwritten.lqr(np)
+    K = np.random.default_rng(7).normal(size=(2, 6))
+    assert jax_rhs.check_agreement(lambda x: f(x, P, G, 0.0),
+                                   lambda x: ref(0.0, x, P, G, 0.0), name="corrected") <= 1e-12
+    assert jax_rhs.check_agreement(lambda x: g(x, 0.3, K, P),
+                                   lambda x: rl(0.0, x, P, 0.3, K), name="lqr") <= 1e-12
+    G0 = G.copy()
+    G0[0] = 0.0  # another law entirely (k_E = 0) must be refused against the k_E = 1 loop
+    with pytest.raises(jax_rhs.RhsMismatch):
+        jax_rhs.check_agreement(lambda x: f(x, P, G0, 0.0), lambda x: ref(0.0, x, P, G, 0.0),
+                                name="k_E = 0", n=200)
+    with pytest.raises(jax_rhs.RhsMismatch):
+        jax_rhs.check_agreement(_wrong(lambda x: g(x, 0.3, K, P)),
+                                lambda x: rl(0.0, x, P, 0.3, K), name="wrong lqr", n=200)
