@@ -46,6 +46,10 @@ Levers measured as rows of their own: the batch with the PI step-size controller
 (``step_beta`` = :data:`PI_BETA`, same tolerances; ratio = its speed-up over the
 batch row with SciPy's controller, accuracy on the same starts).
 
+Cold costs (:mod:`benchmarks.cold`, skipped by ``--no-cold`` and ``--quick``): a fresh
+clone's first ``make venv``, ``make report`` and ``make test`` as wall times, with the
+report's per-section times and the tests' seconds per folder and slowest tests.
+
 Prints a table and writes ``benchmarks/results/latest.json`` relative to the working
 directory (git-ignored; the sweep section of the report reads it from there).
 The machine is shared: numbers are noisy; the load average is recorded.
@@ -72,7 +76,7 @@ if str(ROOT) not in sys.path:
 
 from analysis.config.io import progress, to_jsonable  # noqa: E402
 from analysis.simulation import batch  # noqa: E402
-from benchmarks import jax_rhs  # noqa: E402  (jax_status sets the XLA flags before jax loads)
+from benchmarks import cold, jax_rhs  # noqa: E402  (jax_status sets XLA flags before jax loads)
 from benchmarks.sos_bench import sos_rows, sos_text  # noqa: E402
 
 RESULTS = Path("benchmarks") / "results"
@@ -602,6 +606,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(RESULTS / "latest.json"))
     ap.add_argument("--no-sos", action="store_true",
                     help="skip the SOS certificate sizes and solve times")
+    ap.add_argument("--no-cold", action="store_true",
+                    help="skip the cold first make report / make test of a fresh clone "
+                         "(benchmarks.cold; about 10-30 min; never run with --quick)")
     a = ap.parse_args(argv)
     if a.quick:
         a.n, a.n_ref, a.n_acc = min(a.n, 40), min(a.n_ref, 4), min(a.n_acc, 3)
@@ -612,6 +619,8 @@ def main(argv=None) -> int:
     if not a.no_sos:
         print("[bench] SOS certificates of the catch (solved afresh) ...", file=sys.stderr)
         doc["sos"] = sos_rows(a.quick)
+    if not (a.no_cold or a.quick):
+        doc["cold"] = cold.cold_run(ROOT)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(to_jsonable(doc), indent=1))
@@ -619,5 +628,7 @@ def main(argv=None) -> int:
     if "sos" in doc:
         print("\nSOS certificates of the catch (Clarabel bisection + rigorous exact check):")
         print(sos_text(doc["sos"]))
+    if "cold" in doc:
+        print("\n" + "\n".join(cold.cold_text(doc["cold"])))
     print(f"\nwritten {out}")
     return 0

@@ -140,3 +140,24 @@ def test_handwritten_rhs_equals_the_casadi_closed_loops():
     with pytest.raises(jax_rhs.RhsMismatch):
         jax_rhs.check_agreement(_wrong(lambda x: g(x, 0.3, K, P)),
                                 lambda x: rl(0.0, x, P, 0.3, K), name="wrong lqr", n=200)
+
+
+def test_cold_breakdown_sums_test_seconds_by_folder(tmp_path):
+    """The cold-cost breakdown adds JUnit test times per test folder and names the slowest
+    (known answer on a small file)."""
+    from benchmarks import cold
+
+    xml = tmp_path / "j.xml"
+    xml.write_text(
+        '<testsuites><testsuite>'
+        '<testcase classname="tests.studies.test_a" name="t1" time="2.5"/>'
+        '<testcase classname="tests.studies.test_b" name="t2" time="1.0"/>'
+        '<testcase classname="tests.claims.test_c" name="t3" time="4.0"/>'
+        '<testcase classname="tests.test_top" name="t4" time="0.5"/>'
+        '</testsuite></testsuites>')
+    b = cold.junit_breakdown(xml, slowest=2)
+    assert b["tests"] == 4
+    assert b["seconds_by_folder"] == {"tests/claims": 4.0, "tests/studies": 3.5,
+                                      "tests": 0.5}
+    assert [t["test"] for t in b["slowest"]] == ["tests.claims.test_c::t3",
+                                                 "tests.studies.test_a::t1"]
