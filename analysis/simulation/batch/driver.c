@@ -156,30 +156,6 @@ static double ev_value(int ev, const double* x, const ctx_t* c) {
   return g[ev];
 }
 
-/* ---- error norms of SciPy's RK45 and DOP853 ---- */
-static inline double err_norm_rk45(double K[][NX], double h, const double* scale) {
-  double s2 = 0.0;
-  for (int i = 0; i < NX; i++) {
-    double acc = 0.0;
-    for (int j = 0; j < 7; j++) acc += K[j][i] * RK5_E[j];
-    double e = acc * h / scale[i];
-    s2 += e * e;
-  }
-  return sqrt(s2 / NX);
-}
-
-static inline double err_norm_dop853(double K[][NX], double h, const double* scale) {
-  double e5 = 0.0, e3 = 0.0;
-  for (int i = 0; i < NX; i++) {
-    double a5 = 0.0, a3 = 0.0;
-    for (int j = 0; j < 13; j++) { a5 += K[j][i] * D8_E5[j]; a3 += K[j][i] * D8_E3[j]; }
-    a5 /= scale[i]; a3 /= scale[i];
-    e5 += a5 * a5; e3 += a3 * a3;
-  }
-  if (e5 == 0.0 && e3 == 0.0) return 0.0;
-  return fabs(h) * e5 / sqrt((e5 + 0.01 * e3) * NX);
-}
-
 /* ---- continuous extension of the last step ---- */
 typedef struct {
   int method;
@@ -308,10 +284,6 @@ static double initial_step(ctx_t* c, const double* y0, const double* f0, double 
   if (h1 < h) h = h1;
   if (L < h) h = L;
   return h;
-}
-
-static double error_norm(int method, double K[][NX], double h, const double* scale) {
-  return method == 0 ? err_norm_rk45(K, h, scale) : err_norm_dop853(K, h, scale);
 }
 
 /* events whose values are tracked at the current state: all that can be active in `mode` */
@@ -481,16 +453,6 @@ static int tr_init(traj_t* T, const double* x0, const double* prm, const double*
   T->h_abs = opt[OPT_first_step] > 0.0 ? opt[OPT_first_step]
       : initial_step(c, T->y, T->K[0], 0.0, T->tf, T->method == 0 ? 4 : 7, T->rtol, T->atol);
   return tr_top(T);
-}
-
-/* the error norm of the attempt (stages in T->K, T->ynew) */
-static double tr_error(const traj_t* T) {
-  double scale[NX];
-  for (int i = 0; i < NX; i++) {
-    double a = fabs(T->y[i]), b = fabs(T->ynew[i]);
-    scale[i] = T->atol + (a > b ? a : b) * T->rtol;
-  }
-  return error_norm(T->method, (double (*)[NX])T->K, T->h, scale);
 }
 
 /* the arguments of the step-factor powers: pw = base[0]^ex[0] * base[1]^ex[1] */
@@ -768,17 +730,69 @@ static void lanes_catch_values(traj_t* const* L, const int* act, const double* e
   }
 }
 
-/* the error norms of the active lanes and their step-factor powers (one vector pow) */
+/* the error norms of the active lanes -- SciPy's RK45 norm rms(h (K^T E) / scale) and its
+   DOP853 norm from the 5th- and 3rd-order estimates, scale = atol + max(|y|, |ynew|) rtol --
+   computed across the lanes, each lane in SciPy's order of operations (so bit for bit what
+   one trajectory at a time gives), and their step-factor powers (one vector pow); idle
+   lanes repeat an active one (results dropped) */
 static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw) {
+  int first = -1;
+  for (int l = 0; l < WMR_W; l++) if (act[l]) { first = l; break; }
+  const traj_t* S[WMR_W];
+  vd hv, at, rt;
+  for (int l = 0; l < WMR_W; l++) {
+    S[l] = L[act[l] ? l : first];
+    hv[l] = S[l]->h; at[l] = S[l]->atol; rt[l] = S[l]->rtol;
+  }
+  vd sc[NX];
+  for (int i = 0; i < NX; i++) {
+    vd m;
+    for (int l = 0; l < WMR_W; l++) {
+      double a = fabs(S[l]->y[i]), b = fabs(S[l]->ynew[i]);
+      m[l] = a > b ? a : b;
+    }
+    sc[i] = at + m * rt;
+  }
+  if (S[0]->method == 0) {
+    vd s2 = vbcast(0.0);
+    for (int i = 0; i < NX; i++) {
+      vd acc = vbcast(0.0);
+      for (int j = 0; j < 7; j++) {
+        vd k;
+        for (int l = 0; l < WMR_W; l++) k[l] = S[l]->K[j][i];
+        acc += k * RK5_E[j];
+      }
+      vd e = acc * hv / sc[i];
+      s2 += e * e;
+    }
+    for (int l = 0; l < WMR_W; l++) en[l] = sqrt(s2[l] / NX);
+  } else {
+    vd e5 = vbcast(0.0), e3 = vbcast(0.0);
+    for (int i = 0; i < NX; i++) {
+      vd a5 = vbcast(0.0), a3 = vbcast(0.0);
+      for (int j = 0; j < 13; j++) {
+        vd k;
+        for (int l = 0; l < WMR_W; l++) k[l] = S[l]->K[j][i];
+        a5 += k * D8_E5[j]; a3 += k * D8_E3[j];
+      }
+      a5 = a5 / sc[i]; a3 = a3 / sc[i];
+      e5 += a5 * a5; e3 += a3 * a3;
+    }
+    for (int l = 0; l < WMR_W; l++)
+      en[l] = (e5[l] == 0.0 && e3[l] == 0.0) ? 0.0
+              : fabs(hv[l]) * e5[l] / sqrt((e5[l] + 0.01 * e3[l]) * NX);
+  }
   vd b0 = vbcast(1.0), e0 = vbcast(0.0), b1 = vbcast(1.0), e1 = vbcast(0.0);
+  int pi_any = 0;
   for (int l = 0; l < WMR_W; l++) {
     if (!act[l]) continue;
     double base[2], ex[2];
-    en[l] = tr_error(L[l]);
     tr_pow_args(L[l], en[l], base, ex);
     b0[l] = base[0]; e0[l] = ex[0]; b1[l] = base[1]; e1[l] = ex[1];
+    pi_any |= ex[1] != 0.0;
   }
-  vd p = V_POW(b0, e0) * V_POW(b1, e1);
+  /* the PI factor err_old^beta only where a lane has one (else x^0 = 1 exactly) */
+  vd p = pi_any ? V_POW(b0, e0) * V_POW(b1, e1) : V_POW(b0, e0);
   for (int l = 0; l < WMR_W; l++) pw[l] = p[l];
 }
 
