@@ -31,6 +31,7 @@ from analysis.claims.registry import Session
 from analysis.config import Config
 from analysis.config.io import progress, to_jsonable
 from reports import compare as compare_mod
+from reports import fingerprint as fingerprint_mod
 from reports import page as page_mod
 from reports import plots
 from reports import summary as summary_mod
@@ -238,12 +239,13 @@ def write_report(sections: list[SectionResult], config: Config, outdir: Path, qu
         "figure_failures": failures,
         "section_failures": {s.key: s.error for s in sections if s.error},
     }
+    results["fingerprint"] = fingerprint_mod.fingerprint(results["claims"])
     if comparison is not None:
         compare_mod.write(outdir, comparison)
         (outdir / "compare.json").write_text(json.dumps(to_jsonable(comparison), indent=1))
         results["comparison"] = {k: comparison[k] for k in ("labels", "counts",
                                                             "config_differences",
-                                                            "differences")}
+                                                            "differences", "fingerprints")}
     (outdir / "results.json").write_text(json.dumps(to_jsonable(results), indent=1))
     return results
 
@@ -264,11 +266,13 @@ class ReportRun:
 
 
 def build(config: Config, outdir: Path, *, quick: bool = False, only: list[str] | None = None,
-          command: str = "python -m analysis report", compare: Config | str | None = None,
+          command: str = "python -m analysis report",
+          compare: Config | str | compare_mod.OtherResults | None = None,
           jobs: int | None = None) -> ReportRun:
     """Compute the sections and write the report folder; with ``compare`` (a second
     design, or ``"tuned"`` for this config with the sweep's tuned gains), its sections too
-    (same ``quick`` and ``only``) and the comparison."""
+    (same ``quick`` and ``only``) and the comparison; with a ``results.json`` from elsewhere
+    (:func:`reports.compare.load_results`) the comparison with its records."""
     t0 = time.perf_counter()
     keys = check_sections(only)
     pool = make_pool(jobs, len(keys))
@@ -286,6 +290,9 @@ def build(config: Config, outdir: Path, *, quick: bool = False, only: list[str] 
             if labels[0] == labels[1]:
                 labels = (f"A: {labels[0]}", f"B: {labels[1]}")
             comparison = compare_mod.compare(sections, other, config, compare, labels)
+        elif isinstance(compare, compare_mod.OtherResults):
+            comparison = compare_mod.compare(sections, compare.sections(), config,
+                                             compare.config(), ("this run", compare.label))
         res = write_report(sections, config, outdir, quick, time.perf_counter() - t0, command,
                            comparison, drawer)
     finally:

@@ -1,5 +1,9 @@
 """Two designs side by side (``python -m analysis report --compare OTHER.toml``).
 
+The other side may also be a ``results.json`` written elsewhere (another machine, another
+checkout: ``--compare OTHER/results.json``, :func:`load_results`): its claim records are
+compared as they are, nothing is recomputed for it.
+
 The report's sections are computed for both configurations (same ``--quick`` and
 ``--only``); :func:`compare` pairs their claim records by ``(id, law)`` and lists, for every
 statement, both verdicts and its key numbers (the scalar entries of ``numbers``), marking
@@ -9,12 +13,15 @@ highlighted, unchanged statements collapsed) and the JSON document lists the dif
 
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from analysis.claims.registry import ClaimResult
 from analysis.config import Config, validate
+from reports import fingerprint as F
 from reports import summary as S
 from reports.html import _CSS, _JS, _Page, claim_anchor, esc, page_problems, slug, text, value
 from reports.section import SectionResult
@@ -91,6 +98,52 @@ def tuned_config(config: Config, sections: list[SectionResult]) -> Config:
     return validate(doc, source="tuned gains")
 
 
+@dataclass
+class OtherResults:
+    """A ``results.json`` from elsewhere: its path and document (:func:`load_results`)."""
+
+    path: Path
+    doc: dict[str, Any]
+
+    def sections(self) -> list[SectionResult]:
+        """One section per section key of its claim records (claims only)."""
+        out: dict[str, SectionResult] = {}
+        for c in self.doc["claims"]:
+            rec = ClaimResult(**c)
+            out.setdefault(rec.section, SectionResult(key=rec.section, title=rec.section))
+            out[rec.section].claims.append(rec)
+        return list(out.values())
+
+    def config(self) -> Config | None:
+        """Its configuration (``None`` when it does not validate here)."""
+        try:
+            return validate(self.doc.get("config") or {}, source=str(self.path))
+        except ValueError:
+            return None
+
+    @property
+    def label(self) -> str:
+        return f"{self.path.parent.name or '.'}/{self.path.name}"
+
+
+def load_results(path: str | Path) -> OtherResults:
+    """Read a ``results.json`` for ``--compare``; ``ValueError`` naming the file if it is not
+    one (missing, not JSON, or without claim records)."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"--compare: cannot read {p} as a results.json ({exc})") from exc
+    if not isinstance(doc, dict) or not isinstance(doc.get("claims"), list):
+        raise ValueError(f"--compare: {p} is not a results.json of python -m analysis report "
+                         "(no 'claims' list)")
+    try:
+        OtherResults(p, doc).sections()
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"--compare: {p}: a claim record does not read back ({exc})") from exc
+    return OtherResults(p, doc)
+
+
 def label(config: Config, fallback: str) -> str:
     name = Path(config.source).name if config.source and config.source != "<dict>" else ""
     return name or fallback
@@ -122,6 +175,8 @@ def compare(a: list[SectionResult], b: list[SectionResult], config_a: Config | N
         "config_differences": (config_differences(config_a, config_b)
                                if config_a is not None and config_b is not None else []),
         "bottom_line": {"a": S.bottom_line(S.all_claims(a)), "b": S.bottom_line(S.all_claims(b))},
+        "fingerprints": {side: F.fingerprint([c.to_json() for c in S.all_claims(x)])["digest"]
+                         for side, x in (("a", a), ("b", b))},
         "counts": {"statements": len(rows),
                    "verdict_changes": sum(r["verdict_differs"] for r in rows),
                    "number_changes_only": sum(bool(r["numbers_differ"]) and not

@@ -7,7 +7,10 @@ Writes ``index.html`` (self-contained), ``results.json`` and ``figures/`` into `
 or a figure failed (the rest of the report is still written).  With ``--compare
 OTHER.toml`` the same sections are computed for the other design too, and ``compare.html``
 and ``compare.json`` (both designs' verdicts and key numbers, the differences listed) are
-written into the same folder; the JSON output then carries ``compare``.
+written into the same folder; the JSON output then carries ``compare``.  ``--compare
+OTHER/results.json`` compares with a report computed elsewhere (its records as they are).
+``results.json`` carries ``fingerprint`` (:mod:`reports.fingerprint`): a digest of the
+verdicts and key numbers, printed on the last line, equal on two machines that agree.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from analysis.cli.output import CommandOutput
 from analysis.config import Config, load, reproduce_command
 from analysis.config.io import output_dir
 from reports import build as build_mod
+from reports import compare as compare_mod
 
 DEFAULT_OUT = "reports/latest"
 
@@ -35,7 +39,8 @@ def cli_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--compare", default=None, metavar="OTHER.toml",
                    help="a second design (config file, or 'tuned' for this config with the "
                         "gains tuned by the sweep section) to put side by side with this "
-                        "one: writes compare.html and compare.json into --out")
+                        "one, or a results.json written elsewhere (its records as they are): "
+                        "writes compare.html and compare.json into --out")
 
 
 def cli_run(args, config: Config) -> CommandOutput:
@@ -46,6 +51,8 @@ def cli_run(args, config: Config) -> CommandOutput:
         if args.only and "sweep" not in args.only:
             raise ValueError("--compare tuned needs the sweep section (add 'sweep' to --only)")
         other = "tuned"
+    elif args.compare and args.compare.endswith(".json"):
+        other = compare_mod.load_results(args.compare)
     elif args.compare:
         other = load(args.compare)
     cmd = reproduce_command("report", config, "--quick" if args.quick else "",
@@ -64,7 +71,8 @@ def cli_run(args, config: Config) -> CommandOutput:
     summary = {"index": str(outdir / "index.html"), "results": str(outdir / "results.json"),
                "verdicts": run.counts, "timings": res["timings"],
                "figure_failures": res["figure_failures"],
-               "section_failures": res["section_failures"], "claims": res["claims"]}
+               "section_failures": res["section_failures"], "claims": res["claims"],
+               "fingerprint": res["fingerprint"]}
     if "comparison" in res:
         cmp = res["comparison"]
         k = cmp["counts"]
@@ -78,4 +86,8 @@ def cli_run(args, config: Config) -> CommandOutput:
             if d["verdict_a"] != d["verdict_b"]:
                 law = f" [{d['law']}]" if d["law"] else ""
                 text += f"\n  {d['id']}{law}: {d['verdict_a']} -> {d['verdict_b']}"
+    fp = res["fingerprint"]
+    text += (f"\nfingerprint {fp['digest']} (verdicts and key numbers: "
+             + ", ".join(f"{k} {v}" for k, v in fp["key_numbers"].items()
+                         if v is not None and not isinstance(v, dict)) + ")")
     return CommandOutput(summary, text, exit_code=0 if run.ok else 1)

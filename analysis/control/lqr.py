@@ -77,9 +77,9 @@ class LQRDesign:
     Q, R : numpy.ndarray
         Weights (6x6 on ``z``, 2x2 on ``u``).
     K : numpy.ndarray
-        Gain on ``z`` (2x6): ``u = -K z``.
+        Gain on ``z`` (2x6): ``u = -K z`` (rounded by :func:`canonical`).
     P : numpy.ndarray
-        Riccati solution (6x6); ``V = z^T P z``.
+        Riccati solution (6x6, symmetric, rounded by :func:`canonical`); ``V = z^T P z``.
     Ac, Bc : numpy.ndarray
         Controllable part of the linearisation.
     eigenvalues : numpy.ndarray
@@ -187,6 +187,23 @@ def loop_margins(A: np.ndarray, B: np.ndarray, K: np.ndarray,
     return out
 
 
+CANONICAL_BITS = 30
+"""``K`` and ``P`` keep this many significant bits (relative rounding ~1e-9)."""
+
+
+def canonical(a: np.ndarray, bits: int = CANONICAL_BITS) -> np.ndarray:
+    """``a`` with every entry rounded to ``bits`` significant bits.
+
+    The Riccati solution differs in its last bits between BLAS kernels (~1e-14 relative:
+    ``OPENBLAS_CORETYPE``, another CPU); everything downstream (the SOS certificate's data,
+    the switch set, the simulations) uses ``K`` and ``P``, so they are rounded once here and
+    every machine starts from the same design (a difference survives only when an entry lies
+    within ~1e-14 of a rounding boundary: odds ~1e-5 per entry).
+    """
+    m, e = np.frexp(np.asarray(a, float))
+    return np.ldexp(np.round(np.ldexp(m, bits)), e - bits)
+
+
 def design(params: ReducedParams, settings: LQRSettings | None = None) -> LQRDesign:
     """Design the catch LQR on the controllable part of the linearisation.
 
@@ -204,6 +221,7 @@ def design(params: ReducedParams, settings: LQRSettings | None = None) -> LQRDes
     dec = lin_mod.controllable_decomposition(lin)
     Q, R = np.diag(st.Q), np.diag(st.R)
     K, P, E = lqr_gain(dec.Ac, dec.Bc, Q, R)
+    K, P = canonical(K), canonical(0.5 * (P + P.T))
     absr, relr = riccati_residual(dec.Ac, dec.Bc, Q, R, P)
     P_sp = solve_continuous_are(dec.Ac, dec.Bc, Q, R)
     diff = float(np.max(np.abs(P - P_sp)))

@@ -104,15 +104,45 @@ class Verification:
     n_unknowns: int = 0
     n_equations: int = 0
     seconds: float = 0.0
+    interior_status: str = ""
+    """Status of the interior re-solve (the last one)."""
+    solver: str = "CLARABEL"
+    """The solver of the interior re-solve (never the one that proposed the level)."""
+    rejection: str = ""
+    """Why a failed check failed, one of :data:`REJECTIONS` (empty if ``ok``)."""
+    tries: list[dict] = field(default_factory=list)
+    """Every solver setting tried at this level (:func:`analysis.numerics.sos_level.rigorous`)."""
+
+
+REJECTIONS: tuple[str, ...] = ("infeasible", "solver-failed", "exact-check-failed")
+"""Why a level's rigorous check failed: the interior program has no positive semidefinite
+point (``t < -`` :data:`INFEASIBLE_T`, or the solver reports infeasibility), the solver
+returned no usable point (an error or a non-optimal status), or it returned one that the
+exact projection and ``L D L^T`` did not turn into a proof."""
+INFEASIBLE_T = 1e-7
+"""An interior optimum ``t`` below ``-INFEASIBLE_T`` means no Gram point is PSD: the program
+is infeasible at that level (unit-normalised target; Clarabel's accuracy is ~1e-8)."""
+
+
+def rejection_kind(status: str, t_int: float | None, ok: bool) -> str:
+    """The :data:`REJECTIONS` entry of a check (``""`` if it passed)."""
+    if ok:
+        return ""
+    if status.startswith("infeasible"):
+        return "infeasible"
+    if t_int is None or status not in ("optimal", "optimal_inaccurate"):
+        return "solver-failed"
+    return "infeasible" if t_int < -INFEASIBLE_T else "exact-check-failed"
 
 
 def _gram_blocks(prog: _sos.CompiledLevel) -> list:
     return [b for b in prog.blocks + prog.L_ones if b.gram and b.size]
 
 
-def _interior(prog: _sos.CompiledLevel, rho: float, names: set[str]):
-    """Maximise ``t`` with ``G >= t I`` for the Gram blocks ``names`` at ``rho``;
-    ``(t, status)``."""
+def _interior(prog: _sos.CompiledLevel, rho: float, names: set[str],
+              solver: str = "CLARABEL", solver_opts: dict | None = None):
+    """Maximise ``t`` with ``G >= t I`` for the Gram blocks ``names`` at ``rho`` (with
+    ``solver`` and its options); ``(t, status)``."""
     t = cp.Variable(name="t_interior")
     cons = list(prog.cvx.constraints)
     for b in _gram_blocks(prog):
@@ -123,7 +153,7 @@ def _interior(prog: _sos.CompiledLevel, rho: float, names: set[str]):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            pr.solve(solver="CLARABEL")
+            pr.solve(solver=solver, **(solver_opts or {}))
         status = str(pr.status)
     except cp.error.SolverError as exc:
         return None, f"solver_error: {exc}"
@@ -366,7 +396,8 @@ def exact_check(prog: _sos.CompiledLevel, rho: float | Fraction,
                         fixed=sorted(b.name for b in fixed), zeroed=zeroed)
 
 
-def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6) -> Verification:
+def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6, solver: str = "CLARABEL",
+           solver_opts: dict | None = None) -> Verification:
     """Rigorous check that ``problem`` is certified at level ``rho`` (see module docstring).
 
     Parameters
@@ -375,6 +406,9 @@ def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6) -> Verificat
     rho : float
         The level (rounded down to a short rational with ``digits`` significant digits,
         so the verified level is never above ``rho``).
+    solver, solver_opts : str, dict
+        The cvxpy solver of the interior re-solve and its options (the exact steps do not
+        depend on them).
 
     Returns
     -------
@@ -389,10 +423,10 @@ def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6) -> Verificat
     prog = _sos.CompiledLevel(problem)
     adj = {b.name for b in _gram_blocks(prog)}
     for _ in range(len(adj)):
-        t_int, status = _interior(prog, float(rho_f), adj)
+        t_int, status = _interior(prog, float(rho_f), adj, solver, solver_opts)
         if t_int is None or status not in ("optimal", "optimal_inaccurate") or \
-                t_int > INTERIOR_TOL:
-            break
+                t_int > INTERIOR_TOL or t_int < -INFEASIBLE_T:
+            break  # (t < 0: no PSD point at all, fixing blocks cannot help)
         # blocks the solver cannot lift off the boundary stay fixed (exact R R^T rounding)
         low = set()
         for b in _gram_blocks(prog):
@@ -407,11 +441,19 @@ def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6) -> Verificat
     if t_int is None or status not in ("optimal", "optimal_inaccurate"):
         return Verification(float(rho_f), str(rho_f), False,
                             reason=f"interior re-solve returned {status}", dropped=dropped,
-                            seconds=time.perf_counter() - t0)
+                            seconds=time.perf_counter() - t0, interior_status=status,
+                            solver=solver, rejection=rejection_kind(status, t_int, False))
+    if t_int < -INFEASIBLE_T:
+        return Verification(float(rho_f), str(rho_f), False, interior_t=t_int,
+                            reason=f"the interior re-solve has no PSD point (t = {t_int:.3g})",
+                            dropped=dropped, seconds=time.perf_counter() - t0,
+                            interior_status=status, solver=solver, rejection="infeasible")
     res = exact_check(prog, rho_f, adjustable=adj)
     res.interior_t = t_int
     res.dropped = dropped
     res.seconds = time.perf_counter() - t0
+    res.interior_status, res.solver = status, solver
+    res.rejection = rejection_kind(status, t_int, res.ok)
     if not res.ok and t_int <= INTERIOR_TOL:
         res.reason += (f"; the interior re-solve found no strictly feasible point for "
                        f"{sorted(adj)} (t = {t_int:.3g})")

@@ -46,15 +46,13 @@ def test_roa_settings_validation():
 def test_roa_quick_presets():
     full = ROASettings.from_config(PAPER)
     quick = ROASettings.from_config(PAPER, quick=True)
-    assert (full.n_samples, full.n_sim, full.t_sim, full.bisection_tol) == (100000, 200, 20.0,
-                                                                           1e-2)
+    assert (full.n_samples, full.n_sim, full.t_sim, full.level_grid) == (100000, 200, 20.0, 256)
     assert full.cross_check and full.level_rel_tol == 5e-2 and not full.quick
-    assert (quick.n_samples, quick.n_sim, quick.t_sim, quick.bisection_tol) == (20000, 16, 15.0,
-                                                                               0.15)
+    assert (quick.n_samples, quick.n_sim, quick.t_sim, quick.level_grid) == (20000, 16, 15.0, 32)
     assert not quick.cross_check and quick.level_rel_tol == 0.3 and quick.quick
-    # quick mode never lengthens the horizon nor tightens the bisection
-    q2 = ROASettings.from_config(make_config(roa={"t_sim": 5.0, "bisection_tol": 0.3}), quick=True)
-    assert (q2.t_sim, q2.bisection_tol) == (5.0, 0.3)
+    # quick mode never lengthens the horizon nor refines the level grid
+    q2 = ROASettings.from_config(make_config(roa={"t_sim": 5.0, "level_grid": 16}), quick=True)
+    assert (q2.t_sim, q2.level_grid) == (5.0, 16)
     assert "quick" not in OPTIONAL_SECTIONS["roa"]
 
 

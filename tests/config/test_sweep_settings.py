@@ -59,7 +59,7 @@ def test_defaults_quick_presets_and_derived_fields():
     cfg = _config()
     full, quick = SweepSettings.from_config(cfg), SweepSettings.from_config(cfg, quick=True)
     assert config_mod.OPTIONAL_SECTIONS["sweep"] == SweepSettings.defaults()
-    assert (full.grid_n, quick.grid_n) == (32, 8) and (full.n_starts, quick.n_starts) == (96, 16)
+    assert (full.grid_n, quick.grid_n) == (32, 8) and (full.n_starts, quick.n_starts) == (128, 16)
     assert (full.check_starts, quick.check_starts) == (5, 2) and not full.quick and quick.quick
     assert len(full.resolved_base_state) == 7 and full.base_state == ()
     assert full.tune_bounds[0] == full.bounds_k_E and full.tune_bounds[-1] == full.bounds_rho_in

@@ -139,7 +139,8 @@ def test_certificate_is_rigorous_and_below_the_sampled_level(subs, forward_cert,
     assert cert.certified and cert.rho > 0, cert.reason
     assert all(lv.verification.ok for lv in cert.levels)
     samp = roa.sampling_estimate(sub, PAPER_PARAMS, 20000, 5, sub.theta_cap(math.pi / 2))
-    assert cert.rho <= cert.rho_numerical <= samp.rho
+    assert cert.rho <= samp.rho and cert.rho_numerical <= samp.rho  # (the rigorous grid walk
+    # may pass above the bisection's level: rho_numerical is not an upper bound)
     assert cert.rho < cert.rho_cap
     # Vdot < 0 at every sample inside the certified set (sampled check of the claim)
     rng = np.random.default_rng(9)

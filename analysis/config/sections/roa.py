@@ -39,13 +39,13 @@ class ROASettings(SectionSettings):
         half the degree of the program's data when that is larger).  The other multipliers
         take ``sigma_0``'s degree - 1 (the largest the program's degree allows), so they have
         no setting of their own.
-    bisection_tol : float
-        Relative tolerance of the SOS level bisection (in (0, 0.5)).
-    quick_bisection_tol : float
-        Quick mode: the tolerance is ``max(bisection_tol, quick_bisection_tol)``.
+    level_grid, quick_level_grid : int
+        SOS levels are multiples of ``rho_cap / level_grid`` (full / quick mode; >= 4): the
+        certified level is the largest grid level the rigorous check passes
+        (:func:`analysis.numerics.sos_level.grid_level`).
     psd_tol, residual_tol, margin : float
         Gram PSD tolerance and coefficient-residual tolerance of the solver checks that
-        steer the bisection (not a proof), and the decay margin (in (0, 1)).
+        steer the level search (not a proof), and the decay margin (in (0, 1)).
     cross_check, quick_cross_check : bool
         Cross-solve the numerical SOS level with SCS (full: yes; quick: no).  Reported
         only: whether the level is certified is decided by the rigorous exact-arithmetic
@@ -72,8 +72,8 @@ class ROASettings(SectionSettings):
     t_sim: float = 20.0
     quick_t_sim: float = 15.0
     sos_degree: int = 3
-    bisection_tol: float = 1e-2
-    quick_bisection_tol: float = 0.15
+    level_grid: int = 256
+    quick_level_grid: int = 32
     psd_tol: float = 1e-8
     residual_tol: float = 1e-7
     margin: float = 1e-4
@@ -92,9 +92,10 @@ class ROASettings(SectionSettings):
             raise ROAConfigError(f"roa.t_sim: must be > 0 s, got {self.t_sim}")
         if self.sos_degree not in (3, 4):
             raise ROAConfigError(f"roa.sos_degree: must be 3 or 4, got {self.sos_degree}")
-        if not 0 < self.bisection_tol < 0.5:
-            raise ROAConfigError(f"roa.bisection_tol: must be in (0, 0.5), got "
-                                 f"{self.bisection_tol}")
+        for k in ("level_grid", "quick_level_grid"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 4:
+                raise ROAConfigError(f"roa.{k}: must be an integer >= 4, got {v!r}")
         for k in ("psd_tol", "residual_tol", "margin", "level_rel_tol"):
             val = getattr(self, k)
             if not 0 < val < 1:
@@ -106,7 +107,7 @@ class ROASettings(SectionSettings):
 
         Quick mode: ``n_samples = quick_samples``, ``n_sim = quick_sim``,
         ``t_sim = min(t_sim, quick_t_sim)``,
-        ``bisection_tol = max(bisection_tol, quick_bisection_tol)``,
+        ``level_grid = min(level_grid, quick_level_grid)``,
         ``cross_check = quick_cross_check``, ``level_rel_tol = quick_level_rel_tol``.
         """
         kw: dict[str, Any] = cls.values(config, quick=False)
@@ -114,7 +115,7 @@ class ROASettings(SectionSettings):
             kw["n_samples"] = kw["quick_samples"]
             kw["n_sim"] = kw["quick_sim"]
             kw["t_sim"] = min(kw["t_sim"], kw["quick_t_sim"])
-            kw["bisection_tol"] = max(kw["bisection_tol"], kw["quick_bisection_tol"])
+            kw["level_grid"] = min(kw["level_grid"], kw["quick_level_grid"])
             kw["cross_check"] = kw["quick_cross_check"]
             kw["level_rel_tol"] = kw["quick_level_rel_tol"]
         return cls(quick=bool(quick), **kw)

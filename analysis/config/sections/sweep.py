@@ -6,7 +6,9 @@ a minimal state ``(x, y, psi, theta, v, psid, thetad)``; empty = ``[initial_stat
 seeded starts ``x, y`` in ``[-start_xy, start_xy]`` m, ``psi, theta`` in
 ``[-pi, pi]``, rates in ``[-start_rate, start_rate]``; two-gain maps of the base start,
 ``gain_map_n`` log-spaced values per axis within the ``bounds_*``; tuning: differential
-evolution in ``log10`` within ``bounds_*``, wheel torque bound [N m]; robustness: the
+evolution in ``log10`` within ``bounds_*`` (at most ``tune_maxiter`` generations of
+``tune_popsize`` x 6 candidates, stopped early when the best objective has not improved
+for ``tune_patience`` generations), wheel torque bound [N m]; robustness: the
 paper's and the tuned gains scored on the first ``robust_starts`` validation starts under
 ``+-robust_error`` (relative) in each of ``M, m, J, l`` (the 16 corners and
 ``robust_samples`` seeded samples of the box; with ``tune_robust`` the tuning starts
@@ -84,7 +86,7 @@ class SweepSettings(SectionSettings):
     x_range: tuple[float, float] = (-30.0, 30.0)
     y_range: tuple[float, float] = (-30.0, 30.0)
     base_state: tuple[float, ...] = ()
-    n_starts: int = 96
+    n_starts: int = 128
     quick_n_starts: int = 16
     seed: int = 20261218
     n_validate: int = 512
@@ -95,12 +97,13 @@ class SweepSettings(SectionSettings):
     gain_map_n: int = 15
     quick_gain_map_n: int = 4
     torque_bound: float = 5.0
-    tune_maxiter: int = 12
+    tune_maxiter: int = 60
     quick_tune_maxiter: int = 1
-    tune_popsize: int = 5
+    tune_popsize: int = 8
     quick_tune_popsize: int = 2
+    tune_patience: int = 10
     tune_seed: int = 20261220
-    tune_robust: bool = False
+    tune_robust: bool = True
     robust_error: float = 0.2
     robust_samples: int = 8
     quick_robust_samples: int = 2
@@ -175,6 +178,7 @@ class SweepSettings(SectionSettings):
             self._integer(k, 2)
         for k in ("n_starts", "quick_n_starts", "n_validate", "quick_n_validate",
                   "tune_maxiter", "quick_tune_maxiter", "tune_popsize", "quick_tune_popsize",
+                  "tune_patience",
                   "robust_starts", "quick_robust_starts"):
             self._integer(k, 1)
         for k in ("check_starts", "quick_check_starts"):

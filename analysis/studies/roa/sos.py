@@ -43,7 +43,7 @@ from analysis.config.sections.lqr import LQRSettings
 from analysis.config.sections.roa import ROASettings
 from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
-from analysis.numerics import exact, sos, sos_program, sos_verify
+from analysis.numerics import exact, sos, sos_level, sos_program, sos_verify
 from analysis.numerics.disk_cache import pickled
 from analysis.studies.roa.loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
 from models import derivation
@@ -297,7 +297,9 @@ class Certificate:
 
 
 def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> Certificate:
-    """Largest certified level of ``V`` for ``sub`` (bisection on rho per program)."""
+    """Largest certified level of ``V`` for ``sub``: per program, the largest multiple of
+    ``rho_cap / level_grid`` the rigorous check passes
+    (:func:`analysis.numerics.sos_level.grid_level`); the certificate is the smallest."""
     cap = sub.theta_cap(math.pi / 2)
     ends = COS_E_ENDS if "e_psi" in sub.coords else COS_E_ENDS[:1]
     levels, err, degs, det_text = [], 0.0, (0, 0), ""
@@ -311,11 +313,9 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> C
         prob = level_problem(pm, st, f"{sub.name} catch loop ({end})" if len(ends) > 1
                              else f"{sub.name} catch loop")
         degs, det_text = (prob.degree, prob.multiplier_degree), pm.texts["det_hat"]
-        levels.append(sos.max_level(prob, LEVEL_FRACTION_OF_CAP, rel_tol=st.bisection_tol,
-                                    psd_tol=st.psd_tol, residual_tol=st.residual_tol,
-                                    cross_check=st.cross_check,
-                                    backoff=sos.VERIFY_BACKOFF if not st.quick
-                                    else (1.0, 0.5)))
+        levels.append(sos_level.grid_level(prob, 1.0, st.level_grid, LEVEL_FRACTION_OF_CAP,
+                                           psd_tol=st.psd_tol, residual_tol=st.residual_tol,
+                                           cross_check=st.cross_check))
     certified = all(lv.certified for lv in levels)
     rho = min(lv.rho for lv in levels) * cap if certified else 0.0
     reason = ""
@@ -335,7 +335,8 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> C
 
 CACHE_DIR = Path("build") / "catch_level"
 """On-disk cache of :func:`catch_certificate`, under the working directory's ``build/``."""
-_SOURCES = (sos.__file__, sos_program.__file__, sos_verify.__file__, exact.__file__,
+_SOURCES = (sos.__file__, sos_program.__file__, sos_verify.__file__, sos_level.__file__,
+            exact.__file__,
             lqr_mod.__file__, __file__)
 
 
@@ -345,7 +346,7 @@ def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASet
     the settings the certificate depends on, and the source of the code that computes it
     (a code change invalidates the cache)."""
     relevant = {k: getattr(settings, k) for k in (
-        "sos_degree", "bisection_tol", "psd_tol",
+        "sos_degree", "level_grid", "psd_tol",
         "residual_tol", "margin", "cross_check", "quick")}
     h = hashlib.sha256(repr((subsystem, sorted(params.as_dict().items()), repr(lqr_settings),
                              sorted(relevant.items()))).encode())

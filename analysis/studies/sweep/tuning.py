@@ -3,7 +3,9 @@
 Seeded :func:`scipy.optimize.differential_evolution` (``polish=False``,
 vectorised: one batch per generation; the paper's gains in the initial
 population) over ``log10`` of the five gains and ``rho_in``, within the
-``[sweep] bounds_*``.  Objective (minimised, :func:`objective_values`):
+``[sweep] bounds_*``, stopped by :class:`Stopping` (no improvement of the best objective
+for ``tune_patience`` generations) or after ``tune_maxiter`` generations.  Objective
+(minimised, :func:`objective_values`):
 ``-(successes within the wheel-torque bound)/N + 0.5/N * mean(time to catch,
 t_final if not)/t_final`` -- lexicographic: first the success rate over the
 seeded starts, then the mean time to catch.  The tuned gains are validated on a
@@ -114,10 +116,13 @@ def tune(ctx: Context) -> TuneResult:
         count["nfev"] += S
         return objective_values(res, S, n, st.t_final, st.torque_bound)
 
+    stop = Stopping(st.tune_patience, 0.1 / n)  # a tenth of one start's success
+
     def callback(intermediate_result):
         history.append(float(intermediate_result.fun))
         progress(f"[sweep] tune: generation {len(history)}/{st.tune_maxiter}, best objective "
                  f"{intermediate_result.fun:.4f} ({time.perf_counter() - t0:.1f} s)")
+        return stop(history)
 
     out = differential_evolution(fun, bounds, seed=st.tune_seed, popsize=st.tune_popsize,
                                  maxiter=st.tune_maxiter, polish=False, vectorized=True,
@@ -144,6 +149,8 @@ def tune(ctx: Context) -> TuneResult:
            "tuned": evaluate(Xv, best[:5], rho)}
     settings = {"optimizer": "scipy.optimize.differential_evolution", "seed": st.tune_seed,
                 "popsize": st.tune_popsize, "maxiter": st.tune_maxiter, "polish": False,
+                "patience": st.tune_patience, "generations": len(history),
+                "stopping": stop.describe(history, st.tune_maxiter),
                 "init": "latinhypercube (paper gains as x0)", "n_starts": n, "seed_starts":
                 st.seed, "n_validate": Xv.shape[0], "validation_seed": st.validation_seed,
                 "torque_bound": st.torque_bound,
@@ -160,6 +167,38 @@ def tune(ctx: Context) -> TuneResult:
     return TuneResult(gains, rho, float(out.fun), train, val, history, count["nfev"],
                       count["traj"], str(out.message), time.perf_counter() - t0, settings,
                       robust, damp)
+
+
+@dataclass(frozen=True)
+class Stopping:
+    """The tuner's stopping rule: stop when the best objective has not improved (by more
+    than :attr:`min_gain`; the tuner uses a tenth of one start's success, so a shorter mean
+    time to catch alone does not keep the search going) for :attr:`patience` generations
+    (else at ``maxiter``)."""
+
+    patience: int
+    min_gain: float = 1e-9
+
+    def stalled(self, history: list[float]) -> int:
+        """Generations since the best objective last improved."""
+        best, since = float("inf"), 0
+        for f in history:
+            if f < best - self.min_gain:
+                best, since = f, 0
+            else:
+                since += 1
+        return since
+
+    def __call__(self, history: list[float]) -> bool:
+        return self.stalled(history) >= self.patience
+
+    def describe(self, history: list[float], maxiter: int) -> str:
+        """Why the search stopped, in words."""
+        rule = (f"stop when the best objective has not improved by more than "
+                f"{self.min_gain:.3g} for {self.patience} generations, else after {maxiter}")
+        if self(history):
+            return f"{rule}: converged after {len(history)} generations"
+        return f"{rule}: reached {len(history)} generations (not converged by the rule)"
 
 
 def robust_param_sets(params: np.ndarray, rel: float, n_samples: int, seed: int

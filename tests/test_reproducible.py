@@ -1,0 +1,83 @@
+"""The same certificate, the same tuned design and the same verdicts under two BLAS kernels
+and two thread counts, each on cold caches (issue 22).
+
+Each variant runs ``roa --quick --json`` and ``sweep --quick --tune --json`` in its own empty
+working directory (every cache under ``build/`` is cold; the derivation and compiled-driver
+caches under ``~/.cache`` hold no floating-point results of BLAS and stay shared).  One
+variant keeps this machine's defaults, the other selects another OpenBLAS kernel
+(``OPENBLAS_CORETYPE=Prescott``, as another CPU would) with one BLAS/OpenMP thread and one
+simulation worker.  Without the kernel-independent LQR design
+(:func:`analysis.control.lqr.canonical`) the two differ already in ``P``; the quick presets
+keep the cost at two parallel runs of about a minute each on two free cores.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from reports import fingerprint as F
+
+VARIANTS: dict[str, tuple[dict[str, str], str]] = {
+    "default": ({}, "2"),
+    "Prescott, one thread": ({"OPENBLAS_CORETYPE": "Prescott", "OPENBLAS_NUM_THREADS": "1",
+                              "OMP_NUM_THREADS": "1"}, "1"),
+}
+"""Variant -> (environment, ``sweep --workers``)."""
+
+
+def _run(cwd: Path, env: dict[str, str], *args: str) -> dict:
+    full = {k: v for k, v in os.environ.items()
+            if not k.startswith(("OPENBLAS_", "OMP_", "MKL_"))} | env
+    out = subprocess.run([sys.executable, "-m", "analysis", *args, "--json"], cwd=cwd,
+                         env=full, capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout)
+
+
+def _variant(tmp: Path, name: str) -> dict:
+    env, workers = VARIANTS[name]
+    cwd = tmp / name.replace(" ", "_").replace(",", "")
+    cwd.mkdir()
+    roa = _run(cwd, env, "roa", "--quick")
+    sweep = _run(cwd, env, "sweep", "--quick", "--tune", "--grid", "theta",
+                 "--controller", "hybrid", "--workers", workers, "--out", str(cwd / "sweep"))
+    assert not (Path.cwd() / "build").resolve() == (cwd / "build").resolve()
+    return {"roa": roa, "sweep": sweep}
+
+
+def key_results(r: dict) -> dict:
+    """What must agree exactly: every verdict, the certified levels and their grid levels,
+    the catch design's ``P``, the switch levels and the tuned design."""
+    roa, sweep = r["roa"], r["sweep"]
+    subs = {k: v for k, v in roa.items() if isinstance(v, dict) and "certificate" in v}
+    return {
+        "verdicts": [(c["id"], c["law"], c["verdict"]) for c in roa["claims"] + sweep["claims"]],
+        "certified": {k: v.get("rho_certified") for k, v in subs.items()},
+        "K": roa["K"], "P": {k: v.get("P") for k, v in subs.items()},
+        "programs": {k: [p["rho"] for p in (v["certificate"] or {}).get("programs", [])]
+                     for k, v in subs.items()},
+        "hybrid": roa["hybrid"]["levels"],
+        "tuned": sweep.get("tuned", {}).get("gains"), "tuned_rho_in":
+            sweep.get("tuned", {}).get("rho_in"),
+        "fingerprint": F.fingerprint(roa["claims"] + sweep["claims"])["digest"],
+    }
+
+
+@pytest.mark.slow
+def test_same_results_under_two_blas_kernels_and_thread_counts(tmp_path):
+    with ThreadPoolExecutor(max_workers=len(VARIANTS)) as ex:
+        res = dict(zip(VARIANTS, ex.map(lambda n: _variant(tmp_path, n), VARIANTS),
+                       strict=True))
+    keys = {n: key_results(r) for n, r in res.items()}
+    a, b = keys.values()
+    assert a["certified"] and all(v is not None for v in a["certified"].values())
+    assert a["tuned"] and a["P"]
+    for field in a:
+        assert a[field] == b[field], f"{field} differs between {list(VARIANTS)}"
