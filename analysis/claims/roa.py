@@ -76,6 +76,9 @@ def sos_status(cert) -> dict[str, Any]:
             "interior_t": ver.interior_t, "correction": ver.correction,
             "reason": ver.reason},
         "levels_tried": [a.rho * cert.rho_cap for a in lev.attempts],
+        "rejections": [{"rho": a.rho * cert.rho_cap, "why": a.rejection,
+                        "settings_tried": [t["setting"] for t in a.tries]}
+                       for lv in cert.levels for a in lv.attempts if not a.ok],
         "scs_cross_solve": None if lev.cross is None else {
             "status": lev.cross.status, "accepted": lev.cross.accepted,
             "note": "reported cross-solve, not a veto"}}
