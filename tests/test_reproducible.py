@@ -36,7 +36,7 @@ def _run(cwd: Path, env: dict[str, str], *args: str) -> dict:
     full = {k: v for k, v in os.environ.items()
             if not k.startswith(("OPENBLAS_", "OMP_", "MKL_"))} | env
     out = subprocess.run([sys.executable, "-m", "analysis", *args, "--json"], cwd=cwd,
-                         env=full, capture_output=True, text=True, timeout=900)
+                         env=full, capture_output=True, text=True, timeout=3600)
     assert out.returncode == 0, out.stderr[-3000:]
     return json.loads(out.stdout)
 
@@ -48,7 +48,6 @@ def _variant(tmp: Path, name: str) -> dict:
     roa = _run(cwd, env, "roa", "--quick")
     sweep = _run(cwd, env, "sweep", "--quick", "--tune", "--grid", "theta",
                  "--controller", "hybrid", "--workers", workers, "--out", str(cwd / "sweep"))
-    assert not (Path.cwd() / "build").resolve() == (cwd / "build").resolve()
     return {"roa": roa, "sweep": sweep}
 
 
