@@ -32,6 +32,7 @@ from fractions import Fraction
 
 import flint
 import numpy as np
+import scipy.linalg
 
 from analysis.numerics import sos_program as _sos
 from analysis.numerics.exact import ROUND_BITS
@@ -181,7 +182,10 @@ def _left_null(prog: _sos.CompiledLevel, cols) -> np.ndarray:
     for c, (*_, col) in enumerate(cols):
         for r, v in col.items():
             A[r, c] = float(v)
-    U, sv, _ = np.linalg.svd(A, full_matrices=True)
+    try:
+        U, sv, _ = np.linalg.svd(A, full_matrices=True)
+    except np.linalg.LinAlgError:  # gesdd did not converge: the slower, sturdier gesvd
+        U, sv, _ = scipy.linalg.svd(A, full_matrices=True, lapack_driver="gesvd")
     tol = max(A.shape) * np.finfo(float).eps * (sv[0] if sv.size else 1.0) * 1e3
     rank = int(np.sum(sv > tol))
     return U[:, rank:]

@@ -131,7 +131,7 @@ def test_tuning_reproducible_and_not_worse_than_paper(ctx):
     hi = [b_[1] for b_ in ctx.settings.tune_bounds]
     v = np.append(a.vector(), a.rho_in)
     assert np.all(v >= np.array(lo) * (1 - 1e-12)) and np.all(v <= np.array(hi) * (1 + 1e-12))
-    assert a.settings["robust_search"] == "nominal parameters only"
+    assert a.settings["robust_search"].startswith("start k on parameter set k mod")  # default
     for label in ("paper", "tuned"):
         r = a.robust[label]
         assert r["n_sets"] == 16 + ctx.settings.robust_samples and len(r["per_set"]) == 1 + r[
@@ -146,6 +146,9 @@ def test_robust_search_and_zero_error_score(ctx):
         tune_robust=True, robust_error=0.0)})
     t = tuning.tune(c2)
     assert t.settings["robust_search"].startswith("start k on parameter set k mod 19")
+    nominal = basins.Context(**{**ctx.__dict__, "settings": ctx.settings.replace(
+        tune_robust=False)})
+    assert tuning.tune(nominal).settings["robust_search"] == "nominal parameters only"
     r = t.robust["tuned"]
     assert r["per_set"] == [r["nominal"]] * len(r["per_set"]) and r["worst"] == r["nominal"]
 

@@ -91,7 +91,9 @@ def tune(ctx: Context) -> TuneResult:
     if cert is not None:  # switch in only inside the certified coupled set
         bounds[-1] = (min(bounds[-1][0], math.log10(cert)), min(bounds[-1][1], math.log10(cert)))
     x_paper = np.log10(np.append(ctx.gains, ctx.catch.rho_in))
-    x_paper = np.clip(x_paper, [b[0] for b in bounds], [b[1] for b in bounds])
+    lo_b, hi_b = np.array(bounds).T  # clipped a hair inside: scipy's rescaling of a point
+    pad = 1e-9 * (hi_b - lo_b)        # on a bound can land at 1 + 2e-16 and be refused
+    x_paper = np.clip(x_paper, lo_b + pad, hi_b - pad)
     P_train = None
     if st.tune_robust:  # start k on parameter set k mod (1 + 16 + samples): robust search
         P, _ = robust_param_sets(ctx.params, st.robust_error, st.robust_samples,
