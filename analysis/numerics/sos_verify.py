@@ -117,9 +117,10 @@ class Verification:
 
 REJECTIONS: tuple[str, ...] = ("infeasible", "solver-failed", "exact-check-failed")
 """Why a level's rigorous check failed: the interior program has no positive semidefinite
-point (``t < -`` :data:`INFEASIBLE_T`, or the solver reports infeasibility), the solver
-returned no usable point (an error or a non-optimal status), or it returned one that the
-exact projection and ``L D L^T`` did not turn into a proof."""
+point (an accurate optimum ``t < -`` :data:`INFEASIBLE_T`, or the solver reports
+infeasibility), the solver returned no usable point (an error, a non-optimal status, or an
+inaccurate optimum with ``t < 0``), or it returned one that the exact projection and
+``L D L^T`` did not turn into a proof."""
 INFEASIBLE_T = 1e-7
 """An interior optimum ``t`` below ``-INFEASIBLE_T`` means no Gram point is PSD: the program
 is infeasible at that level (unit-normalised target; Clarabel's accuracy is ~1e-8)."""
@@ -133,7 +134,9 @@ def rejection_kind(status: str, t_int: float | None, ok: bool) -> str:
         return "infeasible"
     if t_int is None or status not in ("optimal", "optimal_inaccurate"):
         return "solver-failed"
-    return "infeasible" if t_int < -INFEASIBLE_T else "exact-check-failed"
+    if t_int < -INFEASIBLE_T:  # an inaccurate optimum proves nothing: solved again
+        return "infeasible" if status == "optimal" else "solver-failed"
+    return "exact-check-failed"
 
 
 def _gram_blocks(prog: _sos.CompiledLevel) -> list:
@@ -429,7 +432,7 @@ def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6, solver: str 
     for _ in range(len(adj)):
         t_int, status = _interior(prog, float(rho_f), adj, solver, solver_opts)
         if t_int is None or status not in ("optimal", "optimal_inaccurate") or \
-                t_int > INTERIOR_TOL or t_int < -INFEASIBLE_T:
+                t_int > INTERIOR_TOL or (t_int < -INFEASIBLE_T and status == "optimal"):
             break  # (t < 0: no PSD point at all, fixing blocks cannot help)
         # blocks the solver cannot lift off the boundary stay fixed (exact R R^T rounding)
         low = set()
@@ -447,7 +450,7 @@ def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6, solver: str 
                             reason=f"interior re-solve returned {status}", dropped=dropped,
                             seconds=time.perf_counter() - t0, interior_status=status,
                             solver=solver, rejection=rejection_kind(status, t_int, False))
-    if t_int < -INFEASIBLE_T:
+    if t_int < -INFEASIBLE_T and status == "optimal":
         return Verification(float(rho_f), str(rho_f), False, interior_t=t_int,
                             reason=f"the interior re-solve has no PSD point (t = {t_int:.3g})",
                             dropped=dropped, seconds=time.perf_counter() - t0,

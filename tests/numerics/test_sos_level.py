@@ -24,9 +24,12 @@ def test_rejection_kinds_are_told_apart():
              sos_verify.rejection_kind("infeasible", None, False),
              sos_verify.rejection_kind("optimal", -1e-3, False),
              sos_verify.rejection_kind("solver_error: Clarabel failed", None, False),
-             sos_verify.rejection_kind("optimal", 1e-6, False)}
+             sos_verify.rejection_kind("optimal", 1e-6, False),
+             sos_verify.rejection_kind("optimal_inaccurate", -1e-3, False)}
     assert kinds == {"", "infeasible", "solver-failed", "exact-check-failed"}
     assert set(sos_verify.REJECTIONS) == kinds - {""}
+    # only an accurate optimum with t < 0 is a proof of infeasibility
+    assert sos_verify.rejection_kind("optimal_inaccurate", -1e-3, False) == "solver-failed"
 
 
 def test_grid_level_is_the_last_grid_level_the_rigorous_check_passes():
