@@ -10,7 +10,7 @@ A key ``k`` with a quick sibling ``quick_k`` is probed in full mode, ``quick_k``
 mode.  The ``[lqr]`` probe is the LQR study (gain, closed loop, heading checks, parameter
 errors); the ``[roa]`` probe is the SOS program and the solver settings that
 :func:`analysis.studies.roa.sos.sos_certificate` hands to
-:func:`analysis.numerics.sos.max_level` (captured, not solved): a setting absorbed before
+:func:`analysis.numerics.sos_level.grid_level` (captured, not solved): a setting absorbed before
 it reaches the program -- as ``multiplier_degree`` was, by ``max(multiplier_degree,
 d0 - 1)`` -- leaves it unchanged and fails here.
 """
@@ -28,7 +28,7 @@ from analysis.claims.audit import decide_equation
 from analysis.config import SECTION_CLASSES, ConfigError, load, validate
 from analysis.config.sections.audit import AuditSettings
 from analysis.control.lqr import cached_design
-from analysis.numerics import sos
+from analysis.numerics import sos_level
 from analysis.studies.audit import run_audit
 from analysis.studies.lqr import analyse
 from analysis.studies.roa import loop as roa_loop
@@ -86,11 +86,11 @@ def _lqr_probe(config, quick: bool) -> Any:
 def _roa_probe(config, quick: bool, monkeypatch: pytest.MonkeyPatch) -> Any:
     calls = []
 
-    def capture(problem, rho_cap, **kw):
-        calls.append((repr(dataclasses.astuple(problem)), rho_cap, sorted(kw.items())))
+    def capture(problem, rho_cap, *args, **kw):
+        calls.append((repr(dataclasses.astuple(problem)), rho_cap, args, sorted(kw.items())))
         raise _Captured
 
-    monkeypatch.setattr(sos, "max_level", capture)
+    monkeypatch.setattr(sos_level, "grid_level", capture)
     st = config.settings("roa", quick)
     sub = roa_loop.subsystems(cached_design(config.params, config.settings("lqr", quick)))
     with pytest.raises(_Captured):

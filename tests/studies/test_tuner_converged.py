@@ -9,7 +9,7 @@ import pytest
 
 from analysis import config as config_mod
 from analysis.config.sections.sweep import SweepSettings
-from analysis.studies import basins, tuning
+from analysis.studies.sweep import basins, tuning
 
 PAPER = config_mod.load()
 BOUND_SHIFT = 0.02
