@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 # module from source again (test collection: 13 s -> 4.5 s per worker with the caches warm).
 unexport PYTHONDONTWRITEBYTECODE
 
-.PHONY: venv report test lint bench docs clean
+.PHONY: venv report test lint bench docs clean certify
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,12 @@ report: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n auto
+
+# The catch certificates shipped as package data (analysis/data/certificates/): searched
+# afresh (progress on stderr) for the default config, full and quick mode; every later run
+# with the same problem verifies them exactly instead of searching.
+certify: $(STAMP)
+	$(PY) -m analysis.studies.roa.certify
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

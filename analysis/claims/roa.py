@@ -24,6 +24,7 @@ from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.hybrid import HybridSettings
 from analysis.config.sections.roa import ROASettings
+from analysis.numerics import sos_level, sos_verify
 from analysis.studies.roa import (
     HybridRun,
     ROAAnalysis,
@@ -79,6 +80,12 @@ def sos_status(cert) -> dict[str, Any]:
         "rejections": [{"rho": a.rho * cert.rho_cap, "why": a.rejection,
                         "settings_tried": [t["setting"] for t in a.tries]}
                        for lv in cert.levels for a in lv.attempts if not a.ok],
+        "rejection_counts": {k: sum(sos_level.rejections(lv)[k] for lv in cert.levels)
+                             for k in sos_verify.REJECTIONS},
+        "certificate_source": [
+            f"stored certificate {lv.stored}, verified exactly on load (no solver)"
+            if getattr(lv, "stored", "") else "searched (sos_level.grid_level)"
+            for lv in cert.levels],
         "scs_cross_solve": None if lev.cross is None else {
             "status": lev.cross.status, "accepted": lev.cross.accepted,
             "note": "reported cross-solve, not a veto"}}

@@ -99,6 +99,7 @@ class LevelCertificate:
     gram_sizes : dict
     seconds : float
     description : str
+    stored : str
     """
 
     rho: float
@@ -117,6 +118,9 @@ class LevelCertificate:
     gram_sizes: dict[str, int]
     seconds: float
     description: str = ""
+    stored: str = ""
+    """The stored certificate (file name) this level was verified from on load, with no
+    search (:mod:`analysis.numerics.sos_store`); empty when it was searched."""
 
 
 VERIFY_BACKOFF = (1.0, 0.95, 0.8, 0.5)

@@ -113,6 +113,11 @@ class Verification:
     """Why a failed check failed, one of :data:`REJECTIONS` (empty if ``ok``)."""
     tries: list[dict] = field(default_factory=list)
     """Every solver setting tried at this level (:func:`analysis.numerics.sos_level.rigorous`)."""
+    values: dict[str, list] | None = None
+    """On success: every block's value as the exact check took it (doubles, before the
+    target's rescaling: Gram matrices as nested lists, free multipliers as lists), which
+    :func:`exact_check` with ``gram_override`` turns into the same proof again without a
+    solver (:mod:`analysis.numerics.sos_store` keeps them as data)."""
 
 
 REJECTIONS: tuple[str, ...] = ("infeasible", "solver-failed", "exact-check-failed")
@@ -456,6 +461,9 @@ def verify(problem: _sos.LevelProblem, rho: float, digits: int = 6, solver: str 
                             dropped=dropped, seconds=time.perf_counter() - t0,
                             interior_status=status, solver=solver, rejection="infeasible")
     res = exact_check(prog, rho_f, adjustable=adj)
+    if res.ok:
+        res.values = {b.name: np.asarray(b.var.value, float).tolist()
+                      for b in prog.blocks + prog.L_ones if b.size and b.var.value is not None}
     res.interior_t = t_int
     res.dropped = dropped
     res.seconds = time.perf_counter() - t0

@@ -39,11 +39,12 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from analysis.config.io import progress
 from analysis.config.sections.lqr import LQRSettings
 from analysis.config.sections.roa import ROASettings
 from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
-from analysis.numerics import exact, sos, sos_level, sos_program, sos_verify
+from analysis.numerics import exact, sos, sos_level, sos_program, sos_store, sos_verify
 from analysis.numerics.disk_cache import pickled
 from analysis.studies.roa.loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
 from models import derivation
@@ -296,26 +297,72 @@ class Certificate:
         return min(self.levels, key=lambda lv: (lv.rho if lv.certified else -1.0))
 
 
-def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> Certificate:
-    """Largest certified level of ``V`` for ``sub``: per program, the largest multiple of
-    ``rho_cap / level_grid`` the rigorous check passes
-    (:func:`analysis.numerics.sos_level.grid_level`); the certificate is the smallest."""
+CERTIFICATE_DIR = Path(__file__).resolve().parents[2] / "data" / "certificates"
+"""The certificates that ship with the package (``make certify`` writes them)."""
+CERTIFICATE_DIRS: list[Path] = [CERTIFICATE_DIR]
+"""Folders searched for a stored certificate, in order (:func:`sos_certificate`)."""
+
+
+def search_settings(st: ROASettings) -> dict[str, Any]:
+    """The settings of the level search that choose the level (part of a stored
+    certificate's fingerprint; the SCS cross-solve is reported only and is left out)."""
+    return {"method": "sos_level.grid_level", "rho_cap": 1.0, "level_grid": st.level_grid,
+            "fraction_of_cap": LEVEL_FRACTION_OF_CAP, "psd_tol": st.psd_tol,
+            "residual_tol": st.residual_tol}
+
+
+def programs(sub: Subsystem, params: ReducedParams, st: ROASettings
+             ) -> list[tuple[str, sos.LevelProblem, PolynomialModel, float]]:
+    """The SOS programs of ``sub``, one per ``cos(e_psi)`` end: ``(end, problem, model,
+    model error)`` (``RuntimeError`` if the polynomial model disagrees with CasADi's)."""
     cap = sub.theta_cap(math.pi / 2)
     ends = COS_E_ENDS if "e_psi" in sub.coords else COS_E_ENDS[:1]
-    levels, err, degs, det_text = [], 0.0, (0, 0), ""
+    out = []
     for end in ends:
         pm = polynomial_model(sub, params, cap, end)
         e = model_error(pm, sub, params)
-        err = max(err, e)
         if e > 1e-8:
             raise RuntimeError(f"polynomial model disagrees with the CasADi model "
                                f"(relative error {e:.2e})")
         prob = level_problem(pm, st, f"{sub.name} catch loop ({end})" if len(ends) > 1
                              else f"{sub.name} catch loop")
+        out.append((end, prob, pm, e))
+    return out
+
+
+def about(sub: Subsystem, params: ReducedParams, st: ROASettings, end: str) -> dict[str, Any]:
+    """What a stored certificate certifies, in readable form (its fingerprint is the exact
+    program data, :func:`analysis.numerics.sos_store.digest`)."""
+    return {"subsystem": sub.name, "program": end, "params": params.as_dict(),
+            "K": np.asarray(sub.K).tolist(), "P": np.asarray(sub.P).tolist(),
+            "coordinates": list(sub.coords), "rho_cap": sub.theta_cap(math.pi / 2),
+            "settings": {"sos_degree": st.sos_degree, "margin": st.margin,
+                         "quick": st.quick} | search_settings(st)}
+
+
+def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings,
+                    stored: bool = True) -> Certificate:
+    """Largest certified level of ``V`` for ``sub``: per program, a stored certificate whose
+    fingerprint matches, checked exactly on load with no solver
+    (:func:`analysis.numerics.sos_store.load_level`, folders :data:`CERTIFICATE_DIRS`;
+    skipped when ``stored`` is false), else the largest multiple of ``rho_cap / level_grid``
+    the rigorous check passes (:func:`analysis.numerics.sos_level.grid_level`, progress on
+    stderr); the certificate is the smallest."""
+    cap = sub.theta_cap(math.pi / 2)
+    ends = COS_E_ENDS if "e_psi" in sub.coords else COS_E_ENDS[:1]
+    levels, err, degs, det_text = [], 0.0, (0, 0), ""
+    for _end, prob, pm, e in programs(sub, params, st):
+        err = max(err, e)
         degs, det_text = (prob.degree, prob.multiplier_degree), pm.texts["det_hat"]
-        levels.append(sos_level.grid_level(prob, 1.0, st.level_grid, LEVEL_FRACTION_OF_CAP,
-                                           psd_tol=st.psd_tol, residual_tol=st.residual_tol,
-                                           cross_check=st.cross_check))
+        lev, why = (sos_store.load_level(prob, search_settings(st), CERTIFICATE_DIRS)
+                    if stored else (None, "stored certificates not used"))
+        if lev is None:
+            progress(f"[roa] {prob.description}: {why}; searching the level grid "
+                     f"(1/{st.level_grid} of rho_cap) ...")
+            lev = sos_level.grid_level(prob, 1.0, st.level_grid, LEVEL_FRACTION_OF_CAP,
+                                       psd_tol=st.psd_tol, residual_tol=st.residual_tol,
+                                       cross_check=st.cross_check)
+        levels.append(lev)
     certified = all(lv.certified for lv in levels)
     rho = min(lv.rho for lv in levels) * cap if certified else 0.0
     reason = ""
@@ -336,8 +383,7 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings) -> C
 CACHE_DIR = Path("build") / "catch_level"
 """On-disk cache of :func:`catch_certificate`, under the working directory's ``build/``."""
 _SOURCES = (sos.__file__, sos_program.__file__, sos_verify.__file__, sos_level.__file__,
-            exact.__file__,
-            lqr_mod.__file__, __file__)
+            sos_store.__file__, exact.__file__, lqr_mod.__file__, __file__)
 
 
 def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASettings,
@@ -352,6 +398,9 @@ def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASet
                              sorted(relevant.items()))).encode())
     for src in _SOURCES:
         h.update(Path(src).read_bytes())
+    for folder in CERTIFICATE_DIRS:  # the stored certificates it may be read from
+        for f in sorted(folder.glob("*.json")) if folder.is_dir() else ():
+            h.update(f.name.encode() + f.read_bytes())
     return h.hexdigest()[:32]
 
 
