@@ -1,14 +1,19 @@
 """The same certificate, the same tuned design and the same verdicts under two BLAS kernels
 and two thread counts, each on cold caches (issue 22).
 
-Each variant runs ``roa --quick --json`` and ``sweep --quick --tune --json`` in its own empty
-working directory (every cache under ``build/`` is cold; the derivation and compiled-driver
-caches under ``~/.cache`` hold no floating-point results of BLAS and stay shared).  One
-variant keeps this machine's defaults, the other selects another OpenBLAS kernel
-(``OPENBLAS_CORETYPE=Prescott``, as another CPU would) with one BLAS/OpenMP thread and one
-simulation worker.  Without the kernel-independent LQR design
-(:func:`analysis.control.lqr.canonical`) the two differ already in ``P``; the quick presets
-keep the cost at two parallel runs of about a minute each on two free cores.
+Each variant runs, in its own empty working directory (every cache under ``build/`` is cold;
+the derivation and compiled-driver caches under ``~/.cache`` hold no floating-point results
+of BLAS and stay shared): a fresh level search of the quick forward SOS program
+(``python -m analysis.studies.roa.certify --mode quick --subsystem forward``, stored
+certificates ignored), ``roa --quick --json`` (which verifies the shipped certificates
+exactly) and ``sweep --quick --tune --json``.  One variant keeps this machine's defaults, the
+other selects another OpenBLAS kernel (``OPENBLAS_CORETYPE=Prescott``, as another CPU would)
+with one BLAS/OpenMP thread and one simulation worker.  Without the kernel-independent LQR
+design (:func:`analysis.control.lqr.canonical`) the two differ already in ``P`` (and the
+programs' fingerprints differ).  The coupled program's search is left out: it costs minutes,
+and at its largest grid level the exact check's outcome still depends on the kernel (quick:
+7/32 of ``rho_cap`` passes with the default kernel, fails with Prescott); the shipped
+certificate is what makes the reported coupled level the same everywhere.
 """
 
 from __future__ import annotations
@@ -32,11 +37,14 @@ VARIANTS: dict[str, tuple[dict[str, str], str]] = {
 """Variant -> (environment, ``sweep --workers``)."""
 
 
-def _run(cwd: Path, env: dict[str, str], *args: str) -> dict:
-    full = {k: v for k, v in os.environ.items()
+def _env(env: dict[str, str]) -> dict[str, str]:
+    return {k: v for k, v in os.environ.items()
             if not k.startswith(("OPENBLAS_", "OMP_", "MKL_"))} | env
+
+
+def _run(cwd: Path, env: dict[str, str], *args: str) -> dict:
     out = subprocess.run([sys.executable, "-m", "analysis", *args, "--json"], cwd=cwd,
-                         env=full, capture_output=True, text=True, timeout=3600)
+                         env=_env(env), capture_output=True, text=True, timeout=3600)
     assert out.returncode == 0, out.stderr[-3000:]
     return json.loads(out.stdout)
 
@@ -45,10 +53,16 @@ def _variant(tmp: Path, name: str) -> dict:
     env, workers = VARIANTS[name]
     cwd = tmp / name.replace(" ", "_").replace(",", "")
     cwd.mkdir()
+    certs = cwd / "certs"
+    out = subprocess.run([sys.executable, "-m", "analysis.studies.roa.certify", "--mode",
+                          "quick", "--subsystem", "forward", "--out", str(certs)], cwd=cwd,
+                         env=_env(env), capture_output=True, text=True, timeout=3600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    searched = {p.name: json.loads(p.read_text())["rho_exact"] for p in certs.glob("*.json")}
     roa = _run(cwd, env, "roa", "--quick")
     sweep = _run(cwd, env, "sweep", "--quick", "--tune", "--grid", "theta",
                  "--controller", "hybrid", "--workers", workers, "--out", str(cwd / "sweep"))
-    return {"roa": roa, "sweep": sweep}
+    return {"roa": roa, "sweep": sweep, "searched": searched}
 
 
 def key_results(r: dict) -> dict:
@@ -66,6 +80,9 @@ def key_results(r: dict) -> dict:
         "tuned": sweep.get("tuned", {}).get("gains"), "tuned_rho_in":
             sweep.get("tuned", {}).get("rho_in"),
         "fingerprint": F.fingerprint(roa["claims"] + sweep["claims"])["digest"],
+        "searched_forward": r["searched"],
+        "sources": {k: [p["source"] for p in (v["certificate"] or {}).get("programs", [])]
+                    for k, v in subs.items()},
     }
 
 
@@ -77,6 +94,8 @@ def test_same_results_under_two_blas_kernels_and_thread_counts(tmp_path):
     keys = {n: key_results(r) for n, r in res.items()}
     a, b = keys.values()
     assert a["certified"] and all(v is not None for v in a["certified"].values())
-    assert a["tuned"] and a["P"]
+    assert a["tuned"] and a["P"] and len(a["searched_forward"]) == 1
+    assert all(s and all(x.startswith("stored certificate") for x in s)
+               for s in a["sources"].values()), a["sources"]
     for field in a:
         assert a[field] == b[field], f"{field} differs between {list(VARIANTS)}"

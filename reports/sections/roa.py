@@ -104,7 +104,16 @@ def covers(c: Certificate) -> str:
         f"(double-precision parameters, K and P); smallest pivot {v.min_pivot:.3g}, "
         f"smallest relative eigenvalue {v.min_eigenvalue:.3g}, projection correction "
         f"{v.correction:.2e}. SCS cross-solve ({SCS_TOL_FACTOR:g}x looser tolerances) "
-        f"reported, not a veto.")
+        f"reported, not a veto.{_source_text(c)}")
+
+
+def _source_text(c: Certificate) -> str:
+    stored = [lv.stored for lv in c.levels if getattr(lv, "stored", "")]
+    if not stored:
+        return " Found by the level search in this run."
+    return (f" Taken from the stored certificate{'s' if len(stored) > 1 else ''} "
+            f"{', '.join(stored)} (package data), verified exactly against this problem on "
+            f"load with no solver; the level search ran only where none matched.")
 
 
 def _sub_json(r: SubsystemROA) -> dict[str, Any]:
@@ -134,14 +143,23 @@ def _sub_json(r: SubsystemROA) -> dict[str, Any]:
     return out
 
 
+def _ver_json(ver) -> dict[str, Any]:
+    """A rigorous check's record without its block values (they live in the stored
+    certificate files, :mod:`analysis.numerics.sos_store`)."""
+    return {k: v for k, v in ver.__dict__.items() if k != "values"}
+
+
 def _program_json(c: Certificate, name: str, lev) -> dict[str, Any]:
     ver = lev.verification
     return {
         "program": name, "certified": lev.certified,
         "rho": lev.rho * c.rho_cap if lev.certified else None,
         "rho_numerical": lev.rho_numerical * c.rho_cap,
-        "rigorous_check": ver.__dict__ if ver is not None else None,
-        "rigorous_attempts": [a.__dict__ for a in lev.attempts],
+        "rigorous_check": _ver_json(ver) if ver is not None else None,
+        "rigorous_attempts": [_ver_json(a) for a in lev.attempts],
+        "stored_certificate": getattr(lev, "stored", "") or None,
+        "source": ("stored certificate, verified exactly on load (no solver)"
+                   if getattr(lev, "stored", "") else "searched"),
         "n_monomials": lev.n_monomials, "gram_sizes": lev.gram_sizes,
         "primary": lev.primary.__dict__ if lev.primary else None,
         "cross_check": (lev.cross.__dict__ | {"role": "reported, not a veto"})
