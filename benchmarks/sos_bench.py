@@ -26,7 +26,7 @@ def sos_rows(quick: bool = False) -> list[dict]:
     rows = []
     for name in ("forward", "coupled"):
         t0 = time.perf_counter()
-        cert = sos_certificate(subs[name], cfg.params, st)
+        cert = sos_certificate(subs[name], cfg.params, st, stored=False)  # solved afresh
         wall = time.perf_counter() - t0
         for prog, lev in zip(cert.programs, cert.levels, strict=True):
             ver = lev.verification

@@ -309,9 +309,9 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
             ["program", "solver", "rho", "status", "accepted", "min Gram eigenvalue",
              "residual", "seconds"], rows2,
             note=f"degree {2 * cert.degree} SOS, {lev.n_monomials} monomials, Gram sizes "
-                 f"{lev.gram_sizes}; {sum(len(lv.history) for lv in cert.levels)} bisection "
-                 f"solves in {cert.seconds:.1f} s; polynomial model vs CasADi relative error "
-                 f"{cert.model_error:.1e}. Rigorous checks: "
+                 f"{lev.gram_sizes}; {sum(len(lv.history) for lv in cert.levels)} level-search "
+                 f"solves, {cert.seconds:.1f} s in all;{_source_text(cert)} Polynomial model "
+                 f"vs CasADi relative error {cert.model_error:.1e}. Rigorous checks: "
                  + "; ".join(f"{name}, rho {a.rho * cert.rho_cap:.4g}: "
                              + ("passed" if a.ok else f"failed ({a.reason})")
                              for name, lv in zip(cert.programs, cert.levels, strict=True)

@@ -91,6 +91,7 @@ def _roa_probe(config, quick: bool, monkeypatch: pytest.MonkeyPatch) -> Any:
         raise _Captured
 
     monkeypatch.setattr(sos_level, "grid_level", capture)
+    monkeypatch.setattr(roa_sos, "CERTIFICATE_DIRS", [])  # the search, not a stored one
     st = config.settings("roa", quick)
     sub = roa_loop.subsystems(cached_design(config.params, config.settings("lqr", quick)))
     with pytest.raises(_Captured):

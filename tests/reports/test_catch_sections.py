@@ -32,7 +32,11 @@ def test_quick_report_section_is_ordered_and_complete(paper_quick_sections):
         assert cert_row["inside_diverged"] == 0
         assert all(b["converged"] == b["n"] for b in sub["boundary_checks"])
         for prog in sub["certificate"]["programs"]:
-            assert prog["primary"]["accepted"] and prog["rigorous_check"]["ok"]
+            assert prog["rigorous_check"]["ok"]
+            # a stored certificate is verified on load with no solve; a searched one carries
+            # the accepted primary solve
+            assert (prog["primary"] is None) == (prog["stored_certificate"] is not None)
+            assert prog["stored_certificate"] or prog["primary"]["accepted"]
             assert prog["cross_check"] is None  # quick mode: no SCS
     assert len(co["certificate"]["programs"]) == 2   # the two ends of cos(e_psi)
     assert d["ordered"]
