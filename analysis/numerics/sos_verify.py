@@ -332,7 +332,9 @@ def exact_check(prog: _sos.CompiledLevel, rho: float | Fraction,
             cols.append((b, i, j, col))
             v = vals[b.name]
             x0.append(_round(float(v[i, j] if b.gram else v[i]), unit))
-    null = _left_null(prog, cols)
+    # (only the fixed blocks need the adjustable columns' left null space: a full SVD of the
+    # coefficient matrix, the most expensive step of the check, skipped when there are none)
+    null = _left_null(prog, cols) if fixed else np.zeros((len(prog.index), 0))
     zeroed = []
     for b in fixed:
         bcols = _columns(prog, b, rho_q)
