@@ -11,6 +11,7 @@ import pytest
 from config_factory import make_config
 
 from analysis import config as config_mod
+from analysis.claims.roa import sos_status
 from analysis.config.sections.roa import ROASettings
 from analysis.control.lqr import cached_design
 from analysis.numerics import sos_level, sos_program, sos_verify
@@ -70,6 +71,8 @@ def test_the_shipped_certificate_verifies_without_a_search(name, quick, monkeypa
                                                                              rel=1e-12)
     assert all(lv.verification.ok and lv.verification.solver == "none (stored)"
                for lv in cert.levels)
+    rec = sos_status(cert)  # the roa record says where the level came from
+    assert all(src.startswith("stored certificate") for src in rec["certificate_source"])
 
 
 def test_a_changed_parameter_finds_no_stored_certificate_and_searches(monkeypatch, capsys):
@@ -89,6 +92,8 @@ def test_a_changed_parameter_finds_no_stored_certificate_and_searches(monkeypatc
     assert calls == ["forward catch loop"]
     assert "no stored certificate matches" in capsys.readouterr().err
     assert all(not lv.stored for lv in cert.levels)
+    assert sos_status(cert)["certificate_source"] == ["searched (sos_level.grid_level)"]
+    assert set(sos_status(cert)["rejection_counts"]) == set(sos_verify.REJECTIONS)
     assert cert.certified  # (a coarse grid, still a rigorous certificate)
 
 
