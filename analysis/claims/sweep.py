@@ -265,7 +265,9 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                  "robust": {k: {kk: vv for kk, vv in r.items() if kk not in ("per_set",
                                                                              "labels")}
                             for k, r in (t.robust or {}).items()},
-                 "damping": t.damping or {}, "zeta_min_tuned": damp.get("zeta_min")},
+                 "damping": t.damping or {}, "zeta_min_tuned": damp.get("zeta_min"),
+                 "stopping": t.settings.get("stopping"),
+                 "generations": t.settings.get("generations")},
         witness=witness,
         notes=["Correction = different gains (the law's structure is the corrected law plus "
                "the LQR catch of analysis/control/hybrid.py).",
