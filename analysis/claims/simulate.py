@@ -12,10 +12,12 @@ Every verdict is decided from a study result of :mod:`analysis.studies.simulate`
   corrected law is derived for, proved symbolically (:func:`decide_law_changes`).
 
 A run claim is decided on each robustness run (base, tighter tolerances, 8-state form) by
-:func:`decide_run`; it is ``inconclusive`` if they disagree (:func:`robust_decision`).  A run
-that stops early (singular radius, a bound) gives ``inconclusive`` for behaviour it did not
-reach, unless what happened before the stop decides the claim (the energy escaped its range:
-"E converges" fails; the run reached the goal at rest: "regulated" holds).
+:func:`decide_run`; it is ``inconclusive`` if they disagree (:func:`robust_decision`).  Every
+run's outcome is classified once by :mod:`analysis.simulation.outcome` (the same rule for
+favourable and unfavourable early stops): a confirmed finite-time escape fails every claim
+of the run (with ``counterexample`` evidence), a numerical stop is ``inconclusive`` with its
+reason, and a run that ran to the horizon or ended early in its end state (the goal at rest)
+is decided from the end state.  Every record carries the outcome as ``numbers["run"]``.
 
 The printed statements these checks touch are judged elsewhere, once: the damping of
 the Section 4 PD gains by ``lyapunov.pd_damping``, the printed (25) by
@@ -90,112 +92,114 @@ def _fail(reason: str, quantity: str, value: float, tolerance: float) -> RunDeci
                                          "tolerance": tolerance, "exceeds": value > tolerance})
 
 
-def _stopped(a: Assessment) -> str:
-    why = a.status if a.stop_reason == a.status else f"{a.status}: {a.stop_reason}"
-    return f"the run stopped ({why}) at t = {a.t_end:.4g} s"
+def _early(a: Assessment) -> RunDecision | None:
+    """The decision the run's outcome makes alone (:mod:`analysis.simulation.outcome`): an
+    escape fails every claim about the long-time behaviour, a numerical stop is
+    ``inconclusive``; ``None`` when the claim is decided from the end state (``horizon``,
+    ``reached``)."""
+    o = a.outcome
+    if o.escaped:
+        e = o.escape
+        return RunDecision("fails", f"the run escapes in finite time: {o.message}; no solution "
+                                    f"exists beyond t = {e.t_confirm:.6g} s",
+                           {"quantity": f"|{e.quantity}| [{e.unit}] after the continuation",
+                            "value": e.after, "tolerance": e.before, "growth": e.growth,
+                            "t_stop": e.t_stop, "t_confirm": e.t_confirm, "exceeds": True})
+    if not o.decided:
+        return RunDecision("inconclusive", o.message)
+    return None
 
 
 def _energy_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     tol = res.settings["energy_tol"]
     dev = abs(a.energy_final - res.e_ref)
-    if a.status == "completed":
-        if a.energy_converged:
-            return RunDecision("holds", f"|E - e_ref| <= {tol:g} J from t = "
-                                        f"{a.t_energy_converged:.4g} s to the horizon")
-        return _fail(f"at the horizon |E - e_ref| = {dev:.4g} J > {tol:g} J",
-                     "|E(end) - e_ref| [J]", dev, tol)
-    if a.energy_escaped:
-        return _fail(f"|E - e_ref| reached {a.energy_max_deviation:.4g} J, past the escape "
-                     f"bound {a.energy_escape_bound:.4g} J, before {_stopped(a)}",
-                     "max |E - e_ref| [J]", a.energy_max_deviation, a.energy_escape_bound)
-    return RunDecision("inconclusive", f"{_stopped(a)} before the horizon, with |E - e_ref| = "
-                                       f"{dev:.4g} J (max {a.energy_max_deviation:.4g} J, "
-                                       f"below the escape bound {a.energy_escape_bound:.4g} J)")
+    early = _early(a)
+    if early is not None:
+        return early
+    where = "at the horizon" if a.outcome.outcome == "horizon" else \
+        f"at the end state (t = {a.t_end:.4g} s)"
+    if a.energy_converged:
+        return RunDecision("holds", f"|E - e_ref| <= {tol:g} J from t = "
+                                    f"{a.t_energy_converged:.4g} s to the end ({where})")
+    return _fail(f"{where} |E - e_ref| = {dev:.4g} J > {tol:g} J",
+                 "|E(end) - e_ref| [J]", dev, tol)
+
+
+def _where(a: Assessment) -> str:
+    return "at the horizon" if a.outcome.outcome == "horizon" else \
+        f"at the end state (t = {a.t_end:.4g} s, {a.outcome.outcome})"
 
 
 def _upright_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     st = res.settings
     ratio = max(abs(a.final_theta) / st["upright_tol"], abs(a.final_thetad) / st["rest_tol"])
-    if a.status == "completed":
-        if a.upright_at_rest:
-            return RunDecision("holds", f"at the horizon theta = {a.final_theta:.3g} rad, "
-                                        f"thetadot = {a.final_thetad:.3g} rad/s")
-        return _fail(f"at the horizon theta = {a.final_theta:.3g} rad, thetadot = "
-                     f"{a.final_thetad:.3g} rad/s (tolerances {st['upright_tol']:g}, "
-                     f"{st['rest_tol']:g})", "max(|theta|/upright_tol, |thetad|/rest_tol)",
-                     ratio, 1.0)
-    if a.energy_escaped:
-        return _fail(f"rest upright needs E -> 0, but |E - e_ref| reached "
-                     f"{a.energy_max_deviation:.4g} J > {a.energy_escape_bound:.4g} J before "
-                     f"{_stopped(a)}", "max |E - e_ref| [J]", a.energy_max_deviation,
-                     a.energy_escape_bound)
-    return RunDecision("inconclusive", f"{_stopped(a)} with theta = {a.final_theta:.3g} rad, "
-                                       f"thetadot = {a.final_thetad:.3g} rad/s; rest upright "
-                                       f"is behaviour beyond the stop")
+    early = _early(a)
+    if early is not None:
+        return early
+    if a.upright_at_rest:
+        return RunDecision("holds", f"{_where(a)} theta = {a.final_theta:.3g} rad, "
+                                    f"thetadot = {a.final_thetad:.3g} rad/s")
+    return _fail(f"{_where(a)} theta = {a.final_theta:.3g} rad, thetadot = "
+                 f"{a.final_thetad:.3g} rad/s (tolerances {st['upright_tol']:g}, "
+                 f"{st['rest_tol']:g})", "max(|theta|/upright_tol, |thetad|/rest_tol)",
+                 ratio, 1.0)
 
 
 def _regulation_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     st = res.settings
     ratio = max(a.final_distance / st["origin_tol"], abs(a.final_v) / st["rest_tol"])
-    if a.status == "completed":
-        if a.regulated:
-            return RunDecision("holds", f"at the horizon distance {a.final_distance:.3g} m, "
-                                        f"speed {a.final_v:.3g} m/s")
-        return _fail(f"at the horizon distance {a.final_distance:.4g} m, speed "
-                     f"{a.final_v:.3g} m/s (tolerances {st['origin_tol']:g} m, "
-                     f"{st['rest_tol']:g} m/s)", "max(distance/origin_tol, |v|/rest_tol)",
-                     ratio, 1.0)
-    if a.reached_goal:
-        return RunDecision("holds", f"the run reached the singular radius at t = {a.t_end:.4g} "
-                                    f"s at distance {a.final_distance:.3g} m with speed "
-                                    f"{a.final_v:.3g} m/s: the robot is at the goal at rest")
-    return RunDecision("inconclusive", f"{_stopped(a)} at distance {a.final_distance:.4g} m, "
-                                       f"speed {a.final_v:.3g} m/s")
+    early = _early(a)
+    if early is not None:
+        return early
+    if a.regulated:
+        return RunDecision("holds", f"{_where(a)} distance {a.final_distance:.3g} m, "
+                                    f"speed {a.final_v:.3g} m/s")
+    return _fail(f"{_where(a)} distance {a.final_distance:.4g} m, speed "
+                 f"{a.final_v:.3g} m/s (tolerances {st['origin_tol']:g} m, "
+                 f"{st['rest_tol']:g} m/s)", "max(distance/origin_tol, |v|/rest_tol)",
+                 ratio, 1.0)
 
 
 def _bounded_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    if a.stop_reason in ("bound", "non_finite"):
-        return RunDecision("fails", f"{res.message}",
-                           {"quantity": "stop reason", "value": a.stop_reason,
-                            "t_end": a.t_end, "exceeds": True})
-    if a.status == "completed":
-        return RunDecision("holds", "no state or input reached its bound up to the horizon")
-    return RunDecision("inconclusive", f"{_stopped(a)}; bounded up to then")
+    early = _early(a)
+    if early is not None:
+        return early
+    return RunDecision("holds", f"no state or input reached its bound up to the end "
+                                f"({a.outcome.outcome} at t = {a.t_end:.4g} s)")
 
 
 def _singularity_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     st = res.settings
-    if a.singular_approach:
+    if a.singular_approach:  # decided by the approach itself, whatever follows the stop
         return RunDecision("fails", f"{res.message}; at the stop the distance is "
                                     f"{a.final_distance:.4g} m, inside |v| / rate bound = "
                                     f"{abs(a.final_v) / st['rate_bound']:.3g} m where (32) "
                                     f"can exceed the rate bound (|psi_d dot| = "
-                                    f"{abs(a.psi_d_dot_final):.4g} rad/s)",
+                                    f"{abs(a.psi_d_dot_final):.4g} rad/s); run outcome: "
+                                    f"{a.outcome.outcome}",
                            {"quantity": "distance at the stop [m]", "value": a.final_distance,
                             "speed": a.final_v, "psi_d_dot": a.psi_d_dot_final,
                             "rate_bound": st["rate_bound"],
                             "zone_radius_v_over_rate_bound": abs(a.final_v) / st["rate_bound"],
                             "singular_radius": st["singular_radius"],
                             "exceeds": a.singular_approach})
-    if a.status == "completed":
-        return RunDecision("holds", f"minimum distance to the origin {a.min_distance:.4g} m "
-                                    f"(singular radius {st['singular_radius']:g} m)")
-    return RunDecision("inconclusive", f"{_stopped(a)} at distance {a.final_distance:.4g} m "
-                                       f"(|psi_d dot| = {abs(a.psi_d_dot_final):.3g} rad/s)")
+    early = _early(a)
+    if early is not None:
+        return early
+    return RunDecision("holds", f"minimum distance to the origin {a.min_distance:.4g} m "
+                                f"(singular radius {st['singular_radius']:g} m)")
 
 
 def _heading_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     st = res.settings
-    if a.status == "completed":
-        if a.heading_converged:
-            return RunDecision("holds", f"at the horizon e_psi = {a.final_heading_error:.3g} "
-                                        f"rad")
-        return _fail(f"at the horizon e_psi = {a.final_heading_error:.3g} rad (tolerance "
-                     f"{st['upright_tol']:g})", "|e_psi(end)| [rad]",
-                     abs(a.final_heading_error), st["upright_tol"])
-    return RunDecision("inconclusive", f"{_stopped(a)} with e_psi = "
-                                       f"{a.final_heading_error:.3g} rad; convergence is "
-                                       f"behaviour beyond the stop")
+    early = _early(a)
+    if early is not None:
+        return early
+    if a.heading_converged:
+        return RunDecision("holds", f"{_where(a)} e_psi = {a.final_heading_error:.3g} rad")
+    return _fail(f"{_where(a)} e_psi = {a.final_heading_error:.3g} rad (tolerance "
+                 f"{st['upright_tol']:g})", "|e_psi(end)| [rad]",
+                 abs(a.final_heading_error), st["upright_tol"])
 
 
 def _swing_up_only_decision(a: Assessment, res: SimulationResult) -> RunDecision:
@@ -276,7 +280,8 @@ def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, equations, st
     d, per = robust_decision(kind, rr)
     a, res = rr.assessments["base"], rr.base
     numbers = {"status": a.status, "stop_reason": a.stop_reason, "t_end": a.t_end,
-               "message": res.message, "verdict_per_run": per, "reason": d.reason,
+               "message": res.message, "run": a.outcome.as_record(),
+               "verdict_per_run": per, "reason": d.reason,
                "tolerances": _tolerances(rr), "robustness": _robust_numbers(rr),
                "gains": res.gains, **extra}
     severity = None

@@ -406,7 +406,13 @@ def simulate(config_or_params: Config | ReducedParams, law: str = "printed",
             stop_reason = "integrator"
             break
         t_old, t_new = solver.t_old, solver.t
-        dense = solver.dense_output()
+        try:
+            dense = solver.dense_output()  # DOP853's dense output evaluates the rhs too
+        except _Abort as exc:
+            status, message = "diverged", f"{exc.reason} near t = {solver.t:.6g} s"
+            t_stop_reason = "abort"
+            stop_reason = exc.kind
+            break
         g_new = monitor(solver.y)
         if not np.all(np.isfinite(g_new)):
             status, message = "diverged", f"non-finite state or input at t = {t_new:.6g} s"

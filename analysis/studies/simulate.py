@@ -34,7 +34,9 @@ from analysis.config.io import progress
 from analysis.config.sections.simulate import SimulationSettings
 from analysis.control import corrected, laws
 from analysis.numerics.disk_cache import content_key, pickled, source_files
+from analysis.simulation import outcome as run_outcome
 from analysis.simulation import single
+from analysis.simulation.outcome import RunOutcome
 from analysis.simulation.single import SimulationResult, simulate
 from analysis.studies.law_changes import (
     IdentityCheck,
@@ -52,7 +54,7 @@ EXPERIMENTS: tuple[str, ...] = ("section4", "swing_up_only", "critically_damped"
 
 CACHE_DIR = Path("build") / "experiment"
 """On-disk cache of :func:`robust_run`, under the working directory's ``build/``."""
-_SOURCES = (__file__, *source_files(single, laws, corrected, models, config_pkg))
+_SOURCES = (__file__, *source_files(single, run_outcome, laws, corrected, models, config_pkg))
 """Files of the code a run executes: the simulator, the laws, the model and the config."""
 
 
@@ -96,8 +98,8 @@ class Assessment:
     ----------
     status, t_end : str, float
     energy_converged : bool
-        ``|E - e_ref| <= energy_tol`` from ``t_energy_converged`` to the end of a
-        completed run.
+        ``|E - e_ref| <= energy_tol`` from ``t_energy_converged`` to the end of a run
+        decided at its end state (outcome ``horizon`` or ``reached``).
     t_energy_converged : float or None
     energy_monotone : bool
         ``|E - e_ref|`` never increases by more than ``energy_tol`` between samples
@@ -107,15 +109,18 @@ class Assessment:
         ``"reference"`` (|E - e_ref| <= tol), ``"bottom"`` (E = -2 m g l to tol,
         the hanging rest) or ``"other"``.
     upright_at_rest : bool
-        Final ``|wrap(theta)| <= upright_tol`` and ``|thetad| <= rest_tol``.
+        Final ``|wrap(theta)| <= upright_tol`` and ``|thetad| <= rest_tol`` (outcome
+        ``horizon`` or ``reached``).
     time_near_upright : float
         Time spent with ``|wrap(theta)| <= upright_tol`` [s].
     regulated : bool
-        Final distance ``<= origin_tol`` and ``|v| <= rest_tol`` (run not diverged).
+        Final distance ``<= origin_tol`` and ``|v| <= rest_tol`` (outcome ``horizon`` or
+        ``reached``).
     min_distance, t_min_distance : float
     final_distance, final_heading, final_heading_error : float
     heading_converged : bool
-        Final ``|e_psi| <= upright_tol`` and ``|e_psi'| <= rest_tol`` (run completed).
+        Final ``|e_psi| <= upright_tol`` and ``|e_psi'| <= rest_tol`` (outcome ``horizon``
+        or ``reached``).
     final_theta, final_thetad, final_v : float
     stop_reason : str
         :data:`analysis.simulation.single.STOP_REASONS`.
@@ -125,7 +130,7 @@ class Assessment:
         ``energy_escape_factor * 2 m g l`` [J].
     energy_escaped : bool
         ``energy_max_deviation > energy_escape_bound``: the energy left its range before the
-        run ended (decides "E converges" and "at rest upright" as failed even on a stop).
+        run ended (reported; the verdicts follow the run's ``outcome``).
     psi_d_dot_final : float
         The desired heading rate (32) at the end [rad/s] (``|v| / r`` scale near the origin).
     singular_approach : bool
@@ -135,6 +140,9 @@ class Assessment:
     reached_goal : bool
         The run ended at the singular radius (within ``origin_tol``) with ``|v| <= rest_tol``:
         the robot reached the goal at rest.
+    outcome : RunOutcome or None
+        The run's outcome (:func:`analysis.simulation.outcome.classify_single`): the one
+        classification every claim on this run follows.
     """
 
     status: str
@@ -166,10 +174,13 @@ class Assessment:
     psi_d_dot_final: float = float("nan")
     singular_approach: bool = False
     reached_goal: bool = False
+    outcome: RunOutcome | None = None
 
     def conclusion(self) -> dict[str, object]:
         """The conclusion compared across the robustness runs."""
-        return {"status": self.status, "energy_converged": self.energy_converged,
+        return {"status": self.status,
+                "outcome": None if self.outcome is None else self.outcome.outcome,
+                "energy_converged": self.energy_converged,
                 "energy_final_level": self.energy_final_level,
                 "upright_at_rest": self.upright_at_rest, "regulated": self.regulated,
                 "heading_converged": self.heading_converged,
@@ -209,6 +220,10 @@ def _psi_d_dot(x7) -> float:
 def assess(res: SimulationResult) -> Assessment:
     """Evaluate a run against the paper's claims (tolerances from ``res.settings``).
 
+    The run's outcome is classified once (:func:`analysis.simulation.outcome.classify_single`,
+    an escape candidate continued past its stop); the end-state quantities count only
+    where the outcome decides from the end state (``horizon`` or ``reached``).
+
     Parameters
     ----------
     res : SimulationResult
@@ -220,7 +235,8 @@ def assess(res: SimulationResult) -> Assessment:
     st = res.settings
     dev = np.abs(res.E - res.e_ref)
     tol = st["energy_tol"]
-    completed = res.status == "completed"
+    out = run_outcome.classify_single(res)
+    at_end = out.at_end_state
     outside = np.nonzero(dev > tol)[0]
     if len(outside) == 0:
         t_conv = 0.0
@@ -228,7 +244,7 @@ def assess(res: SimulationResult) -> Assessment:
         t_conv = float(res.t[outside[-1] + 1])
     else:
         t_conv = None
-    converged = completed and t_conv is not None
+    converged = at_end and t_conv is not None
     monotone, _ = energy_monotonicity(res.E, res.e_ref, tol)
     i_ext = int(np.argmax(dev))
     m, g, l_ = res.params["m"], res.params["g"], res.params["l"]
@@ -244,9 +260,9 @@ def assess(res: SimulationResult) -> Assessment:
     dt = np.diff(res.t)
     t_near = float(np.sum(dt * (near[1:] & near[:-1])))
     xf = res.x_min[-1]
-    upright = bool(completed and abs(th[-1]) <= st["upright_tol"]
+    upright = bool(at_end and abs(th[-1]) <= st["upright_tol"]
                    and abs(xf[6]) <= st["rest_tol"])
-    regulated = bool(res.status != "diverged" and res.distance[-1] <= st["origin_tol"]
+    regulated = bool(at_end and res.distance[-1] <= st["origin_tol"]
                      and abs(xf[4]) <= st["rest_tol"])
     dmin, tmin = res.min_distance()
     pdd_f = _psi_d_dot(xf)
@@ -257,7 +273,7 @@ def assess(res: SimulationResult) -> Assessment:
         res.stop_reason == "bound" and res.distance[-1] * st["rate_bound"] <= abs(xf[4])))
     reached_goal = bool(res.status == "singular" and res.distance[-1] <= st["origin_tol"]
                         and abs(xf[4]) <= st["rest_tol"])
-    heading_ok = bool(completed and abs(res.e_psi[-1]) <= st["upright_tol"]
+    heading_ok = bool(at_end and abs(res.e_psi[-1]) <= st["upright_tol"]
                       and abs(epsdot) <= st["rest_tol"])
     return Assessment(
         status=res.status, t_end=res.t_end, energy_converged=bool(converged),
@@ -272,7 +288,7 @@ def assess(res: SimulationResult) -> Assessment:
         final_v=float(xf[4]), stop_reason=res.stop_reason, energy_max_deviation=max_dev,
         energy_escape_bound=escape_bound, energy_escaped=max_dev > escape_bound,
         psi_d_dot_final=float(pdd_f), singular_approach=singular_approach,
-        reached_goal=reached_goal)
+        reached_goal=reached_goal, outcome=out)
 
 
 # ---------------------------------------------------------------- robustness

@@ -8,6 +8,7 @@ from config_factory import make_config
 from analysis import config as config_mod
 from analysis.claims import registry
 from analysis.claims import simulate as claims_ex
+from analysis.simulation import outcome
 from analysis.studies.simulate import robust_run
 
 PAPER = config_mod.load()
@@ -20,9 +21,12 @@ def test_robust_decision_is_inconclusive_when_the_runs_disagree():
     assert rr.consistent
     d, per = claims_ex.robust_decision("bounded", rr)
     assert d.verdict == "holds" and set(per.values()) == {"holds"}
-    # the tight run ends at a bound: the runs disagree
-    rr.variants["tight"].stop_reason = "bound"
-    rr.assessments["tight"].stop_reason = "bound"
+    # the tight run ends at a bound, confirmed as an escape: the runs disagree
+    mags = dict.fromkeys(("x", "y", "v", "psid", "thetad", "F", "tau"), 1.0)
+    esc = outcome.escape_record(True, 1.0, 1.001, mags, {**mags, "v": 1e4}, {
+        **mags, "v": 100.0}, "bound")
+    rr.assessments["tight"].outcome = outcome.classify(
+        "bound", 1.0, speed=1.0, rest_tol=0.05, continue_past=lambda: esc)
     d, per = claims_ex.robust_decision("bounded", rr)
     assert d.verdict == "inconclusive" and per["tight"] == "fails"
     assert "disagree" in d.reason

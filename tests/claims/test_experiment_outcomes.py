@@ -56,24 +56,33 @@ def _verdict(cid: str, config: config_mod.Config) -> str:
     return c.verdict
 
 
-# claim kind -> [(config, law -> expected verdict)]
+# a run stopped by its evaluation budget (a numerical stop: undecided)
+BUDGET = make_config(simulate={"max_rhs_evals": 1000})
+
+# claim kind -> [(config, law -> expected verdict)]; from the Section 4 start both laws escape
+# in finite time (a bound reached and confirmed past the stop): every long-time claim fails
 RUN_OUTCOMES = {
     "swing_up": [(REST, {"printed": "holds", "corrected": "holds"}),
-                 (PAPER, {"printed": "fails", "corrected": "inconclusive"})],
+                 (PAPER, {"printed": "fails", "corrected": "fails"}),
+                 (BUDGET, {"printed": "inconclusive", "corrected": "inconclusive"})],
     "upright": [(REST, {"printed": "holds", "corrected": "holds"}),
-                (PAPER, {"printed": "fails", "corrected": "inconclusive"})],
+                (PAPER, {"printed": "fails", "corrected": "fails"}),
+                (BUDGET, {"printed": "inconclusive", "corrected": "inconclusive"})],
     "regulation": [(AT_GOAL, {"printed": "holds", "corrected": "holds"}),
                    (REST, {"printed": "fails", "corrected": "fails"}),
-                   (PAPER, {"printed": "inconclusive", "corrected": "inconclusive"})],
+                   (PAPER, {"printed": "fails", "corrected": "fails"}),
+                   (BUDGET, {"printed": "inconclusive", "corrected": "inconclusive"})],
     "bounded": [(REST, {"printed": "holds", "corrected": "holds"}),
                 (PAPER, {"printed": "fails", "corrected": "fails"}),
                 (COAST, {"printed": "inconclusive", "corrected": "inconclusive"})],
     "avoids_singularity": [(REST, {"printed": "holds", "corrected": "holds"}),
                            (COAST, {"printed": "fails", "corrected": "fails"}),
-                           (PAPER, {"printed": "inconclusive", "corrected": "fails"})],
+                           (PAPER, {"printed": "fails", "corrected": "fails"}),
+                           (BUDGET, {"printed": "inconclusive", "corrected": "inconclusive"})],
     "heading_converges": [(REST, {"printed": "holds", "corrected": "holds"}),
                           (HEADING_OFF, {"printed": "fails", "corrected": "fails"}),
-                          (PAPER, {"printed": "inconclusive", "corrected": "inconclusive"})],
+                          (PAPER, {"printed": "fails", "corrected": "fails"}),
+                          (BUDGET, {"printed": "inconclusive", "corrected": "inconclusive"})],
 }
 
 COVERED: set[str] = (
@@ -98,17 +107,37 @@ def test_section4_claims_two_outcomes(kind, law):
     assert len(seen) >= 2
 
 
-def test_stopped_run_is_inconclusive_unless_decided():
-    """The coast run stops at the singular radius: energy and rest upright were not reached
-    (inconclusive, with the reason); the singularity claim is decided (fails)."""
+def test_unconfirmed_escape_candidate_is_inconclusive():
+    """The coast run reaches the singular radius at 1 m/s (an escape candidate), but it runs
+    straight through the origin: continued past the stop with the singular radius lifted it
+    reaches the lifted radius without growth -- a numerical stop, inconclusive with the
+    reason; the singularity claim is about the path up to the stop and is decided by the
+    approach itself (fails)."""
     c = REGISTRY["simulate.section4.corrected.swing_up"].check(config=COAST, quick=True)
-    assert c.verdict == "inconclusive" and "stopped (singular)" in c.summary
+    run = c.numbers["run"]
+    assert c.verdict == "inconclusive" and run["outcome"] == "numerical"
+    assert run["escape"] is not None and not run["escape"]["confirmed"]
+    assert "did not confirm growth" in c.summary
     assert c.numbers["stop_reason"] == "singular"
     c = REGISTRY["simulate.section4.corrected.avoids_singularity"].check(config=COAST,
                                                                          quick=True)
     assert c.verdict == "fails" and c.severity == "changes-the-motion"
     assert c.numbers["severity_basis"]["exceeds"] and "counterexample" in c.evidence
     assert c.numbers["tolerances"]["tight_rtol"] < c.numbers["tolerances"]["rtol"]
+
+
+def test_section4_escape_is_a_counterexample():
+    """From the Section 4 start the corrected law stops at a bound 0.07 m from the origin;
+    continued past the stop the growth is confirmed: every long-time claim fails, with the
+    escape's numbers and a counterexample."""
+    c = REGISTRY["simulate.section4.corrected.regulation"].check(config=PAPER, quick=True)
+    run, esc = c.numbers["run"], c.numbers["run"]["escape"]
+    assert c.verdict == "fails" and run["outcome"] == "escaped"
+    assert "counterexample" in c.evidence and "simulated" in c.evidence
+    assert esc["confirmed"] and esc["growth"] >= 10
+    assert run["t_stop"] == pytest.approx(3.228, abs=0.01)
+    assert 0 < esc["t_confirm"] - esc["t_stop"] < 0.01
+    assert esc["after"] >= 100 * esc["before"] / 2
 
 
 @pytest.mark.parametrize("law, configs", [
@@ -129,17 +158,19 @@ def test_critically_damped_task_two_outcomes(law):
     assert _verdict(f"simulate.critically_damped.{law}.task", PAPER) == "fails"
 
 
-def test_critically_damped_stop_at_goal_is_not_a_pass_for_the_pendulum():
-    """A run that ends at the goal while the pendulum still swings: regulation holds (the
-    goal was reached at rest) but rest upright is beyond the stop: the task is inconclusive,
-    and verdict and summary agree."""
+def test_critically_damped_stop_at_goal_decides_from_the_end_state():
+    """A run that ends at the goal at rest while the pendulum still swings: the outcome is
+    ``reached`` (the law defines no motion beyond the singular radius), so both parts are
+    decided from the end state, by the same rule as an escape: regulation holds, rest upright
+    fails, the task fails, and verdict and summary agree."""
     rr_cfg = make_config(gains={"k_E": 0.0, **NO_PD},
                          initial_state=_state(0.3, 0.0, 0.0, v=-0.04, theta=math.pi / 2),
                          simulation={"t_final": 20.0})
     c = REGISTRY["simulate.critically_damped.corrected.task"].check(config=rr_cfg, quick=True)
     assert c.numbers["status"] == "singular" and c.numbers["reached_goal"]
-    assert c.verdict == "inconclusive" and "regulation: holds" in c.summary
-    assert "upright: inconclusive" in c.summary and not c.numbers["upright_at_rest"]
+    assert c.numbers["run"]["outcome"] == "reached"
+    assert c.verdict == "fails" and "regulation: holds" in c.summary
+    assert "upright: fails" in c.summary and not c.numbers["upright_at_rest"]
 
 
 # ---------------------------------------------------------------- law changes
