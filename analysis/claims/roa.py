@@ -8,8 +8,10 @@
 * ``roa.hybrid.section4`` -- swing-up plus the linear catch ends upright at the origin
   from the Section 4 start with the paper's gains;
 * ``roa.hybrid.critically_damped`` -- the same with ``k_v`` critically damped (both decided
-  from :func:`analysis.studies.roa.section4_runs`; a run stopped at a bound, a singular
-  step or chattering before its end state gives ``inconclusive``).
+  from :func:`analysis.studies.roa.section4_runs` by the run outcomes of
+  :mod:`analysis.simulation.outcome`: a confirmed finite-time escape fails, a numerical stop
+  -- the step size, the budget, chattering past the switch cap, an unconfirmed escape
+  candidate -- gives ``inconclusive``).
 """
 
 from __future__ import annotations
@@ -54,10 +56,8 @@ DAMPED_STATEMENT = (
 
 UNSTABLE_TOL = 1e-9
 """A linearised closed-loop eigenvalue with real part above this is unstable."""
-STOPPED = ("diverged", "singular", "chattering")
 CHECK_ERRORS = (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError)
 """Failures of a method (solver, singular factor) that make a check ``inconclusive``."""
-"""Hybrid run statuses that stop a run before its horizon."""
 
 
 def sos_status(cert) -> dict[str, Any]:
@@ -233,28 +233,46 @@ def _caught(o: dict) -> str:
             else f"caught at t = {o['switch_time']:.4g} s")
 
 
+def _outcome_of(o: dict) -> str:
+    return (o.get("run") or {}).get("outcome", "numerical")
+
+
 def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
-    """``holds`` if every run completed and ends upright at the origin; ``fails`` if a run
-    completed its horizon without ending there; ``inconclusive`` if no completed run fails
-    and some run stopped early (a bound, a singular step, chattering) before the end state
-    the claim is about."""
-    done = [o for o in outcomes if o["status"] not in STOPPED]
-    stopped = [o for o in outcomes if o["status"] in STOPPED]
+    """By the run outcomes of :mod:`analysis.simulation.outcome`: ``fails`` if a run escapes
+    in finite time (a bound reached and the growth confirmed past the stop, or the heading
+    singularity reached at speed and confirmed) or a run decided at its end state (horizon,
+    or the end state reached early) does not end upright at the origin; ``inconclusive`` if
+    no run fails and some run stopped for a numerical reason (step size, budget, the switch
+    cap, an unconfirmed escape candidate); ``holds`` if every run ends upright at the
+    origin."""
+    escaped = [o for o in outcomes if _outcome_of(o) == "escaped"]
+    if escaped:
+        o = escaped[0]
+        return "fails", f"a run escapes in finite time ({o['run']['message']})"
+    done = [o for o in outcomes if _outcome_of(o) in ("horizon", "reached")]
+    stopped = [o for o in outcomes if _outcome_of(o) == "numerical"]
     if any(not o["ends_upright_at_origin"] for o in done):
-        return "fails", "a run that reached its horizon does not end upright at the origin"
+        return "fails", "a run decided at its end state does not end upright at the origin"
     if stopped:
         o = stopped[0]
+        why = o["run"]["message"] if o.get("run") else "no outcome"
         return "inconclusive", (f"the run stopped ({o['status']}: {o['message']}) at "
-                                f"t = {o['t_end']:.4g} s, before the end state the claim is "
-                                "about; what happened before the stop does not decide it")
+                                f"t = {o['t_end']:.4g} s for a numerical reason, before the "
+                                f"end state the claim is about ({why})")
     return "holds", "every run ends upright at the origin"
 
 
 def _severity_basis(o: dict) -> dict[str, Any]:
     return {"final_distance_to_origin": o["final_distance_to_origin"],
             "ends_upright_at_origin": o["ends_upright_at_origin"],
-            "switch_time": o["switch_time"],
+            "switch_time": o["switch_time"], "run_outcome": _outcome_of(o),
             "effect": "the simulated motion does not end upright at the origin"}
+
+
+def _failing(outcomes: list[dict]) -> dict:
+    """The first run that fails (an escape, or decided at its end state off the goal)."""
+    return next(o for o in outcomes if _outcome_of(o) == "escaped" or (
+        _outcome_of(o) in ("horizon", "reached") and not o["ends_upright_at_origin"]))
 
 
 def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
@@ -284,13 +302,12 @@ def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
                    "status", "t_end", "switch_time", "n_switches", "sideways_offset",
                    "final_distance_to_origin", "final_heading")} | {
                    "peak_tau_l": r.outcome["peak_tau_l"]["abs"],
-                   "peak_tau_r": r.outcome["peak_tau_r"]["abs"]} for r in paper}}
+                   "peak_tau_r": r.outcome["peak_tau_r"]["abs"]} for r in paper},
+               "run": [r.outcome["run"] for r in paper]}
     severity = None
     if verdict == "fails":
         severity = "changes-the-motion"
-        bad = next(r.outcome for r in paper if r.outcome["status"] not in STOPPED
-                   and not r.outcome["ends_upright_at_origin"])
-        numbers["severity_basis"] = _severity_basis(bad)
+        numbers["severity_basis"] = _severity_basis(_failing([r.outcome for r in paper]))
     return record(
         SECTION4_ID, verdict=verdict,
         summary=why[0].upper() + why[1:] + ". " + "; ".join(
@@ -332,6 +349,7 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config
     numbers = {r.label: {k: r.outcome[k] for k in (
         "status", "switch_time", "final_distance_to_origin", "sideways_offset",
         "final_heading", "ends_upright_at_origin")} for r in damped}
+    numbers["run"] = [r.outcome["run"] for r in damped]
     severity = None
     if verdict == "fails":
         severity = "changes-the-motion"

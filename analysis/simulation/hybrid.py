@@ -36,6 +36,7 @@ from analysis.control.lqr import cached_design
 from analysis.simulation.batch.layout import STATUS_NAMES as BATCH_STATUS
 from analysis.simulation.batch.layout import BatchError
 from analysis.simulation.batch.run import Bounds, CatchSpec, simulate_batch
+from analysis.simulation.outcome import RunOutcome, classify_batch, lifted_bounds
 from models import derivation
 from models import dynamics as dyn
 from models import symbols as s
@@ -117,6 +118,7 @@ class HybridResult:
     seconds: float
     tolerances: dict[str, float] = field(default_factory=dict)
     method: str = "DOP853"
+    run_outcome: RunOutcome | None = None
 
     @property
     def switch_time(self) -> float | None:
@@ -160,6 +162,7 @@ class HybridResult:
             "wheels": self.wheels, "gains": self.gains, "tolerances": self.tolerances,
             "integrator": {"method": self.method, "rtol": self.rtol, "atol": self.atol},
             "t_final": self.t_final, "nfev": self.nfev, "seconds": self.seconds,
+            "run": None if self.run_outcome is None else self.run_outcome.as_record(),
         }
 
 
@@ -303,6 +306,24 @@ def simulate_hybrid(config: Config, law: str | None = None, *, levels: Levels,
         raise HybridInputError(str(exc)) from exc
     t_end = float(res.t_end[0])
     status, message = _status(int(res.status[0]), t_end, t_final, ss, st.max_switches)
+    in_catch = int(res.mode_end[0]) == CATCH
+
+    def continue_past(idx, factor, tol, window):
+        # continued in the mode of the stop: the LQR about its reference, or the swing law
+        ref = res.sampled.switches(0)[-1][3] if res.sampled.switches(0) else pr0
+        return simulate_batch(res.x_final[idx], p, k,
+                              controller="lqr" if in_catch else st.law, catch=cs,
+                              psi_ref=ref, wheels=(wheels["d"], wheels["R"]), t_final=window,
+                              method=METHOD, rtol=tol, atol=tol,
+                              bounds=Bounds(**lifted_bounds(ss, factor)))
+
+    run_outcome = classify_batch(
+        [BATCH_STATUS[int(res.status[0])]], res.t_end, res.x_final, res.peak_input,
+        rest_tol=ss.rest_tol, settings=ss, continue_batch=continue_past,
+        identities=[{"start": dict(zip(MINIMAL_STATE, x0.tolist(), strict=True)),
+                     "law": f"hybrid/{st.law}" if not lqr_only else "lqr",
+                     "gains": dict(zip(laws.GAIN_NAMES, k.tolist(), strict=True)),
+                     "plant": "derived", "t_final": t_final}])[0]
     log = res.sampled.switches(0)
     applied = log[:st.max_switches]
     t, X, modes, refs = _series(*res.sampled.series(0), applied,
@@ -325,4 +346,4 @@ def simulate_hybrid(config: Config, law: str | None = None, *, levels: Levels,
                         np.broadcast_to(tl, (n,)).astype(float),
                         np.broadcast_to(tr, (n,)).astype(float), Vs, switches, last_ref, lv,
                         st.law, wheels, gains, t_final, rtol, atol, int(res.nfev[0]),
-                        time.perf_counter() - t_start, tol, METHOD)
+                        time.perf_counter() - t_start, tol, METHOD, run_outcome)

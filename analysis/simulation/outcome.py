@@ -239,6 +239,16 @@ def magnitudes(state, inputs=None) -> dict[str, float]:
             "tau": abs(tau)}
 
 
+def lifted_bounds(settings, factor: float = ESCAPE_FACTOR) -> dict[str, float]:
+    """The ``[simulate]`` bounds of ``settings`` lifted ``factor``-fold and the singular
+    radius :data:`LIFTED_SINGULAR_RADIUS` (keyword arguments of the batch ``Bounds``)."""
+    g = (lambda k: settings[k]) if isinstance(settings, dict) else (
+        lambda k: getattr(settings, k))
+    return {"singular_radius": LIFTED_SINGULAR_RADIUS,
+            **{k: g(k) * factor for k in ("position_bound", "speed_bound", "rate_bound",
+                                          "force_bound", "torque_bound")}}
+
+
 def _bound_of(settings) -> dict[str, float]:
     g = (lambda k: settings[k]) if isinstance(settings, dict) else (
         lambda k: getattr(settings, k))
@@ -368,7 +378,8 @@ def classify_single(res, *, factor: float = ESCAPE_FACTOR, window: float = ESCAP
 
 # ---------------------------------------------------------------- the batch simulator
 def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: float,
-                   settings, continue_batch: Callable[[np.ndarray, float, float], Any] | None,
+                   settings,
+                   continue_batch: Callable[[np.ndarray, float, float, float], Any] | None,
                    identities: list[dict[str, Any]] | None = None,
                    factor: float = ESCAPE_FACTOR, window: float = ESCAPE_WINDOW,
                    tol: float = ESCAPE_TOL) -> list[RunOutcome]:
@@ -384,9 +395,10 @@ def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: f
     settings : SimulationSettings or dict
         The ``[simulate]`` bounds of the runs (the growth is measured against them).
     continue_batch : callable, optional
-        ``(indices, factor, tol) -> BatchResult`` of the candidates ``indices`` continued
-        from their end states for :data:`ESCAPE_WINDOW` with the bounds lifted ``factor``-fold
-        at ``rtol = atol = tol`` (one batch for all candidates).
+        ``(indices, factor, tol, window) -> BatchResult`` of the candidates ``indices``
+        continued from their end states for ``window`` seconds with the bounds lifted
+        ``factor``-fold (the singular radius to :data:`LIFTED_SINGULAR_RADIUS`) at
+        ``rtol = atol = tol`` (one batch for all candidates; :func:`lifted_bounds`).
     identities : list of dict, optional
         ``start, law, gains, plant, t_final`` per run.
     """
@@ -399,7 +411,7 @@ def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: f
     escapes: dict[int, Escape] = {}
     if cand and continue_batch is not None:
         idx = np.array(cand)
-        c = continue_batch(idx, factor, tol)
+        c = continue_batch(idx, factor, tol, window)
         names = c.status_names()
         bounds = _bound_of(settings)
         for j, i in enumerate(cand):

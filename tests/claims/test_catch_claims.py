@@ -52,11 +52,16 @@ class _Result:
         self.gains = {"k_v": k_v}
 
 
+def _run(outcome: str) -> dict:
+    return {"outcome": outcome, "message": f"run outcome {outcome}"}
+
+
 def _outcome(ok: bool, status: str = "completed") -> dict:
     return {"status": status, "t_end": 5.0, "switch_time": 1.0 if ok else None,
             "n_switches": int(ok), "sideways_offset": 0.0, "final_distance_to_origin": 0.0,
             "final_heading": 0.0, "peak_tau_l": {"abs": 1.0}, "peak_tau_r": {"abs": 1.0},
-            "ends_upright_at_origin": ok, "final_state": {}, "message": "m"}
+            "ends_upright_at_origin": ok, "final_state": {}, "message": "m",
+            "run": _run("horizon")}
 
 
 def test_hybrid_verdicts_follow_the_runs():
@@ -72,8 +77,15 @@ def test_hybrid_verdicts_follow_the_runs():
     assert s4.severity == "changes-the-motion" and s4.problems() == []
     runs[0].outcome["ends_upright_at_origin"] = True
     assert roa_claims.decide_hybrid_section4(runs, PAPER).verdict == "holds"
-    # a run stopped at a bound before its end state: inconclusive, with the reason
-    runs[0].outcome.update(status="diverged", ends_upright_at_origin=False)
+    # a run stopped at a bound whose escape is not confirmed (a numerical stop):
+    # inconclusive, with the reason
+    runs[0].outcome.update(status="diverged", ends_upright_at_origin=False,
+                           run=_run("numerical"))
     r = roa_claims.decide_hybrid_section4(runs, PAPER)
     assert r.verdict == "inconclusive" and "stopped" in r.summary and r.problems() == []
+    # the same stop confirmed as an escape: fails, whatever the end state
+    runs[0].outcome.update(run=_run("escaped"))
+    r = roa_claims.decide_hybrid_section4(runs, PAPER)
+    assert r.verdict == "fails" and "escapes in finite time" in r.summary
+    assert r.numbers["severity_basis"]["run_outcome"] == "escaped" and r.problems() == []
     assert np.isclose(s4.numbers["runs"]["corrected swing-up, paper gains"]["peak_tau_l"], 1.0)

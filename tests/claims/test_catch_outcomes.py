@@ -107,12 +107,34 @@ def test_catch_region_fails_without_pendulum_feedback():
 LEVELS = {"rho_in": 0.4, "rho_out": 0.8}  # configured: no SOS solve in these tests
 
 
-def test_hybrid_section4_paper_gains_stop_and_damped_gains_hold():
+def test_hybrid_section4_paper_gains_escape_and_damped_gains_hold():
+    """With the paper's gains the hybrid never switches and its run escapes in finite time
+    (a bound at t = 3.23 s, confirmed past the stop): a decided failure; with critically
+    damped gains it holds."""
     r = roa_claims.check_hybrid_section4(make_config(hybrid=LEVELS), quick=True)
-    assert r.verdict == "inconclusive" and "stopped" in r.summary and r.problems() == []
+    assert r.verdict == "fails" and "escapes in finite time" in r.summary
+    assert "counterexample" in r.evidence and r.problems() == []
+    run = r.numbers["run"][0]
+    assert run["outcome"] == "escaped" and run["escape"]["confirmed"]
+    assert r.numbers["severity_basis"]["run_outcome"] == "escaped"
     kv = critical_gains(PAPER)["k_v"]
     r2 = roa_claims.check_hybrid_section4(make_config(hybrid=LEVELS, gains={"k_v": kv}), quick=True)
     assert r2.verdict == "holds" and r2.evidence == ["simulated"] and r2.problems() == []
+
+
+def test_hybrid_section4_numerical_stop_is_inconclusive():
+    """A run classified as a numerical stop (here: the paper-gains run with its outcome
+    replaced) decides nothing: inconclusive, with the reason."""
+    import copy
+
+    runs = roa_claims._runs(make_config(hybrid=LEVELS), True)
+    runs = copy.deepcopy(runs)
+    for r in runs:
+        r.outcome["run"]["outcome"] = "numerical"
+        r.outcome["run"]["message"] = "stopped at t = 3.2 s for a numerical reason (probe)"
+    r = roa_claims.decide_hybrid_section4(runs, PAPER)
+    assert r.verdict == "inconclusive" and "numerical reason" in r.summary
+    assert r.problems() == []
 
 
 def test_hybrid_section4_fails_when_the_run_ends_before_the_catch():
@@ -123,15 +145,15 @@ def test_hybrid_section4_fails_when_the_run_ends_before_the_catch():
     assert "severity_basis" in r.numbers and r.problems() == []
 
 
-def test_hybrid_critically_damped_holds_and_stops_with_the_printed_law():
+def test_hybrid_critically_damped_holds_and_escapes_with_the_printed_law():
     r = roa_claims.check_hybrid_critically_damped(make_config(hybrid=LEVELS), quick=True)
     assert r.verdict == "holds" and r.problems() == []
     r2 = roa_claims.check_hybrid_critically_damped(
         make_config(hybrid=LEVELS | {"law": "printed"}), quick=True)
-    # the printed swing-up diverges (a [simulate] bound at t = 9.2 s) before the end state
-    # the claim is about: a stopped run decides nothing
-    assert r2.verdict == "inconclusive" and "diverged" in r2.summary
-    assert r2.problems() == []
+    # the printed swing-up diverges (a [simulate] bound at t = 9.2 s) and the continuation
+    # past the stop confirms the escape: a decided failure
+    assert r2.verdict == "fails" and "escapes in finite time" in r2.summary
+    assert r2.numbers["run"][0]["outcome"] == "escaped" and r2.problems() == []
 
 
 def test_a_study_that_raised_makes_every_roa_claim_inconclusive_with_the_reason():
