@@ -6,8 +6,9 @@
   (:func:`basin_verdict`): holds (after correction for the corrected law and
   the hybrid controller, which are not the printed law) when at least
   :data:`SUCCESS_THRESHOLD` of the starts are a success; fails when even
-  counting every undecided run (:data:`~analysis.studies.sweep.basins.UNDECIDED`:
-  not caught within the horizon, a stopped integration) as a success the share
+  counting every undecided run (not caught within the horizon, a numerical stop of
+  :mod:`analysis.simulation.outcome`, an escape candidate not confirmed past the stop) as a
+  success the share
   stays below it, and the witness (the first decided failure) keeps its status
   when re-simulated tightly; inconclusive otherwise and on an empty map.  The
   severity of a ``fails``: ``changes-the-motion`` when the base start (the
@@ -36,7 +37,7 @@ from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
 from analysis.studies.sweep import SweepStudy, report_study
-from analysis.studies.sweep.basins import TIGHT, UNDECIDED
+from analysis.studies.sweep.basins import TIGHT
 
 SECTION = "sweep"
 SUCCESS_THRESHOLD = 0.95
@@ -117,7 +118,10 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
     cnt = s["status_counts"]
     n = int(s["n"])
     n_success = int(np.sum(m.result.success))
-    n_undecided = int(sum(cnt.get(k, 0) for k in UNDECIDED))
+    oc = chk.outcome_counts()
+    # undecided: not caught within the horizon (decided from the end state, as before: not
+    # yet caught) and every numerical stop of the outcome table (an unconfirmed escape too)
+    n_undecided = int(cnt.get("horizon", 0) + oc["numerical"])
     witness = None
     consistent = True
     if chk.index is not None:
@@ -145,7 +149,9 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
                      "corrected law (sweep.basin.corrected has the same counts), not an "
                      "independent confirmation.")
     numbers = {"success_rate": s["success_rate"], "n": n, "n_success": n_success,
-               "n_undecided": n_undecided, "status_counts": cnt,
+               "n_undecided": n_undecided, "status_counts": cnt, "outcome_counts": oc,
+               "run": [] if base is None or base.outcome is None else [
+                   base.outcome.as_record()],
                "threshold": SUCCESS_THRESHOLD, "horizon": ctx.settings.t_final,
                "integrator": _integrator(ctx), "verdict_reason": reason,
                "median_peak_wheel_torque": s["peak_wheel_torque"]["median"],
@@ -178,16 +184,19 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
                  f"(theta0, thetadot0) map around the Section 4 start are caught upright at "
                  f"the origin within {ctx.settings.t_final:g} s (threshold "
                  f"{100 * SUCCESS_THRESHOLD:.0f} %); diverged {cnt['diverged']}, reached "
-                 f"the heading singularity {cnt['singular']}, undecided {n_undecided} "
-                 f"(not caught in the horizon {cnt['horizon']}); {reason}."),
+                 f"the heading singularity {cnt['singular']} (escapes confirmed past the "
+                 f"stop {oc['escaped']}), undecided {n_undecided} (not caught in the horizon "
+                 f"{cnt['horizon']}, numerical stops {oc['numerical']}); {reason}."),
         numbers=numbers, witness=witness,
         notes=notes + [
             "The witness is the first decided failure in grid order (else the first start "
             "that is no success), re-simulated with DOP853 at rtol = atol = 1e-10 (verdict "
             "inconclusive if its outcome changes).",
-            "A run that reaches the heading singularity counts as a decided failure: the "
-            "swing-up law (31) is undefined there, the law defines no motion beyond it; a run "
-            "leaving the position/speed/rate bounds counts as diverged."],
+            "Every run's outcome follows the one table of analysis.simulation.outcome: a run "
+            "that leaves the bounds, or reaches the heading singularity at speed, is a decided "
+            "failure only when its continuation past the stop (tight tolerance, bounds "
+            "lifted) confirms the escape; otherwise it is a numerical stop and counts as "
+            "undecided; a run at the singular radius at rest has reached its end state."],
         reproduce=repro + f" --grid theta --controller {controller}", law=controller,
         evidence=evidence, severity=severity, correction=correction)
 

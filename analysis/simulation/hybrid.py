@@ -36,7 +36,7 @@ from analysis.control.lqr import cached_design
 from analysis.simulation.batch.layout import STATUS_NAMES as BATCH_STATUS
 from analysis.simulation.batch.layout import BatchError
 from analysis.simulation.batch.run import Bounds, CatchSpec, simulate_batch
-from analysis.simulation.outcome import RunOutcome, classify_batch, lifted_bounds
+from analysis.simulation.outcome import Continued, RunOutcome, classify_batch, lifted_bounds
 from models import derivation
 from models import dynamics as dyn
 from models import symbols as s
@@ -311,11 +311,11 @@ def simulate_hybrid(config: Config, law: str | None = None, *, levels: Levels,
     def continue_past(idx, factor, tol, window):
         # continued in the mode of the stop: the LQR about its reference, or the swing law
         ref = res.sampled.switches(0)[-1][3] if res.sampled.switches(0) else pr0
-        return simulate_batch(res.x_final[idx], p, k,
+        return Continued.of(simulate_batch(res.x_final[idx], p, k,
                               controller="lqr" if in_catch else st.law, catch=cs,
                               psi_ref=ref, wheels=(wheels["d"], wheels["R"]), t_final=window,
                               method=METHOD, rtol=tol, atol=tol,
-                              bounds=Bounds(**lifted_bounds(ss, factor)))
+                              bounds=Bounds(**lifted_bounds(ss, factor))))
 
     run_outcome = classify_batch(
         [BATCH_STATUS[int(res.status[0])]], res.t_end, res.x_final, res.peak_input,

@@ -377,6 +377,44 @@ def classify_single(res, *, factor: float = ESCAPE_FACTOR, window: float = ESCAP
 
 
 # ---------------------------------------------------------------- the batch simulator
+@dataclass
+class Continued:
+    """Continuations of a batch's candidates (what :func:`classify_batch` reads).
+
+    Attributes
+    ----------
+    status : list of str
+        Batch status names; ``diverged`` (a lifted bound reached) confirms.
+    t_end : array
+        Continuation time [s] (from the stop).
+    x_final : array (N, 7)
+    peak_input : array (N, 2)
+        ``max |F|, max |tau|`` over the continuation.
+    """
+
+    status: list[str]
+    t_end: np.ndarray
+    x_final: np.ndarray
+    peak_input: np.ndarray
+
+    @classmethod
+    def of(cls, res) -> Continued:
+        """From a :class:`~analysis.simulation.batch.BatchResult`."""
+        return cls(res.status_names(), np.asarray(res.t_end), np.asarray(res.x_final),
+                   np.asarray(res.peak_input))
+
+    @classmethod
+    def merge(cls, parts: list[tuple[np.ndarray, Continued]], n: int) -> Continued:
+        """One :class:`Continued` of ``n`` candidates from parts ``(positions, part)``."""
+        status = [""] * n
+        t_end, x_final, peak = np.zeros(n), np.zeros((n, 7)), np.zeros((n, 2))
+        for pos, c in parts:
+            for j, i in enumerate(pos):
+                status[i] = c.status[j]
+            t_end[pos], x_final[pos], peak[pos] = c.t_end, c.x_final, c.peak_input
+        return cls(status, t_end, x_final, peak)
+
+
 def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: float,
                    settings,
                    continue_batch: Callable[[np.ndarray, float, float, float], Any] | None,
@@ -395,7 +433,7 @@ def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: f
     settings : SimulationSettings or dict
         The ``[simulate]`` bounds of the runs (the growth is measured against them).
     continue_batch : callable, optional
-        ``(indices, factor, tol, window) -> BatchResult`` of the candidates ``indices``
+        ``(indices, factor, tol, window) -> Continued`` of the candidates ``indices``
         continued from their end states for ``window`` seconds with the bounds lifted
         ``factor``-fold (the singular radius to :data:`LIFTED_SINGULAR_RADIUS`) at
         ``rtol = atol = tol`` (one batch for all candidates; :func:`lifted_bounds`).
@@ -412,7 +450,7 @@ def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: f
     if cand and continue_batch is not None:
         idx = np.array(cand)
         c = continue_batch(idx, factor, tol, window)
-        names = c.status_names()
+        names = c.status
         bounds = _bound_of(settings)
         for j, i in enumerate(cand):
             before = magnitudes(x_final[i])

@@ -51,6 +51,8 @@ from analysis.config.sections.simulate import SimulationSettings, wheels_from_co
 from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.control import lqr as lqr_mod
 from analysis.simulation import batch
+from analysis.simulation import outcome as run_outcome
+from analysis.simulation.outcome import Continued, RunOutcome
 from analysis.studies.roa import resolve_levels
 from analysis.studies.roa.loop import angle_of
 
@@ -58,13 +60,17 @@ STATE = STATE_NAMES
 MAP_CONTROLLERS: tuple[str, ...] = ("printed", "corrected", "hybrid")
 """Controllers of the basin maps and gain maps."""
 DECIDED_FAILURES: tuple[str, ...] = ("caught", "diverged", "singular")
-"""Statuses of a run that is no success and whose outcome is decided: caught off the origin
-(the sideways offset is uncontrollable for the catch, it stays), left the bounds, or reached
-the heading singularity where the swing-up law (31) is undefined (the law defines no motion
-beyond it)."""
+"""Statuses of a run that is no success and may be decided: caught off the origin (the
+sideways offset is uncontrollable for the catch, it stays), left the bounds, or reached the
+heading singularity where the swing-up law (31) is undefined.  A ``diverged`` or
+``singular``-at-speed run counts as decided only when :func:`map_outcomes` confirms its
+escape past the stop (outcome ``escaped``); a ``singular`` run at rest has reached its end
+state (outcome ``reached``)."""
 UNDECIDED: tuple[str, ...] = ("horizon", "max_steps", "step_too_small", "chattering")
 """Statuses of a run that stopped before its outcome was decided (not caught within the
-horizon, the step budget, a step below the minimum, chattering switches)."""
+horizon, the step budget, a step below the minimum, chattering switches); with them, every
+escape candidate (``diverged``, ``singular`` at speed) whose continuation does not confirm
+growth (:func:`map_outcomes`, outcome ``numerical``)."""
 GRID_NAMES: tuple[str, ...] = ("theta", "xy", "gains")
 NAMED_GRIDS: dict[str, tuple[str, str]] = {"theta": ("theta", "thetad"), "xy": ("x", "y")}
 CLASS_NAMES: tuple[str, ...] = ("success", "caught off origin", "diverged", "singular",
@@ -419,9 +425,45 @@ def basin_map(ctx: Context, grid: Grid, controller: str, gains=None, rho_in=None
                     summarize(res, ctx.settings.torque_bound))
 
 
+def map_outcomes(ctx: Context, res: batch.BatchResult, starts: np.ndarray, controller: str,
+                 gains: np.ndarray) -> list[RunOutcome]:
+    """The outcome of every run of a batch by the one table of
+    :mod:`analysis.simulation.outcome`: the escape candidates (``diverged``, ``singular``
+    at speed) continued from their end states in one batch per controller at tight
+    tolerance with the bounds lifted -- the printed/corrected law itself, and for the hybrid
+    controller the swing-up law of a run that ended in swing-up, the hybrid controller
+    (caught again at once where inside the catch region) of one that ended under the LQR."""
+    rest_tol = SimulationSettings.from_config(ctx.config).rest_tol
+    modes = np.asarray(res.mode_end)
+
+    def cont(idx, factor, tol, window):
+        kw = {**ctx.sim_kwargs(), "t_final": window, "rtol": tol, "atol": tol,
+              "method": "DOP853", "bounds": batch.Bounds(**run_outcome.lifted_bounds(
+                  ctx.bounds, factor))}
+        ctrl = np.array([controller if controller != "hybrid" else
+                         ("hybrid" if modes[i] == 1 else ctx.swing_law) for i in idx])
+        parts = []
+        for c in dict.fromkeys(ctrl.tolist()):
+            pos = np.flatnonzero(ctrl == c)
+            r = batch.simulate_batch(res.x_final[idx[pos]], ctx.params, gains, controller=c,
+                                     **kw)
+            parts.append((pos, Continued.of(r)))
+        return Continued.merge(parts, len(idx))
+
+    names = res.status_names()
+    label = controller if controller != "hybrid" else f"hybrid/{ctx.swing_law}"
+    gains_named = dict(zip(GAIN_NAMES, np.asarray(gains, float).tolist(), strict=True))
+    ids = [{"start": dict(zip(STATE, np.asarray(x, float).tolist(), strict=True)),
+            "law": label, "gains": gains_named, "plant": "derived",
+            "t_final": float(ctx.settings.t_final)} for x in starts]
+    return run_outcome.classify_batch(names, res.t_end, res.x_final, res.peak_input,
+                                      rest_tol=rest_tol, settings=ctx.bounds,
+                                      continue_batch=cont, identities=ids)
+
+
 @dataclass(frozen=True)
 class Recheck:
-    """One start re-simulated with the tight integrator :data:`TIGHT`."""
+    """One start re-simulated with the tight integrator :data:`TIGHT`, with its outcome."""
 
     status: str
     t_end: float
@@ -430,22 +472,26 @@ class Recheck:
     method: str = TIGHT["method"]
     rtol: float = TIGHT["rtol"]
     atol: float = TIGHT["atol"]
+    outcome: RunOutcome | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """The re-check as JSON-ready numbers."""
         return {"status": self.status, "t_end": self.t_end, "success": self.success,
                 "peak_wheel_torque": self.peak_wheel_torque, "method": self.method,
-                "rtol": self.rtol, "atol": self.atol}
+                "rtol": self.rtol, "atol": self.atol,
+                "run": None if self.outcome is None else self.outcome.as_record()}
 
 
 def recheck(ctx: Context, x0: np.ndarray, controller: str, gains: np.ndarray,
             rho_in: float, rho_out: float) -> Recheck:
     """Re-simulate one start with DOP853 at rtol = atol = 1e-10 on one thread."""
-    r = batch.simulate_batch(np.asarray(x0, float)[None], ctx.params, gains,
+    x0 = np.asarray(x0, float)[None]
+    r = batch.simulate_batch(x0, ctx.params, gains,
                              controller=controller, rho_in=rho_in, rho_out=rho_out,
                              **{**ctx.sim_kwargs(), **TIGHT, "workers": 1, "scheduler": None})
     return Recheck(r.status_names()[0], float(r.t_end[0]), bool(r.success[0]),
-                   float(r.peak_wheel_torque[0].max()))
+                   float(r.peak_wheel_torque[0].max()),
+                   outcome=map_outcomes(ctx, r, x0, controller, gains)[0])
 
 
 @dataclass(frozen=True)
@@ -457,6 +503,15 @@ class MapCheck:
     index: int | None
     recheck: Recheck | None
     base: Recheck | None = None
+    outcomes: list[RunOutcome] | None = None
+    """The outcome of every start of the map (:func:`map_outcomes`)."""
+
+    def outcome_counts(self) -> dict[str, int]:
+        """``{outcome: number of starts}`` over :data:`analysis.simulation.outcome.OUTCOMES`."""
+        out = dict.fromkeys(run_outcome.OUTCOMES, 0)
+        for o in self.outcomes or []:
+            out[o.outcome] += 1
+        return out
 
 
 def check_map(ctx: Context, m: BasinMap) -> MapCheck:
@@ -464,15 +519,17 @@ def check_map(ctx: Context, m: BasinMap) -> MapCheck:
     rho_out = m.rho_in * ctx.catch.rho_out / ctx.catch.rho_in
     base = recheck(ctx, np.asarray(ctx.settings.resolved_base_state), m.controller, m.gains,
                    m.rho_in, rho_out)
-    names = np.array(m.result.status_names())
+    outs = map_outcomes(ctx, m.result, m.starts, m.controller, m.gains)
+    decided = np.array([o.outcome in ("escaped", "reached") for o in outs], bool)
     bad = ~m.result.success
-    fail = np.flatnonzero(bad & np.isin(names, DECIDED_FAILURES))
+    fail = np.flatnonzero(bad & decided)
     if not fail.size:
         fail = np.flatnonzero(bad)
     if not fail.size:
-        return MapCheck(None, None, base)
+        return MapCheck(None, None, base, outs)
     i = int(fail[0])
-    return MapCheck(i, recheck(ctx, m.starts[i], m.controller, m.gains, m.rho_in, rho_out), base)
+    return MapCheck(i, recheck(ctx, m.starts[i], m.controller, m.gains, m.rho_in, rho_out), base,
+                    outs)
 
 
 # ---------------------------------------------------------------- starts, gain maps
