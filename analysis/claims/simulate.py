@@ -85,6 +85,7 @@ class RunDecision:
     verdict: str
     reason: str
     basis: dict[str, Any] = field(default_factory=dict)
+    parts: dict[str, str] = field(default_factory=dict)
 
 
 def _fail(reason: str, quantity: str, value: float, tolerance: float) -> RunDecision:
@@ -220,7 +221,7 @@ def _task_decision(a: Assessment, res: SimulationResult) -> RunDecision:
                else "inconclusive")
     reason = "; ".join(f"{k}: {d.verdict} ({d.reason})" for k, d in parts.items())
     basis = next((d.basis for d in parts.values() if d.verdict == "fails"), {})
-    return RunDecision(verdict, reason, basis)
+    return RunDecision(verdict, reason, basis, {k: d.verdict for k, d in parts.items()})
 
 
 _DECISIONS = {"swing_up": _energy_decision, "upright": _upright_decision,
@@ -283,6 +284,7 @@ def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, equations, st
                "message": res.message, "run": a.outcome.as_record(),
                "verdict_per_run": per, "reason": d.reason,
                "tolerances": _tolerances(rr), "robustness": _robust_numbers(rr),
+               **({"parts": d.parts} if d.parts else {}),
                "gains": res.gains, **extra}
     severity = None
     if d.verdict == "fails":

@@ -27,6 +27,7 @@ from scipy.linalg import expm
 
 from analysis.config import Config
 from analysis.control import laws
+from analysis.simulation.outcome import classify_single
 from analysis.simulation.single import simulate
 from analysis.studies.prose import pendulum_loop
 from models import printed as pr
@@ -59,6 +60,8 @@ class EnergyDecay:
     fit_t, fit_sqrt_t : dict
         ``ln|E|`` fitted linear in ``t`` / in ``sqrt(t)`` over the counted windows:
         slope, intercept and RMS residual.
+    run : dict or None
+        The run's outcome (:meth:`analysis.simulation.outcome.RunOutcome.as_record`).
     """
 
     law: str
@@ -75,6 +78,7 @@ class EnergyDecay:
     rate_ratio: float | None
     fit_t: dict
     fit_sqrt_t: dict
+    run: dict | None = None
 
 
 def _fit(x: np.ndarray, y: np.ndarray) -> dict:
@@ -113,7 +117,8 @@ def energy_decay(config: Config, law: str = "corrected", e_ref: float = 0.0,
     mk = (t <= t_end) & (dE > 0)
     return EnergyDecay(law, res.status, e_ref, t_final, window, rtol, atol, floor,
                        float(res.E[0]), float(res.E[-1]), windows, ratio,
-                       _fit(t[mk], np.log(dE[mk])), _fit(np.sqrt(t[mk]), np.log(dE[mk])))
+                       _fit(t[mk], np.log(dE[mk])), _fit(np.sqrt(t[mk]), np.log(dE[mk])),
+                       classify_single(res).as_record())
 
 
 # ---------------------------------------------------------------- the 2-state pendulum loop
@@ -268,6 +273,8 @@ class HeadingTrack:
     aimed_away_t0 : float
         ``cos(psi - atan2(y, x))`` at ``t = 0``.
     e_p0 : float
+    run : dict or None
+        The run's outcome (:meth:`analysis.simulation.outcome.RunOutcome.as_record`).
     """
 
     law: str
@@ -281,6 +288,7 @@ class HeadingTrack:
     aimed_away_share: float
     aimed_away_t0: float
     e_p0: float
+    run: dict | None = None
 
 
 def heading_track(config: Config, law: str = "corrected") -> HeadingTrack:
@@ -301,4 +309,5 @@ def heading_track(config: Config, law: str = "corrected") -> HeadingTrack:
     e_p = x * np.cos(psi) + y * np.sin(psi)
     return HeadingTrack(law, res.status, float(res.t_end), e0, e0d, dev, float(e[-1]),
                         float(np.sqrt(r2[-1])), float(np.mean(e_p > 0)),
-                        float(np.cos(psi[0] - np.arctan2(y[0], x[0]))), float(e_p[0]))
+                        float(np.cos(psi[0] - np.arctan2(y[0], x[0]))), float(e_p[0]),
+                        classify_single(res).as_record())

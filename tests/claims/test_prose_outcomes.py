@@ -306,6 +306,12 @@ def test_pd_regulate_and_gains():
     _two(a, b)
     assert (a.verdict, b.verdict, c.verdict) == ("holds-after-correction", "fails",
                                                  "inconclusive")
+    # the claim is regulation: a damped task that fails on its upright part only (the run
+    # reached the goal at rest) still regulates the robot to the origin
+    d = S3B.decide_pd_regulate(s4, (dp, dep("simulate.critically_damped.corrected.task",
+                                            "fails", parts={"regulation": "holds",
+                                                            "upright": "fails"})))
+    assert d.verdict == "holds-after-correction"
     s4w = dep("simulate.section4.corrected.avoids_singularity", "fails", status="diverged")
     dmp = dep("simulate.critically_damped.corrected.task", "holds", status="singular")
     a = S3B.decide_gains_used(dep("lyapunov.pd_damping", "fails", k_v_required=1.876, k_v=0.16),

@@ -280,6 +280,9 @@ def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
     """
     nums = dict(numbers or {})
     rests = tuple({(r.id, r.law if ref(r) != r.id else None): r for r in rests}.values())
+    runs = run_records(nums.get("run"), *(r.numbers.get("run") for r in rests))
+    if runs:
+        nums["run"] = runs
     if rests:
         nums["rests_on"] = [ref(r) for r in rests]
         nums["rests_on_verdicts"] = {ref(r): r.verdict for r in rests}
@@ -294,6 +297,19 @@ def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
         severity=severity if verdict == "fails" else None,
         correction=correction if verdict == "holds-after-correction" else None,
         high_precision=high_precision)
+
+
+def run_records(*items) -> list[dict[str, Any]]:
+    """The run outcomes (``numbers["run"]``, a record or a list of them) of ``items``, each
+    run once (:mod:`analysis.simulation.outcome`): a record built on runs carries them."""
+    out: dict[tuple, dict[str, Any]] = {}
+    for it in items:
+        for r in ([it] if isinstance(it, dict) else list(it or [])):
+            if isinstance(r, dict) and "outcome" in r:
+                key = (repr(r.get("start")), r.get("law"), repr(r.get("gains")),
+                       r.get("plant"), r.get("t_final"))
+                out.setdefault(key, r)
+    return list(out.values())
 
 
 def undecided(rests) -> bool:

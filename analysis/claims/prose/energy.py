@@ -189,7 +189,7 @@ def decide_exponential(printed_run: ClaimResult, decay: runs.EnergyDecay,
            "rate_ratio_required": RATE_RATIO, "fit_linear_in_t": decay.fit_t,
            "fit_linear_in_sqrt_t": decay.fit_sqrt_t, "floor_J": decay.floor,
            "tolerances": {"rtol": decay.rtol, "atol": decay.atol}, "e_ref": decay.e_ref,
-           "energy_final": decay.energy_final}
+           "energy_final": decay.energy_final, "run": decay.run}
     rests = (printed_run,)
     if decay.rate_ratio is None:
         return record(cid, "inconclusive", f"fewer than two windows of {decay.window:g} s above "

@@ -41,14 +41,16 @@ def decide_pd_regulate(s4: tuple[ClaimResult, ClaimResult],
     for r, kind, text in ((damped[0], "gain change", "k_v raised to critical damping"),
                           (damped[1], "law change", "the corrected law with k_v raised to "
                                                     "critical damping")):
-        if r.verdict == "holds":
+        # the claim is regulation to the origin: the regulation part of the damped task
+        if (r.numbers.get("parts") or {}).get("regulation", r.verdict) == "holds":
             return record(cid, "holds-after-correction",
                           f"{txt}; with {text}: {r.id} holds ({r.summary[:200]})",
                           evidence=["simulated"], rests=rests,
                           correction={"kind": kind, "text": text + "; only the distance is "
                                       "regulated (the final heading is free)"})
-    dtxt = f"{txt}; critically damped: {damped[0].verdict} / {damped[1].verdict}"
-    if any(r.verdict == "inconclusive" for r in rests):
+    reg = [(r.numbers.get("parts") or {}).get("regulation", r.verdict) for r in damped]
+    dtxt = f"{txt}; critically damped regulation: {reg[0]} / {reg[1]}"
+    if any(r.verdict == "inconclusive" for r in s4) or "inconclusive" in reg:
         return record(cid, "inconclusive",
                       f"{dtxt}: the runs stop (bound or singular radius) before the claim is "
                       "decided, and none reaches the origin regulated",
@@ -100,7 +102,7 @@ def decide_aims_away(track: runs.HeadingTrack, x0: dict[str, float],
     rec = hp.record(">=0")  # "always aiming away": cos(psi - atan2) >= 0
     num = {"cos_aim_t0": track.aimed_away_t0, "e_p0": track.e_p0,
            "aimed_away_share_of_samples": track.aimed_away_share, "run_law": track.law,
-           "run_status": track.status, "run_t_end": track.t_end}
+           "run_status": track.status, "run_t_end": track.t_end, "run": track.run}
     if track.aimed_away_t0 >= 0 and track.aimed_away_share == 1.0:
         return record(cid, "holds", "the robot is aimed away from the origin at every sample",
                       evidence=["sampled", "simulated"], numbers=num, rests=(eq35,))
@@ -139,7 +141,7 @@ def decide_heading(eq39: tuple[ClaimResult, ClaimResult], eq38: tuple[ClaimResul
     num = {"closed_form_max_dev": track.closed_form_max_dev, "tolerance": HEADING_TOL,
            "e0": track.e0, "e0_dot": track.e0_dot, "final_error": track.final_error,
            "run_status": track.status, "run_t_end": track.t_end,
-           "final_distance": track.final_distance}
+           "final_distance": track.final_distance, "run": track.run}
     notes = ["Sec. 5, l.248 restates this claim ('we have also shown that the actual "
              "orientation asymptotically converges'); it is judged here once."]
     if eq39[0].verdict == "holds" and eq38[0].verdict == "holds":
@@ -152,7 +154,8 @@ def decide_heading(eq39: tuple[ClaimResult, ClaimResult], eq38: tuple[ClaimResul
             f"corrected law: the heading error follows e'' + k_psidot e' + k_psi e = 0 exactly "
             f"(max deviation from the closed form {track.closed_form_max_dev:.2g} rad along "
             f"the Section 4 run), so it converges exponentially while the solution exists; "
-            f"that run stops ({track.status}) at t = {track.t_end:.4g} s, "
+            f"that run stops ({track.status}; outcome "
+            f"{(track.run or {}).get('outcome', 'not classified')}) at t = {track.t_end:.4g} s, "
             f"{track.final_distance:.3g} m from the origin, with e_psi = "
             f"{track.final_error:.3g} rad",
             evidence=["sampled", "simulated"], numbers=num, rests=rests, notes=notes,
