@@ -5,9 +5,11 @@
 
 * a run (:func:`analysis.simulation.single.simulate`): the JSON document is
   :meth:`SimulationResult.summary` plus ``"assessment"``
-  (:func:`analysis.studies.simulate.assess`) and ``"claims"`` (empty: a single run of
-  arbitrary settings decides no claim; the Section 4 claims need the robustness runs of
-  the report, ``python -m analysis report --only simulate``);
+  (:func:`analysis.studies.simulate.assess`), ``"run"`` (the run's outcome,
+  :mod:`analysis.simulation.outcome`) and ``"claims"``: from the paper's start and horizon
+  (derived plant, minimal form, ``e_ref = 0``) the ``simulate.section4.<law>.*`` records,
+  decided on the same robustness runs as the report (the same verdicts); for other settings
+  empty (a single run of arbitrary settings decides no registered claim);
 * ``--law-changes``: the changes printed -> corrected law, the parts kept, the corrected law,
   and ``"claims"``: the ``simulate.law_change.*`` claims (identities of the corrected law,
   proved symbolically);
@@ -19,7 +21,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import asdict
 
-from analysis.claims.simulate import decide_law_changes
+from analysis.claims.simulate import decide_experiment, decide_law_changes
 from analysis.cli import simulate_hybrid
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
@@ -28,7 +30,13 @@ from analysis.control import laws
 from analysis.control.corrected import derive_corrected
 from analysis.simulation.single import FORMS, simulate
 from analysis.studies.law_changes import unchanged_parts
-from analysis.studies.simulate import assess, config_identity_checks, config_law_changes
+from analysis.studies.simulate import (
+    ExperimentSettings,
+    assess,
+    config_identity_checks,
+    config_law_changes,
+    experiment_run,
+)
 from reports.sections.simulate import render_law_changes, render_run
 
 
@@ -73,8 +81,18 @@ def cli_run(args: argparse.Namespace, config: Config) -> CommandOutput:
     laws.check_law(args.law)
     laws.check_plant(args.plant)
     progress(f"[simulate] {args.law} law, {args.plant} plant, {args.form} form")
-    res = simulate(config, law=args.law, plant=args.plant, form=args.form,
-                   t_final=args.t_final, e_ref=args.e_ref)
+    section4 = (args.plant == "derived" and args.form == "minimal" and args.e_ref == 0.0
+                and args.t_final in (None, config.simulation["t_final"]))
+    claims = []
+    if section4:
+        # the paper's start and horizon: the report's robust run (its base run is this run)
+        rr = experiment_run(config, "section4", args.law, ExperimentSettings.from_config(config))
+        res, a = rr.base, rr.assessments["base"]
+        claims = [c.to_json() for c in decide_experiment(config, rr, "section4")]
+    else:
+        res = simulate(config, law=args.law, plant=args.plant, form=args.form,
+                       t_final=args.t_final, e_ref=args.e_ref)
+        a = assess(res)
     summary = res.summary()
-    doc = {**summary, "assessment": asdict(assess(res)), "claims": []}
+    doc = {**summary, "assessment": asdict(a), "run": a.outcome.as_record(), "claims": claims}
     return CommandOutput(doc, render_run(summary))

@@ -53,3 +53,22 @@ def test_cli_law_changes_json(capsys):
                                              "nu_1.centripetal", "tau.coupling",
                                              "tau.feedforward")]
     assert all(c["verdict"] == "holds" and "symbolic" in c["evidence"] for c in doc["claims"])
+
+
+@pytest.mark.parametrize("law", ["printed", "corrected"])
+def test_cli_section4_run_carries_the_report_claims(capsys, law):
+    """From the paper's start and horizon the command decides what it runs: its ``claims``
+    are the ``simulate.section4.<law>.*`` records, with the verdicts of the report's checks
+    (the same robust runs), and ``run`` is the outcome every one of them reports."""
+    from analysis.claims import simulate as sim_claims
+    from analysis.claims.registry import REGISTRY
+
+    assert cli.main(["simulate", "--law", law, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    ids = [c["id"] for c in doc["claims"]]
+    assert ids == [f"simulate.section4.{law}.{k}" for k in sim_claims.RUN_KINDS]
+    report = {i: REGISTRY[i].check(config=PAPER) for i in ids}
+    assert {c["id"]: c["verdict"] for c in doc["claims"]} == {
+        i: r.verdict for i, r in report.items()}
+    assert doc["run"]["outcome"] == "escaped"
+    assert all(c["numbers"]["run"] == doc["run"] for c in doc["claims"])
