@@ -126,6 +126,15 @@ def _run_phrase(c: ClaimResult) -> str:
     bits = [f"{status} at t = {g(t)} s" if status and t is not None else str(status or "")]
     if dist is not None:
         bits.append(f"{g(dist, 3)} m from the origin")
+    run = num(c, "run")
+    outcome = run.get("outcome") if isinstance(run, dict) else None
+    esc = run.get("escape") if isinstance(run, dict) else None
+    if outcome == "escaped" and isinstance(esc, dict):
+        dt = 1e3 * (esc["t_confirm"] - esc["t_stop"])
+        bits.append(f"a finite-time escape: |{esc['quantity']}| = {g(esc['after'], 3)} "
+                    f"{esc['unit']} {g(dt, 2)} ms later, past the lifted bounds")
+    elif outcome == "numerical":
+        bits.append("a numerical stop that decides nothing")
     return ", ".join(b for b in bits if b)
 
 

@@ -14,8 +14,11 @@ META = {"title": "T", "generated": "now", "config": "c.toml", "quick": True, "se
         "command": "python -m analysis report", "versions": {"python": "3"}}
 
 
-def _run(law, t, dist, verdict="fails"):
-    nums = {"status": "diverged", "t_end": t, "final_distance": dist}
+def _run(law, t, dist, verdict="fails", outcome="escaped"):
+    esc = {"t_stop": t, "t_confirm": t + 0.0012, "quantity": "tau", "unit": "N m",
+           "after": 1e6, "before": 7984.0}
+    nums = {"status": "diverged", "t_end": t, "final_distance": dist,
+            "run": {"outcome": outcome, "escape": esc if outcome == "escaped" else None}}
     return [ClaimResult(f"simulate.section4.{law}.upright", ["20"], "upright", verdict,
                         numbers=nums, law=law, section="simulate", evidence=["simulated"],
                         severity="changes-the-motion" if verdict == "fails" else None),
@@ -25,7 +28,7 @@ def _run(law, t, dist, verdict="fails"):
                         severity="changes-the-motion" if verdict == "fails" else None)]
 
 
-def claims(t_printed=3.478, kv=0.16, rate=1.0, upright=True):
+def claims(t_printed=3.478, kv=0.16, rate=1.0, upright=True, corrected=("fails", "escaped")):
     damping = ClaimResult("lyapunov.pd_damping", ["40"], "critically damped", "fails",
                           numbers={"k_p": 0.8, "k_v": kv, "zeta_min": kv / 1.876,
                                    "at_M": {"zeta": kv / 1.789}, "k_v_required": 1.876},
@@ -46,7 +49,7 @@ def claims(t_printed=3.478, kv=0.16, rate=1.0, upright=True):
                                  "rho_in": 0.94},
                         section="sweep", evidence=["simulated", "sampled"],
                         correction={"kind": "gain change", "text": "tuned gains"})
-    return (_run("printed", t_printed, 24.68) + _run("corrected", 3.228, 0.069)
+    return (_run("printed", t_printed, 24.68) + _run("corrected", 3.228, 0.069, *corrected)
             + [damping, hybrid, tuned])
 
 
@@ -62,7 +65,7 @@ def sections(cl):
 
 def test_bottom_line_follows_the_numbers():
     a = " ".join(S.bottom_line(claims()))
-    assert "the printed law fails (diverged at t = 3.478 s, 24.7 m from the origin;" in a
+    assert "the printed law fails (diverged at t = 3.478 s, 24.7 m from the origin," in a
     assert "ζ = 0.0853 … 0.0894, under-damped" in a and "k_v ≥ 1.876 N s/m" in a
     assert "reaches upright at the origin (caught at t = 13.44 s" in a
     assert "100.0 % of 512 held-out starts" in a and "0.2 % with the configured gains" in a
@@ -70,6 +73,11 @@ def test_bottom_line_follows_the_numbers():
     assert "t = 7.5 s" in b and "at least critical" in b and "does not reach upright" in b
     assert "25.0 % of 512" in b
     assert 3 <= len(S.bottom_line(claims())) <= 5
+    # the bottom line follows the run outcome: an escape is a failure, a numerical stop not
+    assert ("the corrected law fails (diverged at t = 3.228 s, 0.069 m from the origin, a "
+            "finite-time escape: |tau| = 1e+06 N m 1.2 ms later") in a
+    c = " ".join(S.bottom_line(claims(corrected=("inconclusive", "numerical"))))
+    assert "the corrected law is inconclusive (" in c and "a numerical stop" in c
 
 
 def test_counts_once_per_statement_and_law():
