@@ -465,3 +465,59 @@ def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: f
                             detail=s, continue_past=(lambda i=i: escapes[i]) if i in escapes
                             else None, **identities[i]))
     return out
+
+
+# ---------------------------------------------------------------- one run, one outcome
+def run_entries(numbers: dict[str, Any]) -> list[dict[str, Any]]:
+    """The run outcomes a record's ``numbers`` carries (``numbers["run"]``: one record of
+    :meth:`RunOutcome.as_record` or a list of them)."""
+    run = numbers.get("run")
+    items = [run] if isinstance(run, dict) else list(run or [])
+    return [r for r in items if isinstance(r, dict) and "outcome" in r]
+
+
+def _run_key(r: dict[str, Any], digits: int = 9) -> tuple:
+    def rnd(d):
+        return tuple((k, round(float(v), digits)) for k, v in sorted((d or {}).items()))
+    return (rnd(r.get("start")), r.get("law"), rnd(r.get("gains")), r.get("plant"))
+
+
+def _on_horizon(r: dict[str, Any], horizon: float) -> str:
+    """The outcome of run record ``r`` seen over ``[0, horizon]``."""
+    if r["outcome"] == "horizon" or float(r.get("t_stop", math.inf)) >= horizon - 1e-9:
+        return "horizon"
+    return r["outcome"]
+
+
+def conflicts(records: list[tuple[str, dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Runs (same start, law, gains, plant) whose records report different outcomes.
+
+    ``records`` are ``(record id, numbers)``.  Runs of one start with different horizons are
+    compared on the shorter one: an outcome at or after it counts as ``horizon``.
+
+    Returns
+    -------
+    list of dict
+        ``{"key", "outcomes": {record id: outcome}}`` per conflicting run (empty: none).
+    """
+    groups: dict[tuple, list[tuple[str, dict[str, Any]]]] = {}
+    for rid, numbers in records:
+        for r in run_entries(numbers):
+            groups.setdefault(_run_key(r), []).append((rid, r))
+    out = []
+    for key, entries in groups.items():
+        horizon = min(float(r.get("t_final", math.inf)) for _, r in entries)
+
+        seen = {rid: _on_horizon(r, horizon) for rid, r in entries}
+        if len(set(seen.values())) > 1:
+            out.append({"key": key, "outcomes": seen})
+    return out
+
+
+def shared_runs(records: list[tuple[str, dict[str, Any]]]) -> dict[tuple, list[str]]:
+    """Run key -> the ids of the records built on that run (for coverage checks)."""
+    groups: dict[tuple, list[str]] = {}
+    for rid, numbers in records:
+        for r in run_entries(numbers):
+            groups.setdefault(_run_key(r), []).append(rid)
+    return groups
