@@ -133,6 +133,8 @@ def test_section4_escape_is_a_counterexample():
     c = REGISTRY["simulate.section4.corrected.regulation"].check(config=PAPER, quick=True)
     run, esc = c.numbers["run"], c.numbers["run"]["escape"]
     assert c.verdict == "fails" and run["outcome"] == "escaped"
+    assert "escapes in finite time" in c.summary
+    assert c.numbers["severity_basis"]["growth"] >= 10
     assert "counterexample" in c.evidence and "simulated" in c.evidence
     assert esc["confirmed"] and esc["growth"] >= 10
     assert run["t_stop"] == pytest.approx(3.228, abs=0.01)
