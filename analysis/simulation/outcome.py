@@ -54,7 +54,7 @@ import numpy as np
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
 from analysis.config.sections.simulate import SimulationSettings
 from analysis.control import laws
-from analysis.simulation import single
+from analysis.simulation import batch, single
 from models.parameters import ReducedParams
 
 OUTCOMES: tuple[str, ...] = ("reached", "escaped", "numerical", "horizon")
@@ -465,6 +465,41 @@ def classify_batch(status: list[str], t_end, x_final, peak_input, *, rest_tol: f
                             detail=s, continue_past=(lambda i=i: escapes[i]) if i in escapes
                             else None, **identities[i]))
     return out
+
+
+def batch_outcomes(res, starts, controller: str, gains, *, params, sim_kwargs: dict[str, Any],
+                   bounds, swing_law: str, t_final: float, rest_tol: float
+                   ) -> list[RunOutcome]:
+    """The outcome of every run of a :func:`~analysis.simulation.batch.simulate_batch` result.
+
+    The escape candidates (``diverged``, ``singular`` at speed) are continued from their end
+    states in one batch per controller, with ``sim_kwargs`` (catch, wheels, backend) at
+    ``rtol = atol =`` :data:`ESCAPE_TOL` with ``bounds`` (the runs' ``Bounds``) lifted: the
+    printed/corrected law itself; for the hybrid controller the swing-up law ``swing_law``
+    for a run that ended in swing-up, the hybrid controller (caught again at once where
+    inside the catch region, about the heading of the stop) for one that ended under the
+    LQR.  ``starts``, ``controller``, ``gains`` and ``t_final`` name the runs."""
+    modes = np.asarray(res.mode_end)
+
+    def cont(idx, factor, tol, window):
+        kw = {**sim_kwargs, "t_final": window, "rtol": tol, "atol": tol, "method": "DOP853",
+              "bounds": batch.Bounds(**lifted_bounds(bounds, factor))}
+        ctrl = np.array([controller if controller != "hybrid" else
+                         ("hybrid" if modes[i] == 1 else swing_law) for i in idx])
+        parts = []
+        for c in dict.fromkeys(ctrl.tolist()):
+            pos = np.flatnonzero(ctrl == c)
+            r = batch.simulate_batch(res.x_final[idx[pos]], params, gains, controller=c, **kw)
+            parts.append((pos, Continued.of(r)))
+        return Continued.merge(parts, len(idx))
+
+    label = controller if controller != "hybrid" else f"hybrid/{swing_law}"
+    named = dict(zip(GAIN_NAMES, np.asarray(gains, float).tolist(), strict=True))
+    ids = [{"start": _named(x, STATE_NAMES), "law": label, "gains": named, "plant": "derived",
+            "t_final": float(t_final)} for x in starts]
+    return classify_batch(res.status_names(), res.t_end, res.x_final, res.peak_input,
+                          rest_tol=rest_tol, settings=bounds, continue_batch=cont,
+                          identities=ids)
 
 
 # ---------------------------------------------------------------- one run, one outcome

@@ -93,18 +93,18 @@ def test_report_compare_command(compare_run):
     cmp = doc["compare"]
     assert cmp["labels"] == ["paper-levels.toml", "critical.toml"]
     assert {"key": "gains.k_v", "a": 0.16, "b": 1.876} in cmp["config_differences"]
-    # the paper gains' hybrid run stops; with the critically damped k_v it ends upright at
-    # the origin: the one verdict the change moves
+    # the paper gains' hybrid run escapes in finite time; with the critically damped k_v it
+    # ends upright at the origin: the one verdict the change moves
     assert cmp["counts"]["verdict_changes"] == 1
     (changed,) = [d for d in cmp["differences"] if d["verdict_a"] != d["verdict_b"]]
     assert (changed["id"], changed["verdict_a"], changed["verdict_b"]) == (
-        "roa.hybrid.section4", "inconclusive", "holds")
+        "roa.hybrid.section4", "fails", "holds")
     assert (out / "compare.html").is_file() and (out / "index.html").is_file()
     full = json.loads((out / "compare.json").read_text())
     assert len(full["rows"]) == cmp["counts"]["statements"] >= 3
     row = next(r for r in full["rows"] if r["id"] == "roa.hybrid.section4")
     assert row["verdict_differs"] and (row["verdict_a"], row["verdict_b"]) == (
-        "inconclusive", "holds")
+        "fails", "holds")
     assert "compare.html" in (out / "index.html").read_text()
 
 

@@ -52,7 +52,7 @@ from analysis.config.sections.sweep import SweepConfigError, SweepSettings
 from analysis.control import lqr as lqr_mod
 from analysis.simulation import batch
 from analysis.simulation import outcome as run_outcome
-from analysis.simulation.outcome import Continued, RunOutcome
+from analysis.simulation.outcome import RunOutcome
 from analysis.studies.roa import resolve_levels
 from analysis.studies.roa.loop import angle_of
 
@@ -427,38 +427,12 @@ def basin_map(ctx: Context, grid: Grid, controller: str, gains=None, rho_in=None
 
 def map_outcomes(ctx: Context, res: batch.BatchResult, starts: np.ndarray, controller: str,
                  gains: np.ndarray) -> list[RunOutcome]:
-    """The outcome of every run of a batch by the one table of
-    :mod:`analysis.simulation.outcome`: the escape candidates (``diverged``, ``singular``
-    at speed) continued from their end states in one batch per controller at tight
-    tolerance with the bounds lifted -- the printed/corrected law itself, and for the hybrid
-    controller the swing-up law of a run that ended in swing-up, the hybrid controller
-    (caught again at once where inside the catch region) of one that ended under the LQR."""
-    rest_tol = SimulationSettings.from_config(ctx.config).rest_tol
-    modes = np.asarray(res.mode_end)
-
-    def cont(idx, factor, tol, window):
-        kw = {**ctx.sim_kwargs(), "t_final": window, "rtol": tol, "atol": tol,
-              "method": "DOP853", "bounds": batch.Bounds(**run_outcome.lifted_bounds(
-                  ctx.bounds, factor))}
-        ctrl = np.array([controller if controller != "hybrid" else
-                         ("hybrid" if modes[i] == 1 else ctx.swing_law) for i in idx])
-        parts = []
-        for c in dict.fromkeys(ctrl.tolist()):
-            pos = np.flatnonzero(ctrl == c)
-            r = batch.simulate_batch(res.x_final[idx[pos]], ctx.params, gains, controller=c,
-                                     **kw)
-            parts.append((pos, Continued.of(r)))
-        return Continued.merge(parts, len(idx))
-
-    names = res.status_names()
-    label = controller if controller != "hybrid" else f"hybrid/{ctx.swing_law}"
-    gains_named = dict(zip(GAIN_NAMES, np.asarray(gains, float).tolist(), strict=True))
-    ids = [{"start": dict(zip(STATE, np.asarray(x, float).tolist(), strict=True)),
-            "law": label, "gains": gains_named, "plant": "derived",
-            "t_final": float(ctx.settings.t_final)} for x in starts]
-    return run_outcome.classify_batch(names, res.t_end, res.x_final, res.peak_input,
-                                      rest_tol=rest_tol, settings=ctx.bounds,
-                                      continue_batch=cont, identities=ids)
+    """The outcome of every run of a batch of the sweep
+    (:func:`analysis.simulation.outcome.batch_outcomes`, the one table)."""
+    return run_outcome.batch_outcomes(
+        res, starts, controller, gains, params=ctx.params, sim_kwargs=ctx.sim_kwargs(),
+        bounds=ctx.bounds, swing_law=ctx.swing_law, t_final=float(ctx.settings.t_final),
+        rest_tol=SimulationSettings.from_config(ctx.config).rest_tol)
 
 
 @dataclass(frozen=True)
