@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.claims.registry import Session
+from analysis.claims import defects as defects_mod
+from analysis.claims.registry import REGISTRY, Session, settle
 from analysis.config import Config
 from analysis.config.io import progress, to_jsonable
 from reports import compare as compare_mod
@@ -148,13 +149,26 @@ def collect(config: Config, quick: bool, only: list[str] | None = None,
             done[k] = compute_section(k, config, quick)
             if on_done is not None:
                 on_done(done[k])
+    _settle(done.values())
     if PROSE_KEY in keys:
         session = Session(config, quick)
         session.share(c for s in done.values() for c in s.claims)
         done[PROSE_KEY] = compute_section(PROSE_KEY, config, quick, session)
+        _settle([done[PROSE_KEY]])
         if on_done is not None:
             on_done(done[PROSE_KEY])
-    return sorted(done.values(), key=lambda s: s.order)
+    out = sorted(done.values(), key=lambda s: s.order)
+    defects_mod.assess([c for s in out for c in s.claims])
+    return out
+
+
+def _settle(sections) -> None:
+    """Every record with its registered kind and the correction rule applied
+    (:func:`~analysis.claims.registry.settle`), before the prose claims rest on them."""
+    for sec in sections:
+        for c in sec.claims:
+            reg = REGISTRY.get(c.id)
+            settle(c, reg.kind if reg is not None else None)
 
 
 class FigureDrawer:

@@ -91,6 +91,15 @@ def _details(c: ClaimResult, page: _Page, anchor: str) -> str:
         labels.append("correction")
         parts.append(f"<p><b>correction</b> ({esc(c.correction.get('kind', ''))}): "
                      f"{text(c.correction.get('text', ''), **ctx)}</p>")
+    if c.remedy:
+        labels.append("remedy")
+        parts.append(f"<p><b>remedy</b> ({esc(c.remedy.get('kind', ''))}; what works: "
+                     f"{text(c.remedy.get('record', ''), **ctx)}): "
+                     f"{text(c.remedy.get('text', ''), **ctx)}</p>")
+    if c.defects:
+        labels.append("defects")
+        parts.append(f"<p><b>root defects</b>: {esc(', '.join(c.defects))} (see "
+                     "<a href='#defects'>Defects of the paper</a>)</p>")
     if c.differing_terms:
         labels.append(f"{len(c.differing_terms)} differing terms")
         items = "".join(f"<li>{value(t, page)}</li>" for t in c.differing_terms)
@@ -243,38 +252,91 @@ def render_design(sections: list[SectionResult], page: _Page) -> str:
             f"{rows}</tbody></table></div></section>")
 
 
-def _count_table(title: str, counts: dict[str, int]) -> str:
+def _count_table(title: str, counts: dict[str, int], what: str = "statements") -> str:
     head = "".join(f"<th>{esc(k)}</th>" for k in counts)
     cells = "".join(f'<td class="num">{n}</td>' for n in counts.values())
     return (f"<div class='scroll'><table><thead><tr><th>{esc(title)}</th>{head}</tr></thead>"
-            f"<tbody><tr><td>statements</td>{cells}</tr></tbody></table></div>")
+            f"<tbody><tr><td>{esc(what)}</td>{cells}</tr></tbody></table></div>")
+
+
+def render_defects(sections: list[SectionResult], page: _Page) -> str:
+    """The distinct defects of the paper: severity (from the computed effect), what is
+    wrong, and the records that follow from each."""
+    rows = []
+    for r in S.defect_rows(S.all_claims(sections)):
+        d, eff = r.defect, r.effect
+        moved = [m for m in eff["motion"] if m.get("changed")]
+        why = ("correcting it alone changes the motion (" + ", ".join(m["record"] for m in moved)
+               + ")" if moved else
+               "conclusions that rest on it: " + ", ".join(eff["conclusions"])
+               if eff["conclusions"] else "no motion and no conclusion of the paper changes")
+        rows.append(f"<tr><td><code>{esc(d.id)}</code></td><td>{esc(d.name)}</td><td>"
+                    f"{esc(', '.join(d.equations))}</td><td class='sev'>{esc(r.severity)}</td>"
+                    f"<td>{esc(d.wrong)}</td><td>{text(why, page)}</td><td>"
+                    f"{text(', '.join(r.records), page)}</td></tr>")
+    if not rows:
+        return ""
+    return ("<section><h2 id='defects'>Defects of the paper</h2><p class='note'>Each distinct "
+            "defect once; its severity follows from its computed effect (changes-the-motion "
+            "when correcting it alone changes a simulated or derived motion; "
+            "changes-a-conclusion when a conclusion the paper draws rests on it; otherwise "
+            "cosmetic); a failing record's severity is the strongest of its defects'.</p>"
+            "<div class='scroll'><table><thead><tr><th>defect</th><th>name</th>"
+            "<th>equations</th><th>severity</th><th>what is wrong</th><th>effect</th>"
+            f"<th>records</th></tr></thead><tbody>{''.join(rows)}</tbody></table></div>"
+            "</section>")
+
+
+def render_suite(sections: list[SectionResult], page: _Page) -> str:
+    """The suite's own checks and designs, apart from the paper's claims."""
+    rows = "".join(f"<tr><td>{text(c.id, page)}</td><td>{esc(c.law or '')}</td><td>"
+                   f"{esc(c.kind)}</td><td class='v-{c.verdict}'>{esc(c.verdict)}</td><td>"
+                   f"{esc(c.summary[:240])}</td></tr>"
+                   for c in S.suite_records(S.all_claims(sections)))
+    if not rows:
+        return ""
+    return ("<section><h2 id='suite'>The suite's own checks and designs</h2><p class='note'>"
+            "Checks of the suite's model and code (suite-check) and designs the suite "
+            "proposes (suite-design); not counted among the paper's claims.</p>"
+            "<div class='scroll'><table><thead><tr><th>record</th><th>law</th><th>kind</th>"
+            f"<th>verdict</th><th>summary</th></tr></thead><tbody>{rows}</tbody></table></div>"
+            "</section>")
 
 
 def render_overview(sections: list[SectionResult], anchors: dict[str, str]) -> str:
-    """Contents and verdict counts in one table (statements once per law), then counts by
-    evidence kind, severity and correction, with the counting rule."""
+    """The distinct defects by severity, then contents and the paper claims' verdict counts
+    in one table (statements once per law; the suite's records in their own column), then
+    counts by evidence kind, severity and correction, with the counting rule."""
     head = "".join(f"<th class='v-{v}'>{v}</th>" for v in VERDICTS)
     rows = []
     for i, s in enumerate(sections, 1):
-        st = S.statements(s.claims)
+        st = S.statements(S.paper_claims(s.claims))
+        suite = len(S.suite_records(s.claims))
         cells = "".join(f'<td class="num">{sum(c.verdict == v for c in st)}</td>'
                         for v in VERDICTS)
         failed = " <b>(failed)</b>" if s.error else ""
         rows.append(f'<tr><td>{i}. <a href="#{anchors[s.key]}">{esc(s.title)}</a>{failed}</td>'
-                    f'{cells}<td class="num">{len(st)}</td><td class="num">{len(s.claims)}'
+                    f'{cells}<td class="num">{len(st)}</td><td class="num">{suite}</td>'
+                    f'<td class="num">{len(s.claims)}'
                     f'</td><td class="num">{len(s.tables)}</td><td class="num">'
                     f"{len(s.figures)}</td></tr>")
     k = S.counts(S.all_claims(sections))
     cells = "".join(f'<td class="num"><b>{k["verdict"][v]}</b></td>' for v in VERDICTS)
+    n_suite = sum(n for kind, n in k["kind"].items() if kind != "paper-claim")
     rows.append(f"<tr><td><b>all sections</b></td>{cells}<td class=\"num\"><b>"
-                f"{k['statements']['statements']}</b></td><td class=\"num\"><b>"
+                f"{k['statements']['statements']}</b></td><td class=\"num\"><b>{n_suite}"
+                f"</b></td><td class=\"num\"><b>"
                 f"{k['statements']['records']}</b></td><td></td><td></td></tr>")
+    dcounts = {x: k["defects"][x] for x in (*SEVERITIES, "total")}
     ev = {e: k["evidence"][e] for e in (*EVIDENCE_KINDS, "none given")}
     sev = {s: k["severity"][s] for s in (*SEVERITIES, "none given")}
     return ("<section><h2 id='overview'>Verdicts and contents</h2>"
             f"<p class='note'>{esc(S.COUNTING_RULE)}</p>"
+            "<div class='counts'>" + _count_table("distinct defects", dcounts, "defects")
+            + "</div>"
             "<nav id='toc' aria-label='Contents'><div class='scroll'><table><thead><tr>"
-            f"<th>section</th>{head}<th>statements</th><th>records</th><th>tables</th>"
+            f"<th>section</th>{head}<th>paper statements</th><th>suite checks and designs"
+            "</th><th>records</th><th>tables</th>"
             f"<th>figures</th></tr></thead><tbody>{''.join(rows)}</tbody></table></div>"
             "<p class='meta'>Also: <a href='#versions'>versions of Python and the packages"
             "</a>.</p></nav>"
@@ -335,6 +397,8 @@ def render_page(sections: list[SectionResult], figure_files: dict[str, Path],
         render_summary(sections, figure_files, page),
         render_design(sections, page),
         render_overview(sections, anchors),
+        render_defects(sections, page),
+        render_suite(sections, page),
     ]
     for i, s in enumerate(sections, 1):
         parts.append(f'<section class="report-section"><h2 id="{anchors[s.key]}">{i}. '

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 from fnmatch import fnmatchcase
 from typing import Any
 
-from analysis.claims.registry import EVIDENCE_KINDS, SEVERITIES, VERDICTS, ClaimResult
+from analysis.claims import defects as defects_mod
+from analysis.claims.registry import EVIDENCE_KINDS, KINDS, SEVERITIES, VERDICTS, ClaimResult
 from reports.section import SectionResult
 
 try:  # the prose claims' module may not exist yet in every checkout
@@ -93,16 +94,37 @@ def statements(claims: list[ClaimResult]) -> list[ClaimResult]:
     return list(seen.values())
 
 
-COUNTING_RULE = ("Each statement is counted once per law it was checked under (a claim id "
-                 "judged for the printed and the corrected law counts twice, a record repeated "
-                 "under the same id and law once); a claim resting on several kinds of evidence "
-                 "counts under each kind; severities count the fails, corrections the "
-                 "holds-after-correction.")
+COUNTING_RULE = ("Distinct defects of the paper are counted first, each once by its own "
+                 "severity; then the paper's claims: each statement counted once per law it "
+                 "was checked under (a claim id judged for the printed and the corrected law "
+                 "counts twice, a record repeated under the same id and law once); a claim "
+                 "resting on several kinds of evidence counts under each kind; severities count "
+                 "the fails, corrections the holds-after-correction.  The suite's own checks "
+                 "and designs are counted apart (by kind).")
+
+
+def paper_claims(claims: list[ClaimResult]) -> list[ClaimResult]:
+    """The records of the paper's claims (kind ``paper-claim``)."""
+    return [c for c in claims if c.kind == "paper-claim"]
+
+
+def suite_records(claims: list[ClaimResult]) -> list[ClaimResult]:
+    """The suite's own checks and designs (one per statement and law)."""
+    return [c for c in statements(claims) if c.kind != "paper-claim"]
+
+
+def defect_rows(claims: list[ClaimResult]) -> list[defects_mod.DefectRow]:
+    """The distinct defects the records follow from, with their computed severities (the
+    records are not changed: the report applied the rule when it collected them)."""
+    return defects_mod.assess(list(claims), apply=False)
 
 
 def counts(claims: list[ClaimResult]) -> dict[str, dict[str, int]]:
-    """Counts over :func:`statements`: by verdict, evidence kind, severity, correction."""
-    st = statements(claims)
+    """Counts over the paper claims' :func:`statements`: by verdict, evidence kind,
+    severity, correction; the distinct defects by severity; the records by kind."""
+    everything = statements(claims)
+    rows = defect_rows(claims)
+    st = statements(paper_claims(claims))
     out = {"verdict": {v: sum(c.verdict == v for c in st) for v in VERDICTS},
            "evidence": {k: sum(k in c.evidence for c in st) for k in EVIDENCE_KINDS},
            "severity": {s: sum(c.severity == s for c in st) for s in SEVERITIES},
@@ -113,7 +135,12 @@ def counts(claims: list[ClaimResult]) -> dict[str, dict[str, int]]:
         if c.verdict == "holds-after-correction":
             k = (c.correction or {}).get("kind", "none given")
             out["correction"][k] = out["correction"].get(k, 0) + 1
-    out["statements"] = {"records": len(claims), "statements": len(st)}
+    out["statements"] = {"records": len(claims), "statements": len(st),
+                         "all_statements": len(everything)}
+    out["defects"] = {**defects_mod.counts(rows), "total": len(rows)}
+    out["kind"] = {k: sum(c.kind == k for c in everything) for k in KINDS}
+    out["suite_verdict"] = {v: sum(c.verdict == v for c in everything
+                                   if c.kind != "paper-claim") for v in VERDICTS}
     return out
 
 
@@ -205,13 +232,18 @@ def _tally(claims: list[ClaimResult]) -> str | None:
     if not claims:
         return None
     k = counts(claims)
-    v, s = k["verdict"], k["severity"]
+    v, s, d = k["verdict"], k["severity"], k["defects"]
     n = k["statements"]["statements"]
     sev = ", ".join(f"{s[x]} {x}" for x in SEVERITIES if s.get(x))
-    return (f"Of {n} statements (once per law), {v['fails']} fail"
+    dsev = ", ".join(f"{d[x]} {x}" for x in SEVERITIES if d.get(x))
+    lead = (f"The paper has {d['total']} distinct defects ({dsev}). " if d["total"] else "")
+    suite = sum(k["kind"][x] for x in KINDS if x != "paper-claim")
+    return (lead + f"Of its {n} claims (once per law), {v['fails']} fail"
             + (f" ({sev})" if sev else "")
             + f", {v['holds-after-correction']} hold after a correction, {v['holds']} hold, "
-            f"{v['inconclusive']} inconclusive.")
+            f"{v['inconclusive']} inconclusive"
+            + (f"; the suite's own {suite} checks and designs are counted apart." if suite
+               else "."))
 
 
 def bottom_line(claims: list[ClaimResult]) -> list[str]:
@@ -411,4 +443,7 @@ def to_json(sections: list[SectionResult]) -> dict[str, Any]:
         "design": [{"part": d.part, "text": d.text, "claims": d.claims}
                    for d in design(sections)],
         "counts": counts(claims), "counting_rule": COUNTING_RULE,
+        "defects": [r.to_json() for r in defect_rows(claims)],
+        "suite": [{"id": c.id, "law": c.law, "kind": c.kind, "verdict": c.verdict,
+                   "summary": c.summary} for c in suite_records(claims)],
     }

@@ -545,4 +545,5 @@ CLAIMS: tuple[tuple[str, tuple[str, ...], str, Callable[..., ClaimResult]], ...]
 """Id, equations, statement and check ``(config, quick)`` of every audit and model claim."""
 
 for _row in CLAIMS:
-    register(*_row[:3], SECTION)(_row[3])
+    register(*_row[:3], SECTION,
+             kind="suite-check" if _row[0].startswith("model.") else "paper-claim")(_row[3])

@@ -110,7 +110,7 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
                                      "effect": "the linear catch diverges from the upright "
                                                "equilibrium along this mode"}
     if verdict == "holds-after-correction":
-        correction = {"kind": "restricted claim",
+        correction = {"kind": "restricted claim", "record": "roa.catch_region",
                       "text": "restricted to the six controllable coordinates z = (p, e_psi, "
                               "theta, v, psid, thetad); the sideways offset is an "
                               "uncontrollable mode (rank 6 of 7) and stays constant"}

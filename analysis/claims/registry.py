@@ -9,10 +9,12 @@ reproduces it.  Later analyses add their claims with :func:`register`.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
+from analysis.claims import defects
 from analysis.config.io import to_jsonable
 
 if TYPE_CHECKING:
@@ -33,14 +35,58 @@ box (never a proof); ``simulated``: runs at stated tolerances; ``fit``: a fitted
 its residual.
 """
 
-SEVERITIES: tuple[str, ...] = ("changes-the-motion", "changes-a-conclusion", "cosmetic")
-"""How much a ``fails`` matters, decided from computed effects: the error changes the
-simulated/derived motion; it leaves the motion but breaks an argument or result the
-paper builds on it; or it is a typo/convention with no effect."""
+SEVERITIES = defects.SEVERITIES
+"""How much a ``fails`` matters: the strongest severity among its root defects
+(:mod:`analysis.claims.defects`), each decided from its computed effect -- it changes the
+simulated/derived motion; it leaves the motion but a conclusion the paper draws depends on
+it; or neither (a typo/convention with no effect)."""
 
-CORRECTION_KINDS: tuple[str, ...] = ("typo", "law change", "gain change", "restricted claim",
-                                     "different Lyapunov function")
-"""What a ``holds-after-correction`` needed."""
+KINDS: tuple[str, ...] = ("paper-claim", "suite-check", "suite-design")
+"""What a record is about: ``paper-claim`` (a statement the paper makes, in an equation or in
+words), ``suite-check`` (a check of the suite's own model or code: energy conservation of the
+derived model, identities of the corrected law, consistency of its computations) or
+``suite-design`` (a design the suite proposes: the LQR catch, the critically damped gains with
+the catch, the tuned hybrid).  Declared once, with the claim's registration
+(:func:`register`); the summary's verdict counts are of paper claims."""
+
+CORRECTION_KINDS: tuple[str, ...] = ("typo", "sign", "missing term", "law change", "gain change",
+                                     "added controller", "different Lyapunov function",
+                                     "substituted equation", "restricted claim", "tuned gains")
+"""What a correction needed (see :func:`correction_verdict` for which ones are local).
+
+``typo`` (also a typo-level change of a weight or sign in a printed Lyapunov function),
+``sign``, ``missing term``, ``law change`` (the suite's corrected law: the printed law with
+its signs and missing terms corrected from the derived model), ``gain change`` (a gain value
+meeting a requirement the paper itself states, e.g. the critical damping of Section 3);
+``added controller`` (a controller the paper does not contain, e.g. the LQR catch),
+``different Lyapunov function`` (beyond a typo-level change), ``substituted equation``,
+``restricted claim`` (a narrower scope than stated), ``tuned gains`` (gains the paper does
+not state a requirement for)."""
+
+LOCAL_CORRECTIONS: tuple[str, ...] = ("typo", "sign", "missing term", "law change", "gain change")
+"""The corrections of a printed step after which the paper's own argument or design stands."""
+
+
+def correction_verdict(kind: str) -> str:
+    """The verdict of a paper claim that holds only after a correction of ``kind``.
+
+    ``holds-after-correction`` where the paper's own argument or design stands after a local
+    correction of a printed step (:data:`LOCAL_CORRECTIONS`); ``fails`` where the claim needs
+    something the paper does not contain (an added controller, another Lyapunov function, a
+    substituted equation, a narrower scope, tuned gains): then the record carries a
+    ``remedy`` (what the suite found that works, linked to its record).
+    """
+    if kind not in CORRECTION_KINDS:
+        raise ValueError(f"correction kind must be one of {CORRECTION_KINDS}, got {kind!r}")
+    return "holds-after-correction" if kind in LOCAL_CORRECTIONS else "fails"
+
+
+REMEDY_RECORDS: dict[str, str] = {
+    "added controller": "roa.hybrid.critically_damped",
+    "tuned gains": "sweep.tuned_hybrid",
+}
+"""Correction kind -> the record of the suite's design that works, when the correction does
+not name one itself (``correction["record"]``)."""
 
 
 @dataclass
@@ -77,7 +123,17 @@ class ClaimResult:
     severity : str or None
         On a ``fails``: one of :data:`SEVERITIES`, decided from computed effects.
     correction : dict or None
-        On a ``holds-after-correction``: ``{"kind": one of CORRECTION_KINDS, "text": ...}``.
+        On a ``holds-after-correction``: ``{"kind": one of CORRECTION_KINDS, "text": ...}``
+        (a paper claim's: one of :data:`LOCAL_CORRECTIONS`; optionally ``"record"``).
+    kind : str
+        One of :data:`KINDS` (stamped from the registration).
+    remedy : dict or None
+        On a ``fails`` that holds only with something the paper does not contain
+        (:func:`correction_verdict`): ``{"kind": ..., "text": ..., "record": <id of the
+        record of what works>}``.
+    defects : list of str
+        The ids of the paper's root defects the record follows from
+        (:mod:`analysis.claims.defects`; on every paper claim's ``fails``).
     high_precision : dict or None
         A counterexample state's quantity re-evaluated in high precision:
         ``{"value": str, "digits": int, "double": float, "sign_survives": bool}``.
@@ -99,6 +155,9 @@ class ClaimResult:
     severity: str | None = None
     correction: dict[str, str] | None = None
     high_precision: dict[str, Any] | None = None
+    kind: str = "paper-claim"
+    remedy: dict[str, str] | None = None
+    defects: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.verdict not in VERDICTS:
@@ -112,14 +171,20 @@ class ClaimResult:
         if self.correction is not None and self.correction.get("kind") not in CORRECTION_KINDS:
             raise ValueError(f"{self.id}: correction kind must be one of {CORRECTION_KINDS}, "
                              f"got {self.correction!r}")
+        if self.kind not in KINDS:
+            raise ValueError(f"{self.id}: kind must be one of {KINDS}, got {self.kind!r}")
+        apply_rules(self)
 
     def problems(self) -> list[str]:
         """What this record lacks to be complete (empty when complete).
 
         Every record names its evidence; every ``fails`` carries a severity; every
         ``holds-after-correction`` says what was corrected; severity and correction appear
-        only with those verdicts; a ``counterexample`` state witness on a ``fails`` carries
-        its high-precision re-evaluation where ``high_precision`` applies.
+        only with those verdicts; a paper claim's ``holds-after-correction`` needs a local
+        correction (:func:`correction_verdict`); a remedy appears only on a ``fails``; a
+        paper claim's ``fails`` names the root defect(s) it follows from; a
+        ``counterexample`` state witness on a ``fails`` carries its high-precision
+        re-evaluation where ``high_precision`` applies.
         """
         out = []
         if not self.evidence:
@@ -132,13 +197,25 @@ class ClaimResult:
             out.append("holds-after-correction without correction")
         if self.verdict != "holds-after-correction" and self.correction:
             out.append(f"correction on a {self.verdict}")
+        if (self.kind == "paper-claim" and self.verdict == "holds-after-correction"
+                and self.correction
+                and correction_verdict(self.correction.get("kind", "")) != self.verdict):
+            out.append(f"holds-after-correction on a non-local correction "
+                       f"({self.correction.get('kind')})")
+        if self.remedy and self.verdict != "fails":
+            out.append(f"remedy on a {self.verdict}")
+        if self.kind == "paper-claim" and self.verdict == "fails" and not self.defects:
+            out.append("fails without a root defect")
         if self.high_precision is not None and not self.high_precision.get("sign_survives", True) \
                 and self.verdict == "fails":
             out.append("fails on a counterexample whose sign did not survive high precision")
         return out
 
     def to_json(self) -> dict[str, Any]:
-        return to_jsonable(asdict(self))
+        """The record as JSON, settled (:func:`settle`: its registered kind, the correction
+        rule, its defects) on a copy."""
+        c = REGISTRY.get(self.id)
+        return to_jsonable(asdict(settle(copy.deepcopy(self), c.kind if c else None)))
 
 
 @dataclass
@@ -191,28 +268,74 @@ class Claim:
     statement: str
     section: str
     run: Callable[[Session], ClaimResult]
+    kind: str = "paper-claim"
 
     def check(self, config: Config, *, quick: bool = False,
               session: Session | None = None) -> ClaimResult:
-        """The claim's record for ``config`` (``session``: the run's shared results)."""
-        return self.run(session if session is not None else Session(config, quick))
+        """The claim's record for ``config`` (``session``: the run's shared results), settled
+        (:func:`settle`: its kind, the correction rule, its root defects)."""
+        return settle(self.run(session if session is not None else Session(config, quick)),
+                      self.kind)
+
+
+def settle(r: ClaimResult, kind: str | None = None) -> ClaimResult:
+    """Stamp the registered ``kind`` on a record and apply :func:`apply_rules` (in place;
+    idempotent)."""
+    if kind is not None:
+        r.kind = kind
+    return apply_rules(r)
+
+
+def apply_rules(r: ClaimResult) -> ClaimResult:
+    """The correction rule and the root defects, applied to a record (in place; idempotent;
+    every record gets it at construction).
+
+    A paper claim's ``holds-after-correction`` whose correction is not local
+    (:func:`correction_verdict`) becomes a ``fails`` whose ``remedy`` is that correction
+    (linked to the record of what works); a suite design keeps its verdict (it is the
+    suite's design; its correction says how it departs from the paper's).  A ``fails`` or
+    ``holds-after-correction`` gets the root defects its id maps to
+    (:func:`analysis.claims.defects.defects_of`).
+    """
+    if r.kind == "paper-claim" and r.verdict == "holds-after-correction" and r.correction:
+        ck = r.correction.get("kind", "")
+        if correction_verdict(ck) == "fails":
+            r.remedy = {"kind": ck, "text": r.correction.get("text", ""),
+                        "record": r.correction.get("record") or REMEDY_RECORDS.get(ck, "")}
+            r.verdict, r.correction = "fails", None
+            r.summary = (f"fails as the paper states it; holds only with what the paper does "
+                         f"not contain ({ck}; see the remedy): {r.summary}")
+            if r.severity is None:
+                r.severity = "changes-a-conclusion"
+    if r.verdict in ("fails", "holds-after-correction") and not r.defects:
+        r.defects = defects.defects_of(r.id)
+    return r
 
 
 REGISTRY: dict[str, Claim] = {}
 
 
+def registered_kind(id: str) -> str:
+    """The kind ``id`` is registered with (``paper-claim`` if it is not registered)."""
+    c = REGISTRY.get(id)
+    return c.kind if c is not None else "paper-claim"
+
+
 def register(id: str, equations: tuple[str, ...], statement: str, section: str, *,
-             session: bool = False):
+             session: bool = False, kind: str = "paper-claim"):
     """Decorator adding a check function to the registry under ``id``.
 
     The function is ``fn(config, *, quick=False)``, or ``fn(session)`` with ``session``.
+    ``kind`` (one of :data:`KINDS`) says whether the claim is the paper's or the suite's.
     """
+    if kind not in KINDS:
+        raise ValueError(f"{id}: kind must be one of {KINDS}, got {kind!r}")
 
     def deco(fn: Callable[..., ClaimResult]) -> Callable[..., ClaimResult]:
         if id in REGISTRY:
             raise ValueError(f"claim id {id!r} registered twice")
         run = fn if session else (lambda s: fn(s.config, quick=s.quick))
-        REGISTRY[id] = Claim(id, tuple(equations), statement, section, run)
+        REGISTRY[id] = Claim(id, tuple(equations), statement, section, run, kind)
         return fn
 
     return deco
@@ -224,7 +347,7 @@ def record(id: str, **fields: Any) -> ClaimResult:
     summary, reproduce...) from ``fields``."""
     c = REGISTRY[id]
     return ClaimResult(id=id, equations=list(c.equations), statement=c.statement,
-                       section=c.section, **fields)
+                       section=c.section, kind=c.kind, **fields)
 
 
 def claims(section: str | None = None) -> list[Claim]:

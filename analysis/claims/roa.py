@@ -379,7 +379,7 @@ def _runs_or_failure(config: Config, quick: bool) -> list[HybridRun] | CheckFail
         return CheckFailure.of(exc)
 
 
-@register(CATCH_REGION_ID, (), CATCH_REGION_STATEMENT, SECTION_KEY)
+@register(CATCH_REGION_ID, (), CATCH_REGION_STATEMENT, SECTION_KEY, kind="suite-design")
 def check_catch_region(config: Config, *, quick: bool = False) -> ClaimResult:
     """``roa.catch_region`` for ``config`` (a failure of a method: ``inconclusive``)."""
     try:
@@ -389,13 +389,13 @@ def check_catch_region(config: Config, *, quick: bool = False) -> ClaimResult:
     return decide_catch_region(an, config)
 
 
-@register(SECTION4_ID, SECTION4_EQUATIONS, SECTION4_STATEMENT, SECTION_KEY)
+@register(SECTION4_ID, SECTION4_EQUATIONS, SECTION4_STATEMENT, SECTION_KEY, kind="suite-design")
 def check_hybrid_section4(config: Config, *, quick: bool = False) -> ClaimResult:
     """``roa.hybrid.section4`` for ``config``."""
     return decide_hybrid_section4(_runs_or_failure(config, quick), config)
 
 
-@register(DAMPED_ID, DAMPED_EQUATIONS, DAMPED_STATEMENT, SECTION_KEY)
+@register(DAMPED_ID, DAMPED_EQUATIONS, DAMPED_STATEMENT, SECTION_KEY, kind="suite-design")
 def check_hybrid_critically_damped(config: Config, *, quick: bool = False) -> ClaimResult:
     """``roa.hybrid.critically_damped`` for ``config``."""
     return decide_hybrid_critically_damped(_runs_or_failure(config, quick), config)

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, register
+from analysis.claims.registry import ClaimResult, register, registered_kind
 from analysis.config import Config, reproduce_command
 from analysis.control import laws
 from analysis.numerics.highprec import reevaluate
@@ -288,7 +288,7 @@ def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, equations, st
         summary=d.reason, numbers=numbers, witness=_witness_state(res),
         reproduce=reproduce or _repro(config, rr.law), law=rr.law, section=SECTION_KEY,
         evidence=["simulated"] + (["counterexample"] if d.verdict == "fails" else []),
-        severity=severity)
+        severity=severity, kind=registered_kind(cid))
 
 
 def decide_experiment(config: Config, rr: RobustRun, experiment: str = "section4"
@@ -479,7 +479,7 @@ def decide_law_change(config: Config, cid: str, checks: dict[str, IdentityCheck]
         + [f"The printed statement is judged elsewhere: {elsewhere}."],
         reproduce=reproduce_command("simulate", config, "--law-changes", "--json"),
         law=cs[0].law, section=SECTION_KEY, evidence=evidence, severity=severity,
-        high_precision=hp)
+        high_precision=hp, kind=registered_kind(f"simulate.law_change.{cid}"))
 
 
 def decide_law_changes(config: Config, changes: list[LawChange],
@@ -583,7 +583,8 @@ for _law in laws.LAW_NAMES:
 for _law in laws.LAW_NAMES:
     register(f"simulate.critically_damped.{_law}.task", ("24", "30", "38", "40", "51"),
              f"with critically damped PD gains the robot reaches the origin and the pendulum "
-             f"rests upright ({_law} law)", SECTION_KEY)(_damped_check(_law))
+             f"rests upright ({_law} law)", SECTION_KEY, kind="suite-design")(_damped_check(_law))
 
 for _cid, (_ceqs, _keys, _cst, _) in LAW_CHANGE_CLAIMS.items():
-    register(f"simulate.law_change.{_cid}", _ceqs, _cst, SECTION_KEY)(_change_check(_cid))
+    register(f"simulate.law_change.{_cid}", _ceqs, _cst, SECTION_KEY,
+             kind="suite-check")(_change_check(_cid))

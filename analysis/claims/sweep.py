@@ -235,7 +235,7 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
     evidence = ["simulated", "sampled"] + (["counterexample"] if tight_ok is False else [])
     correction = None
     if verdict == "holds-after-correction":
-        correction = {"kind": "gain change", "text": (
+        correction = {"kind": "tuned gains", "text": (
             "tuned gains " + ", ".join(f"{k} = {g:.4g}" for k, g in t.gains.items())
             + f", rho_in = {t.rho_in:.4g}, rho_out = {ctx.hysteresis * t.rho_in:.4g} (paper: "
             + ", ".join(f"{k} = {g:.4g}" for k, g in zip(GAIN_NAMES, ctx.gains, strict=True))
@@ -298,5 +298,7 @@ CLAIMS = (
 is checked on the report's sweep study (:func:`report_study`)."""
 
 for _cid, _eqs, _stmt, _decide in CLAIMS:
-    register(_cid, _eqs, _stmt, SECTION)(
+    register(_cid, _eqs, _stmt, SECTION,
+             kind="suite-design" if _cid in ("sweep.basin.hybrid", "sweep.tuned_hybrid")
+             else "paper-claim")(
         lambda config, quick, d=_decide: d(report_study(config, quick), reproduce(config, quick)))

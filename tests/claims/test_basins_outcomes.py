@@ -157,7 +157,7 @@ def test_tuned_holds_after_a_gain_change(study):
     assert c.verdict == "holds-after-correction"
     assert c.numbers["validation_success_within_torque_bound"] >= claims.SUCCESS_THRESHOLD
     assert c.numbers["paper_gains_rate"] < claims.SUCCESS_THRESHOLD
-    assert c.correction["kind"] == "gain change"
+    assert c.correction["kind"] == "tuned gains" and c.kind == "suite-design"
     t = s.run.tuned
     assert f"k_p = {t.gains['k_p']:.4g}" in c.correction["text"]
     assert f"rho_in = {t.rho_in:.4g}" in c.correction["text"]

@@ -37,10 +37,13 @@ def lqr_analysis():
     return catch.analyse(PAPER)
 
 
-def test_linear_catch_paper_holds_after_correction(lqr_analysis):
+def test_linear_catch_paper_fails_with_a_remedy(lqr_analysis):
+    """Only a narrower scope (6 of 7 coordinates) holds: a fails whose remedy is the
+    restricted catch (the correction rule), with its root defect."""
     r = catch_claims.decide_linear_catch(lqr_analysis, PAPER)
-    assert r.verdict == "holds-after-correction" and r.problems() == []
-    assert r.correction["kind"] == "restricted claim" and r.evidence == ["certificate"]
+    assert r.verdict == "fails" and r.problems() == [] and r.correction is None
+    assert r.remedy["kind"] == "restricted claim" and r.remedy["record"] == "roa.catch_region"
+    assert r.defects == ["D-no-catch"] and r.evidence == ["certificate"]
     assert r.numbers["lyapunov_certificate"]["ok"]
 
 

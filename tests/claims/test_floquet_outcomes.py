@@ -88,8 +88,9 @@ def test_chung_hauser_mutated_law_gains_and_target(cfg, quick):
     assert stable.verdict == "stable"
     # the corrected law judged: stable orbits, but the target E = 0 is homoclinic
     c = claims.decide_chung_hauser(fq.OrbitStudy([stable]), cfg, law="corrected")
-    assert c.verdict == "holds-after-correction" and c.problems() == []
-    assert c.correction["kind"] == "restricted claim"
+    # stability of the other orbits only: a narrower scope, so fails with a remedy
+    assert c.verdict == "fails" and c.problems() == [] and c.correction is None
+    assert c.remedy["kind"] == "restricted claim"
     assert c.numbers["target"]["homoclinic"] and c.numbers["target"]["period"] is None
     # mutated target level: a periodic orbit, no longer homoclinic -> holds
     c = claims.decide_chung_hauser(fq.OrbitStudy([stable]), cfg, law="corrected",

@@ -39,7 +39,7 @@ def test_printed_heading_claims_hold_for_the_robot_held_still():
     holds on the box (a correction of V) while (36)'s own rate does not; (39) holds."""
     r38 = _check("lyapunov.printed.eq38", **STILL)
     assert r38.verdict == "holds-after-correction"
-    assert r38.correction["kind"] == "different Lyapunov function"
+    assert r38.correction["kind"] == "typo"  # a weight of V_psi (typo level)
     assert r38.numbers["V36"]["verdict"] == "fails"
     r39 = _check("lyapunov.printed.eq39", **STILL)
     assert r39.verdict == "holds" and r39.numbers["zeros_outside_S1"] == 0

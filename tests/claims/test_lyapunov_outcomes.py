@@ -143,7 +143,7 @@ def test_eq34_35_three_outcomes(cfg):
 def test_eq36_37_corrected_V_and_unit_gain(cfg):
     r = _complete(cl.check("eq36_37", cfg, quick=True))
     assert r.verdict == "holds-after-correction"
-    assert r.correction["kind"] == "different Lyapunov function"
+    assert r.correction["kind"] == "typo"  # the weight of the rate term (typo level)
     r2 = _complete(cl.check("eq36_37", make_config(gains={"k_psidot": 1.0}), quick=True))
     assert r2.verdict == "holds"
 
@@ -181,7 +181,7 @@ def test_energy_claims_by_law(cfg, key, printed, corrected):
 
 def test_eq27_corrected_is_restricted_and_a_negative_k_E_fails(cfg):
     rc = _complete(cl.check("eq27", cfg, "corrected", quick=True))
-    assert rc.correction["kind"] == "restricted claim" and "k_p = k_v = 0" in rc.correction["text"]
+    assert rc.correction["kind"] == "law change" and "k_p = k_v = 0" in rc.correction["text"]
     assert rc.numbers["with_pd_terms"]["verdict"] == "fails"
     assert rc.numbers["with_pd_terms_high_precision"]["sign_survives"]
     # a mutated gain (k_E < 0, which the config refuses): the same decision fails

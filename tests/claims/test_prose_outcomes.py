@@ -231,8 +231,15 @@ def test_heading_two_outcomes():
 def test_swing_up_and_regulate():
     s4 = {f"{law}.{k}": dep(f"simulate.section4.{law}.{k}", "fails")
           for law in ("printed", "corrected") for k in ("upright", "regulation")}
-    _two(P.decide_swing_up_and_regulate(s4, dep("roa.hybrid.critically_damped", "holds")),
-         P.decide_swing_up_and_regulate(s4, dep("roa.hybrid.critically_damped", "fails")))
+    # the paper's design fails; only the suite's (corrected law, critical damping, a catch)
+    # works: a fails whose remedy names that record (the correction rule)
+    a = P.decide_swing_up_and_regulate(s4, dep("roa.hybrid.critically_damped", "holds"))
+    assert a.verdict == "fails" and a.remedy["record"] == "roa.hybrid.critically_damped"
+    assert a.remedy["kind"] == "added controller" and "D-no-catch" in a.defects
+    ok = {k: dep(k.join(("simulate.section4.", "")), "holds") for k in s4}
+    _two(P.decide_swing_up_and_regulate(ok, dep("roa.hybrid.critically_damped", "holds")), a)
+    b = P.decide_swing_up_and_regulate(s4, dep("roa.hybrid.critically_damped", "fails"))
+    assert b.verdict == "fails" and b.remedy is None
 
 
 def test_planar_base():
@@ -258,16 +265,23 @@ def test_effectiveness_and_figures():
 
 def test_almost_all_ic_basins():
     basins = tuple(dep(f"sweep.basin.{k}", "fails") for k in ("printed", "corrected", "hybrid"))
-    _two(P.decide_almost_all_ic(basins, dep("sweep.tuned_hybrid", "holds-after-correction")),
-         P.decide_almost_all_ic(basins, dep("sweep.tuned_hybrid", "inconclusive")))
+    a = P.decide_almost_all_ic(basins, dep("sweep.tuned_hybrid", "holds-after-correction"))
+    assert a.verdict == "fails" and a.remedy == {"kind": "tuned gains", "record":
+                                                 "sweep.tuned_hybrid", "text": a.remedy["text"]}
+    good = (dep("sweep.basin.printed", "holds"), *basins[1:])
+    _two(P.decide_almost_all_ic(good, dep("sweep.tuned_hybrid", "inconclusive")), a)
 
 
 def test_linear_catch():
     lin = dep("lqr.linear_catch", "holds-after-correction")
     has = S3.paper_has_catch()
     assert has is False
-    _two(P.decide_linear_catch(has, lin, dep("roa.hybrid.critically_damped", "holds")),
-         P.decide_linear_catch(has, lin, dep("roa.hybrid.critically_damped", "fails")))
+    # the paper has no catch: the one that works is the suite's, so fails with a remedy
+    a = P.decide_linear_catch(has, lin, dep("roa.hybrid.critically_damped", "holds"))
+    assert a.verdict == "fails" and a.remedy["record"] == "roa.hybrid.critically_damped"
+    _two(P.decide_linear_catch(True, lin, dep("roa.hybrid.section4", "holds")), a)
+    b = P.decide_linear_catch(has, lin, dep("roa.hybrid.critically_damped", "fails"))
+    assert b.verdict == "fails" and b.remedy is None
 
 
 def test_energy_square_and_VE_proof():
@@ -330,8 +344,11 @@ def test_section5_claims():
                                         max_psi_d_ddot_off_ray=0.0), hyb))
     e51 = (dep("lyapunov.eq51", "fails"), dep("lyapunov.eq51", "fails"))
     cp = dep("model.cartpole_limit", "holds")
-    _two(S5.decide_reduction(e51, dep("floquet.eq51_reduction", "holds"), cp),
-         S5.decide_reduction(e51, dep("floquet.eq51_reduction", "fails"), cp))
+    red = S5.decide_reduction(e51, dep("floquet.eq51_reduction", "holds"), cp)
+    assert red.verdict == "fails" and red.remedy["kind"] == "restricted claim"
+    assert red.remedy["record"] == "floquet.eq51_reduction"
+    _two(S5.decide_reduction((dep("lyapunov.eq51", "holds"), e51[1]),
+                             dep("floquet.eq51_reduction", "holds"), cp), red)
     hom = dep("floquet.homoclinic_limit", "holds")
     _two(S5.decide_floquet(dep("floquet.chung_hauser", "fails"), hom),
          S5.decide_floquet(dep("floquet.chung_hauser", "holds"), hom))

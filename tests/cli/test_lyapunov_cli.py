@@ -20,7 +20,7 @@ def test_cli_json_fields_and_errors(capsys):
         assert key in r
     assert r["id"] == "lyapunov.corrected.eq27" and r["law"] == "corrected"
     assert set(r["counterexample"]) == set(STATE)
-    assert r["evidence"] and r["correction"]["kind"] == "restricted claim"
+    assert r["evidence"] and r["correction"]["kind"] == "law change"
     assert "--law corrected" in r["reproduce"]
     assert "--claim lyapunov.corrected.eq27" in r["reproduce"]
     assert cli.main(["lyapunov", "--claim", "nonsense"]) == 2

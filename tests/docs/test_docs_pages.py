@@ -17,7 +17,7 @@ from analysis.claims import registry  # noqa: E402
 def test_concepts_page_names_every_verdict_evidence_kind_severity_and_correction():
     text = (ROOT / "docs" / "concepts.rst").read_text()
     for name in (*registry.VERDICTS, *registry.EVIDENCE_KINDS, *registry.SEVERITIES,
-                 *registry.CORRECTION_KINDS):
+                 *registry.CORRECTION_KINDS, *registry.KINDS):
         assert f"``{name}``" in text, name
 
 

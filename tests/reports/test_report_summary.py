@@ -76,7 +76,8 @@ def test_counts_once_per_statement_and_law():
     cl = claims()
     cl.append(cl[0])  # a repeated record (same id and law) counts once
     k = S.counts(cl)
-    assert k["statements"] == {"records": len(cl), "statements": len(cl) - 1}
+    assert k["statements"] == {"records": len(cl), "statements": len(cl) - 1,
+                               "all_statements": len(cl) - 1}
     assert k["verdict"]["fails"] == 5 and k["severity"]["changes-the-motion"] == 4
     assert k["evidence"]["simulated"] == 6 and k["evidence"]["sampled"] == 1
     assert k["correction"] == {"gain change": 1}

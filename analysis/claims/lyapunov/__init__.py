@@ -131,7 +131,8 @@ KEY_OF: dict[str, str] = {}
 for _key, _eqs, _stmt, _ in CLAIMS:
     for _law in LAW_NAMES if _key in ecl.LAW_DEPENDENT else (None,):
         _id = ecl.claim_id(_key, _law)
-        register(_id, _eqs, f"{_stmt} ({_law} law)" if _law else _stmt, SECTION)(
+        register(_id, _eqs, f"{_stmt} ({_law} law)" if _law else _stmt, SECTION,
+                 kind="suite-check" if _key == "trajectory" else "paper-claim")(
             partial(check, _key, law=_law or "printed"))
         LAW_OF[_id], KEY_OF[_id] = _law, _key
 

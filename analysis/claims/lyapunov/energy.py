@@ -150,7 +150,7 @@ def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
             raise ValueError(f"{cid}: a holds-after-correction needs its correction")
         corr = {"kind": correction[0], "text": correction[1]}
     opts = [f"--law {law}"] if law else []
-    return ClaimResult(id=cid, equations=list(c.equations), statement=c.statement,
+    return ClaimResult(id=cid, equations=list(c.equations), statement=c.statement, kind=c.kind,
                        verdict=verdict, summary=summary, numbers=nums, witness=witness,
                        differing_terms=differing_terms or [], notes=notes or [],
                        reproduce=reproduce_command("lyapunov", ctx.config, *opts,
@@ -406,8 +406,9 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
         primary=r,
         severity=("changes-a-conclusion" if sign_failed else "cosmetic", sev_basis)
         if verdict == "fails" else None,
-        correction=("restricted claim",
-                    f"corrected law and k_p = k_v = 0 only (F of (30)): with the PD terms of "
+        correction=("law change",
+                    f"corrected law; (27) is stated for F of (30), i.e. k_p = k_v = 0 (with the "
+                    f"PD terms of "
                     f"(40) V_E dot > 0 on {100 * rpd.violation_fraction:.0f} % of the samples "
                     f"(max {rpd.max_vdot:.3g})"),
         high_precision=h,

@@ -137,7 +137,7 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
         primary=ru if verdict == "holds-after-correction" else r,
         witness=witness_of(r) if not i36.proved else None,
         severity=_identity_severity(r, "the sign claim (38)") if verdict == "fails" else None,
-        correction=("different Lyapunov function",
+        correction=("typo",
                     pr.STABILITY_CORRECTIONS["36"][0].description),
         high_precision=h, notes=["simulate.law_change.V_psi.weight is the correction record "
                                  "of this claim (D6)."])
@@ -190,8 +190,9 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
                    "high_precision_survives": survives(h_u),
                    "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"})
         if verdict == "fails" else None,
-        correction=("different Lyapunov function",
-                    "unit-weight V_psi = 1/2 k_psi e^2 + 1/2 e'^2 (what (37) differentiates)"
+        correction=("typo",
+                    "a weight (typo level): unit-weight V_psi = 1/2 k_psi e^2 + 1/2 e'^2 (what "
+                    "(37) differentiates)"
                     + (" with the corrected torque (" + LAW_CHANGE[1] + ")"
                        if ctx.law == "corrected" else "")),
         high_precision=h_u if not ok_u else None,
@@ -256,8 +257,9 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
                    "misaligned_starts_that_stayed": len(stayed_misaligned),
                    "rule": "the LaSalle conclusion psi -> psi_d does not follow"})
         if verdict == "fails" else None,
-        correction=("different Lyapunov function",
-                    "unit-weight V_psi with the corrected torque; the invariant part psi = "
+        correction=("typo",
+                    "a weight (typo level): unit-weight V_psi with the corrected torque; the "
+                    "invariant part psi = "
                     "psi_d holds while r > 0 (the runs stop at the origin disc)"),
         high_precision=h,
         notes=["The claimed invariant part psi = psi_d is a manifold of moving states (the "

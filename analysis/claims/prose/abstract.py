@@ -89,7 +89,8 @@ def decide_swing_up_and_regulate(s4: dict[str, ClaimResult],
             f"{txt}; with the corrected law, critically damped PD gains and a linear catch: "
             f"{hybrid_damped.id} holds ({hybrid_damped.summary[:200]})",
             evidence=["simulated"], rests=rests, notes=notes,
-            correction={"kind": "law change", "text": "corrected swing-up and heading law, k_v "
+            correction={"kind": "added controller", "record": hybrid_damped.id,
+                        "text": "corrected swing-up and heading law, k_v "
                         "raised to critical damping, LQR catch near upright (the catch the "
                         "Introduction describes and Section 3 never designs)"})
     if undecided(rests):
@@ -236,7 +237,8 @@ def decide_almost_all_ic(basins: tuple[ClaimResult, ...], tuned: ClaimResult) ->
         return record(cid, "holds-after-correction",
                       f"at the paper's gains: {txt}; {tuned.id}: {tuned.verdict} "
                       f"({tuned.summary[:160]})", evidence=["sampled", "simulated"],
-                      rests=rests, correction={"kind": "gain change", "text": "gains and "
+                      rests=rests, correction={"kind": "tuned gains", "record": tuned.id,
+                                               "text": "gains and "
                                                "switch level tuned (sweep.tuned_hybrid), "
                                                "corrected law with a catch"})
     return record(cid, "fails", f"at the paper's gains: {txt}; {tuned.id}: {tuned.verdict}",
@@ -275,7 +277,8 @@ def decide_linear_catch(has_catch: bool, linear: ClaimResult, hybrid: ClaimResul
             f"piecewise part); a linear catch is feasible for 6 of 7 coordinates and, added to "
             f"the corrected law, it works: {txt}",
             evidence=["symbolic", "simulated"], numbers=num, rests=rests,
-            correction={"kind": "law change", "text": "add the LQR catch near upright "
+            correction={"kind": "added controller", "record": hybrid.id,
+                        "text": "add the LQR catch near upright "
                         "(stabilises upright and the distance along the heading; the sideways "
                         "offset is uncontrollable)"})
     if undecided(rests):

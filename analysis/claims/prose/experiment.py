@@ -171,7 +171,7 @@ def decide_reduction(eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
             f"(51) as printed does not follow; the corrected reduction on the ray (s > 0) "
             f"does, and it is a cart-pole: {txt}",
             evidence=["sampled", "symbolic"], rests=rests, notes=notes,
-            correction={"kind": corr.get("kind", "restricted claim"),
+            correction={"kind": "restricted claim", "record": ray.id,
                         "text": "restricted to the invariant ray s > 0, with the equation that "
                                 "does follow from (40) there (recorded by lyapunov.eq51 and "
                                 "floquet.eq51_reduction) in place of the printed (51)"

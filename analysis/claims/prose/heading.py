@@ -198,8 +198,9 @@ def decide_vpsi(printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
             f"with the unit weight that (37) differentiates V dot = {unit_w.vdot} <= 0",
             evidence=["symbolic", "counterexample"], numbers=num, rests=rests,
             witness=printed_w.witness, high_precision=hp,
-            correction={"kind": "different Lyapunov function", "text": "V_psi = 1/2 k_psi e^2 "
-                        "+ 1/2 e'^2 (unit weight on the rate term)"})
+            correction={"kind": "typo", "text": "a typo-level change of a weight: V_psi = "
+                        "1/2 k_psi e^2 + 1/2 e'^2 (unit weight on the rate term, the function "
+                        "(37) differentiates)"})
     return record(cid, "fails", f"V dot = {printed_w.vdot} (36) and {unit_w.vdot} (unit "
                   "weight): neither is negative semidefinite",
                   evidence=["symbolic", "counterexample"], numbers=num, rests=rests,
