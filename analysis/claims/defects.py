@@ -211,13 +211,14 @@ UNLISTED = "D-unlisted:"
 report's records never need it (a test over the report checks that)."""
 
 
-def defects_of(record_id: str) -> list[str]:
-    """The defects a record of ``record_id`` follows from: the mapped ones, or the
-    record's own unlisted defect (:data:`UNLISTED`) if none is mapped."""
+def defects_of(record_id: str, fallback: bool = True) -> list[str]:
+    """The defects a record of ``record_id`` follows from: the mapped ones, or (with
+    ``fallback``: a paper claim's) the record's own unlisted defect (:data:`UNLISTED`) if
+    none is mapped."""
     for pattern, ids in RECORD_DEFECTS:
         if fnmatchcase(record_id, pattern):
             return list(dict.fromkeys(ids))
-    return [f"{UNLISTED}{record_id}"]
+    return [f"{UNLISTED}{record_id}"] if fallback else []
 
 
 def defect(defect_id: str) -> Defect:
@@ -328,7 +329,7 @@ def assess(records: list[ClaimResult], *, apply: bool = True) -> list[DefectRow]
     if apply:
         for r in records:
             if r.verdict in ("fails", "holds-after-correction") and not r.defects:
-                r.defects = defects_of(r.id)
+                r.defects = defects_of(r.id, r.kind == "paper-claim")
     rows = []
     unlisted = sorted({i for r in records for i in r.defects if i not in BY_ID})
     for d in (*DEFECTS, *map(defect, unlisted)):

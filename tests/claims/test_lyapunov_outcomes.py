@@ -201,10 +201,18 @@ def test_heading_claims_by_law(cfg, key):
 
 
 @pytest.mark.parametrize("law", ["printed", "corrected"])
-def test_eq43_46_holds_and_a_mutated_46_fails(cfg, law):
+def test_eq43_46_fails_on_psi_d_ddot_and_holds_without_it(cfg, law):
+    """The algebra on the ray is exact, but (46) does not give psi_d ddot = 0 (the witness
+    prose.s5_heading_tends_to_constant fails on): fails; without that witness, holds."""
     r = _complete(cl.check("eq43_46", cfg, law, quick=True))
-    assert r.verdict == "holds" and all(i["proved"] for i in r.numbers["identities"].values())
+    assert r.verdict == "fails" and all(i["proved"] for i in r.numbers["identities"].values())
+    assert r.numbers["max_psi_d_ddot_off_ray"] > r.numbers["tolerance"]
+    assert "D-psi-d-ddot-46" in r.defects
     ctx = _ctx(cfg, law)
+    study = sh.study_eq43_46(ctx)
+    rh = _complete(hd.decide_eq43_46(ctx, dataclasses.replace(study,
+                                                              max_psi_d_ddot_off_ray=0.0)))
+    assert rh.verdict == "holds"
     bad = {"46": s.xd * s.y + s.yd * s.x}
     rm = _complete(hd.decide_eq43_46(ctx, sh.study_eq43_46(ctx, bad)))
     assert rm.verdict == "fails" and rm.high_precision["sign_survives"]

@@ -317,6 +317,10 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
         verdict = fail_or_inconclusive(h)
     elif rates >= res.tolerance or not ids["32"].proved:
         verdict = "fails"
+    elif not res.max_psi_d_ddot_off_ray < res.tolerance:
+        # the statement's "psi_d ddot -> 0" from (46): the same witness as
+        # prose.s5_heading_tends_to_constant (one statement, one verdict)
+        verdict = "fails"
     else:
         verdict = "holds"
     summary = ("On psi = psi_d (atan2) with xdot = v cos psi: (43), (44), (46) and psi_d dot "
@@ -324,7 +328,7 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
                + f"; on {res.n_states} seeded ray states (psidot = 0) psi_d ddot and psiddot <= "
                f"{rates:.1e} (the ray is invariant). With psi = psi_d but psidot = 0.5 rad/s, "
                f"psi_d ddot reaches {res.max_psi_d_ddot_off_ray:.3g} rad/s^2: (46) alone does "
-               f"not give psi_d ddot = 0.")
+               f"not give psi_d ddot = 0 (tolerance {res.tolerance:.1e}).")
     if traj is not None:
         summary += (f" Section 4 run ({ctx.law}): |e_psi| = {traj.final['abs_e_psi']:.2e} rad, "
                     f"|xdot y - ydot x| = {traj.final['abs_cross']:.2e} m^2/s at "
@@ -340,6 +344,8 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
          "section4_final": dict(traj.final) if traj is not None else None},
         evidence=["symbolic", "sampled"] + (["counterexample"] if h else []),
         severity=("changes-a-conclusion", {"not_identities": bad, "max_rate_on_ray": rates,
+                                           "max_psi_d_ddot_off_ray":
+                                               res.max_psi_d_ddot_off_ray,
                                            "rule": "the steady-state reduction (47)-(51) "
                                                    "rests on these relations"})
         if verdict == "fails" else None, high_precision=h,

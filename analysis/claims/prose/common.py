@@ -19,7 +19,7 @@ from analysis.claims import (  # noqa: F401  (their @register side effects fill 
     simulate,
     sweep,
 )
-from analysis.claims.registry import REGISTRY, ClaimResult, Session, register
+from analysis.claims.registry import EVIDENCE_KINDS, REGISTRY, ClaimResult, Session, register
 from analysis.config import Config, reproduce_command
 from analysis.studies.simulate import ExperimentSettings, experiment_run
 
@@ -276,13 +276,23 @@ def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
            config: Config | None = None) -> ClaimResult:
     """A prose claim's record: the paper's words, the verdict and what it rests on.
 
-    ``severity`` and ``correction`` are kept only with the verdict they belong to.
+    ``severity`` and ``correction`` are kept only with the verdict they belong to.  A record
+    resting on others inherits their evidence kinds (``numbers["rests_on_evidence"]``, and in
+    ``evidence``) and its summary cites the weakest link (:func:`weakest_link`).
     """
     nums = dict(numbers or {})
     rests = tuple({(r.id, r.law if ref(r) != r.id else None): r for r in rests}.values())
     if rests:
         nums["rests_on"] = [ref(r) for r in rests]
         nums["rests_on_verdicts"] = {ref(r): r.verdict for r in rests}
+        nums["rests_on_evidence"] = {ref(r): list(r.evidence) for r in rests}
+        weak = weakest_link(rests)
+        nums["weakest_link"] = {"record": ref(weak), "evidence": list(weak.evidence),
+                                "verdict": weak.verdict}
+        summary = (f"{summary} [weakest link: {ref(weak)}, {weak.verdict} on "
+                   f"{', '.join(weak.evidence) or 'no evidence'}]")
+        evidence = [k for k in EVIDENCE_KINDS
+                    if k in evidence or any(k in r.evidence for r in rests)]
     if verdict == "fails" and severity_basis:
         nums["severity_basis"] = severity_basis
     return ClaimResult(
@@ -294,6 +304,16 @@ def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
         severity=severity if verdict == "fails" else None,
         correction=correction if verdict == "holds-after-correction" else None,
         high_precision=high_precision)
+
+
+def _strength(r: ClaimResult) -> int:
+    """The index in :data:`EVIDENCE_KINDS` (strongest first) of ``r``'s strongest kind."""
+    return min((EVIDENCE_KINDS.index(k) for k in r.evidence), default=len(EVIDENCE_KINDS))
+
+
+def weakest_link(rests) -> ClaimResult:
+    """The record among ``rests`` whose strongest evidence is the weakest (the first such)."""
+    return max(rests, key=_strength)
 
 
 def undecided(rests) -> bool:
