@@ -489,3 +489,66 @@ EQ51_PENDULUM = PrintedEquation(
     "residual", EQ18.expr.subs(psid, 0),
     "m l^2 thetaddot + m l cos(theta) (xddot cos(psi) + yddot sin(psi)) - m g l sin(theta) = 0",
     lead=thetadd)
+
+
+# ---------------------------------------------------------------- Section 2 statements
+@dataclass(frozen=True)
+class PrintedSection2:
+    """Section 2's statements about the model, as printed.
+
+    Attributes
+    ----------
+    M_definition : sympy.Expr
+        "M is the total mass of the WMR": the chassis and the two wheels, ``m_c + 2 m_w``.
+    configuration_space : tuple of str
+        ``SE(2) x S^1 x S^1 x S^1`` (the factors; SE(2) has dimension 3, S^1 dimension 1).
+    state_vector : tuple of str
+        ``[x, y, psi, phi_r, phi_l, theta, xdot, ydot, psidot, phi_r dot, phi_l dot,
+        theta dot]`` (the printed "\\dot \\phi-l" read as phi_l dot).
+    constraint_matrix_shape, q_shape : tuple of int
+        "A*(q) is a 3x6 matrix and q is a 6x1 column vector" ((14)).
+    reduced_configuration_space : tuple of str
+        The knife-edge-with-pendulum manifold ``SE(2) x S^1``.
+    lda_r, lda_s : tuple of str
+        The split ``q = (r, s)`` of the Lagrange-d'Alembert form: the forces enter only
+        through ``r`` (the wheel angles, where the torques act, and theta), ``s`` = the
+        base pose; the constraints read ``delta s + A delta r = 0``.
+    lda_sign : int
+        The printed form ``d/dt dL/dr' - dL/dr - f = (+1) A (d/dt dL/ds' - dL/ds)``.
+    """
+
+    M_definition: sp.Expr
+    configuration_space: tuple[str, ...]
+    state_vector: tuple[str, ...]
+    constraint_matrix_shape: tuple[int, int]
+    q_shape: tuple[int, int]
+    reduced_configuration_space: tuple[str, ...]
+    lda_r: tuple[str, ...]
+    lda_s: tuple[str, ...]
+    lda_sign: int
+    text: dict[str, str] = field(default_factory=dict)
+
+
+MANIFOLD_DIMENSIONS: dict[str, int] = {"SE(2)": 3, "S^1": 1}
+"""Dimension of each factor of the printed configuration manifolds."""
+
+SECTION2 = PrintedSection2(
+    M_definition=m_c + 2 * m_w,
+    configuration_space=("SE(2)", "S^1", "S^1", "S^1"),
+    state_vector=("x", "y", "psi", "phi_r", "phi_l", "theta", "xd", "yd", "psid", "phird",
+                  "phild", "thetad"),
+    constraint_matrix_shape=(3, 6), q_shape=(6, 1),
+    reduced_configuration_space=("SE(2)", "S^1"),
+    lda_r=("phi_r", "phi_l", "theta"), lda_s=("x", "y", "psi"), lda_sign=1,
+    text={
+        "M": "where M is the total mass of the WMR (Sec. 2, after (16)-(19))",
+        "dimensions": "the system evolves on a manifold whose configuration space is SE(2) x "
+                      "S^1 x S^1 x S^1, the state vector of the system is [x, y, psi, phi_r, "
+                      "phi_l, theta, xdot, ydot, psidot, phi_r dot, phi_l dot, theta dot]; "
+                      "A*(q) is a 3x6 matrix and q is a 6x1 column vector (14); the reduced "
+                      "system's configuration manifold is SE(2) x S^1 (Sec. 2)",
+        "lda": "q = (r, s), the forces enter only through the r coordinates, (14) rewritten "
+               "as delta s + A delta r = 0; d/dt dL/dr' - dL/dr - f = A(r, s) (d/dt dL/ds' - "
+               "dL/ds), f = (tau_l, tau_r) (Sec. 2)",
+    })
+"""Section 2's printed statements on the model (checked by :mod:`analysis.studies.section2`)."""

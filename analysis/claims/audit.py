@@ -42,6 +42,14 @@ from analysis.studies.model_checks import (
     energy_conservation_check,
     reduction_check,
 )
+from analysis.studies.section2 import (
+    DimensionsCheck,
+    LagrangeDAlembertCheck,
+    TotalMassCheck,
+    dimensions_check,
+    lagrange_dalembert_check,
+    total_mass_check,
+)
 from models import printed
 
 SECTION = "audit"
@@ -507,6 +515,94 @@ def decide_cartpole(r: CartpoleCheck, config: Config) -> ClaimResult:
             hp, quantity="largest entry of (cart-pole - model) equations at the witness"))
 
 
+# ------------------------------------------------------------------ Section 2 statements
+TOTAL_MASS = ("audit.M_total_mass", ("16", "17"),
+              "M is the total mass of the WMR (Sec. 2): the M of (16)-(19) is m_c + 2 m_w")
+DIMENSIONS = ("audit.dimensions", ("14",),
+              "The configuration space is SE(2) x S^1 x S^1 x S^1 with the 12-entry state "
+              "vector [x, y, psi, phi_r, phi_l, theta, and their rates]; A*(q) of (14) is a "
+              "3 x 6 matrix and q a 6 x 1 vector; the reduced system's manifold is SE(2) x S^1 "
+              "(Sec. 2)")
+LDA = ("audit.lagrange_dalembert", ("14",),
+       "The Lagrange-d'Alembert equations as printed: with q = (r, s), delta s + A delta r = 0 "
+       "and the forces only on r, d/dt dL/dr' - dL/dr - f = A(r, s) (d/dt dL/ds' - dL/ds) are "
+       "the equations of motion (Sec. 2)")
+
+
+def decide_total_mass(r: TotalMassCheck, config: Config) -> ClaimResult:
+    """``audit.M_total_mass``: the derived reduced ``M`` equals ``m_c + 2 m_w`` exactly, or
+    not (the difference, exact, and its value at a wheel-level robot)."""
+    cid = TOTAL_MASS[0]
+    numbers = {"derived_M": r.derived, "printed_M": r.printed, "difference": r.difference,
+               "difference_at_example": r.value, "example_wheel_params": r.params}
+    if r.equal:
+        return record(cid, verdict="holds", summary=f"the derived M is {r.derived}: the "
+                      "total mass of chassis and wheels", numbers=numbers,
+                      reproduce=_reproduce(config), evidence=["symbolic"])
+    numbers["severity_basis"] = {"rule": "a parameter reading: the simulated motion with the "
+                                         "paper's M = 1 kg is unchanged"}
+    return record(
+        cid, verdict="fails",
+        summary=f"the derived reduced model's M is {r.derived}, not the total mass "
+                f"{r.printed}: it adds {r.difference} (the wheels' spin inertia reflected to "
+                f"the base; {r.value:.4g} kg for the example wheels, "
+                f"{100 * r.value / r.printed_value:.3g} % of the total mass "
+                f"{r.printed_value:.4g} kg)",
+        numbers=numbers, witness={"wheel_params": r.params, "difference_kg": r.value},
+        reproduce=_reproduce(config), evidence=["symbolic", "counterexample"],
+        severity="cosmetic")
+
+
+def decide_dimensions(r: DimensionsCheck, config: Config) -> ClaimResult:
+    """``audit.dimensions``: every printed dimension equals the derived model's."""
+    cid = DIMENSIONS[0]
+    bad = {k: v for k, v in r.items.items() if not v["agree"]}
+    txt = "; ".join(f"{k}: printed {v['printed']}, derived {v['derived']}"
+                    for k, v in r.items.items() if not isinstance(v["printed"], list)
+                    or k != "state_vector")
+    if not bad:
+        return record(cid, verdict="holds", summary=f"every dimension agrees ({txt})",
+                      numbers={"items": r.items}, reproduce=_reproduce(config),
+                      evidence=["symbolic"])
+    return record(cid, verdict="fails",
+                  summary="; ".join(f"{k}: printed {v['printed']}, derived {v['derived']}"
+                                    for k, v in bad.items()),
+                  numbers={"items": r.items, "severity_basis": {"rule": "a dimension count"}},
+                  witness={k: v for k, v in bad.items()}, reproduce=_reproduce(config),
+                  evidence=["symbolic", "counterexample"], severity="cosmetic")
+
+
+def decide_lagrange_dalembert(r: LagrangeDAlembertCheck, config: Config) -> ClaimResult:
+    """``audit.lagrange_dalembert``: the printed form eliminates the constraint forces
+    exactly, has full rank and the forces enter only through r."""
+    cid = LDA[0]
+    numbers = {"sign": r.sign, "P_times_A_star_T": r.residual, "rank": r.rank,
+               "forces_only_in_r": r.forces_only_in_r, "A": r.A}
+    if r.holds:
+        return record(cid, verdict="holds",
+                      summary=f"with A(r, s) = {r.A} from (9)-(11), the printed combination "
+                              f"(d/dt dL/dr' - dL/dr - f) - A^T (d/dt dL/ds' - dL/ds) "
+                              f"annihilates every constraint force exactly (P A*^T = 0, rank "
+                              f"{r.rank}) and the torques act only on r: it is the projected "
+                              f"equations of motion",
+                      numbers=numbers, reproduce=_reproduce(config), evidence=["symbolic"])
+    numbers["severity_basis"] = {"rule": "the printed form keeps constraint forces"}
+    return record(cid, verdict="fails",
+                  summary=f"the printed form does not eliminate the constraint forces: P A*^T "
+                          f"= {r.residual} (rank {r.rank}, forces only in r: "
+                          f"{r.forces_only_in_r})",
+                  numbers=numbers, witness={"P_times_A_star_T": r.residual},
+                  reproduce=_reproduce(config), evidence=["symbolic", "counterexample"],
+                  severity="changes-the-motion")
+
+
+def section2_claims(config: Config) -> list[ClaimResult]:
+    """The Section 2 statements' claims."""
+    return [decide_total_mass(total_mass_check(), config),
+            decide_dimensions(dimensions_check(), config),
+            decide_lagrange_dalembert(lagrange_dalembert_check(), config)]
+
+
 # ------------------------------------------------------------------ the whole audit
 def audit_claims(study: AuditStudy, config: Config) -> list[ClaimResult]:
     """Every claim of an audit run, in report order (equations, consistency, self-checks)."""
@@ -521,6 +617,7 @@ def audit_claims(study: AuditStudy, config: Config) -> list[ClaimResult]:
         out.append(decide_cartpole(study.cartpole, config))
     if study.energy is not None:
         out.append(decide_energy_conservation(study.energy, config))
+        out += section2_claims(config)
     return out
 
 
@@ -541,6 +638,9 @@ CLAIMS: tuple[tuple[str, tuple[str, ...], str, Callable[..., ClaimResult]], ...]
     (*CARTPOLE, lambda config, quick: decide_cartpole(cartpole_check(), config)),
     (*ENERGY, lambda config, quick: decide_energy_conservation(energy_conservation_check(),
                                                                config)),
+    (*TOTAL_MASS, lambda config, quick: decide_total_mass(total_mass_check(), config)),
+    (*DIMENSIONS, lambda config, quick: decide_dimensions(dimensions_check(), config)),
+    (*LDA, lambda config, quick: decide_lagrange_dalembert(lagrange_dalembert_check(), config)),
 )
 """Id, equations, statement and check ``(config, quick)`` of every audit and model claim."""
 

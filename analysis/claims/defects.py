@@ -98,6 +98,9 @@ DEFECTS: tuple[Defect, ...] = (
            "printed bob coordinates and kinetic-energy terms differ from the derivation (an "
            "axis or labelling convention)",
            tuple((f"audit.eq{n}", "audit") for n in (2, 3, 4, 6, 7, 8))),
+    Defect("D-M-total-mass", "'M is the total mass of the WMR'", ("16", "17"),
+           "the derived reduced model's M adds the wheels' spin inertia reflected to the "
+           "base, 2 J_w1/R^2, to the total mass m_c + 2 m_w"),
     Defect("D-lambda", "constraint force lambda", ("lambda",),
            "the printed Lagrange multiplier (lateral constraint force) is not the derived one",
            (("audit.eqlambda", "audit"),)),
@@ -195,6 +198,8 @@ RECORD_DEFECTS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("prose.s3_pd_gains_used_satisfy_condition", ("D-underdamped-gains",)),
     ("prose.s4_fig2_state_evolution", _PRINTED + _S4),
     ("prose.s4_fig3_path_phase_energy", _PRINTED + _S4),
+    ("prose.s4_fig3_total_energy", _PRINTED + _S4),
+    ("audit.M_total_mass", ("D-M-total-mass",)),
     ("prose.s5_heading_tends_to_constant", ("D-psi-d-ddot-46",)),
     ("prose.s5_reduction_to_1d_cart_pole", ("D-reduction-51",)),
     ("prose.s5_stability_by_floquet_chung_hauser", ("D-floquet-homoclinic",)),

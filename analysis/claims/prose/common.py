@@ -156,6 +156,11 @@ PROSE: dict[str, tuple[str, str, tuple[str, ...]]] = {
         "Plots showing the path, phase portrait, total system energy versus time and the "
         "swing up energy versus time", "Sec. 4, l.237 (caption of Fig. 3; the figure is "
         "empty)", ("20", "40")),
+    "prose.s4_fig3_total_energy": (
+        "Plots showing [...] total system energy versus time", "Sec. 4, l.237 (caption of "
+        "Fig. 3; the figure is empty) -- read as: the total system energy T + V along the "
+        "Section 4 run (printed law), over the experiment, changing only by the inputs' work",
+        ("12", "13", "16", "17", "18", "19")),
     "prose.s5_pd_terms_break_energy_lyapunov": (
         "Since modifying F in (40) also modifies the way E evolves with time, it is not "
         "trivial to show that the desired task is achieved using Lyapunov analysis",

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+
+import numpy as np
 
 from analysis.claims.prose.common import (
     OK,
@@ -20,6 +23,7 @@ from analysis.claims.prose.common import (
 from analysis.claims.prose.heading import energy_at, start_lateral_velocity
 from analysis.claims.registry import ClaimResult, Session, register
 from analysis.config import CONSTRAINT_TOL
+from analysis.studies.simulate import ExperimentSettings, experiment_run
 
 PSI_D_DDOT_TOL = 1e-6
 """``|psi_d ddot|`` above this on the aligned set refutes "(46) gives psi_d ddot = 0"."""
@@ -30,6 +34,97 @@ def _reg(cid: str):
 
 
 # ---------------------------------------------------------------- Section 4
+ENERGY_BALANCE_TOL = 1e-2
+"""Largest ``|Delta(T + V) - W| / max(1 J, max |Delta(T + V)|)`` along a run for which the
+plotted total energy is the model's (W: the inputs' work, trapezoid on the output grid; a
+stopped run over its first :data:`BALANCE_WINDOW` of time, before the escape's last
+steps that the output grid resolves only coarsely)."""
+BALANCE_WINDOW = 0.9
+
+
+@dataclass(frozen=True)
+class EnergyTrace:
+    """T + V along one run, with the inputs' work.
+
+    Attributes
+    ----------
+    law, status : str
+    t, E_total, power : ndarray
+        Output grid, total energy [J], input power ``F v + tau psidot`` [W].
+    t_final : float
+        The experiment's horizon [s].
+    """
+
+    law: str
+    status: str
+    t: np.ndarray
+    E_total: np.ndarray
+    power: np.ndarray
+    t_final: float
+
+    @classmethod
+    def of(cls, run) -> EnergyTrace:
+        """From a :class:`~analysis.simulation.single.SimulationResult`."""
+        x = np.asarray(run.x_min)
+        power = np.asarray(run.F) * x[:, 4] + np.asarray(run.tau) * x[:, 5]
+        return cls(run.law, run.status, np.asarray(run.t), np.asarray(run.E_total), power,
+                   float(run.t_final))
+
+    def numbers(self) -> dict:
+        dE = self.E_total - self.E_total[0]
+        work = np.concatenate(([0.0], np.cumsum(0.5 * (self.power[1:] + self.power[:-1])
+                                                * np.diff(self.t))))
+        if self.status != "completed":  # the escape's last steps are coarse on the grid
+            keep = self.t <= BALANCE_WINDOW * self.t[-1]
+            dE, work = dE[keep], work[keep]
+        scale = max(1.0, float(np.max(np.abs(dE))))
+        return {"status": self.status, "t_end": float(self.t[-1]), "t_final": self.t_final,
+                "E_total_start": float(self.E_total[0]), "E_total_end": float(self.E_total[-1]),
+                "E_total_max": float(np.max(self.E_total)),
+                "E_total_min": float(np.min(self.E_total)),
+                "balance_residual": float(np.max(np.abs(dE - work))) / scale,
+                "balance_window_s": float(self.t[-1] if self.status == "completed"
+                                          else BALANCE_WINDOW * self.t[-1]),
+                "n_samples": int(self.t.size)}
+
+
+def decide_fig3_total_energy(traces: dict[str, EnergyTrace]) -> ClaimResult:
+    """``traces``: law -> its Section 4 run's energy trace; the paper's (printed) decides.
+
+    ``inconclusive`` if the energy balance does not close (the plotted quantity would not
+    be the model's total energy); ``holds`` if the printed run covers the horizon;
+    ``fails`` if it ends early (the figure cannot show the energy over the experiment)."""
+    cid = "prose.s4_fig3_total_energy"
+    num = {law: tr.numbers() for law, tr in traces.items()}
+    num["tolerance"] = ENERGY_BALANCE_TOL
+    p = num["printed"]
+    txt = "; ".join(f"{law}: T + V from {n['E_total_start']:.4g} J to {n['E_total_end']:.4g} "
+                    f"J (max {n['E_total_max']:.4g} J), {n['status']} at t = {n['t_end']:.4g} "
+                    f"s of {n['t_final']:g} s, energy balance residual "
+                    f"{n['balance_residual']:.2g}"
+                    for law, n in num.items() if law != "tolerance")
+    if not p["balance_residual"] <= ENERGY_BALANCE_TOL:
+        return record(cid, "inconclusive", f"the energy balance does not close: {txt}",
+                      evidence=["simulated"], numbers=num)
+    if p["status"] == "completed" and p["t_end"] >= p["t_final"] * (1 - 1e-9):
+        return record(cid, "holds", f"the total energy is defined over the whole run: {txt}",
+                      evidence=["simulated"], numbers=num)
+    return record(cid, "fails", f"the total system energy of the paper's run cannot be "
+                  f"plotted over the experiment: {txt}", evidence=["simulated", "counterexample"],
+                  numbers=num, witness={"printed_run_end": {k: p[k] for k in (
+                      "status", "t_end", "E_total_end", "E_total_max")}},
+                  severity="changes-a-conclusion",
+                  severity_basis="the figure's energy curve ends where the run escapes")
+
+
+@claim("prose.s4_fig3_total_energy")
+def check_fig3_total_energy(session: Session) -> ClaimResult:
+    config = session.config
+    settings = ExperimentSettings.from_config(config, session.quick)
+    return decide_fig3_total_energy({law: EnergyTrace.of(experiment_run(
+        config, "section4", law, settings).base) for law in ("printed", "corrected")})
+
+
 def decide_initial_state(x8: dict[str, float], params) -> ClaimResult:
     cid = "prose.s4_initial_state_admissible"
     hp = start_lateral_velocity(x8)
