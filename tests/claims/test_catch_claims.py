@@ -28,7 +28,7 @@ def test_linear_catch_registry_check_equals_the_decision():
     an = catch.analyse(PAPER)
     a = REGISTRY["lqr.linear_catch"].check(PAPER).to_json()
     b = catch_claims.decide_linear_catch(an, PAPER).to_json()
-    assert a == b and a["verdict"] == "holds-after-correction"
+    assert a == b and a["verdict"] == "fails" and a["remedy"]["kind"] == "restricted claim"
 
 
 def test_linear_catch_mutations():

@@ -62,5 +62,8 @@ def test_section_records_are_complete(paper_quick_sections):
     for cid in ("prose.s3_goal_at_origin_wlog", "prose.s3_al_is_forward_acceleration",
                 "prose.s3_F_alone_cannot_regulate", "prose.s3_error_terms_radial",
                 "prose.abstract_time_invariant_law"):
-        assert by[cid].verdict == "holds" and by[cid].evidence == ["symbolic"]
+        inherited = {k for ks in by[cid].numbers.get("rests_on_evidence", {}).values()
+                     for k in ks}
+        assert by[cid].verdict == "holds" and "symbolic" in by[cid].evidence
+        assert set(by[cid].evidence) <= {"symbolic"} | inherited, by[cid].evidence
     assert by["prose.s3_E0_level_reaches_upright_in_finite_time"].verdict == "fails"

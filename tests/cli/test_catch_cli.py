@@ -28,7 +28,8 @@ def test_lqr_json_has_the_required_fields_and_claims(capsys):
     assert doc["riccati_residual"] < 1e-9
     assert doc["uncontrollable_directions"][0]["lateral_alignment"] == pytest.approx(1.0)
     (claim,) = doc["claims"]
-    assert claim["id"] == "lqr.linear_catch" and claim["verdict"] == "holds-after-correction"
+    assert claim["id"] == "lqr.linear_catch" and claim["verdict"] == "fails"
+    assert claim["remedy"]["kind"] == "restricted claim" and claim["defects"] == ["D-no-catch"]
     assert claim["reproduce"] == "python -m analysis lqr --json"
 
 

@@ -27,10 +27,11 @@ def test_cli_json_fields(capsys):
     assert "--config" not in orb["reproduce"]  # the packaged default config
     # the claims decided from the orbits of this run
     (claim,) = doc["claims"]
-    # judged on the requested law: stable orbits, restricted (the target E = 0 is homoclinic)
+    # judged on the requested law: stable orbits, but only a restricted claim holds (the
+    # target E = 0 is homoclinic): fails with that remedy
     assert claim["id"] == "floquet.chung_hauser"
-    assert claim["verdict"] == "holds-after-correction" and claim["numbers"]["judged_law"] == \
-        "corrected"
+    assert claim["verdict"] == "fails" and claim["numbers"]["judged_law"] == "corrected"
+    assert claim["remedy"]["kind"] == "restricted claim"
     assert claim["numbers"]["counts"]["corrected/reduction"]["stable"] == 1
 
 

@@ -14,7 +14,8 @@ PAPER = config_mod.load()
 def test_report_section(paper_quick_sections):
     sec = paper_quick_sections["lqr"]  # lqr_section.report_section(PAPER, quick=True)
     assert sec.key == "lqr" and sec.order == 40
-    assert sec.claims[0].verdict == "holds-after-correction"
+    assert sec.claims[0].verdict == "fails" and sec.claims[0].remedy["record"] == \
+        "roa.catch_region"
     assert any("Brockett" in p for p in sec.intro)
     assert sec.figures and sec.figures[0].kind == "lqr_eigenvalues"
 

@@ -141,7 +141,8 @@ def test_long_tables_collapse_with_row_count(page):
 def test_claim_evidence_in_details(page):
     row = page[page.index('id="claim-lyapunov.eq27-printed"'):]
     row = row[:row.index("</tr>")]
-    assert '<details class="evidence"><summary>witness, numbers, command</summary>' in row
+    assert ('<details class="evidence"><summary>defects, witness, numbers, command</summary>'
+            in row)
     assert row.index("<details") < row.index("&quot;r&quot;: 1e-12")
 
 
