@@ -83,6 +83,9 @@ DEFECTS: tuple[Defect, ...] = (
            "the torque (38) uses a psi_d ddot that is not the rate of (32) along the motion: "
            "V_psi dot <= 0 fails, the LaSalle argument (39) has no premise",
            (("simulate.law_change.tau.feedforward", "law_change"),)),
+    Defect("D-weight-36", "weight of the rate term of V_psi (36)", ("36", "37"),
+           "(37) is the derivative of V_psi with unit weight on e_psidot^2, not of (36) "
+           "(weight k_psidot): a typo-level change of a weight"),
     Defect("D-l-squared-16-17", "l^2 for l in (16)-(17)", ("16", "17", "22"),
            "(16)-(17) carry l^2 where the derivation has l (dimensionally wrong) and miss terms; "
            "(22) does not follow from them",
@@ -157,13 +160,17 @@ RECORD_DEFECTS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("lyapunov.eq22", ("D-bob-centripetal-22",)),
     ("lyapunov.eq23", ("D-sign-23",)),
     ("lyapunov.printed.eq25", ("D-sign-23",)),
-    ("lyapunov.printed.eq30", ("D-bob-centripetal-22", "D-centripetal-24")),
+    ("lyapunov.*.eq30", ("D-bob-centripetal-22", "D-centripetal-24")),
+    ("lyapunov.eq34_35", ("D-heading-away",)),
+    ("lyapunov.eq36_37", ("D-weight-36",)),
     ("lyapunov.eq26", ("D-set-D-28-29",)),
-    ("lyapunov.printed.eq27", ("D-sign-23",)),
+    ("lyapunov.*.eq27", ("D-sign-23",)),
     ("lyapunov.eq28", ("D-set-D-28-29",)), ("lyapunov.eq29", ("D-set-D-28-29",)),
-    ("lyapunov.printed.eq29_lasalle", ("D-sign-23",)),
+    ("lyapunov.*.eq29_lasalle", ("D-sign-23",)),
     ("lyapunov.printed.eq38", ("D-heading-feedforward-38", "D-coupling-19")),
+    ("lyapunov.corrected.eq38", ("D-weight-36",)),
     ("lyapunov.printed.eq39", ("D-heading-feedforward-38",)),
+    ("lyapunov.corrected.eq39", ("D-weight-36",)),
     ("lyapunov.pd_damping", ("D-underdamped-gains",)),
     ("lyapunov.*.eq43_46", ("D-psi-d-ddot-46",)),
     ("lyapunov.eq51", ("D-reduction-51",)), ("lyapunov.*.eq51", ("D-reduction-51",)),
@@ -193,7 +200,7 @@ RECORD_DEFECTS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("prose.s3_pd_terms_regulate_to_origin", _S4),
     ("prose.s3_heading_aims_away_from_origin", ("D-heading-away",)),
     ("prose.s3_heading_converges_asymptotically", ("D-heading-feedforward-38",)),
-    ("prose.s3_Vpsi_for_positive_gains", ("D-heading-feedforward-38",)),
+    ("prose.s3_Vpsi_for_positive_gains", ("D-weight-36", "D-heading-feedforward-38")),
     ("prose.s3_critical_damping_prevents_singularity", ("D-heading-singularity-31",)),
     ("prose.s3_pd_gains_used_satisfy_condition", ("D-underdamped-gains",)),
     ("prose.s4_fig2_state_evolution", _PRINTED + _S4),
@@ -218,8 +225,8 @@ report's records never need it (a test over the report checks that)."""
 
 def defects_of(record_id: str, fallback: bool = True) -> list[str]:
     """The defects a record of ``record_id`` follows from: the mapped ones, or (with
-    ``fallback``: a paper claim's) the record's own unlisted defect (:data:`UNLISTED`) if
-    none is mapped."""
+    ``fallback``: a paper claim's ``fails``) the record's own unlisted defect
+    (:data:`UNLISTED`) if none is mapped."""
     for pattern, ids in RECORD_DEFECTS:
         if fnmatchcase(record_id, pattern):
             return list(dict.fromkeys(ids))
@@ -334,7 +341,7 @@ def assess(records: list[ClaimResult], *, apply: bool = True) -> list[DefectRow]
     if apply:
         for r in records:
             if r.verdict in ("fails", "holds-after-correction") and not r.defects:
-                r.defects = defects_of(r.id, r.kind == "paper-claim")
+                r.defects = defects_of(r.id, r.kind == "paper-claim" and r.verdict == "fails")
     rows = []
     unlisted = sorted({i for r in records for i in r.defects if i not in BY_ID})
     for d in (*DEFECTS, *map(defect, unlisted)):

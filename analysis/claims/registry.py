@@ -308,7 +308,7 @@ def apply_rules(r: ClaimResult) -> ClaimResult:
             if r.severity is None:
                 r.severity = "changes-a-conclusion"
     if r.verdict in ("fails", "holds-after-correction") and not r.defects:
-        r.defects = defects.defects_of(r.id, r.kind == "paper-claim")
+        r.defects = defects.defects_of(r.id, r.kind == "paper-claim" and r.verdict == "fails")
     return r
 
 

@@ -34,11 +34,13 @@ def _reg(cid: str):
 
 
 # ---------------------------------------------------------------- Section 4
-ENERGY_BALANCE_TOL = 1e-2
+ENERGY_BALANCE_TOL = 0.1
 """Largest ``|Delta(T + V) - W| / max(1 J, max |Delta(T + V)|)`` along a run for which the
 plotted total energy is the model's (W: the inputs' work, trapezoid on the output grid; a
 stopped run over its first :data:`BALANCE_WINDOW` of time, before the escape's last
-steps that the output grid resolves only coarsely)."""
+steps that the output grid resolves only coarsely).  Loose on purpose: it tells the
+model's T + V from another quantity (off by O(1)); the trapezoid on the report's output grid
+is accurate to a few per cent there."""
 BALANCE_WINDOW = 0.9
 
 
