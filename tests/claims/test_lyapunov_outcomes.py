@@ -143,7 +143,7 @@ def test_eq34_35_three_outcomes(cfg):
 def test_eq36_37_corrected_V_and_unit_gain(cfg):
     r = _complete(cl.check("eq36_37", cfg, quick=True))
     assert r.verdict == "holds-after-correction"
-    assert r.correction["kind"] == "different Lyapunov function"
+    assert r.correction["kind"] == "typo"  # the weight of the rate term (typo level)
     r2 = _complete(cl.check("eq36_37", make_config(gains={"k_psidot": 1.0}), quick=True))
     assert r2.verdict == "holds"
 
@@ -181,7 +181,7 @@ def test_energy_claims_by_law(cfg, key, printed, corrected):
 
 def test_eq27_corrected_is_restricted_and_a_negative_k_E_fails(cfg):
     rc = _complete(cl.check("eq27", cfg, "corrected", quick=True))
-    assert rc.correction["kind"] == "restricted claim" and "k_p = k_v = 0" in rc.correction["text"]
+    assert rc.correction["kind"] == "law change" and "k_p = k_v = 0" in rc.correction["text"]
     assert rc.numbers["with_pd_terms"]["verdict"] == "fails"
     assert rc.numbers["with_pd_terms_high_precision"]["sign_survives"]
     # a mutated gain (k_E < 0, which the config refuses): the same decision fails
@@ -201,10 +201,18 @@ def test_heading_claims_by_law(cfg, key):
 
 
 @pytest.mark.parametrize("law", ["printed", "corrected"])
-def test_eq43_46_holds_and_a_mutated_46_fails(cfg, law):
+def test_eq43_46_fails_on_psi_d_ddot_and_holds_without_it(cfg, law):
+    """The algebra on the ray is exact, but (46) does not give psi_d ddot = 0 (the witness
+    prose.s5_heading_tends_to_constant fails on): fails; without that witness, holds."""
     r = _complete(cl.check("eq43_46", cfg, law, quick=True))
-    assert r.verdict == "holds" and all(i["proved"] for i in r.numbers["identities"].values())
+    assert r.verdict == "fails" and all(i["proved"] for i in r.numbers["identities"].values())
+    assert r.numbers["max_psi_d_ddot_off_ray"] > r.numbers["tolerance"]
+    assert "D-psi-d-ddot-46" in r.defects
     ctx = _ctx(cfg, law)
+    study = sh.study_eq43_46(ctx)
+    rh = _complete(hd.decide_eq43_46(ctx, dataclasses.replace(study,
+                                                              max_psi_d_ddot_off_ray=0.0)))
+    assert rh.verdict == "holds"
     bad = {"46": s.xd * s.y + s.yd * s.x}
     rm = _complete(hd.decide_eq43_46(ctx, sh.study_eq43_46(ctx, bad)))
     assert rm.verdict == "fails" and rm.high_precision["sign_survives"]

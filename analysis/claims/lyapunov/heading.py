@@ -137,7 +137,7 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
         primary=ru if verdict == "holds-after-correction" else r,
         witness=witness_of(r) if not i36.proved else None,
         severity=_identity_severity(r, "the sign claim (38)") if verdict == "fails" else None,
-        correction=("different Lyapunov function",
+        correction=("typo",
                     pr.STABILITY_CORRECTIONS["36"][0].description),
         high_precision=h, notes=["simulate.law_change.V_psi.weight is the correction record "
                                  "of this claim (D6)."])
@@ -190,8 +190,9 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
                    "high_precision_survives": survives(h_u),
                    "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"})
         if verdict == "fails" else None,
-        correction=("different Lyapunov function",
-                    "unit-weight V_psi = 1/2 k_psi e^2 + 1/2 e'^2 (what (37) differentiates)"
+        correction=("typo",
+                    "a weight (typo level): unit-weight V_psi = 1/2 k_psi e^2 + 1/2 e'^2 (what "
+                    "(37) differentiates)"
                     + (" with the corrected torque (" + LAW_CHANGE[1] + ")"
                        if ctx.law == "corrected" else "")),
         high_precision=h_u if not ok_u else None,
@@ -256,8 +257,9 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
                    "misaligned_starts_that_stayed": len(stayed_misaligned),
                    "rule": "the LaSalle conclusion psi -> psi_d does not follow"})
         if verdict == "fails" else None,
-        correction=("different Lyapunov function",
-                    "unit-weight V_psi with the corrected torque; the invariant part psi = "
+        correction=("typo",
+                    "a weight (typo level): unit-weight V_psi with the corrected torque; the "
+                    "invariant part psi = "
                     "psi_d holds while r > 0 (the runs stop at the origin disc)"),
         high_precision=h,
         notes=["The claimed invariant part psi = psi_d is a manifold of moving states (the "
@@ -315,6 +317,10 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
         verdict = fail_or_inconclusive(h)
     elif rates >= res.tolerance or not ids["32"].proved:
         verdict = "fails"
+    elif not res.max_psi_d_ddot_off_ray < res.tolerance:
+        # the statement's "psi_d ddot -> 0" from (46): the same witness as
+        # prose.s5_heading_tends_to_constant (one statement, one verdict)
+        verdict = "fails"
     else:
         verdict = "holds"
     summary = ("On psi = psi_d (atan2) with xdot = v cos psi: (43), (44), (46) and psi_d dot "
@@ -322,7 +328,7 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
                + f"; on {res.n_states} seeded ray states (psidot = 0) psi_d ddot and psiddot <= "
                f"{rates:.1e} (the ray is invariant). With psi = psi_d but psidot = 0.5 rad/s, "
                f"psi_d ddot reaches {res.max_psi_d_ddot_off_ray:.3g} rad/s^2: (46) alone does "
-               f"not give psi_d ddot = 0.")
+               f"not give psi_d ddot = 0 (tolerance {res.tolerance:.1e}).")
     if traj is not None:
         summary += (f" Section 4 run ({ctx.law}): |e_psi| = {traj.final['abs_e_psi']:.2e} rad, "
                     f"|xdot y - ydot x| = {traj.final['abs_cross']:.2e} m^2/s at "
@@ -338,6 +344,8 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
          "section4_final": dict(traj.final) if traj is not None else None},
         evidence=["symbolic", "sampled"] + (["counterexample"] if h else []),
         severity=("changes-a-conclusion", {"not_identities": bad, "max_rate_on_ray": rates,
+                                           "max_psi_d_ddot_off_ray":
+                                               res.max_psi_d_ddot_off_ray,
                                            "rule": "the steady-state reduction (47)-(51) "
                                                    "rests on these relations"})
         if verdict == "fails" else None, high_precision=h,
