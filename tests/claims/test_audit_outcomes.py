@@ -30,7 +30,9 @@ CONFIG = load()
 EQUATION_IDS = {claims.claim_id(e.key) for e in printed.ALL}
 COVERED: set[str] = EQUATION_IDS | {
     "audit.eq22_from_16_17", "audit.eq4_eq13_sign_convention",
-    "model.reduction", "model.cartpole_limit", "model.energy_conservation"}
+    "model.reduction", "model.cartpole_limit", "model.energy_conservation",
+    # Section 2's statements: two outcomes each in tests/claims/test_section2_claims.py
+    "audit.M_total_mass", "audit.dimensions", "audit.lagrange_dalembert"}
 
 
 @pytest.fixture(scope="module")

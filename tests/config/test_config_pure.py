@@ -32,10 +32,10 @@ def test_checks_leave_the_config_unchanged_and_results_travel_in_the_session():
     before = pickle.dumps(CONFIG)
     real = REGISTRY[F_ALONE].check(CONFIG)
     assert pickle.dumps(CONFIG) == before
-    assert real.numbers["rests_on_verdicts"] == {"lqr.linear_catch": "holds-after-correction"}
+    assert real.numbers["rests_on_verdicts"] == {"lqr.linear_catch": "fails"}
     # a record shared into a session is what the prose claim rests on ...
     fake = dataclasses.replace(REGISTRY["lqr.linear_catch"].check(CONFIG), verdict="inconclusive",
-                               severity=None, correction=None)
+                               severity=None, correction=None, remedy=None, defects=[])
     session = Session(CONFIG)
     session.share([fake])
     seen = REGISTRY[F_ALONE].check(CONFIG, session=session)
