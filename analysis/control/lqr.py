@@ -85,7 +85,9 @@ class LQRDesign:
     eigenvalues : numpy.ndarray
         Closed-loop eigenvalues of ``Ac - Bc K``.
     riccati_residual : float
-        ``|Ac^T P + P Ac - P Bc R^-1 Bc^T P + Q|_F``.
+        ``|Ac^T P + P Ac - P Bc R^-1 Bc^T P + Q|_F`` of the Riccati solution before
+        :func:`canonical` rounds it (the solver's accuracy; the rounding moves ``P`` by
+        ~1e-9 relative, and the SOS certificates are for the rounded ``P``).
     riccati_residual_relative : float
         The same divided by ``|Q|_F + |P Bc R^-1 Bc^T P|_F``.
     scipy_difference : float
@@ -221,8 +223,8 @@ def design(params: ReducedParams, settings: LQRSettings | None = None) -> LQRDes
     dec = lin_mod.controllable_decomposition(lin)
     Q, R = np.diag(st.Q), np.diag(st.R)
     K, P, E = lqr_gain(dec.Ac, dec.Bc, Q, R)
-    K, P = canonical(K), canonical(0.5 * (P + P.T))
-    absr, relr = riccati_residual(dec.Ac, dec.Bc, Q, R, P)
+    absr, relr = riccati_residual(dec.Ac, dec.Bc, Q, R, P)  # the solve's accuracy, before
+    K, P = canonical(K), canonical(0.5 * (P + P.T))         # the 30-bit rounding (~1e-9)
     P_sp = solve_continuous_are(dec.Ac, dec.Bc, Q, R)
     diff = float(np.max(np.abs(P - P_sp)))
     margins = loop_margins(dec.Ac, dec.Bc, K)
