@@ -3,7 +3,7 @@
 A :class:`Defect` is a row of :data:`DEFECTS`: id, name, the equations, what is wrong, the
 records whose numbers measure its effect on the motion (``motion``) and the id patterns of
 the records that follow from it (:data:`RECORD_DEFECTS`, matched by id with
-:func:`fnmatch.fnmatchcase`, so a record gets its defects whatever its verdict).
+``fnmatch.fnmatchcase``, so a record gets its defects whatever its verdict).
 
 Severity belongs to the defect and is decided by one rule (:func:`severity_rule`) from its
 computed effect (:func:`effect`), read from the records the suite produced:
