@@ -13,6 +13,8 @@
   registered id reaches two distinct verdicts under its own id.
 * :mod:`config_factory` -- :func:`~config_factory.make_config`, the one way a test builds a
   mutated configuration.
+* :mod:`sos_problems` -- small SOS level problems with known true levels, shared by the tests
+  of the SOS numerics.
 * :func:`fresh_caches` -- the working directory moved to the test's temporary folder, so the
   study caches under ``build/`` start empty (for tests that compare with a fresh computation).
 * :func:`paper_quick_report` -- ``report --quick`` of the paper's configuration, built once

@@ -4,19 +4,9 @@ the rejection reasons."""
 from __future__ import annotations
 
 import pytest
-import sympy as sp
+from sos_problems import planar as _planar
 
 from analysis.numerics import sos, sos_level, sos_verify
-
-
-def _planar(margin=1e-7):
-    # xdot = -x + x^3, ydot = -y, V = x^2 + y^2: certified exactly below the level 1
-    x, y = sp.symbols("x y")
-    X = [x, y]
-    f = [sos.from_sympy(-x + x**3, X), sos.from_sympy(-y, X)]
-    V = sos.from_sympy(x**2 + y**2, X)
-    return sos.LevelProblem(("x", "y"), sos.lie_derivative(V, f), V,
-                            {(2, 0): margin, (0, 2): margin}, degree=2)
 
 
 def test_rejection_kinds_are_told_apart():

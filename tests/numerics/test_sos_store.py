@@ -8,21 +8,16 @@ import copy
 import json
 
 import pytest
-import sympy as sp
+from sos_problems import planar
 
-from analysis.numerics import sos, sos_level, sos_program, sos_store, sos_verify
+from analysis.numerics import sos_level, sos_program, sos_store, sos_verify
 
 SEARCH = {"grid": 32, "fraction_of_cap": 1.0, "cross_check": False}
 
 
 def _planar(a=1):
-    # xdot = -x + a x^3, ydot = -y, V = x^2 + y^2: certified exactly below the level 1/a
-    x, y = sp.symbols("x y")
-    X = [x, y]
-    f = [sos.from_sympy(-x + a * x**3, X), sos.from_sympy(-y, X)]
-    V = sos.from_sympy(x**2 + y**2, X)
-    return sos.LevelProblem(("x", "y"), sos.lie_derivative(V, f), V,
-                            {(2, 0): 1e-7, (0, 2): 1e-7}, degree=2, description="planar")
+    # certified exactly below the level 1/a (sos_problems.planar), named for the store
+    return planar(a=a, description="planar")
 
 
 @pytest.fixture(scope="module")

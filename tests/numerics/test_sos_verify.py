@@ -7,29 +7,11 @@ from fractions import Fraction
 import flint
 import numpy as np
 import pytest
-import sympy as sp
+from sos_problems import cubic as _cubic
+from sos_problems import planar as _planar
 
 from analysis.numerics import sos, sos_verify
 from analysis.numerics.exact import positive_definite
-
-
-def _cubic(margin=1e-7):
-    # xdot = -x + x^3, V = x^2: Vdot = -2 x^2 (1 - x^2) < 0 for 0 < x^2 < 1: true level 1
-    x = sp.symbols("x")
-    f = [sos.from_sympy(-x + x**3, [x])]
-    V = sos.from_sympy(x**2, [x])
-    return sos.LevelProblem(("x",), sos.lie_derivative(V, f), V, {(2,): margin}, degree=2)
-
-
-def _planar(margin=1e-7):
-    # xdot = -x + x^3, ydot = -y, V = x^2 + y^2: Vdot = -2x^2 (1 - x^2) - 2 y^2; the set
-    # {V <= rho} contains (sqrt(rho), 0), where Vdot >= 0 once rho >= 1: true level 1
-    x, y = sp.symbols("x y")
-    X = [x, y]
-    f = [sos.from_sympy(-x + x**3, X), sos.from_sympy(-y, X)]
-    V = sos.from_sympy(x**2 + y**2, X)
-    return sos.LevelProblem(("x", "y"), sos.lie_derivative(V, f), V,
-                            {(2, 0): margin, (0, 2): margin}, degree=2)
 
 
 def test_rigorous_check_accepts_below_and_rejects_above_the_true_level():
