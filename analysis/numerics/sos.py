@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -121,6 +121,11 @@ class LevelCertificate:
     stored: str = ""
     """The stored certificate (file name) this level was verified from on load, with no
     search (:mod:`analysis.numerics.sos_store`); empty when it was searched."""
+    environment: dict[str, Any] = field(default_factory=dict)
+    """The numerical environment the search ran in
+    (:func:`analysis.numerics.blas_env.describe`: BLAS kernels, threads, library versions,
+    whether the pin took); empty when not recorded (a stored certificate, or a search run
+    in-process)."""
 
 
 VERIFY_BACKOFF = (1.0, 0.95, 0.8, 0.5)

@@ -22,7 +22,9 @@ of the problem:
 Clarabel's semidefinite steps run on the BLAS/LAPACK that SciPy loads, so its iterates
 differ in their last bits between BLAS kernels; near the largest level that decides whether
 it converges.  The problem data do not differ: the LQR design they come from is rounded by
-:func:`analysis.control.lqr.canonical`.
+:func:`analysis.control.lqr.canonical`.  So the catch study runs this search in a subprocess
+pinned to one OpenBLAS kernel and one thread (:func:`analysis.numerics.blas_env.call`); called
+directly, it computes with this process's kernel.
 
 Every rigorous attempt records why it failed (``infeasible``, ``solver-failed``,
 ``exact-check-failed``; :data:`analysis.numerics.sos_verify.REJECTIONS`) and every

@@ -87,6 +87,7 @@ def record(problem: _sos.LevelProblem, lev: LevelCertificate, search: dict[str, 
             "rho_numerical": lev.rho_numerical, "rho_upper": lev.rho_upper,
             "rho_cap": lev.rho_cap, "capped": lev.capped, "n_solves": len(lev.history),
             "seconds": lev.seconds, "attempts": [_summary(a) for a in lev.attempts],
+            "environment": lev.environment,
             "cross": None if lev.cross is None else {
                 "status": lev.cross.status, "accepted": lev.cross.accepted}},
     }
