@@ -10,10 +10,14 @@ exactly) and ``sweep --quick --tune --json``.  One variant keeps this machine's 
 other selects another OpenBLAS kernel (``OPENBLAS_CORETYPE=Prescott``, as another CPU would)
 with one BLAS/OpenMP thread and one simulation worker.  Without the kernel-independent LQR
 design (:func:`analysis.control.lqr.canonical`) the two differ already in ``P`` (and the
-programs' fingerprints differ).  The coupled program's search is left out: it costs minutes,
-and at its largest grid level the exact check's outcome still depends on the kernel (quick:
-7/32 of ``rho_cap`` passes with the default kernel, fails with Prescott); the shipped
-certificate is what makes the reported coupled level the same everywhere.
+programs' fingerprints differ).
+
+The coupled programs' search has its own test
+(:func:`test_coupled_search_same_under_two_kernels`, a few minutes): with the same bit-identical
+program data, Clarabel's iterates depend on the kernel, and at the largest grid level the
+exact check's outcome did too (quick, program 0: 7/32 of ``rho_cap`` passed with this
+machine's default kernel and failed with Prescott, so the search certified 6/32); the search
+now runs in the pinned environment of :mod:`analysis.numerics.blas_env`.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from pathlib import Path
 
 import pytest
 
+from analysis.numerics import blas_env
 from reports import fingerprint as F
 
 VARIANTS: dict[str, tuple[dict[str, str], str]] = {
@@ -49,15 +54,21 @@ def _run(cwd: Path, env: dict[str, str], *args: str) -> dict:
     return json.loads(out.stdout)
 
 
+def _certify(cwd: Path, env: dict[str, str], subsystem: str) -> Path:
+    """``certify --mode quick --subsystem <subsystem>`` into ``cwd/certs`` (returned)."""
+    certs = cwd / "certs"
+    out = subprocess.run([sys.executable, "-m", "analysis.studies.roa.certify", "--mode",
+                          "quick", "--subsystem", subsystem, "--out", str(certs)], cwd=cwd,
+                         env=_env(env), capture_output=True, text=True, timeout=3600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return certs
+
+
 def _variant(tmp: Path, name: str) -> dict:
     env, workers = VARIANTS[name]
     cwd = tmp / name.replace(" ", "_").replace(",", "")
     cwd.mkdir()
-    certs = cwd / "certs"
-    out = subprocess.run([sys.executable, "-m", "analysis.studies.roa.certify", "--mode",
-                          "quick", "--subsystem", "forward", "--out", str(certs)], cwd=cwd,
-                         env=_env(env), capture_output=True, text=True, timeout=3600)
-    assert out.returncode == 0, out.stderr[-3000:]
+    certs = _certify(cwd, env, "forward")
     searched = {p.name: json.loads(p.read_text())["rho_exact"] for p in certs.glob("*.json")}
     roa = _run(cwd, env, "roa", "--quick")
     sweep = _run(cwd, env, "sweep", "--quick", "--tune", "--grid", "theta",
@@ -99,3 +110,39 @@ def test_same_results_under_two_blas_kernels_and_thread_counts(tmp_path):
                for s in a["sources"].values()), a["sources"]
     for field in a:
         assert a[field] == b[field], f"{field} differs between {list(VARIANTS)}"
+
+
+def _search_coupled(tmp: Path, name: str) -> dict:
+    """``certify --mode quick --subsystem coupled`` (stored certificates ignored) in an empty
+    working directory under variant ``name``: per program, what the search decided."""
+    env, _workers = VARIANTS[name]
+    cwd = tmp / name.replace(" ", "_").replace(",", "")
+    cwd.mkdir()
+    certs = _certify(cwd, env, "coupled")
+    docs = {p.name: json.loads(p.read_text()) for p in sorted(certs.glob("*.json"))}
+    return {n: {"rho_exact": d["rho_exact"], "values": d["values"],
+                "attempts": [(a["rho"], a["ok"], a["rejection"],
+                              [(t["setting"], t["ok"], t["rejection"]) for t in a["tries"]])
+                             for a in d["search_record"]["attempts"]],
+                "pinned": d["search_record"]["environment"]["pinned"]}
+            for n, d in docs.items()}
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not blas_env.can_pin()[0], reason="this CPU cannot run the pinned kernel")
+def test_coupled_search_same_under_two_kernels(tmp_path):
+    """The coupled quick level search, cold caches, no stored certificate: the same levels,
+    the same rejections and the same block values under the default kernel and under
+    Prescott with one thread (about 6 min on two free cores; the variants run at once)."""
+    with ThreadPoolExecutor(max_workers=len(VARIANTS)) as ex:
+        res = dict(zip(VARIANTS, ex.map(lambda n: _search_coupled(tmp_path, n), VARIANTS),
+                       strict=True))
+    a, b = res.values()
+    assert len(a) == 2 and all(p["rho_exact"] for p in a.values()), a.keys()
+    for name in a:
+        for key in ("rho_exact", "attempts", "values"):
+            assert a[name][key] == b.get(name, {}).get(key), (
+                f"{name}: {key} differs between {list(VARIANTS)}: "
+                f"{a[name][key] if key != 'values' else ''} vs "
+                f"{b.get(name, {}).get(key) if key != 'values' else ''}")
+    assert all(p["pinned"] for r in res.values() for p in r.values())  # (and says so)

@@ -39,6 +39,13 @@ def test_roa_settings_validation():
     with pytest.raises(ROAConfigError, match="sos_degree"):
         ROASettings(sos_degree=5)
     assert ROASettings(sos_degree=4).sos_degree == 4
+    for bad in (0, 4, True, 2.0):  # 1..sos_degree (3), an integer
+        with pytest.raises(ROAConfigError, match="sos_yaw_degree"):
+            ROASettings(sos_yaw_degree=bad)
+    assert ROASettings(sos_yaw_degree=1).sos_yaw_degree == 1
+    assert ROASettings(sos_degree=4, sos_yaw_degree=4).sos_yaw_degree == 4
+    with pytest.raises(config_mod.ConfigError, match="roa.sos_yaw_degree"):
+        make_config(roa={"sos_yaw_degree": 5})
     with pytest.raises(config_mod.ConfigError, match="roa.n_samples"):
         make_config(roa={"n_samples": "many"})
 

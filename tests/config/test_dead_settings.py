@@ -8,8 +8,8 @@ yet (:data:`NOT_PROBED`, each with its reason).  A new key must be classified.
 
 A key ``k`` with a quick sibling ``quick_k`` is probed in full mode, ``quick_k`` in quick
 mode.  The ``[lqr]`` probe is the LQR study (gain, closed loop, heading checks, parameter
-errors); the ``[roa]`` probe is the SOS program and the solver settings that
-:func:`analysis.studies.roa.sos.sos_certificate` hands to
+errors); the ``[roa]`` probe is the SOS programs (forward, and the coupled loop's first)
+and the solver settings that :func:`analysis.studies.roa.sos.sos_certificate` hands to
 :func:`analysis.numerics.sos_level.grid_level` (captured, not solved): a setting absorbed before
 it reaches the program -- as ``multiplier_degree`` was, by ``max(multiplier_degree,
 d0 - 1)`` -- leaves it unchanged and fails here.
@@ -63,6 +63,11 @@ ROA_SAMPLING = ("n_samples", "quick_samples", "seed", "n_sim", "quick_sim", "t_s
 """``[roa]`` keys of the sampled and simulated levels, which the SOS probe does not reach."""
 NOT_PROBED.update({f"roa.{k}": "probe not written yet (sampled/simulated ROA levels)"
                    for k in ROA_SAMPLING})
+NOT_PROBED.update({f"roa.{k}": "the report's slices and the parameter-error measurement, not "
+                               "the SOS program: tests/studies/test_roa_slices.py drives each "
+                               "to a changed computed value"
+                   for k in ("slice_grid", "quick_slice_grid", "robust_scalings", "robust_box",
+                             "robust_samples", "quick_robust_samples")})
 
 
 class _Captured(Exception):
@@ -94,8 +99,9 @@ def _roa_probe(config, quick: bool, monkeypatch: pytest.MonkeyPatch) -> Any:
     monkeypatch.setattr(roa_sos, "CERTIFICATE_DIRS", [])  # the search, not a stored one
     st = config.settings("roa", quick)
     sub = roa_loop.subsystems(cached_design(config.params, config.settings("lqr", quick)))
-    with pytest.raises(_Captured):
-        roa_sos.sos_certificate(sub["forward"], config.params, st)
+    for name in ("forward", "coupled"):  # the coupled loop: its first program (yaw settings)
+        with pytest.raises(_Captured):
+            roa_sos.sos_certificate(sub[name], config.params, st)
     return calls
 
 

@@ -14,7 +14,7 @@ from analysis import config as config_mod
 from analysis.claims.roa import sos_status
 from analysis.config.sections.roa import ROASettings
 from analysis.control.lqr import cached_design
-from analysis.numerics import sos_level, sos_program, sos_verify
+from analysis.numerics import blas_env, sos_level, sos_program, sos_verify
 from analysis.studies.roa import sos as roa_sos
 from analysis.studies.roa.loop import subsystems
 
@@ -73,28 +73,27 @@ def test_the_shipped_certificate_verifies_without_a_search(name, quick, monkeypa
                for lv in cert.levels)
     rec = sos_status(cert)  # the roa record says where the level came from
     assert all(src.startswith("stored certificate") for src in rec["certificate_source"])
+    assert rec["search_environment"] == [None] * len(files)  # (no search ran)
 
 
-def test_a_changed_parameter_finds_no_stored_certificate_and_searches(monkeypatch, capsys):
+def test_a_changed_parameter_finds_no_stored_certificate_and_searches(capsys):
     """M + 10 %: the program's fingerprint changes, so no stored certificate matches and the
     level search runs (here a tiny one: four grid levels of the forward program)."""
     cfg = make_config(params={"M": PAPER.params.M * 1.1}, roa={"level_grid": 4,
                                                                "quick_level_grid": 4})
     st = ROASettings.from_config(cfg, quick=True)
-    real = sos_level.grid_level
-    calls = []
-
-    def spy(problem, *a, **k):
-        calls.append(problem.description)
-        return real(problem, *a, **k)
-    monkeypatch.setattr(sos_level, "grid_level", spy)
     cert = roa_sos.sos_certificate(_sub(cfg, True, "forward"), cfg.params, st)
-    assert calls == ["forward catch loop"]
-    assert "no stored certificate matches" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.count("no stored certificate matches") == 1 and "forward catch loop" in err
     assert all(not lv.stored for lv in cert.levels)
-    assert sos_status(cert)["certificate_source"] == ["searched (sos_level.grid_level)"]
-    assert set(sos_status(cert)["rejection_counts"]) == set(sos_verify.REJECTIONS)
+    rec = sos_status(cert)
+    assert rec["certificate_source"] == ["searched (sos_level.grid_level)"]
+    assert set(rec["rejection_counts"]) == set(sos_verify.REJECTIONS)
     assert cert.certified  # (a coarse grid, still a rigorous certificate)
+    # searched in the pinned subprocess (analysis.numerics.blas_env), and the record says so
+    env, = rec["search_environment"]
+    assert env["pin"] == blas_env.PIN and env["pinned"] is blas_env.can_pin()[0]
+    assert env["blas"] and env["kernel_probe"]
 
 
 @pytest.mark.slow

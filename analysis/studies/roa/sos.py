@@ -16,8 +16,9 @@ programs, one at each end of that interval (both must hold at the level).
 
 Each program (:mod:`analysis.numerics.sos`, cvxpy + Clarabel, restricted to multipliers
 invariant under the closed loop's symmetries ``z -> -z`` and ``(e_psi, psid) ->
--(e_psi, psid)``, every Gram matrix split by symmetry class, and the multipliers' bases
-capped at degree 1 in ``U`` and in ``(e_psi, psid)``) proves
+-(e_psi, psid)``, every Gram matrix split by symmetry class, every Gram basis capped at
+degree 1 in ``U`` (``U^2 = 2U - S^2`` on the identity) and at degree ``[roa]
+sos_yaw_degree`` in ``(e_psi, psid)``) proves
 ``Vdot < 0`` on ``{V <= rho, cos theta >= 0}``; the level is *certified* when the
 solution passes the exact-arithmetic check of :mod:`analysis.numerics.sos_verify`.  Levels
 stay below the one where ``{V <= rho}`` reaches ``|sin theta| = 1``, so the set is the
@@ -44,7 +45,7 @@ from analysis.config.sections.lqr import LQRSettings
 from analysis.config.sections.roa import ROASettings
 from analysis.control import lqr as lqr_mod
 from analysis.control.lqr import cached_design
-from analysis.numerics import exact, sos, sos_level, sos_program, sos_store, sos_verify
+from analysis.numerics import blas_env, exact, sos, sos_level, sos_program, sos_store, sos_verify
 from analysis.numerics.disk_cache import pickled
 from analysis.studies.roa.loop import Subsystem, evaluate, level_points, subsystems, unit_sphere
 from models import derivation
@@ -208,7 +209,12 @@ def _blocks(names: tuple[str, ...], degree: int, yaw_degree: int) -> list[list[t
     """Gram bases of ``sigma_0`` split by the symmetries: monomials of degree
     ``1..degree`` with ``U``-degree ``<= 1`` (``U^2 = 2U - S^2`` on the identity) and
     ``(e_psi, psid)``-degree ``<= yaw_degree``, grouped by the parity of their degree in
-    the odd variables and of their degree in ``(e_psi, psid)``."""
+    the odd variables and of their degree in ``(e_psi, psid)``.
+
+    (A yaw degree of half ``vdot``'s, the Newton-polytope bound of a plain SOS, is too
+    small here: the multiplier terms cancel higher yaw terms of ``sigma_0``.  For the
+    default design, at ``yaw_degree = 1`` Clarabel accepts coupled levels up to about 0.69,
+    0.6 of the true level 1.16; at 2 up to 1.157, and the rigorous check passes at 1.1525.)"""
     iu = names.index("U")
     iy = [names.index(n) for n in YAW_NAMES if n in names]
     groups: dict[tuple[int, int], list[tuple]] = {}
@@ -222,11 +228,12 @@ def _blocks(names: tuple[str, ...], degree: int, yaw_degree: int) -> list[list[t
 
 
 def level_problem(pm: PolynomialModel, st: ROASettings, description: str) -> sos.LevelProblem:
-    """The :class:`~analysis.numerics.sos.LevelProblem` of ``pm`` (degrees from the data)."""
+    """The :class:`~analysis.numerics.sos.LevelProblem` of ``pm`` (degrees from the data;
+    every Gram basis -- ``sigma_0``'s and the multipliers' -- capped at degree 1 in ``U``
+    and at ``st.sos_yaw_degree`` in ``(e_psi, psid)``, where the subsystem has them)."""
     n = len(pm.variables)
     d0 = max(st.sos_degree, math.ceil(sos.degree(pm.vdot) / 2))
     iy = [pm.variables.index(v) for v in YAW_NAMES if v in pm.variables]
-    deg_y = max((sum(m[i] for i in iy) for m in pm.vdot), default=0)
     margin_poly: sos.Poly = {}
     for i, nm in enumerate(pm.variables):
         if nm != "U":
@@ -236,11 +243,11 @@ def level_problem(pm: PolynomialModel, st: ROASettings, description: str) -> sos
     iu = pm.variables.index("U")
     odd = tuple(i for i in range(n) if i != iu)
     groups = (odd, tuple(iy)) if iy else (odd,)
-    caps = ((iu,), 1), *(((tuple(iy), 0),) if iy else ())
+    caps = ((iu,), 1), *(((tuple(iy), st.sos_yaw_degree),) if iy else ())
     return sos.LevelProblem(pm.variables, pm.vdot, pm.V, margin_poly, pm.inequalities,
                             pm.equalities, degree=d0,
                             multiplier_degree=d0 - 1,
-                            basis0_blocks=_blocks(pm.variables, d0, math.ceil(deg_y / 2)),
+                            basis0_blocks=_blocks(pm.variables, d0, st.sos_yaw_degree),
                             parity_groups=groups, multiplier_caps=caps,
                             description=description, exact=pm.exact)
 
@@ -308,7 +315,7 @@ def search_settings(st: ROASettings) -> dict[str, Any]:
     certificate's fingerprint; the SCS cross-solve is reported only and is left out)."""
     return {"method": "sos_level.grid_level", "rho_cap": 1.0, "level_grid": st.level_grid,
             "fraction_of_cap": LEVEL_FRACTION_OF_CAP, "psd_tol": st.psd_tol,
-            "residual_tol": st.residual_tol}
+            "residual_tol": st.residual_tol, "environment": dict(blas_env.PIN)}
 
 
 def programs(sub: Subsystem, params: ReducedParams, st: ROASettings
@@ -336,7 +343,8 @@ def about(sub: Subsystem, params: ReducedParams, st: ROASettings, end: str) -> d
     return {"subsystem": sub.name, "program": end, "params": params.as_dict(),
             "K": np.asarray(sub.K).tolist(), "P": np.asarray(sub.P).tolist(),
             "coordinates": list(sub.coords), "rho_cap": sub.theta_cap(math.pi / 2),
-            "settings": {"sos_degree": st.sos_degree, "margin": st.margin,
+            "settings": {"sos_degree": st.sos_degree, "sos_yaw_degree": st.sos_yaw_degree,
+                         "margin": st.margin,
                          "quick": st.quick} | search_settings(st)}
 
 
@@ -347,7 +355,11 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings,
     (:func:`analysis.numerics.sos_store.load_level`, folders :data:`CERTIFICATE_DIRS`;
     skipped when ``stored`` is false), else the largest multiple of ``rho_cap / level_grid``
     the rigorous check passes (:func:`analysis.numerics.sos_level.grid_level`, progress on
-    stderr); the certificate is the smallest."""
+    stderr), searched in the pinned numerical environment of
+    :func:`analysis.numerics.blas_env.call` (a subprocess with one OpenBLAS kernel and one
+    thread: the searched level does not depend on the kernel this machine's CPU would pick;
+    the environment is recorded in the level's ``environment``); the certificate is the
+    smallest."""
     cap = sub.theta_cap(math.pi / 2)
     ends = COS_E_ENDS if "e_psi" in sub.coords else COS_E_ENDS[:1]
     levels, err, degs, det_text = [], 0.0, (0, 0), ""
@@ -359,9 +371,10 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings,
         if lev is None:
             progress(f"[roa] {prob.description}: {why}; searching the level grid "
                      f"(1/{st.level_grid} of rho_cap) ...")
-            lev = sos_level.grid_level(prob, 1.0, st.level_grid, LEVEL_FRACTION_OF_CAP,
-                                       psd_tol=st.psd_tol, residual_tol=st.residual_tol,
-                                       cross_check=st.cross_check)
+            lev, env = blas_env.call(sos_level.grid_level, prob, 1.0, st.level_grid,
+                                     LEVEL_FRACTION_OF_CAP, psd_tol=st.psd_tol,
+                                     residual_tol=st.residual_tol, cross_check=st.cross_check)
+            lev.environment = env
         levels.append(lev)
     certified = all(lv.certified for lv in levels)
     rho = min(lv.rho for lv in levels) * cap if certified else 0.0
@@ -383,7 +396,7 @@ def sos_certificate(sub: Subsystem, params: ReducedParams, st: ROASettings,
 CACHE_DIR = Path("build") / "catch_level"
 """On-disk cache of :func:`catch_certificate`, under the working directory's ``build/``."""
 _SOURCES = (sos.__file__, sos_program.__file__, sos_verify.__file__, sos_level.__file__,
-            sos_store.__file__, exact.__file__, lqr_mod.__file__, __file__)
+            sos_store.__file__, exact.__file__, blas_env.__file__, lqr_mod.__file__, __file__)
 
 
 def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASettings,
@@ -392,7 +405,7 @@ def cache_key(params: ReducedParams, lqr_settings: LQRSettings, settings: ROASet
     the settings the certificate depends on, and the source of the code that computes it
     (a code change invalidates the cache)."""
     relevant = {k: getattr(settings, k) for k in (
-        "sos_degree", "level_grid", "psd_tol",
+        "sos_degree", "sos_yaw_degree", "level_grid", "psd_tol",
         "residual_tol", "margin", "cross_check", "quick")}
     h = hashlib.sha256(repr((subsystem, sorted(params.as_dict().items()), repr(lqr_settings),
                              sorted(relevant.items()))).encode())
