@@ -5,6 +5,9 @@
   Lyapunov certificate of the linearisation proves existence, an unstable linearisation with
   diverging simulated starts refutes it; the SOS level is its certified size, or "no
   certificate" and why);
+* ``roa.catch_robustness`` -- the nominal coupled certificate (gains, ``V`` and level)
+  keeps ``Vdot < 0`` on its set for the plant with ``M, m, J, l`` off by up to
+  ``[roa] robust_box`` (sampled, :mod:`analysis.studies.roa.robust`);
 * ``roa.hybrid.section4`` -- swing-up plus the linear catch ends upright at the origin
   from the Section 4 start with the paper's gains;
 * ``roa.hybrid.critically_damped`` -- the same with ``k_v`` critically damped (both decided
@@ -33,8 +36,10 @@ from analysis.studies.roa import (
     analyse,
     ratios,
     resolve_levels,
+    robustness_study,
     section4_runs,
 )
+from analysis.studies.roa.robust import ROBUST_PARAMS, Robustness
 
 SECTION_KEY = "roa"
 CATCH_REGION_ID = "roa.catch_region"
@@ -48,6 +53,12 @@ SECTION4_STATEMENT = (
     "Swing-up followed by a linear controller once the states come close to the desired "
     "states (Introduction) brings the pendulum upright with the robot at the origin from the "
     "Section 4 initial state, gains and parameters.")
+ROBUST_ID = "roa.catch_robustness"
+ROBUST_STATEMENT = (
+    "The suite's coupled catch certificate (nominal LQR gain, V = z_c^T P z_c and certified "
+    "level) keeps Vdot < 0 on its set {V <= rho_certified} for a plant whose M, m, J, l are "
+    "each off by up to the configured box [roa] robust_box (one at a time and at the box's "
+    "corners; sampled).")
 DAMPED_ID = "roa.hybrid.critically_damped"
 DAMPED_EQUATIONS = ("40", "41", "42")
 DAMPED_STATEMENT = (
@@ -86,6 +97,7 @@ def sos_status(cert) -> dict[str, Any]:
             f"stored certificate {lv.stored}, verified exactly on load (no solver)"
             if getattr(lv, "stored", "") else "searched (sos_level.grid_level)"
             for lv in cert.levels],
+        "search_environment": [getattr(lv, "environment", {}) or None for lv in cert.levels],
         "scs_cross_solve": None if lev.cross is None else {
             "status": lev.cross.status, "accepted": lev.cross.accepted,
             "note": "reported cross-solve, not a veto"}}
@@ -141,6 +153,8 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     unstable = bool(math.isfinite(lin_max) and lin_max > UNSTABLE_TOL)
     inside_div = sum(c.inside_diverged for r in (fw, co) for c in r.confusion
                      if c.label == "certified")
+    slices = [sl.summary() for sl in an.slices]
+    slice_div = sum(sm["certified_diverged"] for sm in slices)
     sim_levels = [r.simulated.rho for r in (fw, co)]
     sim_ok = any(math.isfinite(x) and x > 0 for x in sim_levels) or any(
         math.isinf(x) for x in sim_levels)
@@ -150,19 +164,29 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
         why = (f"the closed loop linearised at the upright equilibrium has an eigenvalue with "
                f"real part {lin_max:.4g} > 0 (unstable: no region of attraction), and every "
                f"simulated start diverged, down to the smallest level tried")
-    elif lin_ok and not unstable and sim_ok and inside_div == 0:
+    elif lin_ok and not unstable and sim_ok and inside_div == 0 and slice_div == 0:
         verdict = "holds"
         why = (f"the closed loop of z linearised at the upright equilibrium is certified "
                f"Hurwitz (exact LDL^T; max Re {lin_max:.4f}), so a region of attraction "
                f"exists (Lyapunov's indirect method); starts converged in simulation up to "
                f"V = {fw.simulated.rho:.4g} (forward) / {co.simulated.rho:.4g} (coupled)"
-               + ("; no start inside the SOS-certified set diverged" if certified else ""))
+               + ("; no start inside the SOS-certified set diverged" if certified else "")
+               + (f" (nor any of the "
+                  f"{sum(sm['n_certified_grid'] + sm['n_boundary'] for sm in slices)} "
+                  f"simulated slice states inside it and on its boundary)"
+                  if certified and slices else ""))
     else:
         verdict = "inconclusive"
         reasons = []
         if inside_div:
             reasons.append(f"{inside_div} simulated starts inside the SOS-certified set "
                            "diverged (certificate and simulation disagree)")
+        if slice_div:
+            w = next(sm for sm in slices if sm["certified_diverged"])
+            reasons.append(f"{slice_div} simulated slice states inside or on the boundary of "
+                           f"the SOS-certified set did not converge (certificate and "
+                           f"simulated basin disagree; {w['subsystem']} slice "
+                           f"{tuple(w['coords'])}, first at {w['witness']})")
         if not lin_ok and not unstable:
             reasons.append("the linearisation is not certified Hurwitz"
                            + (f" ({lin.reason})" if lin is not None else ""))
@@ -187,7 +211,13 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
                "linear_certificate": None if lin is None else {
                    "ok": lin.ok, "method": lin.method, "min_pivot_P": lin.min_pivot_P,
                    "min_pivot_Q": lin.min_pivot_Q, "reason": lin.reason},
-               "inside_certified_diverged": inside_div}
+               "inside_certified_diverged": inside_div,
+               "slices": slices, "slice_certified_diverged": slice_div,
+               "run_outcomes": {r.sub.name: r.run_outcomes for r in (fw, co)}
+               | {"rule": "the catch loop's boundary and confusion starts: converged / not "
+                          "converged at the horizon / stopped at the divergence bound on V / "
+                          "numerical stop (undecided; counted as not converged by the "
+                          "confusion table, so the estimates stay conservative)"}}
     evidence = ["sampled", "simulated"]
     severity = None
     witness = fw.sampled.witness
@@ -214,6 +244,75 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
         CATCH_REGION_ID, verdict=verdict, summary=summary, numbers=numbers, witness=witness,
         reproduce=reproduce_command("roa", config, "--json"), law="lqr", notes=notes,
         evidence=evidence, severity=severity)
+
+
+def decide_catch_robustness(rob: dict[str, Robustness] | CheckFailure, config: Config,
+                            box: float) -> ClaimResult:
+    """``roa.catch_robustness`` from :func:`analysis.studies.roa.robust_measurements`.
+
+    ``holds`` (sampled) if no sample of the coupled certified set shows ``Vdot >= 0`` on any
+    perturbed plant up to ``+-box`` (one at a time and the corners); ``fails`` with the
+    violating state (the smallest scaling's, smallest ``V``) if one does; ``inconclusive``
+    without a coupled certificate or when the study raised.  The forward certificate's
+    measurement is reported alongside.
+
+    Parameters
+    ----------
+    rob : dict of Robustness, or CheckFailure
+    config : Config
+        For the ``reproduce`` command.
+    box : float
+        ``[roa] robust_box``.
+    """
+    repro = reproduce_command("roa", config, "--json")
+    if isinstance(rob, CheckFailure):
+        return record(ROBUST_ID, verdict="inconclusive", reproduce=repro, law="lqr",
+                      evidence=["sampled"], **_failure_fields(rob))
+    co = rob.get("coupled")
+    numbers: dict[str, Any] = {"box": box, "parameters": list(ROBUST_PARAMS),
+                               "measurements": {k: r.to_json() for k, r in rob.items()},
+                               "law": "the nominal catch (gain, yaw compensation at the "
+                                      "nominal parameters), V and level"}
+    if co is None:
+        return record(
+            ROBUST_ID, verdict="inconclusive", law="lqr", reproduce=repro, numbers=numbers,
+            evidence=["sampled"],
+            summary="No coupled certificate: there is no certified set whose survival under "
+                    "parameter error could be measured.")
+    numbers |= {"largest_clean_box": co.largest_clean, "n_samples": co.n_samples,
+                "seed": co.seed, "rho": co.rho}
+    fwd = rob.get("forward")
+    ffv = None if fwd is None else fwd.first_violation()
+    fwd_txt = ("" if fwd is None else
+               f" The forward certificate (level {fwd.rho:.4g}, {fwd.rho / co.rho:.3g} x the "
+               f"coupled one) shows no sampled violation up to +-{100 * fwd.largest_clean:g} %"
+               + ("" if ffv is None else f", the first on {ffv.label}") + ".")
+    sets = 1 + 24 * sum(1 for s in co.scalings if s <= box)
+    if co.clean_up_to(box):
+        verdict, severity, witness = "holds", None, None
+        evidence = ["sampled"]
+        why = (f"no sample of {{V <= {co.rho:.4g}}} shows Vdot >= 0 on any of {sets} plants "
+               f"with M, m, J, l off by up to +-{100 * box:g} % ({co.n_samples} seeded samples "
+               f"per plant; holds on the sampled box, not a proof)")
+    else:
+        fv = co.first_violation()
+        verdict, severity, witness = "fails", "changes-a-conclusion", fv.witness
+        evidence = ["counterexample", "sampled"]
+        why = (f"on the plant {fv.label} (factors {fv.factors}) the state {fv.witness} of the "
+               f"nominal certified set has Vdot = {fv.witness['Vdot']:.3g} >= 0 at V = "
+               f"{fv.witness['V']:.4g} <= {co.rho:.4g}: the nominal certificate does not carry "
+               f"over to +-{100 * fv.scaling:g} % (box +-{100 * box:g} %)")
+        numbers["severity_basis"] = {
+            "first_violation": {"set": fv.label, "scaling": fv.scaling, "state": fv.witness},
+            "effect": "the certified set of the nominal model is not shown to be a region of "
+                      "attraction of the perturbed plant (the certificate's conclusion)"}
+    summary = (f"Coupled certificate under parameter error: {why}. Largest measured box "
+               f"without a violation: +-{100 * co.largest_clean:g} % (of "
+               f"{', '.join(f'{100 * s:g}' for s in co.scalings)} %).{fwd_txt}")
+    return record(ROBUST_ID, verdict=verdict, summary=summary, numbers=numbers, witness=witness,
+                  reproduce=repro, law="lqr", evidence=evidence, severity=severity,
+                  notes=["sampled evidence: a box without a violation is never called a proof; "
+                         "no exact check of the perturbed polynomial model was run"])
 
 
 @dataclass(frozen=True)
@@ -380,7 +479,9 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config
 
 def decide(an: ROAAnalysis, runs: list[HybridRun], config: Config) -> list[ClaimResult]:
     """Every claim of the ``roa`` topic from the ROA study and the Section 4 hybrid runs."""
-    out = [decide_catch_region(an, config), decide_hybrid_section4(runs, config)]
+    out = [decide_catch_region(an, config),
+           decide_catch_robustness(an.robustness, config, an.settings.robust_box),
+           decide_hybrid_section4(runs, config)]
     if any(r.gains_label != "paper" for r in runs):
         out.append(decide_hybrid_critically_damped(runs, config))
     return out
@@ -389,7 +490,9 @@ def decide(an: ROAAnalysis, runs: list[HybridRun], config: Config) -> list[Claim
 def undecided(config: Config, exc: BaseException) -> list[ClaimResult]:
     """Every claim of the topic when the study itself could not run (``inconclusive``)."""
     failure = CheckFailure.of(exc)
-    return [decide_catch_region(failure, config), decide_hybrid_section4(failure, config),
+    return [decide_catch_region(failure, config),
+            decide_catch_robustness(failure, config, ROASettings.from_config(config).robust_box),
+            decide_hybrid_section4(failure, config),
             decide_hybrid_critically_damped(failure, config)]
 
 
@@ -415,6 +518,17 @@ def check_catch_region(config: Config, *, quick: bool = False) -> ClaimResult:
     except CHECK_ERRORS as exc:
         an = CheckFailure.of(exc)
     return decide_catch_region(an, config)
+
+
+@register(ROBUST_ID, (), ROBUST_STATEMENT, SECTION_KEY, kind="suite-check")
+def check_catch_robustness(config: Config, *, quick: bool = False) -> ClaimResult:
+    """``roa.catch_robustness`` for ``config`` (a failure of a method: ``inconclusive``)."""
+    st = ROASettings.from_config(config, quick)
+    try:
+        rob: dict[str, Robustness] | CheckFailure = robustness_study(config, st)
+    except CHECK_ERRORS as exc:
+        rob = CheckFailure.of(exc)
+    return decide_catch_robustness(rob, config, st.robust_box)
 
 
 @register(SECTION4_ID, SECTION4_EQUATIONS, SECTION4_STATEMENT, SECTION_KEY, kind="suite-design")

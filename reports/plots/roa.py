@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from reports.plots import plotter
+from reports.plots import save as _save
 
 _STYLE = {"certified": ("tab:green", "-"), "sampled": ("tab:orange", "--"),
           "simulated": ("tab:purple", ":")}
@@ -42,11 +43,44 @@ def roa_slice(data: dict, path: Path) -> Path:
            title="forward subsystem, slice p = v = 0 (trajectories projected)")
     ax.legend(fontsize=7, loc="upper right")
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    out = path.with_suffix(".png")
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
+
+
+@plotter("roa_certified_slices")
+def roa_certified_slices(data: dict, path: Path) -> Path:
+    slices = data["slices"]
+    fig, axes = plt.subplots(1, len(slices), figsize=(5.2 * len(slices), 4.8), squeeze=False)
+    for ax, sl in zip(axes[0], slices, strict=True):
+        x, y = np.asarray(sl["x"]), np.asarray(sl["y"])
+        X, Y = np.meshgrid(x, y)
+        XF, YF = np.meshgrid(np.asarray(sl["xf"]), np.asarray(sl["yf"]))
+        V, Vd = np.asarray(sl["V"]), np.asarray(sl["Vdot"])
+        conv = np.asarray(sl["converged"], float)
+        sm = sl["summary"]
+        ax.contourf(X, Y, conv, levels=[0.5, 1.5], colors=["#cfe2f3"])
+        ax.plot([], [], "s", color="#cfe2f3", label="simulated basin (converges)")
+        grows = (Vd >= 0) & (V > 1e-12 * max(V.max(), 1e-300))  # the origin left out
+        if grows.any():
+            ax.contourf(XF, YF, grows.astype(float), levels=[0.5, 1.5], colors="none",
+                        hatches=["..."])
+            ax.plot([], [], "s", color="w", mec="0.4", label="Vdot >= 0")
+        for name, rho in (("certified", sm["rho_certified"]), ("sampled", sm["rho_sampled"])):
+            if rho is None or not (np.isfinite(rho) and rho > 0):
+                continue
+            col, ls = _STYLE[name]
+            if V.min() <= rho <= V.max():
+                ax.contour(XF, YF, V, levels=[rho], colors=[col], linestyles=[ls],
+                           linewidths=2)
+            ax.plot([], [], color=col, ls=ls, lw=2, label=f"V = rho_{name} = {rho:.4g}")
+        cx, cy = sm["coords"]
+        frac = ("no certificate" if sm["rho_certified"] is None else
+                f"level {sm['level_fraction']:.3f}, area / basin "
+                f"{sm['area_fraction_basin']:.3f}")
+        ax.set(xlim=(x[0], x[-1]), ylim=(y[0], y[-1]), xlabel=f"{cx}", ylabel=f"{cy}",
+               title=f"{sm['subsystem']}: ({cx}, {cy})\ncertified fraction: {frac}")
+        ax.legend(fontsize=7, loc="upper right")
+        ax.grid(True, alpha=0.3)
+    return _save(fig, path)
 
 
 @plotter("hybrid_runs")
@@ -72,8 +106,4 @@ def hybrid_runs(data: dict, path: Path) -> Path:
     axes[2].legend(fontsize=7)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    out = path.with_suffix(".png")
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
+    return _save(fig, path)

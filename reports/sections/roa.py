@@ -35,6 +35,7 @@ from analysis.studies.roa import (
     section4_runs,
 )
 from analysis.studies.roa.loop import CONVERGED_FRACTION
+from analysis.studies.roa.slices import REFINE, WINDOW_FACTOR
 from analysis.studies.roa.sos import Certificate
 from reports.section import FigureData, SectionResult, Table
 
@@ -188,8 +189,105 @@ def to_json(an: ROAAnalysis) -> dict[str, Any]:
         "forward": _sub_json(fw) | {"ratios": ratios(fw)},
         "coupled": _sub_json(an.coupled) | {"ratios": ratios(an.coupled)},
         "heading_loop_isolated": HEADING_ISOLATED_TEXT,
+        "slices": [sl.summary() for sl in an.slices],
+        "robustness": {k: r.to_json() for k, r in an.robustness.items()},
         "seconds": an.seconds,
     }
+
+
+def _frac(v: float | None) -> str:
+    return "-" if v is None else f"{v:.3f}"
+
+
+def slices_table(an: ROAAnalysis) -> Table:
+    """Certified fraction on each slice: of the sampled level and of the simulated basin."""
+    rows = []
+    for sl in an.slices:
+        sm = sl.summary()
+        rows.append([sm["subsystem"], f"({sm['coords'][0]}, {sm['coords'][1]})",
+                     "no certificate" if sm["rho_certified"] is None
+                     else f"{sm['rho_certified']:.4g}", f"{sm['rho_sampled']:.4g}",
+                     _frac(sm["level_fraction"]), _frac(sm["area_fraction_sampled"]),
+                     _frac(sm["area_fraction_basin"]) + (" (basin reaches the window)"
+                                                         if sm["basin_at_window_edge"] else ""),
+                     f"{sm['n_certified_grid'] + sm['n_boundary'] - sm['certified_diverged']}/"
+                     f"{sm['n_certified_grid'] + sm['n_boundary']}",
+                     "yes" if sm["certified_in_true"] else "NO"])
+    g = an.settings.slice_grid
+    full = [f"{sl.subsystem} ({sl.coords[0]}, {sl.coords[1]})" for sl in an.slices
+            if sl.converged.all()]
+    return Table(
+        "Certified set against the sampled set and the simulated basin on slices",
+        ["subsystem", "slice (others 0)", "rho_certified", "rho_sampled",
+         "certified / sampled level", "certified / sampled area", "certified / basin area",
+         "certified states converged (grid + boundary)", "certified inside sampled"], rows,
+        note=f"{g} x {g} grid per slice, every grid state simulated under the catch (batch "
+             f"simulator, converged: V(T) <= {CONVERGED_FRACTION:g} V(0)), and {4 * g} starts "
+             f"on the slice of the certified set's boundary; set areas on a {REFINE}x finer "
+             f"grid; the sampled set is "
+             f"{{V <= rho_sampled}} of the same V (where Vdot < 0 holds up to the sampled level,"
+             f" not the basin); window: {WINDOW_FACTOR:g} x the half-widths of the sampled set "
+             "on the slice (|theta| <= pi). Where the basin reaches the window's edge its area "
+             "is the window's part only, so the basin-area fraction is an upper bound."
+             + (f" Every simulated grid state converged on {', '.join(full)}: there the basin "
+                "fills the window." if full else ""))
+
+
+def slices_text(an: ROAAnalysis) -> str:
+    """The certified fractions in words (level and slice areas)."""
+    if not an.slices:
+        return "Slices: no sampled level, no slices drawn."
+    parts = []
+    for sl in an.slices:
+        sm = sl.summary()
+        if sm["rho_certified"] is None:
+            parts.append(f"{sm['subsystem']} ({sm['coords'][0]}, {sm['coords'][1]}): no "
+                         "certificate")
+            continue
+        parts.append(f"{sm['subsystem']} ({sm['coords'][0]}, {sm['coords'][1]}): level "
+                     f"{sm['level_fraction']:.3f}, area {_frac(sm['area_fraction_sampled'])} of "
+                     f"the sampled set and {_frac(sm['area_fraction_basin'])} of the simulated "
+                     f"basin" + (" (within the window)" if sm["basin_at_window_edge"] else "")
+                     + (", every simulated certified state converged"
+                        if sm["certified_in_basin"]
+                        else f", {sm['certified_diverged']} simulated certified states did NOT "
+                             "converge"))
+    return "Certified fraction (certified / sampled true level of the same V; slice areas): " \
+        + "; ".join(parts) + "."
+
+
+def robustness_text(an: ROAAnalysis) -> str:
+    """One sentence: how far the nominal certificates survive parameter error (sampled)."""
+    if not an.robustness:
+        return ("Parameter error: no certified level, so no nominal certificate was sampled "
+                "on perturbed plants.")
+    parts = []
+    for name, r in an.robustness.items():
+        fv = r.first_violation()
+        parts.append(f"the {name} certificate (level {r.rho:.4g}) shows no violation up to "
+                     f"+-{100 * r.largest_clean:g} %"
+                     + ("" if fv is None else
+                        f", first violation on {fv.label} at V = {fv.witness['V']:.3g}"))
+    r0 = next(iter(an.robustness.values()))
+    return (f"Parameter error (nominal gain, V and level; M, m, J, l scaled one at a time and "
+            f"at the 16 corners of each box; {r0.n_samples} seeded samples of the certified "
+            f"set per plant, half on its boundary; sampled evidence, never a proof): "
+            + "; ".join(parts) + ".")
+
+
+def robustness_table(an: ROAAnalysis) -> Table:
+    """Per subsystem and box: violating plants and samples, the largest ``Vdot / V``."""
+    rows = [[name, "nominal" if t["scaling"] == 0 else f"+-{100 * t['scaling']:g} %",
+             t["n_sets"], t["one_at_a_time_violating"], t["corners_violating"],
+             t["violations"], f"{t['max_vdot_over_v']:.3g}"]
+            for name, r in an.robustness.items() for t in r.table()]
+    return Table("Nominal certificates under parameter error (sampled)",
+                 ["subsystem", "box", "plants", "one-at-a-time violating",
+                  "corners violating", "violating samples", "max Vdot / V"], rows,
+                 note="A violation is a sample of the nominal certified set with Vdot >= 0 "
+                      "on the perturbed plant (the law's yaw compensation at the nominal "
+                      "parameters). Reproduce: python -m analysis roa --json (record "
+                      "roa.catch_robustness).")
 
 
 HEADING_ISOLATED_TEXT = (
@@ -237,6 +335,8 @@ def to_text(an: ROAAnalysis) -> str:
                          f"{c.outside_converged}, outside div {c.outside_diverged}")
     lines.append("ordered rho_certified <= rho_sampled <= rho_simulated: "
                  f"forward {ordered(an.forward)}, coupled {ordered(an.coupled)}")
+    lines.append(slices_text(an))
+    lines.append(robustness_text(an))
     return "\n".join(lines)
 
 
@@ -264,6 +364,8 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
         "(bisection).",
         *[covers(r.certificate) for r in (fw, cp_) if r.certificate],
         HEADING_ISOLATED_TEXT,
+        slices_text(an),
+        robustness_text(an),
     ]
     rows = []
     for r in (fw, cp_):
@@ -316,12 +418,22 @@ def report_section(config: Config, quick: bool = False) -> SectionResult:
                              + ("passed" if a.ok else f"failed ({a.reason})")
                              for name, lv in zip(cert.programs, cert.levels, strict=True)
                              for a in lv.attempts) + "."))
+    tables += [slices_table(an), robustness_table(an)]
     figs = [FigureData("roa_slice", "roa_slice",
                        "Slice p = v = 0 of the forward subsystem in (theta, thetadot): level "
                        "sets rho_certified, rho_sampled, rho_simulated of V, the region "
                        "Vdot >= 0 (shaded) and simulated trajectories from the boundary of "
                        "the simulated level (solid) and just outside it (dashed).",
                        an.figure)]
+    if an.slices:
+        figs.append(FigureData(
+            "roa_certified_slices", "roa_certified_slices",
+            "The certified set {V <= rho_certified} (green) against the sampled set "
+            "{V <= rho_sampled} of the same V (orange, dashed) and the simulated basin "
+            "(blue: the catch converges from the grid state) on slices through "
+            "(theta, thetadot) and (e_psi, psidot), the other coordinates 0; Vdot >= 0 "
+            "hatched. " + slices_text(an),
+            {"slices": [sl.figure() for sl in an.slices]}))
     data = to_json(an)
     _hybrid_part(config, runs, intro, tables, figs, data)
     return SectionResult(SECTION_KEY, SECTION_TITLE, SECTION_ORDER, intro, claims, tables,
@@ -416,6 +528,11 @@ def closing_note(config: Config, data: dict[str, Any], runs: list[HybridRun]
           else "no certificate") + f" <= {cpl['rho_sampled']:.4g} <= "
          f"{cpl['rho_simulated']:.4g} ("
          + ", ".join(f"{k} {v:.3f}" for k, v in cpl.get("ratios", {}).items()) + ")"],
+        ["certified fraction (certified / sampled level; certified / simulated-basin area "
+         "on the slices)", "; ".join(
+             f"{x['subsystem']} ({x['coords'][0]}, {x['coords'][1]}): "
+             f"{_frac(x['level_fraction'])}, {_frac(x['area_fraction_basin'])}"
+             for x in data.get("slices", [])) or "no slices"],
         ["switch levels", f"rho_in {runs[0].result.levels.rho_in:.4g}, rho_out "
          f"{runs[0].result.levels.rho_out:.4g} ({runs[0].result.levels.source})"],
         ["hybrid from the Section 4 start", hy],

@@ -19,7 +19,8 @@ PAPER = config_mod.load()
 
 def test_catch_claims_are_registered():
     assert REGISTRY["lqr.linear_catch"].section == "lqr"
-    for cid in ("roa.catch_region", "roa.hybrid.section4", "roa.hybrid.critically_damped"):
+    for cid in ("roa.catch_region", "roa.catch_robustness", "roa.hybrid.section4",
+                "roa.hybrid.critically_damped"):
         assert REGISTRY[cid].section == "roa"
     assert REGISTRY["lqr.linear_catch"].equations == ("16", "17", "18", "19")
 

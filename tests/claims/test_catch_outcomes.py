@@ -23,12 +23,13 @@ from analysis.control.lqr import cached_design
 from analysis.studies import lqr as catch
 from analysis.studies import roa
 from analysis.studies.roa import loop as roa_loop
+from analysis.studies.roa import slices as roa_slices
 from analysis.studies.simulate import critical_gains
 
 PAPER = config_mod.load()
 
-COVERED: set[str] = {"lqr.linear_catch", "roa.catch_region", "roa.hybrid.section4",
-                     "roa.hybrid.critically_damped"}
+COVERED: set[str] = {"lqr.linear_catch", "roa.catch_region", "roa.catch_robustness",
+                     "roa.hybrid.section4", "roa.hybrid.critically_damped"}
 
 
 # ------------------------------------------------------------------ lqr.linear_catch
@@ -106,6 +107,44 @@ def test_catch_region_fails_without_pendulum_feedback():
     assert r.witness is not None and "V0" in r.witness
 
 
+def test_catch_region_inconclusive_when_a_certified_slice_state_does_not_converge():
+    """A slice whose 'certified' level is 10 x too large: simulated states of that set do
+    not converge, so certificate and simulated basin disagree (inconclusive, with where)."""
+    an = _roa_analysis(False)
+    fw = an.forward
+    good = roa_slices.slice_check(fw.sub, PAPER.params, ("theta", "thetad"), 0.5 * fw.sampled.rho,
+                                  fw.sampled.rho, 11, an.settings.t_sim)
+    r = roa_claims.decide_catch_region(dataclasses.replace(an, slices=[good]), PAPER)
+    assert r.verdict == "holds" and r.numbers["slice_certified_diverged"] == 0
+    bad = roa_slices.slice_check(fw.sub, PAPER.params, ("theta", "thetad"), 10 * fw.sampled.rho,
+                                 fw.sampled.rho, 11, an.settings.t_sim)
+    r = roa_claims.decide_catch_region(dataclasses.replace(an, slices=[bad]), PAPER)
+    assert r.verdict == "inconclusive" and r.problems() == []
+    assert "simulated basin disagree" in r.summary and r.numbers["slice_certified_diverged"] > 0
+
+
+# ------------------------------------------------------------------ roa.catch_robustness
+def test_catch_robustness_holds_on_a_tiny_box_and_fails_on_a_huge_one():
+    r = roa_claims.check_catch_robustness(
+        make_config(roa={"robust_box": 0.002, "robust_scalings": [0.001]}), quick=True)
+    assert r.verdict == "holds" and r.evidence == ["sampled"] and r.problems() == []
+    assert r.numbers["largest_clean_box"] == 0.002 and r.kind == "suite-check"
+    assert "not a proof" in r.summary
+    r2 = roa_claims.check_catch_robustness(
+        make_config(roa={"robust_box": 0.6, "robust_scalings": [0.6]}), quick=True)
+    assert r2.verdict == "fails" and r2.severity == "changes-a-conclusion"
+    assert r2.evidence == ["counterexample", "sampled"] and r2.problems() == []
+    assert r2.witness["Vdot"] >= 0 and r2.witness["V"] <= r2.numbers["rho"]
+    assert r2.numbers["largest_clean_box"] == 0.0
+    assert r2.reproduce.startswith("python -m analysis roa")
+
+
+def test_catch_robustness_inconclusive_without_a_coupled_certificate():
+    r = roa_claims.decide_catch_robustness({}, PAPER, 0.1)
+    assert r.verdict == "inconclusive" and "No coupled certificate" in r.summary
+    assert r.problems() == []
+
+
 # ------------------------------------------------------------------ hybrid claims
 LEVELS = {"rho_in": 0.4, "rho_out": 0.8}  # configured: no SOS solve in these tests
 
@@ -163,8 +202,8 @@ def test_a_study_that_raised_makes_every_roa_claim_inconclusive_with_the_reason(
     """The decide functions take the failure in place of the study and give the reason."""
     err = np.linalg.LinAlgError("Factor is exactly singular")
     recs = roa_claims.undecided(config_mod.load(), err)
-    assert {r.id for r in recs} == {roa_claims.CATCH_REGION_ID, roa_claims.SECTION4_ID,
-                                    roa_claims.DAMPED_ID}
+    assert {r.id for r in recs} == {roa_claims.CATCH_REGION_ID, roa_claims.ROBUST_ID,
+                                    roa_claims.SECTION4_ID, roa_claims.DAMPED_ID}
     for r in recs:
         assert r.verdict == "inconclusive" and r.problems() == []
         assert "Factor is exactly singular" in r.summary

@@ -67,7 +67,8 @@ def test_roa_quick_json_carries_the_claims(run_cli):
                 "ordered", "hybrid", "closing_note"):
         assert key in doc
     ids = [c["id"] for c in doc["claims"]]
-    assert ids == ["roa.catch_region", "roa.hybrid.section4", "roa.hybrid.critically_damped"]
+    assert ids == ["roa.catch_region", "roa.catch_robustness", "roa.hybrid.section4",
+                   "roa.hybrid.critically_damped"]
     assert doc["claims"][0]["numbers"]["rho_certified"] == doc["rho_certified"]
 
 

@@ -54,6 +54,21 @@ def test_quick_report_section_is_ordered_and_complete(paper_quick_sections):
     assert "K (F row)" in d["closing_note"] and "rho_certified" in d["closing_note"]
     assert "hybrid" in d and d["hybrid"]["runs"]
     json.dumps(to_jsonable(d))
+    # the certified sets on the slices: inside the sampled set and the simulated basin, the
+    # fractions stated in the record, the data, the text and the figure
+    assert [(x["subsystem"], tuple(x["coords"])) for x in d["slices"]] == [
+        ("forward", ("theta", "thetad")), ("coupled", ("theta", "thetad")),
+        ("coupled", ("e_psi", "psid"))]
+    for x in d["slices"]:
+        assert x["certified_in_true"] and x["certified_in_basin"]
+        assert 0 < x["level_fraction"] <= 1 and 0 < x["area_fraction_basin"] <= 1
+    assert ids["roa.catch_region"].numbers["slices"] == d["slices"]
+    assert any(p.startswith("Certified fraction") for p in sec.intro)
+    assert "roa_certified_slices" in {f.kind for f in sec.figures}
+    rob = ids["roa.catch_robustness"]
+    assert rob.verdict in ("holds", "fails") and rob.kind == "suite-check"
+    assert rob.numbers["measurements"] == d["robustness"]
+    assert any(p.startswith("Parameter error") for p in sec.intro)
     # the hybrid claims come from the same runs as the table and the figure
     runs = d["hybrid"]["runs"]
     assert set(ids["roa.hybrid.section4"].numbers["runs"]) <= set(runs)

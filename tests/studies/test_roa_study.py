@@ -12,7 +12,7 @@ from analysis import config as config_mod
 from analysis.config.sections.hybrid import HybridSettings
 from analysis.config.sections.roa import ROASettings
 from analysis.control import lqr
-from analysis.numerics import sos
+from analysis.numerics import sos, sos_level
 from analysis.studies import roa
 from analysis.studies.roa import loop as roa_loop
 from analysis.studies.roa import sos as roa_sos
@@ -149,6 +149,72 @@ def test_certificate_is_rigorous_and_below_the_sampled_level(subs, forward_cert,
     Z = roa_loop.level_points(sub, cert.rho, U)
     V, Vd, _ = roa_loop.evaluate(Z, sub.K, sub.embed_P(), PAPER_PARAMS)
     assert np.all(Vd[V > 1e-12] < 0)
+
+
+@pytest.fixture(scope="module")
+def coupled_sampled(subs):
+    """The coupled loop's sampled level: a sampled state with ``Vdot >= 0`` lies at that
+    level, so it bounds the true level from above."""
+    sub = subs["coupled"]
+    return roa.sampling_estimate(sub, PAPER_PARAMS, 20000, 5, sub.theta_cap(math.pi / 2))
+
+
+def _true_level_bound(sub, witness) -> float:
+    """An upper bound of the true level of ``V`` (the smallest ``V`` with ``Vdot >= 0``):
+    ``V`` minimised subject to ``Vdot >= 0`` from the sampled witness (SLSQP), then scaled
+    out along its ray until ``Vdot >= 0`` holds at the state returned."""
+    from scipy.optimize import minimize
+
+    Pm = sub.embed_P()
+    V = lambda z: float(roa_loop.catch_value(np.reshape(z, (6, 1)), Pm)[0])  # noqa: E731
+    Vd = lambda z: float(roa_loop.evaluate(np.reshape(z, (6, 1)), sub.K, Pm,  # noqa: E731
+                                           PAPER_PARAMS)[1][0])
+    z = np.array([witness[k] for k in ("p", "e_psi", "theta", "v", "psid", "thetad")])
+    z = minimize(V, z, constraints=[{"type": "ineq", "fun": Vd}], method="SLSQP",
+                 options={"maxiter": 500, "ftol": 1e-12}).x
+    for _ in range(400):
+        if Vd(z) >= 0:
+            return V(z)
+        z = z * 1.0005
+    raise AssertionError("no state with Vdot >= 0 near the sampled witness")
+
+
+@pytest.fixture(scope="module")
+def coupled_true_bound(subs, coupled_sampled) -> float:
+    assert not coupled_sampled.capped and coupled_sampled.witness["Vdot"] >= 0
+    return _true_level_bound(subs["coupled"], coupled_sampled.witness)
+
+
+def test_coupled_certificate_reaches_0_8_of_the_true_level(coupled_cert, coupled_sampled,
+                                                           coupled_true_bound):
+    # issue 21: {V <= 0.8 x true level} inside the certified coupled set
+    true_hi = coupled_true_bound
+    assert true_hi <= coupled_sampled.rho   # (about 1.162; sampled 1.32)
+    assert coupled_cert.certified and all(lv.verification.ok for lv in coupled_cert.levels)
+    assert coupled_cert.rho >= 0.8 * true_hi, (coupled_cert.rho, true_hi)
+
+
+def test_the_yaw_degree_of_the_gram_bases_decides_the_coupled_level(subs,
+                                                                    coupled_true_bound):
+    # at 0.8 x the true level (its bound), both cos(e_psi) ends: yaw degree 1 (sigma_0 at
+    # half the yaw degree of Vdot) finds no certificate, yaw degree 2 is accepted by
+    # Clarabel within the tolerances (the rigorous check there: the stored certificate,
+    # test above)
+    sub = subs["coupled"]
+    cap = sub.theta_cap(math.pi / 2)
+    rho = 0.8 * coupled_true_bound / cap
+    for yaw, want in ((1, False), (2, True)):
+        st = ROASettings(quick=True, sos_yaw_degree=yaw)
+        for _end, prob, _pm, _e in roa_sos.programs(sub, PAPER_PARAMS, st):
+            caps = dict(prob.multiplier_caps)
+            assert caps[(1, 5)] == yaw and max(
+                m[1] + m[5] for b in prob.basis0_blocks for m in b) == yaw
+            if want:
+                chk = sos_level.numerical(sos.CompiledLevel(prob), rho, st.psd_tol,
+                                          st.residual_tol)
+                assert chk[-1].accepted, chk[-1]
+            else:
+                assert not sos_level.rigorous(prob, rho).ok
 
 
 def test_catch_converges_from_the_boundary_of_the_certified_set(subs, coupled_cert):

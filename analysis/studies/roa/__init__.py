@@ -20,6 +20,10 @@ Three estimates of the largest good level ``rho`` of ``V``:
 3. :func:`simulated_level` -- the largest level at which every seeded start
    on ``{V = rho}`` converges in simulation.
 
+The certified sets are drawn against the sampled set and the simulated basin on slices
+(:mod:`analysis.studies.roa.slices`), and :func:`robust_measurements` samples how far the
+nominal certificates survive parameter error (:mod:`analysis.studies.roa.robust`).
+
 :func:`resolve_levels` turns the certified (or sampled) level into the hybrid
 controller's switch levels; :func:`section4_runs` runs the hybrid controller from the
 paper's Section 4 start.
@@ -30,7 +34,7 @@ from __future__ import annotations
 import inspect
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import casadi
@@ -60,6 +64,8 @@ from analysis.studies.roa.loop import (
     theta_coordinates,
     unit_sphere,
 )
+from analysis.studies.roa.robust import Robustness, robustness
+from analysis.studies.roa.slices import Slice, subsystem_slices
 from analysis.studies.roa.sos import (
     CACHE_DIR,
     Certificate,
@@ -258,11 +264,19 @@ class SubsystemROA:
     linear_certificate: LyapunovCertificate | None = None
     certificate_error: str = ""
     batch_note: str = ""
+    run_outcomes: dict[str, int] = field(default_factory=dict)
+    """The boundary and confusion starts by outcome
+    (:meth:`~analysis.studies.roa.loop.SimulationBatch.outcome_counts`)."""
 
 
 @dataclass
 class ROAAnalysis:
-    """The ROA study: settings, design, both subsystems, the slice figure's data."""
+    """The ROA study: settings, design, both subsystems, the slice figure's data.
+
+    ``slices``: the certified, sampled and simulated sets on the slices of
+    :data:`analysis.studies.roa.slices.SLICE_PAIRS` (forward first); ``robustness``: per
+    subsystem with a certificate, :func:`robust_measurements`.
+    """
 
     settings: ROASettings
     design: LQRDesign
@@ -270,6 +284,8 @@ class ROAAnalysis:
     coupled: SubsystemROA
     figure: dict[str, Any]
     seconds: float
+    slices: list[Slice] = field(default_factory=list)
+    robustness: dict[str, Robustness] = field(default_factory=dict)
 
 
 def boundary_starts(sub: Subsystem, rho: float, n: int, seed: int) -> np.ndarray:
@@ -350,7 +366,7 @@ def analyse_subsystem(sub: Subsystem, params: ReducedParams, st: ROASettings,
         k += Zg.shape[1]
     conf = _confusion(levels, b.V0[k:], b.converged[k:])
     return SubsystemROA(sub, samp, simlev, cert, checks, conf, lin_max, lin_cert, cert_err,
-                        b.note)
+                        b.note, b.outcome_counts())
 
 
 def figure_data(fw: SubsystemROA, params: ReducedParams, t_sim: float, seed: int,
@@ -420,7 +436,54 @@ def analyse(config: Config, settings: ROASettings) -> ROAAnalysis:
     cp_ = analyse_subsystem(subs["coupled"], config.params, st, certify=True,
                             lqr_settings=lst)
     fig = figure_data(fw, config.params, st.t_sim, st.seed)
-    return ROAAnalysis(st, dsg, fw, cp_, fig, time.perf_counter() - t0)
+    progress(f"[roa] slices ({st.slice_grid} x {st.slice_grid} simulated starts each) ...")
+    sl = [s for r in (fw, cp_) for s in subsystem_slices(
+        r.sub, config.params, _certified_rho(r.certificate), r.sampled.rho, st.slice_grid,
+        st.t_sim)]
+    rob = robust_measurements(config.params, subs, {r.sub.name: r.certificate
+                                                    for r in (fw, cp_)}, st)
+    return ROAAnalysis(st, dsg, fw, cp_, fig, time.perf_counter() - t0, sl, rob)
+
+
+def _certified_rho(cert: Certificate | None) -> float | None:
+    return cert.rho if cert is not None and cert.certified and cert.rho > 0 else None
+
+
+def robust_scalings(st: ROASettings) -> tuple[float, ...]:
+    """The measured scalings: ``[roa] robust_scalings`` and ``robust_box``, increasing."""
+    return tuple(sorted({*st.robust_scalings, st.robust_box}))
+
+
+def robust_measurements(params: ReducedParams, subs: dict[str, Subsystem],
+                        certs: dict[str, Certificate | None], st: ROASettings
+                        ) -> dict[str, Robustness]:
+    """:func:`analysis.studies.roa.robust.robustness` of every subsystem whose certificate
+    certified a level (nominal ``K``, ``V`` and level; :func:`robust_scalings`;
+    ``[roa] robust_samples`` samples, seed ``seed + 5``)."""
+    out = {}
+    for name, cert in certs.items():
+        rho = _certified_rho(cert)
+        if rho is None:
+            continue
+        progress(f"[roa] {name}: certificate under parameter error "
+                 f"({st.robust_samples} samples per set) ...")
+        out[name] = robustness(subs[name], params, rho, robust_scalings(st), st.robust_samples,
+                               st.seed + 5)
+    return out
+
+
+def robustness_study(config: Config, settings: ROASettings) -> dict[str, Robustness]:
+    """:func:`robust_measurements` of ``config``'s catch (the certificates of
+    :func:`catch_certificate`; no simulation)."""
+    lst = LQRSettings.from_config(config)
+    subs = subsystems(cached_design(config.params, lst))
+    certs = {}
+    for name in ("forward", "coupled"):
+        try:
+            certs[name] = catch_certificate(config.params, lst, settings, name)
+        except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError):
+            certs[name] = None
+    return robust_measurements(config.params, subs, certs, settings)
 
 
 def ratios(r: SubsystemROA) -> dict[str, float]:

@@ -95,6 +95,41 @@ def z_functions() -> ca.Function:
                        ["z", "K", "P", "p"], ["V", "Vdot", "zdot"])
 
 
+@lru_cache(maxsize=1)
+def perturbed_functions() -> ca.Function:
+    """CasADi ``(z6, K, Pm, p_law, p_plant) -> (V, Vdot)``: :func:`z_functions` with the catch
+    law evaluated at the parameters ``p_law`` (its yaw compensation) and the plant at
+    ``p_plant`` (a plant the law does not know exactly)."""
+    Z = ca.SX.sym("z", 6)
+    K = ca.SX.sym("K", 2, 6)
+    Pm = ca.SX.sym("P", 6, 6)
+    pl = ca.SX.sym("p_law", 5)
+    pp = ca.SX.sym("p_plant", 5)
+    x7 = ca.vertcat(Z[0], 0, Z[1], Z[2], Z[3], Z[4], Z[5])
+    u = lqr_mod.law_function()(x7, 0.0, K, pl)
+    xd = dyn.functions().f_min(x7, u, pp)
+    zd = ca.vertcat(xd[0], xd[2], xd[3], xd[4], xd[5], xd[6])
+    zc = lqr_mod.physical_state(x7, 0.0)
+    V = zc.T @ Pm @ zc
+    return ca.Function("z_perturbed", [Z, K, Pm, pl, pp], [V, ca.jtimes(V, Z, zd)],
+                       ["z", "K", "P", "p_law", "p_plant"], ["V", "Vdot"])
+
+
+def evaluate_perturbed(Z: np.ndarray, K: np.ndarray, Pm: np.ndarray, p_law: np.ndarray,
+                       p_plant: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``V, Vdot`` at the columns of ``Z`` (6 x N) with the law at ``p_law`` and the plant at
+    ``p_plant`` (``(M, m, J, l, g)`` arrays), in one mapped call."""
+    Z = np.asarray(Z, float)
+    V, Vd = _mapped_perturbed(Z.shape[1])(Z, K, Pm, np.asarray(p_law, float),
+                                          np.asarray(p_plant, float))
+    return np.asarray(V).ravel(), np.asarray(Vd).ravel()
+
+
+@lru_cache(maxsize=4)
+def _mapped_perturbed(n: int) -> ca.Function:
+    return perturbed_functions().map(n, "serial")
+
+
 @lru_cache(maxsize=8)
 def _mapped(n: int) -> ca.Function:
     return z_functions().map(n, "serial")
@@ -210,6 +245,20 @@ class SimulationBatch:
     """Starts whose integration failed (counted as not converged); ``None``: none failed."""
     note: str = ""
     """Starts the simulator could not finish (empty if none)."""
+    statuses: tuple[str, ...] = ()
+    """Each start's simulator status (:data:`~analysis.simulation.batch.STATUS_NAMES`)."""
+
+    def outcome_counts(self) -> dict[str, int]:
+        """The starts by outcome: ``converged`` (ran the horizon with ``V(T) <=
+        CONVERGED_FRACTION * V(0)``), ``not_converged`` (ran the horizon, ``V`` not down),
+        ``diverged`` (stopped at the simulator's divergence bound on ``V``), ``numerical``
+        (step budget or step size: undecided)."""
+        st = np.asarray(self.statuses)
+        ran = st == "horizon"
+        bound = np.isin(st, ("diverged", "singular"))
+        return {"converged": int(np.sum(ran & self.converged)),
+                "not_converged": int(np.sum(ran & ~self.converged)),
+                "diverged": int(np.sum(bound)), "numerical": int(np.sum(~ran & ~bound))}
 
 
 def linear_jacobian(sub: Subsystem, params: ReducedParams) -> np.ndarray:
@@ -286,4 +335,4 @@ def simulate_batch(sub: Subsystem, params: ReducedParams, Z0: np.ndarray, t_fina
             Y[:, : s1.y.shape[1]] = s1.y
             trajs.append(Y)
     return SimulationBatch(Z0, res.ZT, V0, VT, conv, t_final, int(res.nfev.sum()),
-                           time.perf_counter() - t0, trajs, times, failed, note)
+                           time.perf_counter() - t0, trajs, times, failed, note, tuple(names))
