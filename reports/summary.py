@@ -410,6 +410,12 @@ def _catch_items(claims: list[ClaimResult]) -> list[DesignItem]:
         out.append(DesignItem("switch levels", f"catch when V ≤ ρ_in = {g(num(hy, 'rho_in'))}"
                               f", back to swing-up when V > ρ_out = {g(num(hy, 'rho_out'))}",
                               [hy.id]))
+    cr = find(claims, "roa.catch_robustness")
+    if cr is not None and num(cr, "largest_clean_box") is not None:
+        out.append(DesignItem("certificate under parameter error", (
+            f"no sampled violation of Vdot < 0 on the certified coupled set up to "
+            f"±{pct(num(cr, 'largest_clean_box'))} in M, m, J, l (box ±{pct(num(cr, 'box'))}: "
+            f"{cr.verdict}; sampled, not a proof)"), [cr.id]))
     cd = find(claims, "roa.hybrid.critically_damped")
     if cd is not None:
         out.append(DesignItem("hybrid, critically damped", cd.summary, [cd.id]))
@@ -426,8 +432,17 @@ def _tuned_items(claims: list[ClaimResult]) -> list[DesignItem]:
     return [DesignItem("tuned gains", f"{gtxt}, ρ_in = {g(num(c, 'rho_in'))}", [c.id]),
             DesignItem("robustness", f"{pct(rate)} of {num(c, 'n_validate')} held-out seeded "
                        f"starts caught within wheel torques ≤ {g(num(c, 'torque_bound'))} N m "
-                       f"(configured gains {pct(num(c, 'paper_gains_rate'))}); {c.verdict}",
-                       [c.id])]
+                       f"(configured gains {pct(num(c, 'paper_gains_rate'))}){_robust_txt(c)}; "
+                       f"{c.verdict}", [c.id])]
+
+
+def _robust_txt(c: ClaimResult) -> str:
+    """The tuned design under parameter error, from ``sweep.tuned_hybrid``'s numbers."""
+    r = (num(c, "robust") or {}).get("tuned") or {}
+    if "robust_success" not in r:
+        return ""
+    return (f"; under ±{pct(r['error'])} in M, m, J, l {pct(r['robust_success'])} (worst "
+            f"{r['worst_set']}: {pct(r['worst'])})")
 
 
 def design(sections: list[SectionResult]) -> list[DesignItem]:
