@@ -13,13 +13,15 @@ computed effect (:func:`effect`), read from the records the suite produced:
   corrected law's identity exceeds its tolerance; the audit's effect on the equations of
   motion; the run with the corrected gains ends otherwise than the run with the paper's);
 * ``changes-a-conclusion`` -- otherwise, if a conclusion the paper draws (a ``prose.*``
-  paper claim) is not upheld as printed (``fails`` or ``holds-after-correction``) and
-  names the defect;
+  paper claim) depends on it: the registry maps that conclusion to the defect
+  (:func:`conclusions_of`, the same data whatever ran);
 * ``cosmetic`` -- otherwise.
 
 A record's severity is the strongest severity among its defects (:func:`record_severity`);
-:func:`assess` applies both rules to a full list of records (the report) and returns the
-defect rows.
+:func:`assess` applies both rules to a list of records and returns the defect rows.  The
+inputs of the rule are the records :func:`motion_sources` names, so a section command run
+alone computes those few records and gets the report's severities
+(:func:`analysis.claims.severity.settle`).
 """
 
 from __future__ import annotations
@@ -244,6 +246,24 @@ def defect(defect_id: str) -> Defect:
     raise KeyError(defect_id)
 
 
+def conclusions_of(defect_id: str) -> list[str]:
+    """The paper's conclusions (``prose.*`` records) that depend on ``defect_id``: the ones
+    :data:`RECORD_DEFECTS` maps to it (an unlisted defect of a prose record: that record)."""
+    if defect_id.startswith(UNLISTED):
+        rid = defect_id[len(UNLISTED):]
+        return [rid] if rid.startswith("prose.") else []
+    return sorted({p for p, ids in RECORD_DEFECTS if p.startswith("prose.") and defect_id in ids})
+
+
+def motion_sources(defect_ids: Iterable[str]) -> list[str]:
+    """The ids of the records whose numbers give the motion effect of ``defect_ids``."""
+    out: list[str] = []
+    for d in defect_ids:
+        for source, _ in BY_ID[d].motion if d in BY_ID else ():
+            out += source.split("|")
+    return list(dict.fromkeys(out))
+
+
 # ---------------------------------------------------------------- effects
 def _law_change(r: ClaimResult, _: dict[str, ClaimResult]) -> dict[str, Any] | None:
     res, tol = r.numbers.get("printed_law_max_residual"), r.numbers.get("tolerance")
@@ -300,8 +320,7 @@ class DefectRow:
 
 def effect(defect: Defect, records: Iterable[ClaimResult]) -> dict[str, Any]:
     """The computed effect of ``defect``: its motion sources (from the records' numbers)
-    and the paper's conclusions (``prose.*`` paper claims not upheld as printed) that name
-    it."""
+    and the paper's conclusions that depend on it (:func:`conclusions_of`)."""
     recs = list(records)
     by_id = {r.id: r for r in recs}
     motion = []
@@ -313,10 +332,7 @@ def effect(defect: Defect, records: Iterable[ClaimResult]) -> dict[str, Any]:
             m = MOTION_EFFECTS[key](r, by_id) if r is not None else None
         if m is not None:
             motion.append({"record": source, **m})
-    conclusions = sorted({r.id for r in recs if r.section == "prose" and r.kind == "paper-claim"
-                          and r.verdict in ("fails", "holds-after-correction")
-                          and defect.id in (r.defects or defects_of(r.id))})
-    return {"motion": motion, "conclusions": conclusions}
+    return {"motion": motion, "conclusions": conclusions_of(defect.id)}
 
 
 def severity_rule(eff: dict[str, Any]) -> str:

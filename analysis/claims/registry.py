@@ -10,6 +10,7 @@ reproduces it.  Later analyses add their claims with :func:`register`.
 from __future__ import annotations
 
 import copy
+import json
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
@@ -310,6 +311,35 @@ def apply_rules(r: ClaimResult) -> ClaimResult:
     if r.verdict in ("fails", "holds-after-correction") and not r.defects:
         r.defects = defects.defects_of(r.id, r.kind == "paper-claim" and r.verdict == "fails")
     return r
+
+
+def contradictions(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Statements decided two ways among JSON ``records`` (``results.json``'s ``claims``).
+
+    Two rules, over whatever records are given: a record that restates others
+    (``numbers["restates"]``: the same equation and quantity) must have the verdict of every
+    one of them present; records that share a witness and their equations must have one
+    verdict.  Returns one ``{"rule", "verdicts"}`` per conflict (empty: none)."""
+    recs = list(records)
+    by_id: dict[str, list[dict[str, Any]]] = {}
+    for r in recs:
+        by_id.setdefault(r["id"], []).append(r)
+    out = []
+    for r in recs:
+        restated = (r.get("numbers") or {}).get("restates") or []
+        named = [o for i in restated for o in by_id.get(i, [])]
+        verdicts = {f"{o['id']} [{o.get('law')}]": o["verdict"] for o in [r, *named]}
+        if named and len(set(verdicts.values())) > 1:
+            out.append({"rule": "restates", "verdicts": verdicts})
+    shared: dict[tuple, dict[str, str]] = {}
+    for r in recs:
+        if r.get("witness"):
+            key = (json.dumps(r["witness"], sort_keys=True, default=str),
+                   tuple(r.get("equations") or ()))
+            shared.setdefault(key, {})[f"{r['id']} [{r.get('law')}]"] = r["verdict"]
+    out += [{"rule": "shared witness", "verdicts": v} for v in shared.values()
+            if len(set(v.values())) > 1]
+    return out
 
 
 REGISTRY: dict[str, Claim] = {}

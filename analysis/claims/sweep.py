@@ -276,7 +276,10 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                             for k, r in (t.robust or {}).items()},
                  "damping": t.damping or {}, "zeta_min_tuned": damp.get("zeta_min"),
                  "stopping": t.settings.get("stopping"),
-                 "generations": t.settings.get("generations")},
+                 "generations": t.settings.get("generations"),
+                 "outcome_counts": v.outcome_counts(),
+                 "run": [] if v.recheck is None or v.recheck.outcome is None else [
+                     v.recheck.outcome.as_record()]},
         witness=witness,
         notes=["Correction = different gains (the law's structure is the corrected law plus "
                "the LQR catch of analysis/control/hybrid.py).",

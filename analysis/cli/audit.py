@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from analysis.claims import severity
 from analysis.claims.audit import audit_claims
 from analysis.cli.output import CommandOutput
 from analysis.config import Config, reproduce_command
@@ -41,6 +42,7 @@ def cli_run(args: argparse.Namespace, config: Config) -> CommandOutput:
     settings = AuditSettings.from_config(config)
     study = run_audit(settings, keys=keys)
     claims = audit_claims(study, config)
+    severity.settle(claims, config)
     doc = {"claims": [c.to_json() for c in claims], "n_samples": settings.n_samples,
            "seed": settings.seed, "tolerance": settings.tolerance, "seconds": study.seconds}
     text = audit_text(claims, study.seconds, reproduce_command("audit", config, "--json"))

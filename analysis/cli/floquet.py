@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from analysis.claims import severity
 from analysis.claims.floquet import decide_chung_hauser, decide_eq51
 from analysis.claims.registry import ClaimResult
 from analysis.cli.output import CommandOutput
@@ -81,6 +82,7 @@ def cli_run(args, config: Config) -> CommandOutput:
     else:
         claims.append(decide_chung_hauser(OrbitStudy(orbits), config,
                                           law=args.law or "printed"))
+    severity.settle(claims, config)
     doc["claims"] = [c.to_json() for c in claims]
     text = render_orbits(orbits, args.model, mgl(p), claims)
     failed = any(r.period is None for r in orbits)

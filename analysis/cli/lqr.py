@@ -11,6 +11,7 @@ import argparse
 import dataclasses
 import math
 
+from analysis.claims import severity
 from analysis.claims.lqr import decide
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
@@ -37,6 +38,7 @@ def cli_run(args: argparse.Namespace, config: Config) -> CommandOutput:
     progress("[lqr] linearising and designing the LQR ...")
     an = analyse(config, st)
     claims = decide(an, config)
+    severity.settle(claims, config)
     doc = to_json(an) | {"claims": [c.to_json() for c in claims]}
     text = to_text(an) + "\n" + "\n".join(f"claim {c.id}: {c.verdict}" for c in claims)
     return CommandOutput(doc, text)

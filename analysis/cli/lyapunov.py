@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 
+from analysis.claims import severity
 from analysis.claims.lyapunov import claim_json, resolve_ids, run_claims
 from analysis.cli.output import CommandOutput
 from analysis.config import Config
@@ -33,5 +34,6 @@ def cli_run(args: argparse.Namespace, config: Config) -> CommandOutput:
     """Run the selected claims; JSON ``{"claims": [...]}`` and the text with a closing note."""
     laws = (args.law,) if args.law else LAW_NAMES
     only = resolve_ids(args.claim)
-    res = run_claims(config, laws, quick=args.quick, only=only)
+    res = severity.settle(run_claims(config, laws, quick=args.quick, only=only), config,
+                          args.quick)
     return CommandOutput({"claims": [claim_json(r) for r in res]}, render_text(res))

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import asdict
 
+from analysis.claims import severity
 from analysis.claims.simulate import decide_experiment, decide_law_changes
 from analysis.cli import simulate_hybrid
 from analysis.cli.output import CommandOutput
@@ -67,8 +68,8 @@ def _law_changes(config: Config) -> CommandOutput:
                               "defines": str(e.defines), "expression": e.text}
                              for e in derive_corrected().equations],
            "n_states": n, "seed": laws.CHECK_SEED,
-           "claims": [c.to_json() for c in decide_law_changes(
-               config, changes, config_identity_checks(config, n), n)]}
+           "claims": [c.to_json() for c in severity.settle(decide_law_changes(
+               config, changes, config_identity_checks(config, n), n), config)]}
     return CommandOutput(doc, render_law_changes(doc["changes"]))
 
 
@@ -88,7 +89,8 @@ def cli_run(args: argparse.Namespace, config: Config) -> CommandOutput:
         # the paper's start and horizon: the report's robust run (its base run is this run)
         rr = experiment_run(config, "section4", args.law, ExperimentSettings.from_config(config))
         res, a = rr.base, rr.assessments["base"]
-        claims = [c.to_json() for c in decide_experiment(config, rr, "section4")]
+        claims = [c.to_json() for c in severity.settle(
+            decide_experiment(config, rr, "section4"), config)]
     else:
         res = simulate(config, law=args.law, plant=args.plant, form=args.form,
                        t_final=args.t_final, e_ref=args.e_ref)

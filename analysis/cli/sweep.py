@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import time
 
+from analysis.claims import severity
 from analysis.claims.sweep import decide_all, reproduce
 from analysis.cli.output import CommandOutput
 from analysis.config import Config, reproduce_command
@@ -73,6 +74,7 @@ def cli_run(args, config: Config) -> CommandOutput:
     doc["reproduce"] = reproduce_command(
         "sweep", config, f"--grid {args.grid}", f"--controller {args.controller}",
         "--tune" if args.tune else "", "--quick" if args.quick else "", "--json")
+    severity.settle(claims, config, args.quick)
     doc["claims"] = [c.to_json() for c in claims]
     text = run_text(study.run, ctx)
     if claims:

@@ -503,6 +503,15 @@ def batch_outcomes(res, starts, controller: str, gains, *, params, sim_kwargs: d
 
 
 # ---------------------------------------------------------------- one run, one outcome
+def counts(outcomes) -> dict[str, int]:
+    """``{outcome: number of runs}`` of ``outcomes`` (:class:`RunOutcome` s) over
+    :data:`OUTCOMES`."""
+    out = dict.fromkeys(OUTCOMES, 0)
+    for o in outcomes or []:
+        out[o.outcome] += 1
+    return out
+
+
 def run_entries(numbers: dict[str, Any]) -> list[dict[str, Any]]:
     """The run outcomes a record's ``numbers`` carries (``numbers["run"]``: one record of
     :meth:`RunOutcome.as_record` or a list of them)."""

@@ -105,24 +105,41 @@ def _law_change(residual: float) -> ClaimResult:
                kind="suite-check", printed_law_max_residual=residual, tolerance=1e-6)
 
 
-@pytest.mark.parametrize("residual, conclusion, expected", [
-    (0.68, False, "changes-the-motion"),
-    (0.68, True, "changes-the-motion"),
-    (1e-9, True, "changes-a-conclusion"),
-    (1e-9, False, "cosmetic"),
+@pytest.mark.parametrize("residual, expected", [
+    (0.68, "changes-the-motion"),
+    (1e-9, "changes-a-conclusion"),
 ])
-def test_severity_rule_reaches_each_outcome_from_the_numbers(residual, conclusion, expected):
+def test_severity_rule_reaches_each_outcome_from_the_numbers(residual, expected):
     """D-bob-centripetal-22 from the records: the printed law's residual in the corrected
-    law's identity (above or below its tolerance) and a failing conclusion of the paper."""
+    law's identity (above or below its tolerance); the paper's conclusions that depend on it
+    (the static map) decide when the motion does not change."""
     records = [_law_change(residual), rec("audit.eq22", "fails")]
-    if conclusion:
-        records.append(rec("prose.s3_F_can_realise_al_for_any_kE", "fails", section="prose"))
     rows = {r.defect.id: r for r in D.assess(records)}
     row = rows["D-bob-centripetal-22"]
     assert row.severity == expected
     assert D.severity_rule(row.effect) == expected
     assert records[1].severity == expected  # the record's severity follows its defect
-    assert row.records == [r.id for r in records[1:]]
+    assert row.records == ["audit.eq22"]
+    assert "prose.s3_F_can_realise_al_for_any_kE" in row.effect["conclusions"]
+
+
+def test_severity_rule_on_its_three_outcomes():
+    assert D.severity_rule({"motion": [{"changed": True}], "conclusions": []}) == \
+        "changes-the-motion"
+    assert D.severity_rule({"motion": [{"changed": False}], "conclusions": ["prose.x"]}) == \
+        "changes-a-conclusion"
+    assert D.severity_rule({"motion": [{"changed": False}], "conclusions": []}) == "cosmetic"
+
+
+def test_conclusions_and_motion_sources_come_from_the_registry():
+    assert D.conclusions_of("D-weight-36") == ["prose.s3_Vpsi_for_positive_gains"]
+    assert D.conclusions_of("D-lambda") == []
+    assert D.conclusions_of(D.UNLISTED + "prose.s3_x") == ["prose.s3_x"]
+    assert D.conclusions_of(D.UNLISTED + "audit.eq9") == []
+    assert D.motion_sources(["D-underdamped-gains", "D-coupling-19"]) == [
+        "simulate.critically_damped.corrected.task", "simulate.section4.corrected.regulation",
+        "simulate.law_change.tau.coupling", "audit.eq19"]
+    assert D.motion_sources(["D-weight-36", D.UNLISTED + "x"]) == []
 
 
 def test_audit_motion_effect_reads_the_audit_numbers():
@@ -145,7 +162,8 @@ def test_gains_effect_compares_the_two_runs():
     dmp = rec("lyapunov.pd_damping", "fails", section="lyapunov")
     assert D.effect(D.BY_ID["D-underdamped-gains"], [s4, other, dmp])["motion"][0]["changed"]
     row = {r.defect.id: r for r in D.assess([s4, same, dmp])}["D-underdamped-gains"]
-    assert row.severity == "cosmetic" and not row.effect["motion"][0]["changed"]
+    assert not row.effect["motion"][0]["changed"]
+    assert row.severity == "changes-a-conclusion"  # the conclusions on it still depend on it
 
 
 def test_record_severity_is_the_strongest_of_its_defects():

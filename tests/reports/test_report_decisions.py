@@ -6,25 +6,10 @@ records, no statement is decided two ways, and restatements inherit their eviden
 from __future__ import annotations
 
 import json
-from collections import defaultdict
 
 from analysis.claims import defects as D
-from analysis.claims.registry import KINDS, REGISTRY, correction_verdict
-
-SAME_STATEMENT: dict[str, tuple[str, ...]] = {
-    "(46) gives psi_d dot, psi_d ddot -> 0": (
-        "lyapunov.printed.eq43_46", "lyapunov.corrected.eq43_46",
-        "prose.s5_heading_tends_to_constant"),
-    "the Section 4 PD gains meet Section 3's damping requirement": (
-        "lyapunov.pd_damping", "prose.s3_pd_gains_used_satisfy_condition"),
-    "stability by the Floquet theory of [7]": (
-        "floquet.chung_hauser", "prose.s5_stability_by_floquet_chung_hauser"),
-    "with the heading frozen the model is the cart-pole": (
-        "model.cartpole_limit", "prose.intro_closer_to_cart_pole_chung_hauser"),
-    "(51) as printed follows from (40)": (
-        "lyapunov.eq51", "prose.s5_reduction_to_1d_cart_pole"),
-}
-"""Records that decide one statement (the same equation and quantity), by statement."""
+from analysis.claims.prose import common as prose_common
+from analysis.claims.registry import KINDS, REGISTRY, contradictions, correction_verdict
 
 
 def _records(report):
@@ -69,21 +54,28 @@ def test_summary_counts_defects_first_and_paper_claims_apart(paper_quick_report)
 
 
 def test_no_statement_is_decided_two_ways(paper_quick_report):
-    recs = _records(paper_quick_report)
-    by_id = defaultdict(list)
-    for c in recs:
-        by_id[c.id].append(c)
-    for what, ids in SAME_STATEMENT.items():
-        verdicts = {(c.id, c.law): c.verdict for i in ids for c in by_id[i]}
-        assert len(verdicts) >= len(ids), (what, verdicts)
-        assert len(set(verdicts.values())) == 1, (what, verdicts)
-    shared = defaultdict(dict)
-    for c in recs:
-        if c.witness:
-            key = (json.dumps(c.witness, sort_keys=True, default=str), tuple(c.equations))
-            shared[key][(c.id, c.law)] = c.verdict
-    for verdicts in shared.values():
-        assert len(set(verdicts.values())) == 1, verdicts
+    recs = paper_quick_report.results["claims"]
+    assert contradictions(recs) == []
+    # not vacuous: the restatements are there, with what they restate
+    restating = {c["id"]: c["numbers"]["restates"] for c in recs if c["numbers"].get("restates")}
+    assert set(restating) == set(prose_common.RESTATES)
+    ids = {c["id"] for c in recs}
+    assert all(set(v) <= ids for v in restating.values()), restating
+    # and the rules find a conflict when one is made
+    flipped = [dict(c, verdict="holds") if c["id"] == "lyapunov.corrected.eq43_46" else c
+               for c in recs]
+    found = contradictions(flipped)
+    assert [f["rule"] for f in found] == ["restates"]
+    assert found[0]["verdicts"]["lyapunov.corrected.eq43_46 [corrected]"] == "holds"
+
+
+def test_contradictions_by_shared_witness():
+    w = {"state": [1.0, 2.0]}
+    a = {"id": "a", "law": None, "verdict": "fails", "witness": w, "equations": ["1"],
+         "numbers": {}}
+    assert contradictions([a, dict(a, id="b")]) == []
+    assert contradictions([a, dict(a, id="b", verdict="holds")])[0]["rule"] == "shared witness"
+    assert contradictions([a, dict(a, id="b", verdict="holds", equations=["2"])]) == []
 
 
 def test_restatements_inherit_evidence_and_cite_the_weakest_link(paper_quick_report):
@@ -101,3 +93,21 @@ def test_restatements_inherit_evidence_and_cite_the_weakest_link(paper_quick_rep
     assert n >= 10
     # e.g. the corrected (27): a symbolic record, inherited by the prose claims on it
     assert "symbolic" in recs[("prose.intro_energy_square_lyapunov", None)].evidence
+
+
+def test_a_section_run_alone_gives_the_reports_severities(paper_quick_report, run_cli):
+    """``lyapunov --quick --json`` on its own computes the records its defects' effects are
+    read from, so every record has the report's verdict and severity (without that, the
+    printed (27), (29), (38), (39) kept their checks' own estimate, changes-a-conclusion)."""
+    run = run_cli("lyapunov", "--quick", "--json")
+    assert run.returncode == 0, run.stderr
+    alone = {(c["id"], c["law"]): c for c in json.loads(run.stdout)["claims"]}
+    report = {(c.id, c.law): c for c in _records(paper_quick_report)}
+    assert len(alone) >= 20 and set(alone) <= set(report)
+    differ = {k: (c["verdict"], c["severity"], report[k].verdict, report[k].severity)
+              for k, c in alone.items()
+              if (c["verdict"], c["severity"]) != (report[k].verdict, report[k].severity)}
+    assert differ == {}
+    moved = alone[("lyapunov.printed.eq27", "printed")]
+    assert moved["severity"] == "changes-the-motion"
+    assert moved["numbers"]["severity_from_defects"]["check_estimate"] == "changes-a-conclusion"

@@ -25,6 +25,26 @@ def test_records_on_one_run_report_one_outcome(paper_quick_report):
     for rid in ("simulate.section4.corrected.regulation", "sweep.basin.corrected",
                 "roa.hybrid.section4"):
         assert "escaped" in {r["outcome"] for r in oc.run_entries(by_id[rid])}, rid
+    # the records over many runs count them by outcome: the tuned design's validation runs
+    # and the catch loop's simulated starts
+    tuned = by_id["sweep.tuned_hybrid"]
+    assert set(tuned["outcome_counts"]) == set(oc.OUTCOMES)
+    assert sum(tuned["outcome_counts"].values()) == tuned["n_validate"]
+    catch = {k: v for k, v in by_id["roa.catch_region"]["run_outcomes"].items() if k != "rule"}
+    assert len(catch) == 2 and all(sum(v.values()) > 0 for v in catch.values())
+
+
+def test_catch_loop_starts_by_outcome():
+    import numpy as np
+
+    from analysis.studies.roa.loop import SimulationBatch
+
+    conv = np.array([True, False, False, False, False])
+    b = SimulationBatch(np.zeros((6, 5)), np.zeros((6, 5)), np.ones(5), np.ones(5), conv, 1.0,
+                        0, 0.0, statuses=("horizon", "horizon", "diverged", "max_steps",
+                                          "singular"))
+    assert b.outcome_counts() == {"converged": 1, "not_converged": 1, "diverged": 2,
+                                  "numerical": 1}
 
 
 def test_a_conflict_is_found():

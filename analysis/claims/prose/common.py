@@ -21,7 +21,6 @@ from analysis.claims import (  # noqa: F401  (their @register side effects fill 
 )
 from analysis.claims.registry import EVIDENCE_KINDS, REGISTRY, ClaimResult, Session, register
 from analysis.config import Config, reproduce_command
-from analysis.studies.simulate import ExperimentSettings, experiment_run
 
 SECTION = "prose"
 S4_SINGULAR = ("simulate.section4.corrected.avoids_singularity|"
@@ -182,6 +181,19 @@ PROSE: dict[str, tuple[str, str, tuple[str, ...]]] = {
         ("38", "39", "43", "44", "45", "46", "51")),
 }
 
+RESTATES: dict[str, tuple[str, ...]] = {
+    "prose.s5_heading_tends_to_constant": ("lyapunov.printed.eq43_46",
+                                           "lyapunov.corrected.eq43_46"),
+    "prose.s3_pd_gains_used_satisfy_condition": ("lyapunov.pd_damping",),
+    "prose.s5_stability_by_floquet_chung_hauser": ("floquet.chung_hauser",),
+    "prose.intro_closer_to_cart_pole_chung_hauser": ("model.cartpole_limit",),
+    "prose.s5_reduction_to_1d_cart_pole": ("lyapunov.eq51",),
+    "prose.intro_linear_catch": ("lqr.linear_catch",),
+}
+"""Prose claims that state what other records decide (the same equation and quantity): the
+record carries them as ``numbers["restates"]``, and
+:func:`analysis.claims.registry.contradictions` requires one verdict among them."""
+
 NOT_REGISTERED: tuple[tuple[str, str, str], ...] = (
     ("prose.intro_prior_work_time_dependent_or_kinematic", "Introduction, l.31",
      "Most of the controllers that are derived for nonholonomic systems are either time "
@@ -237,8 +249,6 @@ def rest(session: Session, cid: str, law: str | None = None) -> ClaimResult:
     one (computed before or shared by the report), else the claim's check, kept in the
     session.  See :func:`resolve` for the id forms."""
     real = resolve(cid, law)
-    if real not in session.results and real.startswith("simulate.section4."):
-        _prefetch_section4(session, real.split(".")[2])
     if real not in session.results:
         session.results[real] = REGISTRY[real].check(session.config, quick=session.quick,
                                                      session=session)
@@ -253,17 +263,6 @@ def section4(session: Session, kinds: tuple[str, ...]) -> dict[str, list[ClaimRe
               for k in kinds]
         out[law] = list({r.id: r for r in rs}.values())
     return out
-
-
-def _prefetch_section4(session: Session, law: str) -> None:
-    """All ``simulate.section4.<law>.*`` claims from one robust run, by the simulate topic's
-    own :func:`analysis.claims.simulate.decide_experiment` (one run instead of one per
-    claim)."""
-    config = session.config
-    rr = experiment_run(config, "section4", law,
-                        ExperimentSettings.from_config(config, session.quick))
-    for c in simulate.decide_experiment(config, rr, "section4"):
-        session.results.setdefault(c.id, c)
 
 
 def ref(r: ClaimResult) -> str:
@@ -303,6 +302,8 @@ def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
                     if k in evidence or any(k in r.evidence for r in rests)]
     if verdict == "fails" and severity_basis:
         nums["severity_basis"] = severity_basis
+    if cid in RESTATES:
+        nums["restates"] = list(RESTATES[cid])
     return ClaimResult(
         id=cid, equations=list(PROSE[cid][2]), statement=statement(cid), verdict=verdict,
         summary=summary, numbers=nums, witness=witness, notes=list(notes or []),

@@ -481,11 +481,8 @@ class MapCheck:
     """The outcome of every start of the map (:func:`map_outcomes`)."""
 
     def outcome_counts(self) -> dict[str, int]:
-        """``{outcome: number of starts}`` over :data:`analysis.simulation.outcome.OUTCOMES`."""
-        out = dict.fromkeys(run_outcome.OUTCOMES, 0)
-        for o in self.outcomes or []:
-            out[o.outcome] += 1
-        return out
+        """``{outcome: number of starts}`` (:func:`analysis.simulation.outcome.counts`)."""
+        return run_outcome.counts(self.outcomes)
 
 
 def check_map(ctx: Context, m: BasinMap) -> MapCheck:

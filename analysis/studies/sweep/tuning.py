@@ -35,12 +35,15 @@ from analysis.config.io import progress
 from analysis.config.names import GAIN_NAMES
 from analysis.config.sections.sweep import TUNED_PARAMS
 from analysis.simulation import batch
+from analysis.simulation import outcome as run_outcome
+from analysis.simulation.outcome import RunOutcome
 from analysis.studies.lyapunov.heading import damping_ratio
 from analysis.studies.sweep.basins import (
     Context,
     GainMap,
     Recheck,
     TuneResult,
+    map_outcomes,
     recheck,
     seeded_starts,
     summarize,
@@ -328,6 +331,9 @@ class TunedValidation:
         First start that is not ``ok``.
     recheck : Recheck or None
         That start re-simulated with the tight integrator.
+    outcomes : list of RunOutcome or None
+        Every validation run's outcome (:func:`~analysis.studies.sweep.basins.map_outcomes`,
+        the one table of :mod:`analysis.simulation.outcome`).
     """
 
     starts: np.ndarray
@@ -336,6 +342,11 @@ class TunedValidation:
     rate: float
     index: int | None
     recheck: Recheck | None
+    outcomes: list[RunOutcome] | None = None
+
+    def outcome_counts(self) -> dict[str, int]:
+        """``{outcome: number of validation runs}`` (:func:`analysis.simulation.outcome.counts`)."""
+        return run_outcome.counts(self.outcomes)
 
 
 def validate_tuned(ctx: Context, t: TuneResult) -> TunedValidation:
@@ -349,4 +360,5 @@ def validate_tuned(ctx: Context, t: TuneResult) -> TunedValidation:
     index = None if ok.all() else int(np.flatnonzero(~ok)[0])
     rc = None if index is None else recheck(ctx, Xv[index], "hybrid", t.vector(), t.rho_in,
                                         ratio * t.rho_in)
-    return TunedValidation(Xv, res, ok, float(np.mean(ok)), index, rc)
+    return TunedValidation(Xv, res, ok, float(np.mean(ok)), index, rc,
+                           map_outcomes(ctx, res, Xv, "hybrid", t.vector()))

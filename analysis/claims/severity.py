@@ -1,0 +1,34 @@
+"""The severities of a section's records when the section runs alone, by the report's rule.
+
+A ``fails`` takes the strongest severity of its root defects (:mod:`analysis.claims.defects`),
+and a defect's severity is read from the few records that measure its effect on the motion
+(:func:`~analysis.claims.defects.motion_sources`) plus the static map of the conclusions that
+depend on it.  A section command (``python -m analysis lyapunov --json``...) computes the
+source records it does not have, in one :class:`~analysis.claims.registry.Session`, and
+applies the same rule, so its records carry the severities the report gives them.
+"""
+
+from __future__ import annotations
+
+from analysis.claims import audit, defects, simulate  # noqa: F401  (they register the sources)
+from analysis.claims.registry import REGISTRY, ClaimResult, Session, registered_kind
+from analysis.claims.registry import settle as settle_record
+from analysis.config import Config
+from analysis.config.io import progress
+
+
+def settle(records: list[ClaimResult], config: Config, quick: bool = False) -> list[ClaimResult]:
+    """Give every ``fails`` of ``records`` its defect-derived severity (in place), computing
+    the motion-source records they lack; returns ``records``."""
+    for r in records:
+        settle_record(r, registered_kind(r.id) if r.id in REGISTRY else None)
+    failing = [d for r in records if r.verdict == "fails" for d in r.defects]
+    have = {r.id for r in records}
+    need = [i for i in defects.motion_sources(failing) if i not in have and i in REGISTRY]
+    session = Session(config, quick)
+    session.share(records)
+    if need:
+        progress(f"[severity] {len(need)} source record(s) of the defects' effects ...")
+    sources = [REGISTRY[i].check(config, quick=quick, session=session) for i in need]
+    defects.assess([*records, *sources])
+    return records
