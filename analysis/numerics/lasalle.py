@@ -138,6 +138,29 @@ def _distance(a: np.ndarray, b: np.ndarray, periodic_idx: Sequence[int],
     return float(np.max(d / scale))
 
 
+def equilibrium_classes(equilibria: list[dict[str, float]], names: Sequence[str],
+                        periodic: Sequence[str] = (), digits: int = 4, max_values: int = 2
+                        ) -> tuple[list[dict[str, float]], list[str]]:
+    """The equilibria found, as classes: ``(classes, free)``.
+
+    A coordinate with more than ``max_values`` distinct values (rounded to ``digits``;
+    periodic ones wrapped to ``(-pi, pi]``) among ``equilibria`` is ``free``: the equilibria
+    found vary along it (on a continuum, how many points the seeds land on is a matter of the
+    seeds and the solver's last digits, not of the system).  A class is one combination of
+    the other coordinates' values.  Unlike the count of points, the classes are the same on
+    every machine as long as each is found at all."""
+    def val(e, n):
+        v = round(float(e[n]), digits)
+        if n in periodic:
+            v = (v + math.pi) % (2 * math.pi) - math.pi
+            v = round(math.pi if abs(abs(v) - math.pi) < 10.0 ** -digits else v, digits)
+        return 0.0 if v == 0 else v  # no -0.0
+    free = [n for n in names if len({val(e, n) for e in equilibria}) > max_values]
+    keys = sorted({tuple(val(e, n) for n in names if n not in free) for e in equilibria})
+    fixed = [n for n in names if n not in free]
+    return [dict(zip(fixed, k, strict=True)) for k in keys], free
+
+
 def _into_box(x: np.ndarray, box: Box, periodic_idx: Sequence[int]) -> np.ndarray | None:
     """Shift periodic coordinates by multiples of 2 pi into the box; None if impossible."""
     x = np.array(x, dtype=float)
@@ -341,18 +364,23 @@ def largest_invariant_subset(field_fun: ca.Function, set_fun: ca.Function, box: 
     t_med = float(np.median(tl)) if tl.size else float("nan")
     t_mx = float(np.max(tl)) if tl.size else float("nan")
     n_in = sum(1 for e in equilibria if e["in_set"])
+    classes, free = equilibrium_classes([e for e in equilibria if e["in_set"]], box.names,
+                                        periodic)
+    eq_txt = (f"the equilibria found in the set fall into {len(classes)} class(es): "
+              + "; ".join(", ".join(f"{k} = {v:.4g}" for k, v in c.items()) for c in classes)
+              + (f" (varying along {', '.join(free)})" if free else "")) if classes else \
+        "no equilibrium lies in the set"
     if not stayed:
         desc = (f"only equilibria: all {len(left)} non-equilibrium starts on the set left the "
                 f"band |s| <= {band:g} (median {t_med:.3g} s, max "
-                f"{t_mx:.3g} s); {n_in} distinct equilibria lie in the set")
+                f"{t_mx:.3g} s); {eq_txt}")
         if not left:
-            desc = f"undecided: no non-equilibrium start left or stayed; {n_in} distinct " \
-                   f"equilibria lie in the set"
+            desc = f"undecided: no non-equilibrium start left or stayed; {eq_txt}"
     else:
         desc = (f"more than equilibria: {len(stayed)} of {len(left) + len(stayed)} "
                 f"non-equilibrium starts "
                 f"stayed in the band |s| <= {band:g} for {t_max:g} s (a non-trivial invariant "
-                f"subset); {n_in} distinct equilibria lie in the set")
+                f"subset); {eq_txt}")
     if exited:
         desc += f"; {len(exited)} runs reached the region boundary first (not counted)"
     return LaSalleResult(

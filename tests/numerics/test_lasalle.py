@@ -65,3 +65,20 @@ def test_undecided_run_is_not_only_equilibria():
                                          band=1e-6, t_max=1.0)
     assert r.n_on_set > 0 and not r.decided and not r.only_equilibria
     assert r.largest_invariant.startswith("undecided")
+
+
+def test_equilibria_on_a_continuum_are_reported_as_classes():
+    """Points on a continuum (any x) at theta = 0 or pi: two classes, x free, whatever the
+    number of points the seeds landed on; -pi and pi are one value."""
+    from analysis.numerics.lasalle import equilibrium_classes
+
+    pts = [{"x": 0.37 * k, "theta": (np.pi, -np.pi + 1e-9, 0.0)[k % 3], "v": 0.0}
+           for k in range(9)]
+    classes, free = equilibrium_classes(pts, ("x", "theta", "v"), periodic=("theta",))
+    assert free == ["x"]
+    assert classes == [{"theta": 0.0, "v": 0.0}, {"theta": round(np.pi, 4), "v": 0.0}]
+    same, _ = equilibrium_classes(pts[:7], ("x", "theta", "v"), periodic=("theta",))
+    assert same == classes  # fewer points found: the same classes
+    # two values of x are two classes of their own: x is not free
+    few, free_few = equilibrium_classes(pts[:2], ("x", "theta", "v"), periodic=("theta",))
+    assert free_few == [] and len(few) == 2
