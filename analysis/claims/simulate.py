@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, register, registered_kind
+from analysis.claims.registry import ClaimResult, Session, record, register, registered_kind
 from analysis.config import Config, reproduce_command
 from analysis.control import laws
 from analysis.numerics.highprec import reevaluate
@@ -74,23 +74,77 @@ RUN_CLAIMS: dict[str, tuple[tuple[str, ...], str]] = {
                           "Section 3/4: the heading converges to psi_d (psi - psi_d -> 0, "
                           "psidot - psi_d dot -> 0)"),
 }
+"""Claim kind of the Section 4 run -> (equations, statement)."""
+
+EXPERIMENT_CLAIMS: dict[str, tuple[str, tuple[str, ...], str, str]] = {
+    "swing_up_only": ("energy", ("24", "25", "26", "27", "29"),
+                      "(24)-(29): with the energy law alone (k_p = k_v = 0) V_E = E^2/2 is "
+                      "non-increasing and E converges to 0 from the Section 4 initial state",
+                      "paper-claim"),
+    "critically_damped": ("task", ("24", "30", "38", "40", "51"),
+                          "With PD gains that satisfy the paper's stated condition (critically "
+                          "damped, k_v = 2 sqrt(k_p (M + m))) and otherwise the Section 4 "
+                          "values, the law achieves the task: the robot is regulated to the "
+                          "origin and the pendulum is at rest upright", "suite-design"),
+}
+"""The other experiments: name -> (claim kind, equations, statement, record kind); their
+claims are ``simulate.<name>.<law>.<claim kind>``."""
 
 
 # ---------------------------------------------------------------- decisions of one run
+REASONS: dict[str, str] = {
+    "escaped": "the run escapes in finite time: {message}; no solution exists beyond "
+               "t = {t_confirm:.6g} s",
+    "numerical": "{message}",
+    "energy.holds": "|E - e_ref| <= {tol:g} J from t = {t_converged:.4g} s to the end ({where})",
+    "energy.fails": "{where} |E - e_ref| = {dev:.4g} J > {tol:g} J",
+    "energy.rises": "|E - e_ref| rises by {rise:.4g} J above its running minimum (V_E "
+                    "increases)",
+    "energy.monotone": "V_E non-increasing (max rise {rise:.3g} J); {then}",
+    "upright.holds": "{where} theta = {theta:.3g} rad, thetadot = {thetad:.3g} rad/s",
+    "upright.fails": "{where} theta = {theta:.3g} rad, thetadot = {thetad:.3g} rad/s "
+                     "(tolerances {upright_tol:g}, {rest_tol:g})",
+    "regulation.holds": "{where} distance {distance:.3g} m, speed {v:.3g} m/s",
+    "regulation.fails": "{where} distance {distance:.4g} m, speed {v:.3g} m/s (tolerances "
+                        "{origin_tol:g} m, {rest_tol:g} m/s)",
+    "bounded.holds": "no state or input reached its bound up to the end ({outcome} at t = "
+                     "{t_end:.4g} s)",
+    "singularity.fails": "{message}; at the stop the distance is {distance:.4g} m, inside "
+                         "|v| / rate bound = {zone:.3g} m where (32) can exceed the rate bound "
+                         "(|psi_d dot| = {psi_d_dot:.4g} rad/s); run outcome: {outcome}",
+    "singularity.holds": "minimum distance to the origin {min_distance:.4g} m (singular radius "
+                         "{singular_radius:g} m)",
+    "heading.holds": "{where} e_psi = {e:.3g} rad",
+    "heading.fails": "{where} e_psi = {e:.3g} rad (tolerance {tol:g})",
+    "task": "{parts}",
+    "disagree": "the robustness runs disagree ({verdicts}); base run: {then}",
+}
+"""Reason code -> the template of a run decision's words (the values come with the code)."""
+
+
 @dataclass
 class RunDecision:
-    """A verdict on one run: ``verdict``, ``reason`` and, on a ``fails``, the computed basis
-    of the severity (``exceeds``: the deviation passes its tolerance)."""
+    """A verdict on one run: ``verdict``, a reason ``code`` of :data:`REASONS` with its
+    ``values``, and, on a ``fails``, the computed basis of the severity (``exceeds``: the
+    deviation passes its tolerance)."""
 
     verdict: str
-    reason: str
+    code: str
+    values: dict[str, Any] = field(default_factory=dict)
     basis: dict[str, Any] = field(default_factory=dict)
     parts: dict[str, str] = field(default_factory=dict)
 
+    @property
+    def reason(self) -> str:
+        """The words of :data:`REASONS` for ``code`` with ``values``."""
+        return REASONS[self.code].format(**self.values)
 
-def _fail(reason: str, quantity: str, value: float, tolerance: float) -> RunDecision:
-    return RunDecision("fails", reason, {"quantity": quantity, "value": value,
-                                         "tolerance": tolerance, "exceeds": value > tolerance})
+
+def _fail(code: str, values: dict[str, Any], quantity: str, value: float,
+          tolerance: float) -> RunDecision:
+    return RunDecision("fails", code, values, {"quantity": quantity, "value": value,
+                                               "tolerance": tolerance,
+                                               "exceeds": value > tolerance})
 
 
 def _early(a: Assessment) -> RunDecision | None:
@@ -101,29 +155,13 @@ def _early(a: Assessment) -> RunDecision | None:
     o = a.outcome
     if o.escaped:
         e = o.escape
-        return RunDecision("fails", f"the run escapes in finite time: {o.message}; no solution "
-                                    f"exists beyond t = {e.t_confirm:.6g} s",
+        return RunDecision("fails", "escaped", {"message": o.message, "t_confirm": e.t_confirm},
                            {"quantity": f"|{e.quantity}| [{e.unit}] after the continuation",
                             "value": e.after, "tolerance": e.before, "growth": e.growth,
                             "t_stop": e.t_stop, "t_confirm": e.t_confirm, "exceeds": True})
     if not o.decided:
-        return RunDecision("inconclusive", o.message)
+        return RunDecision("inconclusive", "numerical", {"message": o.message})
     return None
-
-
-def _energy_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    tol = res.settings["energy_tol"]
-    dev = abs(a.energy_final - res.e_ref)
-    early = _early(a)
-    if early is not None:
-        return early
-    where = "at the horizon" if a.outcome.outcome == "horizon" else \
-        f"at the end state (t = {a.t_end:.4g} s)"
-    if a.energy_converged:
-        return RunDecision("holds", f"|E - e_ref| <= {tol:g} J from t = "
-                                    f"{a.t_energy_converged:.4g} s to the end ({where})")
-    return _fail(f"{where} |E - e_ref| = {dev:.4g} J > {tol:g} J",
-                 "|E(end) - e_ref| [J]", dev, tol)
 
 
 def _where(a: Assessment) -> str:
@@ -131,87 +169,85 @@ def _where(a: Assessment) -> str:
         f"at the end state (t = {a.t_end:.4g} s, {a.outcome.outcome})"
 
 
-def _upright_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    st = res.settings
-    ratio = max(abs(a.final_theta) / st["upright_tol"], abs(a.final_thetad) / st["rest_tol"])
+def _end_state(a: Assessment, kind: str, ok: bool, values: dict[str, Any], quantity: str,
+               value: float, tolerance: float) -> RunDecision:
+    """A claim decided from the run's end state: the outcome's own decision (:func:`_early`)
+    if it makes one, else ``<kind>.holds`` when ``ok`` or ``<kind>.fails`` with its basis."""
     early = _early(a)
     if early is not None:
         return early
-    if a.upright_at_rest:
-        return RunDecision("holds", f"{_where(a)} theta = {a.final_theta:.3g} rad, "
-                                    f"thetadot = {a.final_thetad:.3g} rad/s")
-    return _fail(f"{_where(a)} theta = {a.final_theta:.3g} rad, thetadot = "
-                 f"{a.final_thetad:.3g} rad/s (tolerances {st['upright_tol']:g}, "
-                 f"{st['rest_tol']:g})", "max(|theta|/upright_tol, |thetad|/rest_tol)",
-                 ratio, 1.0)
+    v = {"where": _where(a), **values}
+    if ok:
+        return RunDecision("holds", f"{kind}.holds", v)
+    return _fail(f"{kind}.fails", v, quantity, value, tolerance)
+
+
+def _energy_decision(a: Assessment, res: SimulationResult) -> RunDecision:
+    tol = res.settings["energy_tol"]
+    dev = abs(a.energy_final - res.e_ref)
+    return _end_state(a, "energy", a.energy_converged,
+                      {"tol": tol, "dev": dev, "t_converged": a.t_energy_converged},
+                      "|E(end) - e_ref| [J]", dev, tol)
+
+
+def _upright_decision(a: Assessment, res: SimulationResult) -> RunDecision:
+    st = res.settings
+    ratio = max(abs(a.final_theta) / st["upright_tol"], abs(a.final_thetad) / st["rest_tol"])
+    return _end_state(a, "upright", a.upright_at_rest,
+                      {"theta": a.final_theta, "thetad": a.final_thetad,
+                       "upright_tol": st["upright_tol"], "rest_tol": st["rest_tol"]},
+                      "max(|theta|/upright_tol, |thetad|/rest_tol)", ratio, 1.0)
 
 
 def _regulation_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     st = res.settings
     ratio = max(a.final_distance / st["origin_tol"], abs(a.final_v) / st["rest_tol"])
-    early = _early(a)
-    if early is not None:
-        return early
-    if a.regulated:
-        return RunDecision("holds", f"{_where(a)} distance {a.final_distance:.3g} m, "
-                                    f"speed {a.final_v:.3g} m/s")
-    return _fail(f"{_where(a)} distance {a.final_distance:.4g} m, speed "
-                 f"{a.final_v:.3g} m/s (tolerances {st['origin_tol']:g} m, "
-                 f"{st['rest_tol']:g} m/s)", "max(distance/origin_tol, |v|/rest_tol)",
-                 ratio, 1.0)
+    return _end_state(a, "regulation", a.regulated,
+                      {"distance": a.final_distance, "v": a.final_v,
+                       "origin_tol": st["origin_tol"], "rest_tol": st["rest_tol"]},
+                      "max(distance/origin_tol, |v|/rest_tol)", ratio, 1.0)
 
 
 def _bounded_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     early = _early(a)
     if early is not None:
         return early
-    return RunDecision("holds", f"no state or input reached its bound up to the end "
-                                f"({a.outcome.outcome} at t = {a.t_end:.4g} s)")
+    return RunDecision("holds", "bounded.holds", {"outcome": a.outcome.outcome,
+                                                  "t_end": a.t_end})
 
 
 def _singularity_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     st = res.settings
     if a.singular_approach:  # decided by the approach itself, whatever follows the stop
-        return RunDecision("fails", f"{res.message}; at the stop the distance is "
-                                    f"{a.final_distance:.4g} m, inside |v| / rate bound = "
-                                    f"{abs(a.final_v) / st['rate_bound']:.3g} m where (32) "
-                                    f"can exceed the rate bound (|psi_d dot| = "
-                                    f"{abs(a.psi_d_dot_final):.4g} rad/s); run outcome: "
-                                    f"{a.outcome.outcome}",
-                           {"quantity": "distance at the stop [m]", "value": a.final_distance,
-                            "speed": a.final_v, "psi_d_dot": a.psi_d_dot_final,
-                            "rate_bound": st["rate_bound"],
-                            "zone_radius_v_over_rate_bound": abs(a.final_v) / st["rate_bound"],
-                            "singular_radius": st["singular_radius"],
-                            "exceeds": a.singular_approach})
+        zone = abs(a.final_v) / st["rate_bound"]
+        return RunDecision("fails", "singularity.fails", {
+            "message": res.message, "distance": a.final_distance, "zone": zone,
+            "psi_d_dot": abs(a.psi_d_dot_final), "outcome": a.outcome.outcome},
+            {"quantity": "distance at the stop [m]", "value": a.final_distance,
+             "speed": a.final_v, "psi_d_dot": a.psi_d_dot_final, "rate_bound": st["rate_bound"],
+             "zone_radius_v_over_rate_bound": zone, "singular_radius": st["singular_radius"],
+             "exceeds": a.singular_approach})
     early = _early(a)
     if early is not None:
         return early
-    return RunDecision("holds", f"minimum distance to the origin {a.min_distance:.4g} m "
-                                f"(singular radius {st['singular_radius']:g} m)")
+    return RunDecision("holds", "singularity.holds", {"min_distance": a.min_distance,
+                                                      "singular_radius": st["singular_radius"]})
 
 
 def _heading_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    st = res.settings
-    early = _early(a)
-    if early is not None:
-        return early
-    if a.heading_converged:
-        return RunDecision("holds", f"{_where(a)} e_psi = {a.final_heading_error:.3g} rad")
-    return _fail(f"{_where(a)} e_psi = {a.final_heading_error:.3g} rad (tolerance "
-                 f"{st['upright_tol']:g})", "|e_psi(end)| [rad]",
-                 abs(a.final_heading_error), st["upright_tol"])
+    tol = res.settings["upright_tol"]
+    return _end_state(a, "heading", a.heading_converged,
+                      {"e": a.final_heading_error, "tol": tol}, "|e_psi(end)| [rad]",
+                      abs(a.final_heading_error), tol)
 
 
 def _swing_up_only_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     tol = res.settings["energy_tol"]
     _, rise = energy_monotonicity(res.E, res.e_ref, tol)
     if rise > tol:
-        return _fail(f"|E - e_ref| rises by {rise:.4g} J above its running minimum "
-                     f"(V_E increases)", "max rise of |E - e_ref| [J]", rise, tol)
+        return _fail("energy.rises", {"rise": rise}, "max rise of |E - e_ref| [J]", rise, tol)
     d = _energy_decision(a, res)
-    return RunDecision(d.verdict, f"V_E non-increasing (max rise {rise:.3g} J); {d.reason}",
-                       d.basis)
+    return RunDecision(d.verdict, "energy.monotone", {"rise": rise, "then": d.reason}, d.basis)
 
 
 def _task_decision(a: Assessment, res: SimulationResult) -> RunDecision:
@@ -219,9 +255,10 @@ def _task_decision(a: Assessment, res: SimulationResult) -> RunDecision:
     verdicts = {d.verdict for d in parts.values()}
     verdict = ("fails" if "fails" in verdicts else "holds" if verdicts == {"holds"}
                else "inconclusive")
-    reason = "; ".join(f"{k}: {d.verdict} ({d.reason})" for k, d in parts.items())
+    text = "; ".join(f"{k}: {d.verdict} ({d.reason})" for k, d in parts.items())
     basis = next((d.basis for d in parts.values() if d.verdict == "fails"), {})
-    return RunDecision(verdict, reason, basis, {k: d.verdict for k, d in parts.items()})
+    return RunDecision(verdict, "task", {"parts": text}, basis,
+                       {k: d.verdict for k, d in parts.items()})
 
 
 _DECISIONS = {"swing_up": _energy_decision, "upright": _upright_decision,
@@ -244,9 +281,9 @@ def robust_decision(kind: str, rr: RobustRun) -> tuple[RunDecision, dict[str, st
     verdicts = {key: d.verdict for key, d in per.items()}
     base = per["base"]
     if len(set(verdicts.values())) > 1:
-        return RunDecision("inconclusive", "the robustness runs disagree ("
-                           + ", ".join(f"{k}: {v}" for k, v in verdicts.items())
-                           + f"); base run: {base.reason}"), verdicts
+        return RunDecision("inconclusive", "disagree", {
+            "verdicts": ", ".join(f"{k}: {v}" for k, v in verdicts.items()),
+            "then": base.reason}), verdicts
     return base, verdicts
 
 
@@ -276,13 +313,13 @@ def _witness_state(res: SimulationResult) -> dict[str, Any]:
             "initial_state": dict(zip(MINIMAL_STATE, res.x0.tolist(), strict=True))}
 
 
-def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, equations, statement: str,
-               extra: dict[str, Any], reproduce: str | None = None) -> ClaimResult:
+def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, extra: dict[str, Any],
+               reproduce: str | None = None) -> ClaimResult:
     d, per = robust_decision(kind, rr)
     a, res = rr.assessments["base"], rr.base
     numbers = {"status": a.status, "stop_reason": a.stop_reason, "t_end": a.t_end,
                "message": res.message, "run": a.outcome.as_record(),
-               "verdict_per_run": per, "reason": d.reason,
+               "verdict_per_run": per, "reason": d.reason, "reason_code": d.code,
                "tolerances": _tolerances(rr), "robustness": _robust_numbers(rr),
                **({"parts": d.parts} if d.parts else {}),
                "gains": res.gains, **extra}
@@ -290,12 +327,11 @@ def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, equations, st
     if d.verdict == "fails":
         numbers["severity_basis"] = d.basis
         severity = "changes-the-motion" if d.basis.get("exceeds") else "cosmetic"
-    return ClaimResult(
-        id=cid, equations=list(equations), statement=statement, verdict=d.verdict,
-        summary=d.reason, numbers=numbers, witness=_witness_state(res),
-        reproduce=reproduce or _repro(config, rr.law), law=rr.law, section=SECTION_KEY,
+    return record(
+        cid, verdict=d.verdict, summary=d.reason, numbers=numbers, witness=_witness_state(res),
+        reproduce=reproduce or _repro(config, rr.law), law=rr.law,
         evidence=["simulated"] + (["counterexample"] if d.verdict == "fails" else []),
-        severity=severity, kind=registered_kind(cid))
+        severity=severity)
 
 
 def decide_experiment(config: Config, rr: RobustRun, experiment: str = "section4"
@@ -325,8 +361,7 @@ def decide_experiment(config: Config, rr: RobustRun, experiment: str = "section4
         "heading_converges": {"final_heading": a.final_heading,
                               "final_heading_error": a.final_heading_error},
     }
-    out = [_run_claim(config, rr, f"simulate.{experiment}.{rr.law}.{kind}", kind,
-                      RUN_CLAIMS[kind][0], RUN_CLAIMS[kind][1], extra[kind])
+    out = [_run_claim(config, rr, f"simulate.{experiment}.{rr.law}.{kind}", kind, extra[kind])
            for kind in RUN_KINDS]
     for c in out:
         c.notes.append("The six claims of this run rest on the same three runs (base, tight, "
@@ -340,9 +375,6 @@ def decide_swing_up_only(config: Config, rr: RobustRun) -> ClaimResult:
     a, res = rr.assessments["base"], rr.base
     return _run_claim(
         config, rr, f"simulate.swing_up_only.{rr.law}.energy", "energy",
-        ("24", "25", "26", "27", "29"),
-        "(24)-(29): with the energy law alone (k_p = k_v = 0) V_E = E^2/2 is non-increasing "
-        "and E converges to 0 from the Section 4 initial state",
         {"energy_initial": a.energy_initial, "energy_final": a.energy_final,
          "energy_extreme": a.energy_extreme, "energy_final_level": a.energy_final_level,
          "energy_monotone": a.energy_monotone, "t_energy_converged": a.t_energy_converged,
@@ -364,12 +396,8 @@ def decide_damped(config: Config, rr: RobustRun, damping: PDDamping | None = Non
         extra["zeta_range_section4_gains"] = [min(damping.zetas), max(damping.zetas)]
         extra["k_v_for_critical_damping"] = damping.k_v_critical
     c = _run_claim(
-        config, rr, f"simulate.critically_damped.{rr.law}.task", "task",
-        ("24", "30", "38", "40", "51"),
-        "With PD gains that satisfy the paper's stated condition (critically damped, k_v = "
-        "2 sqrt(k_p (M + m))) and otherwise the Section 4 values, the law achieves the task: "
-        "the robot is regulated to the origin and the pendulum is at rest upright",
-        extra, _repro(config, rr.law) + f"  # with [gains] k_v = {res.gains['k_v']:.6g}")
+        config, rr, f"simulate.critically_damped.{rr.law}.task", "task", extra,
+        _repro(config, rr.law) + f"  # with [gains] k_v = {res.gains['k_v']:.6g}")
     c.summary = f"k_v = {res.gains['k_v']:.4g}: {c.summary}"
     c.notes.append("Whether the Section 4 gains k_p = 0.8, k_v = 0.16 meet the damping "
                    "condition is judged by lyapunov.pd_damping (they do not).")
@@ -539,27 +567,21 @@ def decide_all(config: Config, ex: ExperimentResult) -> list[ClaimResult]:
 
 
 # ---------------------------------------------------------------- registry
-def _section4_check(law: str, kind: str):
-    def check(config: Config, *, quick: bool = False) -> ClaimResult:
-        rr = experiment_run(config, "section4", law, ExperimentSettings.from_config(config, quick))
-        return next(c for c in decide_experiment(config, rr, "section4")
-                    if c.id.endswith(f".{kind}"))
-    return check
+_DECIDE = {"section4": lambda c, rr: decide_experiment(c, rr, "section4"),
+           "swing_up_only": lambda c, rr: [decide_swing_up_only(c, rr)],
+           "critically_damped": lambda c, rr: [decide_damped(c, rr, pd_damping(c))]}
+"""Experiment -> its decide function (the claims of one law's robust run)."""
 
 
-def _swing_up_only_check(law: str):
-    def check(config: Config, *, quick: bool = False) -> ClaimResult:
-        settings = ExperimentSettings.from_config(config, quick)
-        return decide_swing_up_only(config, experiment_run(config, "swing_up_only", law,
-                                                           settings))
-    return check
-
-
-def _damped_check(law: str):
-    def check(config: Config, *, quick: bool = False) -> ClaimResult:
-        settings = ExperimentSettings.from_config(config, quick)
-        return decide_damped(config, experiment_run(config, "critically_damped", law, settings),
-                             pd_damping(config))
+def _run_check(cid: str, experiment: str, law: str):
+    """The check of claim ``cid`` of ``simulate.<experiment>.<law>.*``: the experiment's
+    robust run (once per session) decided by :data:`_DECIDE`."""
+    def check(session: Session) -> ClaimResult:
+        def run():
+            rr = experiment_run(session.config, experiment, law,
+                                ExperimentSettings.from_config(session.config, session.quick))
+            return {c.id: c for c in _DECIDE[experiment](session.config, rr)}
+        return session.memoised(("simulate", experiment, law), run)[cid]
     return check
 
 
@@ -578,19 +600,13 @@ def _change_check(change_id: str):
     return check
 
 
-for _law in laws.LAW_NAMES:
-    for _kind in RUN_KINDS:
-        register(f"simulate.section4.{_law}.{_kind}", RUN_CLAIMS[_kind][0],
-                 f"{RUN_CLAIMS[_kind][1]} ({_law} law)", SECTION_KEY)(
-            _section4_check(_law, _kind))
-    register(f"simulate.swing_up_only.{_law}.energy", ("24", "25", "26", "27", "29"),
-             f"with k_p = k_v = 0, V_E non-increasing and E -> 0 ({_law} law)",
-             SECTION_KEY)(_swing_up_only_check(_law))
-
-for _law in laws.LAW_NAMES:
-    register(f"simulate.critically_damped.{_law}.task", ("24", "30", "38", "40", "51"),
-             f"with critically damped PD gains the robot reaches the origin and the pendulum "
-             f"rests upright ({_law} law)", SECTION_KEY, kind="suite-design")(_damped_check(_law))
+_ROWS = [(f"simulate.section4.{law}.{kind}", *RUN_CLAIMS[kind], "paper-claim", "section4", law)
+         for law in laws.LAW_NAMES for kind in RUN_KINDS]
+_ROWS += [(f"simulate.{ex}.{law}.{kind}", eqs, stmt, rkind, ex, law)
+          for ex, (kind, eqs, stmt, rkind) in EXPERIMENT_CLAIMS.items() for law in laws.LAW_NAMES]
+for _id, _eqs, _stmt, _kind, _ex, _law in _ROWS:
+    register(_id, _eqs, f"{_stmt} ({_law} law)", SECTION_KEY, session=True, kind=_kind)(
+        _run_check(_id, _ex, _law))
 
 for _cid, (_ceqs, _keys, _cst, _) in LAW_CHANGE_CLAIMS.items():
     register(f"simulate.law_change.{_cid}", _ceqs, _cst, SECTION_KEY,
