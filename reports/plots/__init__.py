@@ -28,6 +28,17 @@ def plotter(kind: str):
     return deco
 
 
+def save(fig, path: Path, dpi: int = 90) -> Path:
+    """Lay out Matplotlib figure ``fig``, write it to ``path`` as PNG and close it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    out = path.with_suffix(".png")
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
 def _load_all() -> None:
     for info in pkgutil.iter_modules(__path__):
         importlib.import_module(f"{__name__}.{info.name}")

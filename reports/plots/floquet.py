@@ -12,18 +12,13 @@ import numpy as np
 from matplotlib.colors import LogNorm
 
 from reports.plots import plotter
+from reports.plots import save as _save
 
 _STYLE = {"printed/reduction": ("tab:red", "o", "printed law (reduction)"),
           "corrected/reduction": ("tab:blue", "s", "corrected law (reduction)"),
           "printed/printed51": ("tab:orange", "^", "(51) as printed")}
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    out = path.with_suffix(".png")
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
 
 
 @plotter("floquet.period")

@@ -11,6 +11,7 @@ from matplotlib.ticker import FixedLocator
 from PIL import Image
 
 from reports.plots import plotter
+from reports.plots import save as _save
 
 COLORS = {"printed": "tab:red", "corrected": "tab:blue"}
 PAPER_LABELS = ("x [m]", "y [m]", r"heading $\psi$ [rad]", r"$\dot x$ [m/s]", r"$\dot y$ [m/s]",
@@ -28,12 +29,6 @@ def _break_wraps(a: np.ndarray) -> np.ndarray:
     return np.insert(a, jumps + 1, np.nan)
 
 
-def _save(fig, path: Path, dpi: int = 90) -> Path:
-    out = path.with_suffix(".png")
-    fig.tight_layout()
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
 
 
 @plotter("simulate.states")
