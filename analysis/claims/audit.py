@@ -646,4 +646,5 @@ CLAIMS: tuple[tuple[str, tuple[str, ...], str, Callable[..., ClaimResult]], ...]
 
 for _row in CLAIMS:
     register(*_row[:3], SECTION,
-             kind="suite-check" if _row[0].startswith("model.") else "paper-claim")(_row[3])
+             kind="suite-check" if _row[0].startswith("model.") else "paper-claim")(
+        lambda s, f=_row[3]: f(s.config, s.quick))

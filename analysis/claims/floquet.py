@@ -340,4 +340,4 @@ CLAIMS = (
 
 for _cid, _eqs, _stmt, _decide in CLAIMS:
     register(_cid, _eqs, _stmt, SECTION)(
-        lambda config, quick, d=_decide: d(config, FloquetSettings.from_config(config, quick)))
+        lambda s, d=_decide: d(s.config, FloquetSettings.from_config(s.config, s.quick)))

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, record, register
+from analysis.claims.registry import ClaimResult, Session, record, register
 from analysis.config import Config, reproduce_command
 from analysis.numerics.exact import lyapunov_certificate
 from analysis.studies.lqr import LQRAnalysis, analyse
@@ -141,6 +141,7 @@ def decide(an: LQRAnalysis, config: Config) -> list[ClaimResult]:
 
 
 @register(LINEAR_CATCH_ID, LINEAR_CATCH_EQUATIONS, LINEAR_CATCH_STATEMENT, SECTION_KEY)
-def check_linear_catch(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``lqr.linear_catch`` for ``config`` (the study is the same in quick mode)."""
-    return decide_linear_catch(analyse(config), config)
+def check_linear_catch(session: Session) -> ClaimResult:
+    """``lqr.linear_catch`` for the session's config (the study is the same in quick
+    mode)."""
+    return decide_linear_catch(analyse(session.config), session.config)

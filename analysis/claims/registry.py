@@ -352,11 +352,12 @@ def registered_kind(id: str) -> str:
 
 
 def register(id: str, equations: tuple[str, ...], statement: str, section: str, *,
-             session: bool = False, kind: str = "paper-claim"):
-    """Decorator adding a check function to the registry under ``id``.
+             kind: str = "paper-claim"):
+    """Decorator adding a check function ``fn(session)`` to the registry under ``id``.
 
-    The function is ``fn(config, *, quick=False)``, or ``fn(session)`` with ``session``.
-    ``kind`` (one of :data:`KINDS`) says whether the claim is the paper's or the suite's.
+    The function takes the :class:`Session` (its ``config`` and ``quick``, and the results
+    other claims share) and returns the record; ``kind`` (one of :data:`KINDS`) says whether
+    the claim is the paper's or the suite's.  This is the one way to register a claim.
     """
     if kind not in KINDS:
         raise ValueError(f"{id}: kind must be one of {KINDS}, got {kind!r}")
@@ -364,8 +365,7 @@ def register(id: str, equations: tuple[str, ...], statement: str, section: str, 
     def deco(fn: Callable[..., ClaimResult]) -> Callable[..., ClaimResult]:
         if id in REGISTRY:
             raise ValueError(f"claim id {id!r} registered twice")
-        run = fn if session else (lambda s: fn(s.config, quick=s.quick))
-        REGISTRY[id] = Claim(id, tuple(equations), statement, section, run, kind)
+        REGISTRY[id] = Claim(id, tuple(equations), statement, section, fn, kind)
         return fn
 
     return deco

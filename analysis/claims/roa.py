@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, record, register
+from analysis.claims.registry import ClaimResult, Session, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.hybrid import HybridSettings
 from analysis.config.sections.roa import ROASettings
@@ -511,19 +511,24 @@ def _runs_or_failure(config: Config, quick: bool) -> list[HybridRun] | CheckFail
 
 
 @register(CATCH_REGION_ID, (), CATCH_REGION_STATEMENT, SECTION_KEY, kind="suite-design")
-def check_catch_region(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``roa.catch_region`` for ``config`` (a failure of a method: ``inconclusive``)."""
+def check_catch_region(session: Session) -> ClaimResult:
+    """``roa.catch_region`` for the session's config (a failure of a method:
+    ``inconclusive``)."""
+    config = session.config
     try:
-        an: ROAAnalysis | CheckFailure = analyse(config, ROASettings.from_config(config, quick))
+        an: ROAAnalysis | CheckFailure = analyse(config, ROASettings.from_config(
+            config, session.quick))
     except CHECK_ERRORS as exc:
         an = CheckFailure.of(exc)
     return decide_catch_region(an, config)
 
 
 @register(ROBUST_ID, (), ROBUST_STATEMENT, SECTION_KEY, kind="suite-check")
-def check_catch_robustness(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``roa.catch_robustness`` for ``config`` (a failure of a method: ``inconclusive``)."""
-    st = ROASettings.from_config(config, quick)
+def check_catch_robustness(session: Session) -> ClaimResult:
+    """``roa.catch_robustness`` for the session's config (a failure of a method:
+    ``inconclusive``)."""
+    config = session.config
+    st = ROASettings.from_config(config, session.quick)
     try:
         rob: dict[str, Robustness] | CheckFailure = robustness_study(config, st)
     except CHECK_ERRORS as exc:
@@ -532,13 +537,15 @@ def check_catch_robustness(config: Config, *, quick: bool = False) -> ClaimResul
 
 
 @register(SECTION4_ID, SECTION4_EQUATIONS, SECTION4_STATEMENT, SECTION_KEY, kind="suite-design")
-def check_hybrid_section4(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``roa.hybrid.section4`` for ``config``."""
-    return decide_hybrid_section4(_runs_or_failure(config, quick), config)
+def check_hybrid_section4(session: Session) -> ClaimResult:
+    """``roa.hybrid.section4`` for the session's config."""
+    return decide_hybrid_section4(_runs_or_failure(session.config, session.quick),
+                                  session.config)
 
 
 @register(DAMPED_ID, DAMPED_EQUATIONS, DAMPED_STATEMENT, SECTION_KEY, kind="suite-design")
-def check_hybrid_critically_damped(config: Config, *, quick: bool = False) -> ClaimResult:
-    """``roa.hybrid.critically_damped`` for ``config``."""
-    return decide_hybrid_critically_damped(_runs_or_failure(config, quick), config)
+def check_hybrid_critically_damped(session: Session) -> ClaimResult:
+    """``roa.hybrid.critically_damped`` for the session's config."""
+    return decide_hybrid_critically_damped(_runs_or_failure(session.config, session.quick),
+                                           session.config)
 

@@ -594,9 +594,9 @@ def law_change_check(config: Config, cid: str, n_states: int,
 
 
 def _change_check(change_id: str):
-    def check(config: Config, *, quick: bool = False) -> ClaimResult:
-        n = ExperimentSettings.from_config(config, quick).law_change_states
-        return law_change_check(config, change_id, n)
+    def check(session: Session) -> ClaimResult:
+        n = ExperimentSettings.from_config(session.config, session.quick).law_change_states
+        return law_change_check(session.config, change_id, n)
     return check
 
 
@@ -605,7 +605,7 @@ _ROWS = [(f"simulate.section4.{law}.{kind}", *RUN_CLAIMS[kind], "paper-claim", "
 _ROWS += [(f"simulate.{ex}.{law}.{kind}", eqs, stmt, rkind, ex, law)
           for ex, (kind, eqs, stmt, rkind) in EXPERIMENT_CLAIMS.items() for law in laws.LAW_NAMES]
 for _id, _eqs, _stmt, _kind, _ex, _law in _ROWS:
-    register(_id, _eqs, f"{_stmt} ({_law} law)", SECTION_KEY, session=True, kind=_kind)(
+    register(_id, _eqs, f"{_stmt} ({_law} law)", SECTION_KEY, kind=_kind)(
         _run_check(_id, _ex, _law))
 
 for _cid, (_ceqs, _keys, _cst, _) in LAW_CHANGE_CLAIMS.items():

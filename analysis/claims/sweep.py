@@ -315,4 +315,4 @@ for _cid, _eqs, _stmt, _decide in CLAIMS:
     register(_cid, _eqs, _stmt, SECTION,
              kind="suite-design" if _cid in ("sweep.basin.hybrid", "sweep.tuned_hybrid")
              else "paper-claim")(
-        lambda config, quick, d=_decide: d(report_study(config, quick), reproduce(config, quick)))
+        lambda s, d=_decide: d(report_study(s.config, s.quick), reproduce(s.config, s.quick)))

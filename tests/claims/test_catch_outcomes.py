@@ -16,6 +16,7 @@ from scipy.linalg import solve_continuous_are
 from analysis import config as config_mod
 from analysis.claims import lqr as catch_claims
 from analysis.claims import roa as roa_claims
+from analysis.claims.registry import REGISTRY
 from analysis.config.sections.lqr import LQRSettings
 from analysis.config.sections.roa import ROASettings
 from analysis.control import linearize as lin_mod
@@ -125,12 +126,12 @@ def test_catch_region_inconclusive_when_a_certified_slice_state_does_not_converg
 
 # ------------------------------------------------------------------ roa.catch_robustness
 def test_catch_robustness_holds_on_a_tiny_box_and_fails_on_a_huge_one():
-    r = roa_claims.check_catch_robustness(
+    r = REGISTRY[roa_claims.ROBUST_ID].check(
         make_config(roa={"robust_box": 0.002, "robust_scalings": [0.001]}), quick=True)
     assert r.verdict == "holds" and r.evidence == ["sampled"] and r.problems() == []
     assert r.numbers["largest_clean_box"] == 0.002 and r.kind == "suite-check"
     assert "not a proof" in r.summary
-    r2 = roa_claims.check_catch_robustness(
+    r2 = REGISTRY[roa_claims.ROBUST_ID].check(
         make_config(roa={"robust_box": 0.6, "robust_scalings": [0.6]}), quick=True)
     assert r2.verdict == "fails" and r2.severity == "changes-a-conclusion"
     assert r2.evidence == ["counterexample", "sampled"] and r2.problems() == []
@@ -153,14 +154,15 @@ def test_hybrid_section4_paper_gains_escape_and_damped_gains_hold():
     """With the paper's gains the hybrid never switches and its run escapes in finite time
     (a bound at t = 3.23 s, confirmed past the stop): a decided failure; with critically
     damped gains it holds."""
-    r = roa_claims.check_hybrid_section4(make_config(hybrid=LEVELS), quick=True)
+    r = REGISTRY[roa_claims.SECTION4_ID].check(make_config(hybrid=LEVELS), quick=True)
     assert r.verdict == "fails" and "escapes in finite time" in r.summary
     assert "counterexample" in r.evidence and r.problems() == []
     run = r.numbers["run"][0]
     assert run["outcome"] == "escaped" and run["escape"]["confirmed"]
     assert r.numbers["severity_basis"]["run_outcome"] == "escaped"
     kv = critical_gains(PAPER)["k_v"]
-    r2 = roa_claims.check_hybrid_section4(make_config(hybrid=LEVELS, gains={"k_v": kv}), quick=True)
+    r2 = REGISTRY[roa_claims.SECTION4_ID].check(make_config(hybrid=LEVELS, gains={"k_v": kv}),
+                                                quick=True)
     assert r2.verdict == "holds" and r2.evidence == ["simulated"] and r2.problems() == []
 
 
@@ -182,15 +184,15 @@ def test_hybrid_section4_numerical_stop_is_inconclusive():
 def test_hybrid_section4_fails_when_the_run_ends_before_the_catch():
     # a horizon of 2 s: the run completes without a catch, not upright at the origin
     cfg = make_config(hybrid=LEVELS, simulation={"t_final": 2.0})
-    r = roa_claims.check_hybrid_section4(cfg, quick=True)
+    r = REGISTRY[roa_claims.SECTION4_ID].check(cfg, quick=True)
     assert r.verdict == "fails" and r.severity == "changes-the-motion"
     assert "severity_basis" in r.numbers and r.problems() == []
 
 
 def test_hybrid_critically_damped_holds_and_escapes_with_the_printed_law():
-    r = roa_claims.check_hybrid_critically_damped(make_config(hybrid=LEVELS), quick=True)
+    r = REGISTRY[roa_claims.DAMPED_ID].check(make_config(hybrid=LEVELS), quick=True)
     assert r.verdict == "holds" and r.problems() == []
-    r2 = roa_claims.check_hybrid_critically_damped(
+    r2 = REGISTRY[roa_claims.DAMPED_ID].check(
         make_config(hybrid=LEVELS | {"law": "printed"}), quick=True)
     # the printed swing-up diverges (a [simulate] bound at t = 9.2 s) and the continuation
     # past the stop confirms the escape: a decided failure

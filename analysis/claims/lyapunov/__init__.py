@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from functools import partial
 from typing import Any
 
 from analysis.claims.lyapunov import energy as ecl
@@ -133,7 +132,7 @@ for _key, _eqs, _stmt, _ in CLAIMS:
         _id = ecl.claim_id(_key, _law)
         register(_id, _eqs, f"{_stmt} ({_law} law)" if _law else _stmt, SECTION,
                  kind="suite-check" if _key == "trajectory" else "paper-claim")(
-            partial(check, _key, law=_law or "printed"))
+            lambda s, k=_key, law=_law or "printed": check(k, s.config, law, quick=s.quick))
         LAW_OF[_id], KEY_OF[_id] = _law, _key
 
 

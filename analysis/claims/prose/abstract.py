@@ -22,19 +22,17 @@ from analysis.claims.prose.common import (
     OK,
     PROSE,
     S4_SINGULAR,
-    SECTION,
     claim,
     inconclusive_from,
     record,
     rest,
     section4,
-    statement,
     undecided,
     worst_severity,
 )
 from analysis.claims.prose.energy import paper_has_catch
 from analysis.claims.prose.heading import energy_at
-from analysis.claims.registry import REGISTRY, ClaimResult, Session, register
+from analysis.claims.registry import REGISTRY, ClaimResult, Session
 from analysis.control.linearize import brockett_gap
 from analysis.studies import prose as pst
 from analysis.studies import prose_runs as runs
@@ -64,10 +62,6 @@ def run_claims(session: Session) -> list[ClaimResult]:
     """Every prose claim, in the paper's order, sharing ``session``'s results."""
     return [REGISTRY[cid].check(session.config, quick=session.quick, session=session)
             for cid in ORDER]
-
-
-def _reg(cid: str):
-    return register(cid, PROSE[cid][2], statement(cid), SECTION)
 
 
 # ---------------------------------------------------------------- abstract

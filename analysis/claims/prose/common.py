@@ -223,7 +223,7 @@ def statement(cid: str) -> str:
 def claim(cid: str):
     """Register the prose claim ``cid`` (equations and statement from :data:`PROSE`); the
     decorated function takes the :class:`~analysis.claims.registry.Session`."""
-    return register(cid, PROSE[cid][2], statement(cid), SECTION, session=True)
+    return register(cid, PROSE[cid][2], statement(cid), SECTION)
 
 
 def resolve(cid: str, law: str | None = None) -> str:

@@ -9,28 +9,21 @@ import numpy as np
 
 from analysis.claims.prose.common import (
     OK,
-    PROSE,
-    SECTION,
     claim,
     inconclusive_from,
     record,
     rest,
     section4,
-    statement,
     undecided,
     worst_severity,
 )
 from analysis.claims.prose.heading import energy_at, start_lateral_velocity
-from analysis.claims.registry import ClaimResult, Session, register
+from analysis.claims.registry import ClaimResult, Session
 from analysis.config import CONSTRAINT_TOL
 from analysis.studies.simulate import ExperimentSettings, experiment_run
 
 PSI_D_DDOT_TOL = 1e-6
 """``|psi_d ddot|`` above this on the aligned set refutes "(46) gives psi_d ddot = 0"."""
-
-
-def _reg(cid: str):
-    return register(cid, PROSE[cid][2], statement(cid), SECTION)
 
 
 # ---------------------------------------------------------------- Section 4
