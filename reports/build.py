@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from analysis.claims import defects as defects_mod
+from analysis.claims import severity
 from analysis.claims.registry import REGISTRY, Session, settle
 from analysis.config import Config
 from analysis.config.io import progress, to_jsonable
@@ -159,7 +159,9 @@ def collect(config: Config, quick: bool, only: list[str] | None = None,
         if on_done is not None:
             on_done(done[PROSE_KEY])
     out = sorted(done.values(), key=lambda s: s.order)
-    defects_mod.assess([c for s in out for c in s.claims])
+    # the defects' severities, by the rule of a lone section command: the records their
+    # effects are read from are computed when ``only`` left them out
+    severity.settle([c for s in out for c in s.claims], config, quick)
     return out
 
 

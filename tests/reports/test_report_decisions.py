@@ -111,3 +111,20 @@ def test_a_section_run_alone_gives_the_reports_severities(paper_quick_report, ru
     moved = alone[("lyapunov.printed.eq27", "printed")]
     assert moved["severity"] == "changes-the-motion"
     assert moved["numbers"]["severity_from_defects"]["check_estimate"] == "changes-a-conclusion"
+
+
+def test_a_report_of_some_sections_gives_the_full_reports_severities(paper_quick_report):
+    """``report --only sweep`` computes the records the defects' effects are read from, as a
+    lone section command does: the sweep's failing basins keep the full report's severity
+    (assessed on the sweep's records alone, they read changes-a-conclusion)."""
+    from analysis import config as config_mod
+    from reports import build as build_mod
+    part = [c for s in build_mod.collect(config_mod.load(None), True, only=["sweep"])
+            for c in s.claims]
+    full = {(c.id, c.law): c for c in _records(paper_quick_report)}
+    assert part and all((c.id, c.law) in full for c in part)
+    differ = {(c.id, c.law): (c.severity, full[c.id, c.law].severity) for c in part
+              if (c.verdict, c.severity) != (full[c.id, c.law].verdict,
+                                             full[c.id, c.law].severity)}
+    assert differ == {}
+    assert any(c.verdict == "fails" and c.severity == "changes-the-motion" for c in part)
