@@ -37,7 +37,7 @@ from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.names import GAIN_NAMES, STATE_NAMES
 from analysis.studies.sweep import SweepStudy, report_study
-from analysis.studies.sweep.basins import TIGHT
+from analysis.studies.sweep.basins import TIGHT, Recheck
 
 SECTION = "sweep"
 SUCCESS_THRESHOLD = 0.95
@@ -53,13 +53,39 @@ BASIN_STATEMENTS = {
               "prescribes) catches the pendulum upright at the origin from almost all "
               "starts near the Section 4 experiment (paper gains).",
 }
-CORRECTIONS = {
-    "corrected": "the printed law (40), (38) replaced by the law derived from the model "
-                 "(analysis/control/laws.py, corrected)",
-    "hybrid": "swing-up by the {law} law until V_c <= rho_in = {rho_in:.4g}, then the catch "
-              "LQR (back to swing-up at V > rho_out = {rho_out:.4g})",
+REASONS: dict[str, str] = {
+    "basin": "{controller}: {pct:.1f} % of {n} starts on the (theta0, thetadot0) map around the "
+             "Section 4 start are caught upright at the origin within {t_final:g} s (threshold "
+             "{threshold:.0f} %); diverged {cnt[diverged]}, reached the heading singularity "
+             "{cnt[singular]} (escapes confirmed past the stop {oc[escaped]}), undecided "
+             "{n_undecided} (not caught in the horizon {cnt[horizon]}, numerical stops "
+             "{oc[numerical]}); {reason}.",
+    "basin.empty": "the map has no starts",
+    "basin.holds": "success share at or above the threshold",
+    "basin.undecided": "{n_undecided} runs stopped undecided; counted as successes they would "
+                       "reach the threshold",
+    "basin.witness": "the witness changes its outcome under the tight integrator",
+    "basin.fails": "below the threshold even with every undecided run counted a success",
+    "tuned": "Tuned hybrid ({law} swing-up law, gains and switch level by seeded differential "
+             "evolution on {n_starts} starts): {pct:.1f} % of {n} held-out seeded starts caught "
+             "upright at the origin within {t_final:g} s with wheel torques <= "
+             "{torque_bound:g} N m; with the paper's gains {paper:.1f} %{robust}; {reason}.",
+    "tuned.robust": "; under +-{error:.0f} % in M, m, J, l {success:.1f} % (worst {worst_set}: "
+                    "{worst:.1f} %)",
+    "tuned.empty": "no validation starts",
+    "tuned.paper": "the paper's gains already reach the threshold",
+    "tuned.tuned": "the tuned gains reach the threshold",
+    "tuned.none": "the search found no gains reaching the threshold (no proof that none exist)",
+    "correction.corrected": "the printed law (40), (38) replaced by the law derived from the "
+                            "model (analysis/control/laws.py, corrected)",
+    "correction.hybrid": "swing-up by the {law} law until V_c <= rho_in = {rho_in:.4g}, then the "
+                         "catch LQR (back to swing-up at V > rho_out = {rho_out:.4g})",
+    "gain": "{name} = {value:.4g}",
+    "correction.tuned": "tuned gains {tuned}, rho_in = {rho_in:.4g}, rho_out = "
+                        "{rho_out:.4g} (paper: {paper}, rho_in = {paper_rho_in:.4g})",
 }
-"""What a basin claim's holds-after-correction changed, per controller."""
+"""Reason code -> the template of a summary, of a verdict's reason or (``correction.*``:
+per basin controller, and the tuned gains) of a holds-after-correction's change."""
 TUNED_EQUATIONS = ("20", "30", "38", "40")
 TUNED_STATEMENT = ("Energy shaping with a linear controller near the upright (Introduction) "
                    "brings the system upright at the origin from almost all initial "
@@ -71,10 +97,27 @@ def reproduce(config: Config, quick: bool) -> str:
     return reproduce_command("sweep", config, "--quick" if quick else "")
 
 
+def _say(code: str, **values: Any) -> str:
+    """The words of :data:`REASONS` for ``code`` with ``values``."""
+    return REASONS[code].format(**values)
+
+
+def _tolerances(st) -> dict[str, Any]:
+    return {"method": st.method, "rtol": st.rtol, "atol": st.atol}
+
+
 def _integrator(ctx) -> dict[str, Any]:
-    st = ctx.settings
-    return {"method": st.method, "rtol": st.rtol, "atol": st.atol, "horizon": st.t_final,
+    return {**_tolerances(ctx.settings), "horizon": ctx.settings.t_final,
             "tight_recheck": dict(TIGHT)}
+
+
+def _state(x) -> dict[str, float]:
+    return dict(zip(STATE_NAMES, np.asarray(x).tolist(), strict=True))
+
+
+def _run(r: Recheck | None) -> list[dict[str, Any]]:
+    """The outcome record of a re-simulated start (``[]`` without one)."""
+    return [] if r is None or r.outcome is None else [r.outcome.as_record()]
 
 
 def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: bool,
@@ -91,16 +134,14 @@ def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: 
         The law is not the printed one (a holds is a holds-after-correction).
     """
     if n == 0:
-        return "inconclusive", "the map has no starts"
+        return "inconclusive", _say("basin.empty")
     if n_success / n >= threshold:
-        return ("holds-after-correction" if corrected else "holds"), "success share at or " \
-            "above the threshold"
+        return ("holds-after-correction" if corrected else "holds"), _say("basin.holds")
     if (n_success + n_undecided) / n >= threshold:
-        return "inconclusive", (f"{n_undecided} runs stopped undecided; counted as successes "
-                                f"they would reach the threshold")
+        return "inconclusive", _say("basin.undecided", n_undecided=n_undecided)
     if not witness_consistent:
-        return "inconclusive", "the witness changes its outcome under the tight integrator"
-    return "fails", "below the threshold even with every undecided run counted a success"
+        return "inconclusive", _say("basin.witness")
+    return "fails", _say("basin.fails")
 
 
 def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
@@ -127,14 +168,10 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
     if chk.index is not None:
         i, rc = chk.index, chk.recheck
         status = m.result.status_names()[i]
-        witness = {"start": dict(zip(STATE_NAMES, m.starts[i].tolist(), strict=True)),
-                   "status": status, "t_end": float(m.result.t_end[i]),
-                   "final_state": dict(zip(STATE_NAMES, m.result.x_final[i].tolist(),
-                                           strict=True)),
+        witness = {"start": _state(m.starts[i]), "status": status,
+                   "t_end": float(m.result.t_end[i]), "final_state": _state(m.result.x_final[i]),
                    "peak_wheel_torque": m.result.peak_wheel_torque[i].tolist(),
-                   "integrator": {"method": ctx.settings.method, "rtol": ctx.settings.rtol,
-                                  "atol": ctx.settings.atol},
-                   "tight_recheck": rc.as_dict()}
+                   "integrator": _tolerances(ctx.settings), "tight_recheck": rc.as_dict()}
         consistent = rc.status == status and not rc.success
     verdict, reason = basin_verdict(n, n_success, n_undecided, consistent,
                                     controller != "printed")
@@ -150,8 +187,7 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
                      "independent confirmation.")
     numbers = {"success_rate": s["success_rate"], "n": n, "n_success": n_success,
                "n_undecided": n_undecided, "status_counts": cnt, "outcome_counts": oc,
-               "run": [] if base is None or base.outcome is None else [
-                   base.outcome.as_record()],
+               "run": _run(base),
                "threshold": SUCCESS_THRESHOLD, "horizon": ctx.settings.t_final,
                "integrator": _integrator(ctx), "verdict_reason": reason,
                "median_peak_wheel_torque": s["peak_wheel_torque"]["median"],
@@ -162,8 +198,8 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
                                    for a in m.grid.axes], "n": n,
                           "other_coordinates": "from the base start"},
                "base_start": (None if base is None else
-                              {"state": dict(zip(STATE_NAMES, ctx.settings.resolved_base_state,
-                                                 strict=True)), **base.as_dict()})}
+                              {"state": _state(ctx.settings.resolved_base_state),
+                               **base.as_dict()})}
     severity = correction = None
     if verdict == "fails":
         base_ok = bool(base is not None and base.success)
@@ -175,18 +211,14 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
                     "success under the tight integrator, else changes-a-conclusion ('almost "
                     "all initial conditions' is wrong, the experiment stands)"}
     elif verdict == "holds-after-correction":
-        correction = {"kind": "law change", "text": CORRECTIONS[controller].format(
-            law=ctx.swing_law, rho_in=m.rho_in,
+        correction = {"kind": "law change", "text": _say(
+            f"correction.{controller}", law=ctx.swing_law, rho_in=m.rho_in,
             rho_out=m.rho_in * ctx.catch.rho_out / ctx.catch.rho_in)}
     return record(
         f"sweep.basin.{controller}", verdict=verdict,
-        summary=(f"{controller}: {100 * s['success_rate']:.1f} % of {n} starts on the "
-                 f"(theta0, thetadot0) map around the Section 4 start are caught upright at "
-                 f"the origin within {ctx.settings.t_final:g} s (threshold "
-                 f"{100 * SUCCESS_THRESHOLD:.0f} %); diverged {cnt['diverged']}, reached "
-                 f"the heading singularity {cnt['singular']} (escapes confirmed past the "
-                 f"stop {oc['escaped']}), undecided {n_undecided} (not caught in the horizon "
-                 f"{cnt['horizon']}, numerical stops {oc['numerical']}); {reason}."),
+        summary=_say("basin", controller=controller, pct=100 * s["success_rate"], n=n,
+                     t_final=ctx.settings.t_final, threshold=100 * SUCCESS_THRESHOLD, cnt=cnt,
+                     oc=oc, n_undecided=n_undecided, reason=reason),
         numbers=numbers, witness=witness,
         notes=notes + [
             "The witness is the first decided failure in grid order (else the first start "
@@ -201,17 +233,20 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
         evidence=evidence, severity=severity, correction=correction)
 
 
+def _gains(items) -> str:
+    return ", ".join(_say("gain", name=k, value=g) for k, g in items)
+
+
 def tuned_verdict(n_validate: int, paper_rate: float, tuned_rate: float,
                   threshold: float = SUCCESS_THRESHOLD) -> tuple[str, str]:
     """Verdict of the tuned-hybrid claim from the validation rates, and the reason."""
     if n_validate == 0:
-        return "inconclusive", "no validation starts"
+        return "inconclusive", _say("tuned.empty")
     if paper_rate >= threshold:
-        return "holds", "the paper's gains already reach the threshold"
+        return "holds", _say("tuned.paper")
     if tuned_rate >= threshold:
-        return "holds-after-correction", "the tuned gains reach the threshold"
-    return "inconclusive", ("the search found no gains reaching the threshold (no proof that "
-                            "none exist)")
+        return "holds-after-correction", _say("tuned.tuned")
+    return "inconclusive", _say("tuned.none")
 
 
 def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
@@ -231,11 +266,10 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
     if v.index is not None:
         i, rc, res = v.index, v.recheck, v.result
         tight_ok = bool(rc.success and rc.peak_wheel_torque <= st.torque_bound)
-        witness = {"start": dict(zip(STATE_NAMES, v.starts[i].tolist(), strict=True)),
-                   "status": res.status_names()[i], "t_end": float(res.t_end[i]),
-                   "final_radius": float(res.final_radius[i]),
+        witness = {"start": _state(v.starts[i]), "status": res.status_names()[i],
+                   "t_end": float(res.t_end[i]), "final_radius": float(res.final_radius[i]),
                    "peak_wheel_torque": res.peak_wheel_torque[i].tolist(),
-                   "integrator": {"method": st.method, "rtol": st.rtol, "atol": st.atol},
+                   "integrator": _tolerances(st),
                    "tight_recheck": {**rc.as_dict(), "success_within_torque_bound": tight_ok}}
     rate = v.rate
     n_validate = int(v.starts.shape[0])
@@ -244,24 +278,20 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
     evidence = ["simulated", "sampled"] + (["counterexample"] if tight_ok is False else [])
     correction = None
     if verdict == "holds-after-correction":
-        correction = {"kind": "tuned gains", "text": (
-            "tuned gains " + ", ".join(f"{k} = {g:.4g}" for k, g in t.gains.items())
-            + f", rho_in = {t.rho_in:.4g}, rho_out = {ctx.hysteresis * t.rho_in:.4g} (paper: "
-            + ", ".join(f"{k} = {g:.4g}" for k, g in zip(GAIN_NAMES, ctx.gains, strict=True))
-            + f", rho_in = {ctx.catch.rho_in:.4g})")}
+        correction = {"kind": "tuned gains", "text": _say(
+            "correction.tuned", tuned=_gains(t.gains.items()), rho_in=t.rho_in,
+            rho_out=ctx.hysteresis * t.rho_in, paper_rho_in=ctx.catch.rho_in,
+            paper=_gains(zip(GAIN_NAMES, ctx.gains, strict=True)))}
     rob = t.robust.get("tuned", {}) if t.robust else {}
     damp = t.damping.get("tuned", {}) if t.damping else {}
-    rob_txt = (f"; under +-{100 * rob['error']:.0f} % in M, m, J, l "
-               f"{100 * rob['robust_success']:.1f} % (worst {rob['worst_set']}: "
-               f"{100 * rob['worst']:.1f} %)" if rob else "")
     return record(
         "sweep.tuned_hybrid", verdict=verdict,
-        summary=(f"Tuned hybrid ({ctx.swing_law} swing-up law, gains and switch level by seeded "
-                 f"differential evolution on {t.settings.get('n_starts')} starts): "
-                 f"{100 * rate:.1f} % of {n_validate} held-out seeded starts caught upright at "
-                 f"the origin within {st.t_final:g} s with wheel torques <= "
-                 f"{st.torque_bound:g} N m; with the paper's gains {100 * paper:.1f} %"
-                 f"{rob_txt}; {reason}."),
+        summary=_say("tuned", law=ctx.swing_law, n_starts=t.settings.get("n_starts"),
+                     pct=100 * rate, n=n_validate, t_final=st.t_final,
+                     torque_bound=st.torque_bound, paper=100 * paper, reason=reason,
+                     robust=_say("tuned.robust", error=100 * rob["error"],
+                                 success=100 * rob["robust_success"], worst_set=rob["worst_set"],
+                                 worst=100 * rob["worst"]) if rob else ""),
         numbers={"validation_success_within_torque_bound": rate, "paper_gains_rate": paper,
                  "n_validate": n_validate, "tuned_gains": t.gains, "rho_in": t.rho_in,
                  "rho_out": ctx.hysteresis * t.rho_in, "threshold": SUCCESS_THRESHOLD,
@@ -278,8 +308,7 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                  "stopping": t.settings.get("stopping"),
                  "generations": t.settings.get("generations"),
                  "outcome_counts": v.outcome_counts(),
-                 "run": [] if v.recheck is None or v.recheck.outcome is None else [
-                     v.recheck.outcome.as_record()]},
+                 "run": _run(v.recheck)},
         witness=witness,
         notes=["Correction = different gains (the law's structure is the corrected law plus "
                "the LQR catch of analysis/control/hybrid.py).",
