@@ -54,6 +54,49 @@ STMT_HOM = ("The paper's target E = 0 is a homoclinic orbit: the periods of the 
             "diverge like ln(1/|E_ref|) as E_ref -> 0 (suite check; Floquet theory needs a "
             "finite period).")
 
+REASONS: dict[str, str] = {
+    "eq51.empty": "No sampled states: nothing checked.",
+    "eq51": "At {n} sampled ray states (s > 0, all headings) the full closed loop has max "
+            "|psi_ddot| = {worst_pdd:.2g} rad/s^2 and differs from the 1-D field ({fields}) by "
+            "{worst_rel:.2g} (relative, tolerance {tol:g}): {reduction}. {symbolic}. For s < 0 "
+            "the ray is not invariant (|psi_ddot| up to {neg:.3g}{turns}). (51) as printed is "
+            "another system (relative residual up to {printed:.3g}; verdict in lyapunov.eq51).",
+    "eq51.reduction": "the ray is invariant and the 1-D system is the reduction, for both laws",
+    "eq51.not_reduction": "NOT the reduction for the {bad} law",
+    "eq51.proved": "Symbolically (sympy, exact, every s > 0 and heading): tau = 0 and psi_ddot "
+                   "= 0 on the ray for both laws",
+    "eq51.unproved": "No symbolic proof obtained",
+    "eq51.turns": "; e_psi = pi exactly",
+    "ch": "{law} law, {n} periodic E_ref orbits: {n_u} unstable, {n_s} stable, {n_i} "
+          "inconclusive (max nontrivial |mu| from {lo:.4g} to {hi:.4g}); the target E = "
+          "{e_target_mgl:g} m g l {target}. Counts per variant: {variants}.",
+    "ch.homoclinic": "is homoclinic (it contains the upright saddle, E(upright) = "
+                     "{energy_upright_exact} exactly; infinite period): no periodic orbit to "
+                     "apply Floquet theory to",
+    "ch.periodic": "is a periodic orbit (period {period:.6g} s)",
+    "ch.no_period": "has no periodic orbit",
+    "ch.variant": "{variant}: {stable} stable, {unstable} unstable, {inconclusive} inconclusive",
+    "ch.inconclusive": "Inconclusive: {why}. {summary}",
+    "ch.no_orbit": "no orbit of the {law} law",
+    "ch.undecided": "{n_i} of {n} orbits undecided: {reasons}",
+    "ch.restricted": "Floquet theory gives orbital stability of the periodic E_ref orbits (E_ref "
+                     "!= {e_target_mgl:g} m g l, {n_s} checked, all stable) only; the target "
+                     "level itself is homoclinic (no period), so it is not covered.",
+    "hom": "T = a ln(m g l/|E_ref|) + b fitted for |E_ref| <= {fit_max:g} m g l: {sides}; "
+           "shooting periods equal the elliptic periods to {maxdef:.1e} (relative).",
+    "hom.fit": "{side}: slope {slope:.4f} s vs {theory_slope:.4f} s (relative error "
+               "{relative_error:.1e}, tolerance {tol:g}; {n_points} points, fit residual max "
+               "{max_relative_residual:.1e} relative)",
+    "hom.no_fit": "{side}: {n_points} point(s), no fit",
+}
+"""Reason code -> the template of a summary or of one of its parts (``eq51.*``: the ray
+reduction, ``ch.*``: Chung & Hauser, ``hom.*``: the homoclinic limit) or of a correction."""
+
+
+def _say(code: str, **values: Any) -> str:
+    """The words of :data:`REASONS` for ``code`` with ``values``."""
+    return REASONS[code].format(**values)
+
 
 # ------------------------------------------------------------------ the ray reduction
 def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
@@ -74,12 +117,16 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     """
     red, dims = study.check, study.dimensions
     n = int(red["n_states"])
-    inv = {law: red[law]["ray_invariance"] for law in laws.LAW_NAMES}
+
+    def per_law(key):
+        return {law: red[law][key] for law in laws.LAW_NAMES}
+
+    inv, negative = per_law("ray_invariance"), per_law("negative_s")
     bad = [law for law in laws.LAW_NAMES if not inv[law]["holds"]]
     worst_pdd = max(v["max_abs_psi_ddot"] for v in inv.values())
     worst_rel = max(max(v["max_rel_diff_s_ddot"], v["max_rel_diff_theta_ddot"])
                     for v in inv.values())
-    neg = max(red[law]["negative_s"]["max_abs_psi_ddot"] for law in laws.LAW_NAMES)
+    neg = max(v["max_abs_psi_ddot"] for v in negative.values())
     sym = study.symbolic
     proved = bool(sym) and all(sym[law]["s_pos"]["holds"] for law in laws.LAW_NAMES)
     turns = bool(sym) and all(sym[law]["s_neg"]["turns_round"] for law in laws.LAW_NAMES)
@@ -100,33 +147,21 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
                          "from the full loop's (relative > tolerance), else "
                          "changes-a-conclusion (only psi_ddot != 0: the ray is not invariant)"}
     fields = sorted({v.get("reduced_function", "") for v in inv.values()})
-    if n == 0:
-        summary = "No sampled states: nothing checked."
-    else:
-        summary = (f"At {n} sampled ray states (s > 0, all headings) the full closed loop has "
-                   f"max |psi_ddot| = {worst_pdd:.2g} rad/s^2 and differs from the 1-D field "
-                   f"({', '.join(fields)}) by {worst_rel:.2g} (relative, tolerance "
-                   f"{CHECK_TOL:g}): "
-                   + ("the ray is invariant and the 1-D system is the reduction, for both laws"
-                      if not bad else f"NOT the reduction for the {', '.join(bad)} law")
-                   + (". Symbolically (sympy, exact, every s > 0 and heading): tau = 0 and "
-                      "psi_ddot = 0 on the ray for both laws" if proved else
-                      ". No symbolic proof obtained")
-                   + f". For s < 0 the ray is not invariant (|psi_ddot| up to {neg:.3g}"
-                   + ("; e_psi = pi exactly" if turns else "") + "). "
-                   f"(51) as printed is another system (relative residual up to "
-                   f"{eqp['printed']['max_rel_residual']:.3g}; verdict in lyapunov.eq51).")
+    summary = _say("eq51.empty") if n == 0 else _say(
+        "eq51", n=n, worst_pdd=worst_pdd, fields=", ".join(fields), worst_rel=worst_rel,
+        tol=CHECK_TOL, neg=neg, printed=eqp["printed"]["max_rel_residual"],
+        reduction=_say("eq51.not_reduction" if bad else "eq51.reduction", bad=", ".join(bad)),
+        symbolic=_say("eq51.proved" if proved else "eq51.unproved"),
+        turns=_say("eq51.turns") if turns else "")
     witness = inv[bad[0]]["witness"] | {"law": bad[0]} if bad else None
     numbers: dict[str, Any] = {
         "n_states": n, "seed": red["seed"], "tolerance": red["tolerance"],
         "sampling": red["sampling"], "ray_invariance": inv, "symbolic": sym,
         "symbolic_proved": proved,
-        "negative_s": {law: red[law]["negative_s"] for law in laws.LAW_NAMES},
+        "negative_s": negative,
         "eq51_as_printed": {"note": "informational; the verdict on (51) as printed is "
-                                    "lyapunov.eq51",
-                            "eq51": {law: red[law]["eq51"] for law in laws.LAW_NAMES},
-                            "printed51_vs_reduction": {law: red[law]["printed51_vs_reduction"]
-                                                       for law in laws.LAW_NAMES},
+                                    "lyapunov.eq51", "eq51": per_law("eq51"),
+                            "printed51_vs_reduction": per_law("printed51_vs_reduction"),
                             "dimensions": dims}}
     if basis is not None:
         numbers["severity_basis"] = basis
@@ -205,25 +240,18 @@ def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printe
         verdict = "holds"
     rhos = [r.max_nontrivial_modulus for r in found]
     lo, hi = (min(rhos), max(rhos)) if rhos else (math.nan, math.nan)
-    tgt = (f"the target E = {target['e_target_mgl']:g} m g l "
-           + ("is homoclinic (it contains the upright saddle, E(upright) = "
-              f"{target['energy_upright_exact']} exactly; infinite period): no periodic orbit "
-              "to apply Floquet theory to" if target["homoclinic"] else
-              f"is a periodic orbit (period {target['period']:.6g} s)"
-              if target["period_finite"] else "has no periodic orbit"))
-    summary = (f"{law} law, {len(judged)} periodic E_ref orbits: "
-               f"{n_u} unstable, {n_s} stable, {n_i} inconclusive (max nontrivial |mu| from "
-               f"{lo:.4g} to {hi:.4g}); {tgt}. Counts per variant: "
-               + "; ".join(f"{k}: {v['stable']} stable, {v['unstable']} unstable, "
-                           f"{v['inconclusive']} inconclusive" for k, v in counts.items())
-               + ".")
+    tgt = _say("ch.homoclinic" if target["homoclinic"] else
+               "ch.periodic" if target["period_finite"] else "ch.no_period", **target)
+    summary = _say("ch", law=law, n=len(judged), n_u=n_u, n_s=n_s, n_i=n_i, lo=lo, hi=hi,
+                   e_target_mgl=target["e_target_mgl"], target=tgt,
+                   variants="; ".join(_say("ch.variant", variant=k, **v)
+                                      for k, v in counts.items()))
     severity = correction = None
     if verdict == "inconclusive":
-        why = (f"no orbit of the {law} law" if not judged else
-               f"{n_i} of {len(judged)} orbits undecided: "
-               + "; ".join(sorted({"; ".join(r.reasons) for r in judged
-                                   if r.verdict == "inconclusive"}))[:300])
-        summary = f"Inconclusive: {why}. " + summary
+        why = (_say("ch.undecided", n_i=n_i, n=len(judged), reasons="; ".join(sorted(
+            {"; ".join(r.reasons) for r in judged if r.verdict == "inconclusive"}))[:300])
+               if judged else _say("ch.no_orbit", law=law))
+        summary = _say("ch.inconclusive", why=why, summary=summary)
     numbers: dict[str, Any] = {
         "judged_law": law, "counts": counts,
         "judged": {"stable": n_s, "unstable": n_u, "inconclusive": n_i},
@@ -237,11 +265,8 @@ def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printe
                     "outside the unit circle contradicts that conclusion (the argument's "
                     "result), whatever the target level"}
     if verdict == "holds-after-correction":
-        correction = {"kind": "restricted claim",
-                      "text": f"Floquet theory gives orbital stability of the periodic E_ref "
-                              f"orbits (E_ref != {target['e_target_mgl']:g} m g l, {n_s} "
-                              f"checked, all stable) only; the target level itself is "
-                              f"homoclinic (no period), so it is not covered."}
+        correction = {"kind": "restricted claim", "text": _say(
+            "ch.restricted", e_target_mgl=target["e_target_mgl"], n_s=n_s)}
     evidence = ["simulated", "symbolic"] + (["counterexample"] if verdict == "fails" else [])
     return record(
         "floquet.chung_hauser", verdict=verdict,
@@ -289,12 +314,9 @@ def decide_homoclinic(study: HomoclinicStudy, config: Config) -> ClaimResult:
     found = [r for r in sweep if r.period is not None]
     maxdef = max((abs(r.orbit_check.get("period_defect", 0.0)) / r.elliptic_period
                   for r in found), default=float("nan"))
-    parts = [f"{k}: slope {v['slope']:.4f} s vs {v['theory_slope']:.4f} s (relative error "
-             f"{v['relative_error']:.1e}, tolerance {SLOPE_TOL:g}; {v['n_points']} points, fit "
-             f"residual max {v['max_relative_residual']:.1e} relative)"
-             for k, v in slopes.items() if "slope" in v]
-    parts += [f"{k}: {v['n_points']} point(s), no fit" for k, v in slopes.items()
-              if "slope" not in v]
+    parts = [_say("hom.fit", side=k, tol=SLOPE_TOL, **v) for k, v in slopes.items()
+             if "slope" in v]
+    parts += [_say("hom.no_fit", side=k, **v) for k, v in slopes.items() if "slope" not in v]
     fit_max = next(iter(slopes.values()))["fit_max_mgl"] if slopes else float("nan")
     numbers: dict[str, Any] = {
         "slopes": slopes, "slope_tolerance": SLOPE_TOL, "residual_tolerance": RESIDUAL_TOL,
@@ -313,9 +335,7 @@ def decide_homoclinic(study: HomoclinicStudy, config: Config) -> ClaimResult:
                     "leaves those conclusions unconfirmed"}
     return record(
         "floquet.homoclinic_limit", verdict=verdict,
-        summary=(f"T = a ln(m g l/|E_ref|) + b fitted for |E_ref| <= {fit_max:g} m g l: "
-                 + "; ".join(parts)
-                 + f"; shooting periods equal the elliptic periods to {maxdef:.1e} (relative)."),
+        summary=_say("hom", fit_max=fit_max, sides="; ".join(parts), maxdef=maxdef),
         numbers=numbers,
         notes=["Theory (closed form): T = 4 sqrt(l/g) K(k^2) (swinging), 2 sqrt(l/g) "
                "K(1/k^2)/k (rotating), k^2 = 1 + E_ref/(2 m g l); K(m) ~ ln(4/sqrt(1-m)) gives "
