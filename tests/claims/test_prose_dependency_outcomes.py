@@ -1,5 +1,6 @@
-"""A restating prose claim driven through its real ``check_*`` by a change of the input its
-dependency decides on (not by made-up dependency records).
+"""A restating prose claim driven through its registered check (its ``inputs`` and
+``decide_*``) by a change of the input its dependency decides on (not by made-up dependency
+records).
 
 ``prose.s3_Vpsi_for_positive_gains`` rests on ``lyapunov.eq36_37`` and
 ``lyapunov.corrected.eq38``; with ``k_psidot = 1`` the V_psi of (36) is the unit-weight one,

@@ -1,10 +1,10 @@
-"""The prose claims rest on the records they name, through their real ``check_*``.
+"""The prose claims rest on the records they name, through their registered checks.
 
 In the paper's ``report --quick`` (the session's shared report) every restating prose claim
 names the claims it rests on (``numbers["rests_on"]``) and their verdicts; the names are
-pinned here (a ``check_*`` wired to another dependency changes them), and each verdict it
-carries must be the verdict of that claim's own record in the same report (the record the
-check really used).
+pinned here (an ``inputs`` of ``@claim(cid, inputs)`` wired to another dependency changes
+them), and each verdict it carries must be the verdict of that claim's own record in the same
+report (the record the check really used).
 """
 
 from __future__ import annotations

@@ -65,10 +65,16 @@ def run_claims(session: Session) -> list[ClaimResult]:
 
 
 # ---------------------------------------------------------------- abstract
-def decide_swing_up_and_regulate(s4: dict[str, ClaimResult],
+def _swing_up_and_regulate_inputs(session: Session) -> tuple:
+    s4 = {f"{law}.{k}": rest(session, f"simulate.section4.{law}.{k}")
+          for law in ("printed", "corrected") for k in ("upright", "regulation")}
+    return s4, rest(session, "roa.hybrid.critically_damped")
+
+
+@claim("prose.abstract_swing_up_and_regulate", _swing_up_and_regulate_inputs)
+def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
                                  hybrid_damped: ClaimResult) -> ClaimResult:
     """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims."""
-    cid = "prose.abstract_swing_up_and_regulate"
     rests = (*s4.values(), hybrid_damped)
     notes = ["roa.hybrid.section4 (the hybrid from the Section 4 start, paper gains) uses the "
              "same runs as the Section 4 claims (the catch never engages before the runs stop), "
@@ -96,15 +102,10 @@ def decide_swing_up_and_regulate(s4: dict[str, ClaimResult],
                                  "task the paper proposes")
 
 
-@claim("prose.abstract_swing_up_and_regulate")
-def check_swing_up_and_regulate(session: Session) -> ClaimResult:
-    s4 = {f"{law}.{k}": rest(session, f"simulate.section4.{law}.{k}")
-          for law in ("printed", "corrected") for k in ("upright", "regulation")}
-    return decide_swing_up_and_regulate(s4, rest(session, "roa.hybrid.critically_damped"))
-
-
-def decide_planar_base(eq9: ClaimResult, conservation: ClaimResult) -> ClaimResult:
-    cid = "prose.abstract_nonholonomic_planar_base"
+@claim("prose.abstract_nonholonomic_planar_base",
+       lambda session: (rest(session, "audit.eq9"),
+                        rest(session, "model.energy_conservation")))
+def decide_planar_base(cid: str, eq9: ClaimResult, conservation: ClaimResult) -> ClaimResult:
     rests = (eq9, conservation)
     lat = conservation.numbers.get("paper_max_lateral_velocity")
     ok = eq9.verdict == "holds" and conservation.verdict == "holds"
@@ -119,14 +120,9 @@ def decide_planar_base(eq9: ClaimResult, conservation: ClaimResult) -> ClaimResu
         severity_basis="the severity of the claims it rests on")
 
 
-@claim("prose.abstract_nonholonomic_planar_base")
-def check_planar_base(session: Session) -> ClaimResult:
-    return decide_planar_base(rest(session, "audit.eq9"),
-                              rest(session, "model.energy_conservation"))
-
-
-def decide_time_invariant(ti: pst.TimeInvariance) -> ClaimResult:
-    cid = "prose.abstract_time_invariant_law"
+@claim("prose.abstract_time_invariant_law",
+       lambda session: (pst.law_time_invariance("printed"),))
+def decide_time_invariant(cid: str, ti: pst.TimeInvariance) -> ClaimResult:
     return record(
         cid, "holds" if ti.time_free else "fails",
         (f"every equation of the {ti.law} law ((20), (30)-(35), (38), (40)-(42)) is a function "
@@ -140,13 +136,16 @@ def decide_time_invariant(ti: pst.TimeInvariance) -> ClaimResult:
                "claim prose.abstract_static_law_regulates."])
 
 
-@claim("prose.abstract_time_invariant_law")
-def check_time_invariant(session: Session) -> ClaimResult:
-    return decide_time_invariant(pst.law_time_invariance("printed"))
+def _static_regulates_inputs(session: Session) -> tuple:
+    n_starts = 4 if session.quick else 20
+    return (pst.law_time_invariance("printed"),
+            brockett_gap(session.config.params, n_starts=n_starts),
+            rest(session, S4_SINGULAR))
 
 
-def decide_static_regulates(ti: pst.TimeInvariance, gap, well_posed: ClaimResult) -> ClaimResult:
-    cid = "prose.abstract_static_law_regulates"
+@claim("prose.abstract_static_law_regulates", _static_regulates_inputs)
+def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
+                            well_posed: ClaimResult) -> ClaimResult:
     num = {"psi_d_limits_at_goal": ti.psi_d_limits, "brockett_min_distance": gap.min_distance,
            "brockett_bound": gap.bound, "eta": gap.eta, "radius": gap.radius,
            "n_starts": gap.n_starts}
@@ -168,20 +167,15 @@ def decide_static_regulates(ti: pst.TimeInvariance, gap, well_posed: ClaimResult
                        "(the suite's working designs are hybrid)")
 
 
-@claim("prose.abstract_static_law_regulates")
-def check_static_regulates(session: Session) -> ClaimResult:
-    n_starts = 4 if session.quick else 20
-    return decide_static_regulates(pst.law_time_invariance("printed"),
-                                   brockett_gap(session.config.params, n_starts=n_starts),
-                                   rest(session, S4_SINGULAR))
-
-
 def _all_runs_ok(rs: list[ClaimResult]) -> bool:
     return all(r.verdict == "holds" for r in rs)
 
 
-def decide_effectiveness(s4: dict[str, list[ClaimResult]], cid: str =
-                         "prose.abstract_effectiveness_demonstrated") -> ClaimResult:
+@claim("prose.abstract_effectiveness_demonstrated",
+       lambda session: (section4(session, (
+           "bounded|well_posed", "avoids_singularity|well_posed",
+           "heading_converges|well_posed", "swing_up", "upright", "regulation")),))
+def decide_effectiveness(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
     """``s4``: law -> that law's Section 4 claims (the ones the statement needs)."""
     rests = tuple(r for rs in s4.values() for r in rs)
     txt = "; ".join(f"{r.id}: {r.verdict}" for r in rests)
@@ -210,17 +204,17 @@ def decide_effectiveness(s4: dict[str, list[ClaimResult]], cid: str =
         notes=["The paper's figures are empty, so what the author plotted cannot be compared."])
 
 
-@claim("prose.abstract_effectiveness_demonstrated")
-def check_effectiveness(session: Session) -> ClaimResult:
-    return decide_effectiveness(section4(session, (
-        "bounded|well_posed", "avoids_singularity|well_posed", "heading_converges|well_posed",
-        "swing_up", "upright", "regulation")))
-
-
 # ---------------------------------------------------------------- introduction
-def decide_almost_all_ic(basins: tuple[ClaimResult, ...], tuned: ClaimResult) -> ClaimResult:
+def _almost_all_ic_inputs(session: Session) -> tuple:
+    basins = tuple(rest(session, f"sweep.basin.{k}")
+                   for k in ("printed", "corrected", "hybrid"))
+    return basins, rest(session, "sweep.tuned_hybrid")
+
+
+@claim("prose.intro_energy_shaping_almost_all_ic", _almost_all_ic_inputs)
+def decide_almost_all_ic(cid: str, basins: tuple[ClaimResult, ...],
+                         tuned: ClaimResult) -> ClaimResult:
     """``basins``: ``sweep.basin.{printed,corrected,hybrid}``."""
-    cid = "prose.intro_energy_shaping_almost_all_ic"
     rests = (*basins, tuned)
     txt = "; ".join(f"{r.id}: {r.verdict} ({r.summary[:90]})" for r in basins)
     if any(r.verdict == "holds" for r in basins):
@@ -242,19 +236,18 @@ def decide_almost_all_ic(basins: tuple[ClaimResult, ...], tuned: ClaimResult) ->
                                  "sweep maps")
 
 
-@claim("prose.intro_energy_shaping_almost_all_ic")
-def check_almost_all_ic(session: Session) -> ClaimResult:
-    basins = tuple(rest(session, f"sweep.basin.{k}")
-                   for k in ("printed", "corrected", "hybrid"))
-    return decide_almost_all_ic(basins, rest(session, "sweep.tuned_hybrid"))
+def _linear_catch_inputs(session: Session) -> tuple:
+    has = paper_has_catch()
+    hybrid = "roa.hybrid.section4" if has else "roa.hybrid.critically_damped"
+    return has, rest(session, "lqr.linear_catch"), rest(session, hybrid)
 
 
-def decide_linear_catch(has_catch: bool, linear: ClaimResult, hybrid: ClaimResult
+@claim("prose.intro_linear_catch", _linear_catch_inputs)
+def decide_linear_catch(cid: str, has_catch: bool, linear: ClaimResult, hybrid: ClaimResult
                         ) -> ClaimResult:
     """``hybrid``: the hybrid run of the paper's design if it has a catch
     (``roa.hybrid.section4``), else the corrected design with a catch
     (``roa.hybrid.critically_damped``)."""
-    cid = "prose.intro_linear_catch"
     rests = (linear, hybrid)
     num = {"paper_law_has_catch": has_catch,
            "sub_claims": {"(a) linear stabilisability": linear.id,
@@ -283,17 +276,15 @@ def decide_linear_catch(has_catch: bool, linear: ClaimResult, hybrid: ClaimResul
                   severity_basis="without a working catch the upright state is not stabilised")
 
 
-@claim("prose.intro_linear_catch")
-def check_linear_catch(session: Session) -> ClaimResult:
-    has = paper_has_catch()
-    hybrid = "roa.hybrid.section4" if has else "roa.hybrid.critically_damped"
-    return decide_linear_catch(has, rest(session, "lqr.linear_catch"),
-                               rest(session, hybrid))
+def _homoclinic_inputs(session: Session) -> tuple:
+    sep = pst.separatrix_time(session.config.params)
+    return (sep, energy_at(0.0, 0.0, session.config.params) == 0.0,
+            rest(session, "floquet.homoclinic_limit"))
 
 
-def decide_homoclinic(sep: pst.SeparatrixTime, upright_eq: bool,
+@claim("prose.intro_E0_is_homoclinic", _homoclinic_inputs)
+def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
                       homoclinic: ClaimResult) -> ClaimResult:
-    cid = "prose.intro_E0_is_homoclinic"
     ok = sep.on_level_residual == "0" and upright_eq
     num = {"branch": f"thetadot = +-{sep.speed}", "on_level_residual": sep.on_level_residual,
            "upright_on_level": upright_eq}
@@ -314,17 +305,18 @@ def decide_homoclinic(sep: pst.SeparatrixTime, upright_eq: bool,
                   evidence=["symbolic"], numbers=num, rests=(homoclinic,))
 
 
-@claim("prose.intro_E0_is_homoclinic")
-def check_homoclinic(session: Session) -> ClaimResult:
-    sep = pst.separatrix_time(session.config.params)
-    return decide_homoclinic(sep, energy_at(0.0, 0.0, session.config.params) == 0.0,
-                             rest(session, "floquet.homoclinic_limit"))
+def _energy_square_inputs(session: Session) -> tuple:
+    eq27 = tuple(rest(session, "lyapunov.eq27", law)
+                 for law in ("printed", "corrected"))
+    rr = tuple(rest(session, f"simulate.swing_up_only.{law}.energy")
+               for law in ("printed", "corrected"))
+    return eq27, rr
 
 
-def decide_energy_square(eq27: tuple[ClaimResult, ClaimResult],
+@claim("prose.intro_energy_square_lyapunov", _energy_square_inputs)
+def decide_energy_square(cid: str, eq27: tuple[ClaimResult, ClaimResult],
                          runs_: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """Pairs (printed, corrected): ``lyapunov.eq27`` and ``simulate.swing_up_only.*``."""
-    cid = "prose.intro_energy_square_lyapunov"
     rests = (*eq27, *runs_)
     txt = "; ".join(f"{r.id}{' [' + r.law + ']' if r.law else ''}: {r.verdict}" for r in rests)
     if eq27[0].verdict == "holds" and runs_[0].verdict == "holds":
@@ -342,18 +334,15 @@ def decide_energy_square(eq27: tuple[ClaimResult, ClaimResult],
                   severity_basis="the severity of the claims it rests on")
 
 
-@claim("prose.intro_energy_square_lyapunov")
-def check_energy_square(session: Session) -> ClaimResult:
-    eq27 = tuple(rest(session, "lyapunov.eq27", law)
-                 for law in ("printed", "corrected"))
-    rr = tuple(rest(session, f"simulate.swing_up_only.{law}.energy")
-               for law in ("printed", "corrected"))
-    return decide_energy_square(eq27, rr)
+def _not_stabilising_inputs(session: Session) -> tuple:
+    g = dict(session.config.gains, k_p=0.0, k_v=0.0)
+    return (pst.equilibrium_spectrum("corrected", session.config.params, g, "upright"),
+            runs.upright_escape(session.config, "corrected"))
 
 
-def decide_not_stabilising(spec: pst.EquilibriumSpectrum, esc: runs.UprightEscape
+@claim("prose.intro_homoclinic_orbit_not_stabilising", _not_stabilising_inputs)
+def decide_not_stabilising(cid: str, spec: pst.EquilibriumSpectrum, esc: runs.UprightEscape
                            ) -> ClaimResult:
-    cid = "prose.intro_homoclinic_orbit_not_stabilising"
     num = {"jacobian": spec.jacobian, "eigenvalues": [str(e) for e in spec.eigenvalues],
            "kind": spec.kind, "decoupled": spec.coupling_zero,
            "escape": {"start": esc.start, "E0": esc.energy_initial, "t_leave": esc.t_leave,
@@ -375,16 +364,9 @@ def decide_not_stabilising(spec: pst.EquilibriumSpectrum, esc: runs.UprightEscap
                   severity_basis="the paper's reason for a catch would be void")
 
 
-@claim("prose.intro_homoclinic_orbit_not_stabilising")
-def check_not_stabilising(session: Session) -> ClaimResult:
-    g = dict(session.config.gains, k_p=0.0, k_v=0.0)
-    return decide_not_stabilising(
-        pst.equilibrium_spectrum("corrected", session.config.params, g, "upright"),
-        runs.upright_escape(session.config, "corrected"))
-
-
-def decide_cart_pole(cartpole: ClaimResult) -> ClaimResult:
-    cid = "prose.intro_closer_to_cart_pole_chung_hauser"
+@claim("prose.intro_closer_to_cart_pole_chung_hauser",
+       lambda session: (rest(session, "model.cartpole_limit"),))
+def decide_cart_pole(cid: str, cartpole: ClaimResult) -> ClaimResult:
     if cartpole.verdict == "inconclusive":
         return inconclusive_from(cid, (cartpole,), ["symbolic", "sampled"])
     ok = cartpole.verdict == "holds"
@@ -396,8 +378,3 @@ def decide_cart_pole(cartpole: ClaimResult) -> ClaimResult:
                   "model.cartpole_limit",
                   notes=["(b) what [7] does (pendulum energy plus a PD term on the cart) is "
                          "literature, not decided here."])
-
-
-@claim("prose.intro_closer_to_cart_pole_chung_hauser")
-def check_cart_pole(session: Session) -> ClaimResult:
-    return decide_cart_pole(rest(session, "model.cartpole_limit"))

@@ -8,6 +8,8 @@ their registered checks through :data:`analysis.claims.registry.REGISTRY` (once 
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import Any
 
 from analysis.claims import (  # noqa: F401  (their @register side effects fill REGISTRY)
@@ -220,10 +222,20 @@ def statement(cid: str) -> str:
     return f'"{quote}" ({where})'
 
 
-def claim(cid: str):
-    """Register the prose claim ``cid`` (equations and statement from :data:`PROSE`); the
-    decorated function takes the :class:`~analysis.claims.registry.Session`."""
-    return register(cid, PROSE[cid][2], statement(cid), SECTION)
+def claim(cid: str, inputs: Callable[[Session], tuple]):
+    """Register the prose claim ``cid`` (equations and statement from :data:`PROSE`), decided
+    by the decorated ``decide(cid, *args)`` from ``inputs(session)`` (the studies and the
+    records it rests on, gathered from the :class:`~analysis.claims.registry.Session`).
+
+    Returns ``decide`` with ``cid`` bound (its name and docstring kept), so it is called with
+    the inputs only; a decide function shared by several claims is registered once per id.
+    """
+    def deco(decide: Callable[..., ClaimResult]) -> Callable[..., ClaimResult]:
+        register(cid, PROSE[cid][2], statement(cid), SECTION)(
+            lambda session: decide(cid, *inputs(session)))
+        return functools.update_wrapper(functools.partial(decide, cid), decide)
+
+    return deco
 
 
 def resolve(cid: str, law: str | None = None) -> str:

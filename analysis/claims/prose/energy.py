@@ -1,8 +1,10 @@
 """Prose claims of Section 3 (control design), part 1: energy shaping (l.126-l.175).
 
-Every ``decide_*`` takes the computed results (studies of :mod:`analysis.studies.prose` /
-:mod:`analysis.studies.prose_runs`, and the records of the claims it rests on) and returns
-the record; every registered check computes those inputs and calls its ``decide_*``.
+Every ``decide_*`` takes the claim id and the computed results (studies of
+:mod:`analysis.studies.prose` / :mod:`analysis.studies.prose_runs`, and the records of the
+claims it rests on) and returns the record; its ``@claim(cid, inputs)``
+(:func:`analysis.claims.prose.common.claim`) registers it with ``inputs(session)``, which
+computes those results, and binds the id, so ``decide_*(results...)`` is called without it.
 """
 
 from __future__ import annotations
@@ -37,8 +39,8 @@ def _basin(session: Session) -> runs.PendulumBasin:
 
 
 # ---------------------------------------------------------------- l.126
-def decide_goal_wlog(chk: pst.SymbolicCheck) -> ClaimResult:
-    cid = "prose.s3_goal_at_origin_wlog"
+@claim("prose.s3_goal_at_origin_wlog", lambda session: (pst.translation_equivariance(),))
+def decide_goal_wlog(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
     ok = chk.holds
     return record(
         cid, "holds" if ok else "fails",
@@ -54,14 +56,9 @@ def decide_goal_wlog(chk: pst.SymbolicCheck) -> ClaimResult:
                "robot arrives on."])
 
 
-@claim("prose.s3_goal_at_origin_wlog")
-def check_goal_wlog(session: Session) -> ClaimResult:
-    return decide_goal_wlog(pst.translation_equivariance())
-
-
 # ---------------------------------------------------------------- l.131
-def decide_E_zero_upright(energy: sp.Expr) -> ClaimResult:
-    cid = "prose.s3_E_zero_at_upright_rest"
+@claim("prose.s3_E_zero_at_upright_rest", lambda session: (pr.LAW20.expr,))
+def decide_E_zero_upright(cid: str, energy: sp.Expr) -> ClaimResult:
     val = sp.simplify(energy.subs({s.theta: 0, s.thetad: 0}))
     ok = val == 0
     return record(
@@ -75,14 +72,11 @@ def decide_E_zero_upright(energy: sp.Expr) -> ClaimResult:
         severity_basis="the target level E = 0 of (24)-(30) would not contain the goal")
 
 
-@claim("prose.s3_E_zero_at_upright_rest")
-def check_E_zero_upright(session: Session) -> ClaimResult:
-    return decide_E_zero_upright(pr.LAW20.expr)
-
-
-def decide_finite_time(sep: pst.SeparatrixTime, homoclinic: ClaimResult,
+@claim("prose.s3_E0_level_reaches_upright_in_finite_time",
+       lambda session: (pst.separatrix_time(session.config.params),
+                        rest(session, "floquet.homoclinic_limit"), paper_has_catch()))
+def decide_finite_time(cid: str, sep: pst.SeparatrixTime, homoclinic: ClaimResult,
                        paper_has_catch: bool) -> ClaimResult:
-    cid = "prose.s3_E0_level_reaches_upright_in_finite_time"
     times = ", ".join(f"{v:.3g} s to {k} rad" for k, v in sep.times.items())
     num = {"speed_on_level": sep.speed, "on_level_residual": sep.on_level_residual,
            "exponent": sep.exponent, "antiderivative": sep.antiderivative,
@@ -117,16 +111,10 @@ def paper_has_catch() -> bool:
                for k in pr.PRINTED_CONTROLLER)
 
 
-@claim("prose.s3_E0_level_reaches_upright_in_finite_time")
-def check_finite_time(session: Session) -> ClaimResult:
-    return decide_finite_time(pst.separatrix_time(session.config.params),
-                              rest(session, "floquet.homoclinic_limit"),
-                              paper_has_catch())
-
-
 # ---------------------------------------------------------------- l.146-151
-def decide_al(chk: pst.SymbolicCheck) -> ClaimResult:
-    cid = "prose.s3_al_is_forward_acceleration"
+@claim("prose.s3_al_is_forward_acceleration",
+       lambda session: (pst.forward_acceleration_identity(),))
+def decide_al(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
     ok = chk.holds
     return record(
         cid, "holds" if ok else "fails",
@@ -140,13 +128,10 @@ def decide_al(chk: pst.SymbolicCheck) -> ClaimResult:
         severity_basis="(23)-(30) identify a_l with the forward acceleration")
 
 
-@claim("prose.s3_al_is_forward_acceleration")
-def check_al(session: Session) -> ClaimResult:
-    return decide_al(pst.forward_acceleration_identity())
-
-
-def decide_F_realises_al(printed: ClaimResult, corrected: ClaimResult) -> ClaimResult:
-    cid = "prose.s3_F_can_realise_al_for_any_kE"
+@claim("prose.s3_F_can_realise_al_for_any_kE",
+       lambda session: (rest(session, "lyapunov.eq30", "printed"),
+                        rest(session, "lyapunov.eq30", "corrected")))
+def decide_F_realises_al(cid: str, printed: ClaimResult, corrected: ClaimResult) -> ClaimResult:
     rests = (printed, corrected)
     note = ["The residual vdot - a_d is affine in k_E and the gap m l psidot^2 sin theta / "
             "(M + m sin^2 theta) is free of k_E, so the verdict is the same for every k_E > 0; "
@@ -173,17 +158,17 @@ def decide_F_realises_al(printed: ClaimResult, corrected: ClaimResult) -> ClaimR
                   severity_basis="the severity of the claims it rests on", notes=note)
 
 
-@claim("prose.s3_F_can_realise_al_for_any_kE")
-def check_F_realises_al(session: Session) -> ClaimResult:
-    return decide_F_realises_al(rest(session, "lyapunov.eq30", "printed"),
-                                rest(session, "lyapunov.eq30", "corrected"))
+def _exponential_inputs(session: Session) -> tuple:
+    pr_run = rest(session, "simulate.swing_up_only.printed.energy")
+    pdec = runs.energy_decay(session.config, "printed") if pr_run.verdict == "holds" else None
+    return pr_run, runs.energy_decay(session.config, "corrected"), pdec
 
 
-def decide_exponential(printed_run: ClaimResult, decay: runs.EnergyDecay,
+@claim("prose.s3_energy_converges_exponentially", _exponential_inputs)
+def decide_exponential(cid: str, printed_run: ClaimResult, decay: runs.EnergyDecay,
                        printed_decay: runs.EnergyDecay | None = None) -> ClaimResult:
     """Printed law: E must converge at all (``simulate.swing_up_only.printed.energy``); then
     the window rates of ``ln|E|`` must not fall below :data:`RATE_RATIO` of the first."""
-    cid = "prose.s3_energy_converges_exponentially"
     rates = [w["rate"] for w in decay.windows]
     num = {"law_fitted": decay.law, "windows": decay.windows, "rate_ratio": decay.rate_ratio,
            "rate_ratio_required": RATE_RATIO, "fit_linear_in_t": decay.fit_t,
@@ -228,17 +213,16 @@ def decide_exponential(printed_run: ClaimResult, decay: runs.EnergyDecay,
         notes=["Holds with 'asymptotically' in place of 'exponentially' for the corrected law."])
 
 
-@claim("prose.s3_energy_converges_exponentially")
-def check_exponential(session: Session) -> ClaimResult:
-    pr_run = rest(session, "simulate.swing_up_only.printed.energy")
-    pdec = runs.energy_decay(session.config, "printed") if pr_run.verdict == "holds" else None
-    return decide_exponential(pr_run, runs.energy_decay(session.config, "corrected"), pdec)
+def _almost_all_inputs(session: Session) -> tuple:
+    p, g = session.config.params, dict(session.config.gains, k_p=0.0, k_v=0.0)
+    return (pst.equilibrium_spectrum("printed", p, g, "bottom"),
+            pst.equilibrium_spectrum("corrected", p, g, "bottom"), _basin(session))
 
 
-def decide_almost_all(bottom_printed: pst.EquilibriumSpectrum,
+@claim("prose.s3_energy_converges_almost_all_ic", _almost_all_inputs)
+def decide_almost_all(cid: str, bottom_printed: pst.EquilibriumSpectrum,
                       bottom_corrected: pst.EquilibriumSpectrum,
                       basin: runs.PendulumBasin) -> ClaimResult:
-    cid = "prose.s3_energy_converges_almost_all_ic"
     num = {"bottom_eigenvalues_printed": [str(e) for e in bottom_printed.eigenvalues],
            "bottom_eigenvalues_corrected": [str(e) for e in bottom_corrected.eigenvalues],
            "bottom_kind": {"printed": bottom_printed.kind, "corrected": bottom_corrected.kind},
@@ -286,18 +270,17 @@ def decide_almost_all(bottom_printed: pst.EquilibriumSpectrum,
                   "converge", evidence=ev, numbers=num)
 
 
-@claim("prose.s3_energy_converges_almost_all_ic")
-def check_almost_all(session: Session) -> ClaimResult:
-    p, g = session.config.params, dict(session.config.gains, k_p=0.0, k_v=0.0)
-    return decide_almost_all(pst.equilibrium_spectrum("printed", p, g, "bottom"),
-                             pst.equilibrium_spectrum("corrected", p, g, "bottom"),
-                             _basin(session))
+def _VE_proof_inputs(session: Session) -> tuple:
+    def pair(cid):
+        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
+    return pair("lyapunov.eq26"), pair("lyapunov.eq27"), pair("lyapunov.eq29_lasalle")
 
 
-def decide_VE_proof(eq26: tuple[ClaimResult, ClaimResult], eq27: tuple[ClaimResult, ClaimResult],
+@claim("prose.s3_VE_proves_energy_convergence", _VE_proof_inputs)
+def decide_VE_proof(cid: str, eq26: tuple[ClaimResult, ClaimResult],
+                    eq27: tuple[ClaimResult, ClaimResult],
                     lasalle: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """Each pair is (printed, corrected)."""
-    cid = "prose.s3_VE_proves_energy_convergence"
     rests = (*eq26, *eq27, *lasalle)
     printed = (eq26[0], eq27[0], lasalle[0])
     if all(r.verdict == "holds" for r in printed):
@@ -322,16 +305,15 @@ def decide_VE_proof(eq26: tuple[ClaimResult, ClaimResult], eq27: tuple[ClaimResu
                   "it rests on")
 
 
-@claim("prose.s3_VE_proves_energy_convergence")
-def check_VE_proof(session: Session) -> ClaimResult:
-    def pair(cid):
-        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
-    return decide_VE_proof(pair("lyapunov.eq26"), pair("lyapunov.eq27"),
-                           pair("lyapunov.eq29_lasalle"))
+def _D_inputs(session: Session) -> tuple:
+    x8 = session.config.initial_state
+    start_in_D = bool(x8[7] != 0 and abs(float(sp.cos(x8[6])) + 1) > 1e-12)
+    return rest(session, "lyapunov.eq28", "corrected"), _basin(session), start_in_D
 
 
-def decide_D(eq28: ClaimResult, basin: runs.PendulumBasin, start_in_D: bool) -> ClaimResult:
-    cid = "prose.s3_feasible_set_D_matches_exceptions"
+@claim("prose.s3_feasible_set_D_matches_exceptions", _D_inputs)
+def decide_D(cid: str, eq28: ClaimResult, basin: runs.PendulumBasin,
+             start_in_D: bool) -> ClaimResult:
     out_n = basin.n - basin.in_D["n"]
     out_conv = basin.n_converged - basin.in_D["n_converged"]
     num = {"grid_starts_outside_D": out_n, "converged_outside_D": out_conv,
@@ -354,17 +336,12 @@ def decide_D(eq28: ClaimResult, basin: runs.PendulumBasin, start_in_D: bool) -> 
                         "the Section 4 start is in D"))
 
 
-@claim("prose.s3_feasible_set_D_matches_exceptions")
-def check_D(session: Session) -> ClaimResult:
-    x8 = session.config.initial_state
-    start_in_D = bool(x8[7] != 0 and abs(float(sp.cos(x8[6])) + 1) > 1e-12)
-    return decide_D(rest(session, "lyapunov.eq28", "corrected"), _basin(session),
-                    start_in_D)
-
-
-def decide_lasalle_D(printed: ClaimResult, corrected: ClaimResult,
+@claim("prose.s3_lasalle_energy_all_D",
+       lambda session: (rest(session, "lyapunov.eq29_lasalle", "printed"),
+                        rest(session, "lyapunov.eq29_lasalle", "corrected"),
+                        _basin(session)))
+def decide_lasalle_D(cid: str, printed: ClaimResult, corrected: ClaimResult,
                      basin: runs.PendulumBasin) -> ClaimResult:
-    cid = "prose.s3_lasalle_energy_all_D"
     rests = (printed, corrected)
     nD, cD = basin.in_D["n"], basin.in_D["n_converged"]
     num = {"grid_starts_in_D": nD, "converged_in_D": cD}
@@ -390,10 +367,3 @@ def decide_lasalle_D(printed: ClaimResult, corrected: ClaimResult,
                   evidence=["simulated", "sampled", "counterexample"], numbers=num,
                   rests=rests, severity=worst_severity(rests),
                   severity_basis="the severity of the claims it rests on")
-
-
-@claim("prose.s3_lasalle_energy_all_D")
-def check_lasalle_D(session: Session) -> ClaimResult:
-    return decide_lasalle_D(rest(session, "lyapunov.eq29_lasalle", "printed"),
-                            rest(session, "lyapunov.eq29_lasalle", "corrected"),
-                            _basin(session))

@@ -83,13 +83,20 @@ class EnergyTrace:
                 "n_samples": int(self.t.size)}
 
 
-def decide_fig3_total_energy(traces: dict[str, EnergyTrace]) -> ClaimResult:
+def _fig3_total_energy_inputs(session: Session) -> tuple:
+    config = session.config
+    settings = ExperimentSettings.from_config(config, session.quick)
+    return ({law: EnergyTrace.of(experiment_run(config, "section4", law, settings).base)
+             for law in ("printed", "corrected")},)
+
+
+@claim("prose.s4_fig3_total_energy", _fig3_total_energy_inputs)
+def decide_fig3_total_energy(cid: str, traces: dict[str, EnergyTrace]) -> ClaimResult:
     """``traces``: law -> its Section 4 run's energy trace; the paper's (printed) decides.
 
     ``inconclusive`` if the energy balance does not close (the plotted quantity would not
     be the model's total energy); ``holds`` if the printed run covers the horizon;
     ``fails`` if it ends early (the figure cannot show the energy over the experiment)."""
-    cid = "prose.s4_fig3_total_energy"
     num = {law: tr.numbers() for law, tr in traces.items()}
     num["tolerance"] = ENERGY_BALANCE_TOL
     p = num["printed"]
@@ -112,16 +119,9 @@ def decide_fig3_total_energy(traces: dict[str, EnergyTrace]) -> ClaimResult:
                   severity_basis="the figure's energy curve ends where the run escapes")
 
 
-@claim("prose.s4_fig3_total_energy")
-def check_fig3_total_energy(session: Session) -> ClaimResult:
-    config = session.config
-    settings = ExperimentSettings.from_config(config, session.quick)
-    return decide_fig3_total_energy({law: EnergyTrace.of(experiment_run(
-        config, "section4", law, settings).base) for law in ("printed", "corrected")})
-
-
-def decide_initial_state(x8: dict[str, float], params) -> ClaimResult:
-    cid = "prose.s4_initial_state_admissible"
+@claim("prose.s4_initial_state_admissible",
+       lambda session: (session.config.initial_state_dict(), session.config.params))
+def decide_initial_state(cid: str, x8: dict[str, float], params) -> ClaimResult:
     hp = start_lateral_velocity(x8)
     lat = float(hp.value)
     e0 = energy_at(x8["theta"], x8["thetadot"], params)
@@ -143,11 +143,6 @@ def decide_initial_state(x8: dict[str, float], params) -> ClaimResult:
         f"{'' if ok else ' -- NOT'}; {caveats}",
         evidence=["symbolic"], numbers=num, severity="changes-the-motion",
         severity_basis="the start would violate (9), the runs would not be of the model")
-
-
-@claim("prose.s4_initial_state_admissible")
-def check_initial_state(session: Session) -> ClaimResult:
-    return decide_initial_state(session.config.initial_state_dict(), session.config.params)
 
 
 def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
@@ -172,22 +167,22 @@ def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
                          "section."])
 
 
-@claim("prose.s4_fig2_state_evolution")
-def check_fig2(session: Session) -> ClaimResult:
-    return decide_figure("prose.s4_fig2_state_evolution",
-                         section4(session, ("bounded|well_posed", "avoids_singularity|well_posed",
-                                              "upright", "regulation")))
-
-
-@claim("prose.s4_fig3_path_phase_energy")
-def check_fig3(session: Session) -> ClaimResult:
-    return decide_figure("prose.s4_fig3_path_phase_energy",
-                         section4(session, ("swing_up", "regulation")))
+decide_fig2 = claim(
+    "prose.s4_fig2_state_evolution",
+    lambda session: (section4(session, ("bounded|well_posed", "avoids_singularity|well_posed",
+                                        "upright", "regulation")),))(decide_figure)
+"""Fig. 2's claim: :func:`decide_figure` with its id bound."""
+decide_fig3 = claim(
+    "prose.s4_fig3_path_phase_energy",
+    lambda session: (section4(session, ("swing_up", "regulation")),))(decide_figure)
+"""Fig. 3's claim: :func:`decide_figure` with its id bound."""
 
 
 # ---------------------------------------------------------------- Section 5
-def decide_pd_break(eq27: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
-    cid = "prose.s5_pd_terms_break_energy_lyapunov"
+@claim("prose.s5_pd_terms_break_energy_lyapunov",
+       lambda session: (tuple(rest(session, "lyapunov.eq27", law)
+                              for law in ("printed", "corrected")),))
+def decide_pd_break(cid: str, eq27: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     pd = {r.law: r.numbers.get("with_pd_terms") or {} for r in eq27}
     num = {law: {k: v.get(k) for k in ("verdict", "max_vdot", "violation_fraction",
                                        "n_samples", "terms")} for law, v in pd.items()}
@@ -208,14 +203,10 @@ def decide_pd_break(eq27: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
                   severity_basis="the paper would merely have missed an easier proof")
 
 
-@claim("prose.s5_pd_terms_break_energy_lyapunov")
-def check_pd_break(session: Session) -> ClaimResult:
-    return decide_pd_break(tuple(rest(session, "lyapunov.eq27", law)
-                                 for law in ("printed", "corrected")))
-
-
-def decide_heading_constant(eq43: ClaimResult, hybrid: ClaimResult) -> ClaimResult:
-    cid = "prose.s5_heading_tends_to_constant"
+@claim("prose.s5_heading_tends_to_constant",
+       lambda session: (rest(session, "lyapunov.eq43_46", "corrected"),
+                        rest(session, "roa.hybrid.critically_damped")))
+def decide_heading_constant(cid: str, eq43: ClaimResult, hybrid: ClaimResult) -> ClaimResult:
     off = eq43.numbers.get("max_psi_d_ddot_off_ray")
     num = {"max_psi_d_ddot_aligned_not_on_ray": off, "tolerance": PSI_D_DDOT_TOL}
     rests = (eq43, hybrid)
@@ -238,15 +229,13 @@ def decide_heading_constant(eq43: ClaimResult, hybrid: ClaimResult) -> ClaimResu
                         "the inference is invalid and no run shows the conclusion"))
 
 
-@claim("prose.s5_heading_tends_to_constant")
-def check_heading_constant(session: Session) -> ClaimResult:
-    return decide_heading_constant(rest(session, "lyapunov.eq43_46", "corrected"),
-                                   rest(session, "roa.hybrid.critically_damped"))
-
-
-def decide_reduction(eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
+@claim("prose.s5_reduction_to_1d_cart_pole",
+       lambda session: (tuple(rest(session, "lyapunov.eq51", law)
+                              for law in ("printed", "corrected")),
+                        rest(session, "floquet.eq51_reduction"),
+                        rest(session, "model.cartpole_limit")))
+def decide_reduction(cid: str, eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
                      cartpole: ClaimResult) -> ClaimResult:
-    cid = "prose.s5_reduction_to_1d_cart_pole"
     rests = (*eq51, ray, cartpole)
     txt = "; ".join(f"{r.id}{' [' + r.law + ']' if r.law else ''}: {r.verdict}" for r in rests)
     notes = ["'One dimension' is loose: the reduced system is (s, theta), 4 states; 'at "
@@ -273,16 +262,10 @@ def decide_reduction(eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
                   "it rests on")
 
 
-@claim("prose.s5_reduction_to_1d_cart_pole")
-def check_reduction(session: Session) -> ClaimResult:
-    return decide_reduction(tuple(rest(session, "lyapunov.eq51", law)
-                                  for law in ("printed", "corrected")),
-                            rest(session, "floquet.eq51_reduction"),
-                            rest(session, "model.cartpole_limit"))
-
-
-def decide_floquet(ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
-    cid = "prose.s5_stability_by_floquet_chung_hauser"
+@claim("prose.s5_stability_by_floquet_chung_hauser",
+       lambda session: (rest(session, "floquet.chung_hauser"),
+                        rest(session, "floquet.homoclinic_limit")))
+def decide_floquet(cid: str, ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
     rests = (ch, hom)
     v = ch.verdict
     return record(
@@ -292,14 +275,12 @@ def decide_floquet(ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
         correction=ch.correction or {"kind": "restricted claim", "text": ch.summary[:200]})
 
 
-@claim("prose.s5_stability_by_floquet_chung_hauser")
-def check_floquet(session: Session) -> ClaimResult:
-    return decide_floquet(rest(session, "floquet.chung_hauser"),
-                          rest(session, "floquet.homoclinic_limit"))
-
-
-def decide_argument(links: tuple[ClaimResult, ...]) -> ClaimResult:
-    cid = "prose.s5_task_achieved_by_the_argument"
+@claim("prose.s5_task_achieved_by_the_argument",
+       lambda session: ((rest(session, "lyapunov.eq39", "printed"),
+                         rest(session, "lyapunov.eq43_46", "printed"),
+                         rest(session, "lyapunov.eq51", "printed"),
+                         rest(session, "floquet.chung_hauser")),))
+def decide_argument(cid: str, links: tuple[ClaimResult, ...]) -> ClaimResult:
     txt = "; ".join(f"{r.id}{' [' + r.law + ']' if r.law else ''}: {r.verdict}" for r in links)
     failing = [r for r in links if r.verdict == "fails"]
     if failing:
@@ -314,12 +295,3 @@ def decide_argument(links: tuple[ClaimResult, ...]) -> ClaimResult:
         return record(cid, "holds", txt, evidence=["sampled", "simulated"], rests=links)
     return record(cid, "inconclusive", f"no link fails, not all hold: {txt}",
                   evidence=["sampled", "simulated"], rests=links)
-
-
-@claim("prose.s5_task_achieved_by_the_argument")
-def check_argument(session: Session) -> ClaimResult:
-    links = (rest(session, "lyapunov.eq39", "printed"),
-             rest(session, "lyapunov.eq43_46", "printed"),
-             rest(session, "lyapunov.eq51", "printed"),
-             rest(session, "floquet.chung_hauser"))
-    return decide_argument(links)

@@ -30,10 +30,18 @@ def _track(session: Session, law: str) -> runs.HeadingTrack:
     return session.memoised(("track", law), lambda: runs.heading_track(session.config, law))
 
 
-def decide_pd_regulate(s4: tuple[ClaimResult, ClaimResult],
+def _pd_regulate_inputs(session: Session) -> tuple:
+    s4 = tuple(rest(session, f"simulate.section4.{law}.regulation")
+               for law in ("printed", "corrected"))
+    damped = tuple(rest(session, f"simulate.critically_damped.{law}.task")
+                   for law in ("printed", "corrected"))
+    return s4, damped
+
+
+@claim("prose.s3_pd_terms_regulate_to_origin", _pd_regulate_inputs)
+def decide_pd_regulate(cid: str, s4: tuple[ClaimResult, ClaimResult],
                        damped: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """``s4`` = Section 4 regulation (printed, corrected); ``damped`` = critically damped."""
-    cid = "prose.s3_pd_terms_regulate_to_origin"
     rests = (*s4, *damped)
     if s4[0].verdict == "holds":
         return record(cid, "holds", f"{s4[0].id} holds", evidence=["simulated"], rests=rests)
@@ -60,17 +68,9 @@ def decide_pd_regulate(s4: tuple[ClaimResult, ClaimResult],
                   severity_basis="no run with the paper's structure reaches the origin")
 
 
-@claim("prose.s3_pd_terms_regulate_to_origin")
-def check_pd_regulate(session: Session) -> ClaimResult:
-    s4 = tuple(rest(session, f"simulate.section4.{law}.regulation")
-               for law in ("printed", "corrected"))
-    damped = tuple(rest(session, f"simulate.critically_damped.{law}.task")
-                   for law in ("printed", "corrected"))
-    return decide_pd_regulate(s4, damped)
-
-
-def decide_F_alone(chk: pst.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
-    cid = "prose.s3_F_alone_cannot_regulate"
+@claim("prose.s3_F_alone_cannot_regulate",
+       lambda session: (pst.lateral_offset_rate(), rest(session, "lqr.linear_catch")))
+def decide_F_alone(cid: str, chk: pst.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
     ok = chk.holds and chk.facts.get("F_in_rate") == "False"
     return record(
         cid, "holds" if ok else "fails",
@@ -85,18 +85,19 @@ def decide_F_alone(chk: pst.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
         "motivated by this statement")
 
 
-@claim("prose.s3_F_alone_cannot_regulate")
-def check_F_alone(session: Session) -> ClaimResult:
-    return decide_F_alone(pst.lateral_offset_rate(), rest(session, "lqr.linear_catch"))
-
-
 AIM_EXPR = sp.cos(s.psi - sp.atan2(s.y, s.x))
 """``cos(psi - atan2(y, x))``: positive when the robot is aimed away from the origin."""
 
 
-def decide_aims_away(track: runs.HeadingTrack, x0: dict[str, float],
+def _aims_away_inputs(session: Session) -> tuple:
+    x8 = session.config.initial_state_dict()
+    return (_track(session, "corrected"), {k: x8[k] for k in ("x", "y", "psi")},
+            rest(session, "lyapunov.eq34_35", "corrected"))
+
+
+@claim("prose.s3_heading_aims_away_from_origin", _aims_away_inputs)
+def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
                      eq35: ClaimResult) -> ClaimResult:
-    cid = "prose.s3_heading_aims_away_from_origin"
     hp = reevaluate(AIM_EXPR, {s.psi: x0["psi"], s.x: x0["x"], s.y: x0["y"]},
                     double=track.aimed_away_t0)
     rec = hp.record(">=0")  # "always aiming away": cos(psi - atan2) >= 0
@@ -126,17 +127,16 @@ def decide_aims_away(track: runs.HeadingTrack, x0: dict[str, float],
                "after the heading transient."])
 
 
-@claim("prose.s3_heading_aims_away_from_origin")
-def check_aims_away(session: Session) -> ClaimResult:
-    x8 = session.config.initial_state_dict()
-    return decide_aims_away(_track(session, "corrected"),
-                            {k: x8[k] for k in ("x", "y", "psi")},
-                            rest(session, "lyapunov.eq34_35", "corrected"))
+def _heading_inputs(session: Session) -> tuple:
+    def pair(cid):
+        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
+    return pair("lyapunov.eq39"), pair("lyapunov.eq38"), _track(session, "corrected")
 
 
-def decide_heading(eq39: tuple[ClaimResult, ClaimResult], eq38: tuple[ClaimResult, ClaimResult],
+@claim("prose.s3_heading_converges_asymptotically", _heading_inputs)
+def decide_heading(cid: str, eq39: tuple[ClaimResult, ClaimResult],
+                   eq38: tuple[ClaimResult, ClaimResult],
                    track: runs.HeadingTrack) -> ClaimResult:
-    cid = "prose.s3_heading_converges_asymptotically"
     rests = (*eq39, *eq38)
     num = {"closed_form_max_dev": track.closed_form_max_dev, "tolerance": HEADING_TOL,
            "e0": track.e0, "e0_dot": track.e0_dot, "final_error": track.final_error,
@@ -171,17 +171,16 @@ def decide_heading(eq39: tuple[ClaimResult, ClaimResult], eq38: tuple[ClaimResul
                   "it rests on")
 
 
-@claim("prose.s3_heading_converges_asymptotically")
-def check_heading(session: Session) -> ClaimResult:
-    def pair(cid):
-        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
-    return decide_heading(pair("lyapunov.eq39"), pair("lyapunov.eq38"),
-                          _track(session, "corrected"))
+def _vpsi_inputs(session: Session) -> tuple:
+    rests = (rest(session, "lyapunov.eq36_37", "corrected"),
+             rest(session, "lyapunov.eq38", "corrected"))
+    return (pst.heading_lyapunov_rate(session.config.gains, "k_psidot"),
+            pst.heading_lyapunov_rate(session.config.gains, "1"), rests)
 
 
-def decide_vpsi(printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
+@claim("prose.s3_Vpsi_for_positive_gains", _vpsi_inputs)
+def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
                 rests: tuple[ClaimResult, ...]) -> ClaimResult:
-    cid = "prose.s3_Vpsi_for_positive_gains"
     num = {"vdot_with_36": printed_w.vdot, "vdot_unit_weight": unit_w.vdot,
            "positive_definite_V": printed_w.positive_definite_V}
     if printed_w.nsd and printed_w.positive_definite_V:
@@ -212,17 +211,16 @@ def decide_vpsi(printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
                   "the heading loop remains")
 
 
-@claim("prose.s3_Vpsi_for_positive_gains")
-def check_vpsi(session: Session) -> ClaimResult:
-    rests = (rest(session, "lyapunov.eq36_37", "corrected"),
-             rest(session, "lyapunov.eq38", "corrected"))
-    return decide_vpsi(pst.heading_lyapunov_rate(session.config.gains, "k_psidot"),
-                       pst.heading_lyapunov_rate(session.config.gains, "1"), rests)
+def _critical_inputs(session: Session) -> tuple:
+    p = session.config.params
+    return (pst.critical_crossing(session.config.gains["k_p"], p.M + p.m),
+            rest(session, "simulate.critically_damped.corrected.task"),
+            rest(session, S4_SINGULAR))
 
 
-def decide_critical(cc: pst.CriticalCrossing, damped: ClaimResult,
+@claim("prose.s3_critical_damping_prevents_singularity", _critical_inputs)
+def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
                     s4: ClaimResult) -> ClaimResult:
-    cid = "prose.s3_critical_damping_prevents_singularity"
     crossing = next((c for c in cc.crossings if c["t_cross"] is not None), None)
     num = {"lambda": cc.lam, "solution_verified": cc.solution_ok, "starts": cc.crossings}
     rests = (damped, s4)
@@ -252,17 +250,12 @@ def decide_critical(cc: pst.CriticalCrossing, damped: ClaimResult,
                        "well-posedness it is stated for")
 
 
-@claim("prose.s3_critical_damping_prevents_singularity")
-def check_critical(session: Session) -> ClaimResult:
-    p = session.config.params
-    return decide_critical(pst.critical_crossing(session.config.gains["k_p"], p.M + p.m),
-                           rest(session, "simulate.critically_damped.corrected.task"),
-                           rest(session, S4_SINGULAR))
-
-
-def decide_gains_used(damping: ClaimResult, s4: ClaimResult, damped: ClaimResult
+@claim("prose.s3_pd_gains_used_satisfy_condition",
+       lambda session: (rest(session, "lyapunov.pd_damping|simulate.pd_gains.damping"),
+                        rest(session, S4_SINGULAR),
+                        rest(session, "simulate.critically_damped.corrected.task")))
+def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: ClaimResult
                       ) -> ClaimResult:
-    cid = "prose.s3_pd_gains_used_satisfy_condition"
     rests = (damping, s4, damped)
     n = damping.numbers
     zeta = n.get("zeta_range") or [n.get("zeta_min"), (n.get("at_M") or {}).get("zeta")]
@@ -285,16 +278,9 @@ def decide_gains_used(damping: ClaimResult, s4: ClaimResult, damped: ClaimResult
                         f"critical gains: {d_st} ({damped.verdict})"))
 
 
-@claim("prose.s3_pd_gains_used_satisfy_condition")
-def check_gains_used(session: Session) -> ClaimResult:
-    damping = rest(session, "lyapunov.pd_damping|simulate.pd_gains.damping")
-    return decide_gains_used(damping,
-                             rest(session, S4_SINGULAR),
-                             rest(session, "simulate.critically_damped.corrected.task"))
-
-
-def decide_radial(chk: pst.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
-    cid = "prose.s3_error_terms_radial"
+@claim("prose.s3_error_terms_radial",
+       lambda session: (pst.radial_error_terms(), rest(session, "floquet.eq51_reduction")))
+def decide_radial(cid: str, chk: pst.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
     ok = chk.holds
     return record(
         cid, "holds" if ok else "fails",
@@ -305,12 +291,6 @@ def decide_radial(chk: pst.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
          f"a residual is not zero: {chk.residuals}"),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, **chk.facts}, rests=(ray,),
         severity="changes-a-conclusion", severity_basis="(51) uses e_p, e_v as radial terms")
-
-
-@claim("prose.s3_error_terms_radial")
-def check_radial(session: Session) -> ClaimResult:
-    return decide_radial(pst.radial_error_terms(),
-                         rest(session, "floquet.eq51_reduction"))
 
 
 def start_lateral_velocity(x8: dict[str, float]):
