@@ -24,6 +24,7 @@ from analysis.claims.prose.common import (
     S4_SINGULAR,
     claim,
     inconclusive_from,
+    per_law,
     record,
     rest,
     section4,
@@ -305,15 +306,9 @@ def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
                   evidence=["symbolic"], numbers=num, rests=(homoclinic,))
 
 
-def _energy_square_inputs(session: Session) -> tuple:
-    eq27 = tuple(rest(session, "lyapunov.eq27", law)
-                 for law in ("printed", "corrected"))
-    rr = tuple(rest(session, f"simulate.swing_up_only.{law}.energy")
-               for law in ("printed", "corrected"))
-    return eq27, rr
-
-
-@claim("prose.intro_energy_square_lyapunov", _energy_square_inputs)
+@claim("prose.intro_energy_square_lyapunov",
+       lambda session: (per_law(session, "lyapunov.eq27"),
+                        per_law(session, "simulate.swing_up_only.{law}.energy")))
 def decide_energy_square(cid: str, eq27: tuple[ClaimResult, ClaimResult],
                          runs_: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """Pairs (printed, corrected): ``lyapunov.eq27`` and ``simulate.swing_up_only.*``."""

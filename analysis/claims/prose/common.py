@@ -267,6 +267,13 @@ def rest(session: Session, cid: str, law: str | None = None) -> ClaimResult:
     return session.results[real]
 
 
+def per_law(session: Session, cid: str) -> tuple[ClaimResult, ...]:
+    """The (printed, corrected) records of ``cid`` (:func:`rest`): ``cid`` with its ``{law}``
+    field filled in if it has one, else ``cid`` judged per law."""
+    return tuple(rest(session, cid.format(law=law)) if "{law}" in cid
+                 else rest(session, cid, law) for law in ("printed", "corrected"))
+
+
 def section4(session: Session, kinds: tuple[str, ...]) -> dict[str, list[ClaimResult]]:
     """Law -> the Section 4 claims of ``kinds`` (``"a|b"``: the first registered of them)."""
     out: dict[str, list[ClaimResult]] = {}

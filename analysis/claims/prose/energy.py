@@ -15,6 +15,7 @@ from analysis.claims.prose.common import (
     OK,
     claim,
     inconclusive_from,
+    per_law,
     record,
     rest,
     undecided,
@@ -129,8 +130,7 @@ def decide_al(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
 
 
 @claim("prose.s3_F_can_realise_al_for_any_kE",
-       lambda session: (rest(session, "lyapunov.eq30", "printed"),
-                        rest(session, "lyapunov.eq30", "corrected")))
+       lambda session: per_law(session, "lyapunov.eq30"))
 def decide_F_realises_al(cid: str, printed: ClaimResult, corrected: ClaimResult) -> ClaimResult:
     rests = (printed, corrected)
     note = ["The residual vdot - a_d is affine in k_E and the gap m l psidot^2 sin theta / "
@@ -270,13 +270,9 @@ def decide_almost_all(cid: str, bottom_printed: pst.EquilibriumSpectrum,
                   "converge", evidence=ev, numbers=num)
 
 
-def _VE_proof_inputs(session: Session) -> tuple:
-    def pair(cid):
-        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
-    return pair("lyapunov.eq26"), pair("lyapunov.eq27"), pair("lyapunov.eq29_lasalle")
-
-
-@claim("prose.s3_VE_proves_energy_convergence", _VE_proof_inputs)
+@claim("prose.s3_VE_proves_energy_convergence",
+       lambda session: (per_law(session, "lyapunov.eq26"), per_law(session, "lyapunov.eq27"),
+                        per_law(session, "lyapunov.eq29_lasalle")))
 def decide_VE_proof(cid: str, eq26: tuple[ClaimResult, ClaimResult],
                     eq27: tuple[ClaimResult, ClaimResult],
                     lasalle: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
@@ -337,9 +333,7 @@ def decide_D(cid: str, eq28: ClaimResult, basin: runs.PendulumBasin,
 
 
 @claim("prose.s3_lasalle_energy_all_D",
-       lambda session: (rest(session, "lyapunov.eq29_lasalle", "printed"),
-                        rest(session, "lyapunov.eq29_lasalle", "corrected"),
-                        _basin(session)))
+       lambda session: (*per_law(session, "lyapunov.eq29_lasalle"), _basin(session)))
 def decide_lasalle_D(cid: str, printed: ClaimResult, corrected: ClaimResult,
                      basin: runs.PendulumBasin) -> ClaimResult:
     rests = (printed, corrected)

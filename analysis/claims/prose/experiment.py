@@ -11,6 +11,7 @@ from analysis.claims.prose.common import (
     OK,
     claim,
     inconclusive_from,
+    per_law,
     record,
     rest,
     section4,
@@ -180,8 +181,7 @@ decide_fig3 = claim(
 
 # ---------------------------------------------------------------- Section 5
 @claim("prose.s5_pd_terms_break_energy_lyapunov",
-       lambda session: (tuple(rest(session, "lyapunov.eq27", law)
-                              for law in ("printed", "corrected")),))
+       lambda session: (per_law(session, "lyapunov.eq27"),))
 def decide_pd_break(cid: str, eq27: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     pd = {r.law: r.numbers.get("with_pd_terms") or {} for r in eq27}
     num = {law: {k: v.get(k) for k in ("verdict", "max_vdot", "violation_fraction",
@@ -230,8 +230,7 @@ def decide_heading_constant(cid: str, eq43: ClaimResult, hybrid: ClaimResult) ->
 
 
 @claim("prose.s5_reduction_to_1d_cart_pole",
-       lambda session: (tuple(rest(session, "lyapunov.eq51", law)
-                              for law in ("printed", "corrected")),
+       lambda session: (per_law(session, "lyapunov.eq51"),
                         rest(session, "floquet.eq51_reduction"),
                         rest(session, "model.cartpole_limit")))
 def decide_reduction(cid: str, eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,

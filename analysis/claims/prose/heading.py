@@ -11,6 +11,7 @@ from analysis.claims.prose.common import (
     S4_SINGULAR,
     claim,
     inconclusive_from,
+    per_law,
     record,
     rest,
     undecided,
@@ -30,15 +31,9 @@ def _track(session: Session, law: str) -> runs.HeadingTrack:
     return session.memoised(("track", law), lambda: runs.heading_track(session.config, law))
 
 
-def _pd_regulate_inputs(session: Session) -> tuple:
-    s4 = tuple(rest(session, f"simulate.section4.{law}.regulation")
-               for law in ("printed", "corrected"))
-    damped = tuple(rest(session, f"simulate.critically_damped.{law}.task")
-                   for law in ("printed", "corrected"))
-    return s4, damped
-
-
-@claim("prose.s3_pd_terms_regulate_to_origin", _pd_regulate_inputs)
+@claim("prose.s3_pd_terms_regulate_to_origin",
+       lambda session: (per_law(session, "simulate.section4.{law}.regulation"),
+                        per_law(session, "simulate.critically_damped.{law}.task")))
 def decide_pd_regulate(cid: str, s4: tuple[ClaimResult, ClaimResult],
                        damped: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """``s4`` = Section 4 regulation (printed, corrected); ``damped`` = critically damped."""
@@ -127,13 +122,9 @@ def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
                "after the heading transient."])
 
 
-def _heading_inputs(session: Session) -> tuple:
-    def pair(cid):
-        return tuple(rest(session, cid, law) for law in ("printed", "corrected"))
-    return pair("lyapunov.eq39"), pair("lyapunov.eq38"), _track(session, "corrected")
-
-
-@claim("prose.s3_heading_converges_asymptotically", _heading_inputs)
+@claim("prose.s3_heading_converges_asymptotically",
+       lambda session: (per_law(session, "lyapunov.eq39"), per_law(session, "lyapunov.eq38"),
+                        _track(session, "corrected")))
 def decide_heading(cid: str, eq39: tuple[ClaimResult, ClaimResult],
                    eq38: tuple[ClaimResult, ClaimResult],
                    track: runs.HeadingTrack) -> ClaimResult:
