@@ -104,16 +104,87 @@ def sos_status(cert) -> dict[str, Any]:
     return out
 
 
+REASONS: dict[str, str] = {
+    "failure": "The check could not decide: {error}",
+    # roa.catch_region: the size of the region, per subsystem
+    "sos.none": "no SOS certificate ({error})",
+    "sos.certified": "{subsystem}: SOS-certified level rho = {rho:.4g} of V = z_c^T P z_c (exact "
+                     "rational projection and rigorous LDL^T; smallest pivot {min_pivot:.3g})",
+    "sos.uncertified": "{subsystem}: no SOS certificate of a level (Clarabel accepted rho = "
+                       "{rho_numerical:.4g} within tolerances, but {reason})",
+    # roa.catch_region: the verdict ("inconclusive": the reasons that apply, joined by "; ")
+    "region": "Closed loop of the LQR catch: {why}. Size of the region: {sos}; sampled level "
+              "{rho_sampled:.4g} ({n_samples} samples, a violation at that level), simulated "
+              "{rho_simulated:.4g}. The paper gives no catch region and no linear controller.",
+    "region.fails": "the closed loop linearised at the upright equilibrium has an eigenvalue "
+                    "with real part {lin_max:.4g} > 0 (unstable: no region of attraction), and "
+                    "every simulated start diverged, down to the smallest level tried",
+    "region.holds": "the closed loop of z linearised at the upright equilibrium is certified "
+                    "Hurwitz (exact LDL^T; max Re {lin_max:.4f}), so a region of attraction "
+                    "exists (Lyapunov's indirect method); starts converged in simulation up to "
+                    "V = {forward:.4g} (forward) / {coupled:.4g} (coupled){inside}{slices}",
+    "region.holds.inside": "; no start inside the SOS-certified set diverged",
+    "region.holds.slices": " (nor any of the {n} simulated slice states inside it and on its "
+                           "boundary)",
+    "region.inside_diverged": "{inside_div} simulated starts inside the SOS-certified set "
+                              "diverged (certificate and simulation disagree)",
+    "region.slice_diverged": "{slice_div} simulated slice states inside or on the boundary of "
+                             "the SOS-certified set did not converge (certificate and simulated "
+                             "basin disagree; {subsystem} slice {coords}, first at {witness})",
+    "region.not_hurwitz": "the linearisation is not certified Hurwitz{lin_reason}",
+    "region.not_hurwitz.reason": " ({reason})",
+    "region.unstable_converged": "the linearisation is unstable (max Re {lin_max:.4g}) but some "
+                                 "simulated level converged",
+    "region.none_converged": "no simulated level converged",
+    "region.undecided": "the checks did not decide",
+    # roa.catch_robustness
+    "robust": "Coupled certificate under parameter error: {why}. Largest measured box without "
+              "a violation: +-{clean:g} % (of {scalings} %).{forward}",
+    "robust.no_coupled": "No coupled certificate: there is no certified set whose survival "
+                         "under parameter error could be measured.",
+    "robust.holds": "no sample of {{V <= {rho:.4g}}} shows Vdot >= 0 on any of {sets} plants "
+                    "with M, m, J, l off by up to +-{box:g} % ({n_samples} seeded samples per "
+                    "plant; holds on the sampled box, not a proof)",
+    "robust.fails": "on the plant {label} (factors {factors}) the state {witness} of the nominal "
+                    "certified set has Vdot = {Vdot:.3g} >= 0 at V = {V:.4g} <= {rho:.4g}: the "
+                    "nominal certificate does not carry over to +-{scaling:g} % (box +-{box:g} "
+                    "%)",
+    "robust.forward": " The forward certificate (level {rho:.4g}, {ratio:.3g} x the coupled "
+                      "one) shows no sampled violation up to +-{clean:g} %{first}.",
+    "robust.forward.first": ", the first on {label}",
+    # roa.hybrid.*: the verdict of the runs (:func:`_run_verdict`), then each run
+    "run.escaped": "a run escapes in finite time ({message})",
+    "run.off_goal": "a run decided at its end state does not end upright at the origin",
+    "run.stopped": "the run stopped ({status}: {message}) at t = {t_end:.4g} s for a numerical "
+                   "reason, before the end state the claim is about ({why})",
+    "run.holds": "every run ends upright at the origin",
+    "caught": "caught at t = {switch_time:.4g} s",
+    "caught.none": "no catch",
+    "section4": "{why}. {runs}",
+    "section4.run": "{label}: {status} at t = {t_end:.4g} s, {caught}, {ends}",
+    "ends": "ends upright at the origin",
+    "ends.not": "does not end upright at the origin",
+    "damped": "{label}: {why}. {runs}",
+    "damped.run": "{label}: {status}, {caught}, final distance {final_distance_to_origin:.3g} m, "
+                  "sideways offset {sideways_offset:.3g} m",
+}
+"""Reason code -> the template of a summary or of one of its parts (the values come with the
+code; a part that may be left out is a template of its own)."""
+
+
+def _say(code: str, **values: Any) -> str:
+    """The words of :data:`REASONS` for ``code`` with ``values``."""
+    return REASONS[code].format(**values)
+
+
 def _sos_text(cert, err: str) -> str:
     if cert is None:
-        return f"no SOS certificate ({err or 'not computed'})"
+        return _say("sos.none", error=err or "not computed")
     if cert.certified:
-        v = cert.level.verification
-        return (f"{cert.subsystem}: SOS-certified level rho = {cert.rho:.4g} of V = z_c^T P z_c "
-                f"(exact rational projection and rigorous LDL^T; smallest pivot "
-                f"{v.min_pivot:.3g})")
-    return (f"{cert.subsystem}: no SOS certificate of a level (Clarabel accepted rho = "
-            f"{cert.rho_numerical:.4g} within tolerances, but {cert.reason})")
+        return _say("sos.certified", subsystem=cert.subsystem, rho=cert.rho,
+                    min_pivot=cert.level.verification.min_pivot)
+    return _say("sos.uncertified", subsystem=cert.subsystem, rho_numerical=cert.rho_numerical,
+                reason=cert.reason)
 
 
 def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> ClaimResult:
@@ -139,11 +210,9 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     -------
     ClaimResult
     """
+    repro = reproduce_command("roa", config, "--json")
     if isinstance(an, CheckFailure):
-        return record(
-            CATCH_REGION_ID, verdict="inconclusive",
-            reproduce=reproduce_command("roa", config, "--json"), law="lqr",
-            evidence=["simulated"], **_failure_fields(an))
+        return _failure_record(CATCH_REGION_ID, an, repro, "simulated", law="lqr")
     fw, co = an.forward, an.coupled
     cert = fw.certificate
     certified = bool(cert is not None and cert.certified and cert.rho > 0)
@@ -158,48 +227,31 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     sim_levels = [r.simulated.rho for r in (fw, co)]
     sim_ok = any(math.isfinite(x) and x > 0 for x in sim_levels) or any(
         math.isinf(x) for x in sim_levels)
-    sos_txt = "; ".join(_sos_text(r.certificate, r.certificate_error) for r in (fw, co))
     if unstable and not sim_ok:
-        verdict = "fails"
-        why = (f"the closed loop linearised at the upright equilibrium has an eigenvalue with "
-               f"real part {lin_max:.4g} > 0 (unstable: no region of attraction), and every "
-               f"simulated start diverged, down to the smallest level tried")
+        verdict, why = "fails", _say("region.fails", lin_max=lin_max)
     elif lin_ok and not unstable and sim_ok and inside_div == 0 and slice_div == 0:
-        verdict = "holds"
-        why = (f"the closed loop of z linearised at the upright equilibrium is certified "
-               f"Hurwitz (exact LDL^T; max Re {lin_max:.4f}), so a region of attraction "
-               f"exists (Lyapunov's indirect method); starts converged in simulation up to "
-               f"V = {fw.simulated.rho:.4g} (forward) / {co.simulated.rho:.4g} (coupled)"
-               + ("; no start inside the SOS-certified set diverged" if certified else "")
-               + (f" (nor any of the "
-                  f"{sum(sm['n_certified_grid'] + sm['n_boundary'] for sm in slices)} "
-                  f"simulated slice states inside it and on its boundary)"
-                  if certified and slices else ""))
+        n_slice = sum(sm["n_certified_grid"] + sm["n_boundary"] for sm in slices)
+        verdict, why = "holds", _say(
+            "region.holds", lin_max=lin_max, forward=fw.simulated.rho, coupled=co.simulated.rho,
+            inside=_say("region.holds.inside") if certified else "",
+            slices=_say("region.holds.slices", n=n_slice) if certified and slices else "")
     else:
+        w = next((sm for sm in slices if sm["certified_diverged"]), {})
+        values = {"inside_div": inside_div, "slice_div": slice_div, "lin_max": lin_max,
+                  "subsystem": w.get("subsystem"), "coords": tuple(w.get("coords", ())),
+                  "witness": w.get("witness"), "lin_reason": "" if lin is None else _say(
+                      "region.not_hurwitz.reason", reason=lin.reason)}
+        applies = {"region.inside_diverged": inside_div, "region.slice_diverged": slice_div,
+                   "region.not_hurwitz": not lin_ok and not unstable,
+                   "region.unstable_converged": unstable and sim_ok,
+                   "region.none_converged": not sim_ok and not unstable}
         verdict = "inconclusive"
-        reasons = []
-        if inside_div:
-            reasons.append(f"{inside_div} simulated starts inside the SOS-certified set "
-                           "diverged (certificate and simulation disagree)")
-        if slice_div:
-            w = next(sm for sm in slices if sm["certified_diverged"])
-            reasons.append(f"{slice_div} simulated slice states inside or on the boundary of "
-                           f"the SOS-certified set did not converge (certificate and "
-                           f"simulated basin disagree; {w['subsystem']} slice "
-                           f"{tuple(w['coords'])}, first at {w['witness']})")
-        if not lin_ok and not unstable:
-            reasons.append("the linearisation is not certified Hurwitz"
-                           + (f" ({lin.reason})" if lin is not None else ""))
-        if unstable and sim_ok:
-            reasons.append(f"the linearisation is unstable (max Re {lin_max:.4g}) but some "
-                           "simulated level converged")
-        if not sim_ok and not unstable:
-            reasons.append("no simulated level converged")
-        why = "; ".join(reasons) or "the checks did not decide"
-    summary = (f"Closed loop of the LQR catch: {why}. Size of the region: {sos_txt}; sampled "
-               f"level {fw.sampled.rho:.4g} ({fw.sampled.n_samples} samples, a violation "
-               f"at that level), simulated {fw.simulated.rho:.4g}. The paper gives no catch "
-               "region and no linear controller.")
+        why = "; ".join(_say(code, **values) for code, on in applies.items() if on) or _say(
+            "region.undecided")
+    summary = _say("region", why=why,
+                   sos="; ".join(_sos_text(r.certificate, r.certificate_error) for r in (fw, co)),
+                   rho_sampled=fw.sampled.rho, n_samples=fw.sampled.n_samples,
+                   rho_simulated=fw.simulated.rho)
     numbers = {**sos_status(cert), "rho_sampled": fw.sampled.rho,
                "rho_simulated": fw.simulated.rho, "ratios": ratios(fw),
                "coupled": sos_status(co.certificate) | {"ratios": ratios(co)},
@@ -242,8 +294,7 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
             notes.append(f"{r.sub.name}: {r.batch_note}")
     return record(
         CATCH_REGION_ID, verdict=verdict, summary=summary, numbers=numbers, witness=witness,
-        reproduce=reproduce_command("roa", config, "--json"), law="lqr", notes=notes,
-        evidence=evidence, severity=severity)
+        reproduce=repro, law="lqr", notes=notes, evidence=evidence, severity=severity)
 
 
 def decide_catch_robustness(rob: dict[str, Robustness] | CheckFailure, config: Config,
@@ -266,8 +317,7 @@ def decide_catch_robustness(rob: dict[str, Robustness] | CheckFailure, config: C
     """
     repro = reproduce_command("roa", config, "--json")
     if isinstance(rob, CheckFailure):
-        return record(ROBUST_ID, verdict="inconclusive", reproduce=repro, law="lqr",
-                      evidence=["sampled"], **_failure_fields(rob))
+        return _failure_record(ROBUST_ID, rob, repro, "sampled", law="lqr")
     co = rob.get("coupled")
     numbers: dict[str, Any] = {"box": box, "parameters": list(ROBUST_PARAMS),
                                "measurements": {k: r.to_json() for k, r in rob.items()},
@@ -276,39 +326,32 @@ def decide_catch_robustness(rob: dict[str, Robustness] | CheckFailure, config: C
     if co is None:
         return record(
             ROBUST_ID, verdict="inconclusive", law="lqr", reproduce=repro, numbers=numbers,
-            evidence=["sampled"],
-            summary="No coupled certificate: there is no certified set whose survival under "
-                    "parameter error could be measured.")
+            evidence=["sampled"], summary=_say("robust.no_coupled"))
     numbers |= {"largest_clean_box": co.largest_clean, "n_samples": co.n_samples,
                 "seed": co.seed, "rho": co.rho}
     fwd = rob.get("forward")
     ffv = None if fwd is None else fwd.first_violation()
-    fwd_txt = ("" if fwd is None else
-               f" The forward certificate (level {fwd.rho:.4g}, {fwd.rho / co.rho:.3g} x the "
-               f"coupled one) shows no sampled violation up to +-{100 * fwd.largest_clean:g} %"
-               + ("" if ffv is None else f", the first on {ffv.label}") + ".")
+    fwd_txt = "" if fwd is None else _say(
+        "robust.forward", rho=fwd.rho, ratio=fwd.rho / co.rho, clean=100 * fwd.largest_clean,
+        first="" if ffv is None else _say("robust.forward.first", label=ffv.label))
     sets = 1 + 24 * sum(1 for s in co.scalings if s <= box)
     if co.clean_up_to(box):
         verdict, severity, witness = "holds", None, None
         evidence = ["sampled"]
-        why = (f"no sample of {{V <= {co.rho:.4g}}} shows Vdot >= 0 on any of {sets} plants "
-               f"with M, m, J, l off by up to +-{100 * box:g} % ({co.n_samples} seeded samples "
-               f"per plant; holds on the sampled box, not a proof)")
+        why = _say("robust.holds", rho=co.rho, sets=sets, box=100 * box, n_samples=co.n_samples)
     else:
         fv = co.first_violation()
         verdict, severity, witness = "fails", "changes-a-conclusion", fv.witness
         evidence = ["counterexample", "sampled"]
-        why = (f"on the plant {fv.label} (factors {fv.factors}) the state {fv.witness} of the "
-               f"nominal certified set has Vdot = {fv.witness['Vdot']:.3g} >= 0 at V = "
-               f"{fv.witness['V']:.4g} <= {co.rho:.4g}: the nominal certificate does not carry "
-               f"over to +-{100 * fv.scaling:g} % (box +-{100 * box:g} %)")
+        why = _say("robust.fails", label=fv.label, factors=fv.factors, witness=fv.witness,
+                   Vdot=fv.witness["Vdot"], V=fv.witness["V"], rho=co.rho,
+                   scaling=100 * fv.scaling, box=100 * box)
         numbers["severity_basis"] = {
             "first_violation": {"set": fv.label, "scaling": fv.scaling, "state": fv.witness},
             "effect": "the certified set of the nominal model is not shown to be a region of "
                       "attraction of the perturbed plant (the certificate's conclusion)"}
-    summary = (f"Coupled certificate under parameter error: {why}. Largest measured box "
-               f"without a violation: +-{100 * co.largest_clean:g} % (of "
-               f"{', '.join(f'{100 * s:g}' for s in co.scalings)} %).{fwd_txt}")
+    summary = _say("robust", why=why, clean=100 * co.largest_clean, forward=fwd_txt,
+                   scalings=", ".join(f"{100 * s:g}" for s in co.scalings))
     return record(ROBUST_ID, verdict=verdict, summary=summary, numbers=numbers, witness=witness,
                   reproduce=repro, law="lqr", evidence=evidence, severity=severity,
                   notes=["sampled evidence: a box without a violation is never called a proof; "
@@ -330,16 +373,18 @@ class CheckFailure:
         return cls(f"{type(exc).__name__}: {exc}")
 
 
-def _failure_fields(failure: CheckFailure) -> dict[str, Any]:
-    """Summary, numbers and notes of a record whose study raised."""
-    return {"summary": f"The check could not decide: {failure.error}",
-            "numbers": {"error": failure.error},
-            "notes": ["no traceback: the failure is recorded as the reason"]}
+def _failure_record(cid: str, failure: CheckFailure, reproduce: str, evidence: str,
+                    **fields: Any) -> ClaimResult:
+    """The ``inconclusive`` record of claim ``cid`` whose study raised: the error is the
+    reason (summary, numbers and notes)."""
+    return record(cid, verdict="inconclusive", reproduce=reproduce, evidence=[evidence],
+                  summary=_say("failure", error=failure.error),
+                  numbers={"error": failure.error},
+                  notes=["no traceback: the failure is recorded as the reason"], **fields)
 
 
 def _caught(o: dict) -> str:
-    return ("no catch" if o["switch_time"] is None
-            else f"caught at t = {o['switch_time']:.4g} s")
+    return _say("caught.none") if o["switch_time"] is None else _say("caught", **o)
 
 
 def _outcome_of(o: dict) -> str:
@@ -353,35 +398,43 @@ def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
     or the end state reached early) does not end upright at the origin; ``inconclusive`` if
     no run fails and some run stopped for a numerical reason (step size, budget, the switch
     cap, an unconfirmed escape candidate); ``holds`` if every run ends upright at the
-    origin."""
+    origin.  The verdict and its words (:data:`REASONS` ``run.*``)."""
     escaped = [o for o in outcomes if _outcome_of(o) == "escaped"]
     if escaped:
-        o = escaped[0]
-        return "fails", f"a run escapes in finite time ({o['run']['message']})"
+        return "fails", _say("run.escaped", message=escaped[0]["run"]["message"])
     done = [o for o in outcomes if _outcome_of(o) in ("horizon", "reached")]
     stopped = [o for o in outcomes if _outcome_of(o) == "numerical"]
     if any(not o["ends_upright_at_origin"] for o in done):
-        return "fails", "a run decided at its end state does not end upright at the origin"
+        return "fails", _say("run.off_goal")
     if stopped:
         o = stopped[0]
-        why = o["run"]["message"] if o.get("run") else "no outcome"
-        return "inconclusive", (f"the run stopped ({o['status']}: {o['message']}) at "
-                                f"t = {o['t_end']:.4g} s for a numerical reason, before the "
-                                f"end state the claim is about ({why})")
-    return "holds", "every run ends upright at the origin"
-
-
-def _severity_basis(o: dict) -> dict[str, Any]:
-    return {"final_distance_to_origin": o["final_distance_to_origin"],
-            "ends_upright_at_origin": o["ends_upright_at_origin"],
-            "switch_time": o["switch_time"], "run_outcome": _outcome_of(o),
-            "effect": "the simulated motion does not end upright at the origin"}
+        return "inconclusive", _say("run.stopped", status=o["status"], message=o["message"],
+                                    t_end=o["t_end"],
+                                    why=o["run"]["message"] if o.get("run") else "no outcome")
+    return "holds", _say("run.holds")
 
 
 def _failing(outcomes: list[dict]) -> dict:
     """The first run that fails (an escape, or decided at its end state off the goal)."""
     return next(o for o in outcomes if _outcome_of(o) == "escaped" or (
         _outcome_of(o) in ("horizon", "reached") and not o["ends_upright_at_origin"]))
+
+
+def _hybrid_record(cid: str, verdict: str, outcomes: list[dict], **fields: Any
+                   ) -> ClaimResult:
+    """The record of a ``roa.hybrid.*`` claim whose runs' ``outcomes`` gave ``verdict``
+    (:func:`_run_verdict`): a ``fails`` is ``changes-the-motion`` with the first failing run as
+    its basis and ``counterexample`` evidence."""
+    fails = verdict == "fails"
+    if fails:
+        o = _failing(outcomes)
+        fields["numbers"]["severity_basis"] = {
+            "final_distance_to_origin": o["final_distance_to_origin"],
+            "ends_upright_at_origin": o["ends_upright_at_origin"],
+            "switch_time": o["switch_time"], "run_outcome": _outcome_of(o),
+            "effect": "the simulated motion does not end upright at the origin"}
+    return record(cid, verdict=verdict, severity="changes-the-motion" if fails else None,
+                  evidence=["simulated"] + (["counterexample"] if fails else []), **fields)
 
 
 def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
@@ -396,41 +449,29 @@ def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
     config : Config
         For the ``reproduce`` command.
     """
+    repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, CheckFailure):
-        return record(
-            SECTION4_ID, verdict="inconclusive", reproduce=reproduce_command("simulate", config,
-                                                                "--law hybrid"),
-            evidence=["simulated"], **_failure_fields(runs))
+        return _failure_record(SECTION4_ID, runs, repro, "simulated")
     paper = [r for r in runs if r.gains_label == "paper"]
     main = paper[0]
     lv = main.result.levels
-    mo = main.outcome
-    verdict, why = _run_verdict([r.outcome for r in paper])
+    outcomes = [r.outcome for r in paper]
+    verdict, why = _run_verdict(outcomes)
     numbers = {"rho_in": lv.rho_in, "rho_out": lv.rho_out, "levels_source": lv.source,
                "runs": {r.label: {k: r.outcome[k] for k in (
                    "status", "t_end", "switch_time", "n_switches", "sideways_offset",
                    "final_distance_to_origin", "final_heading")} | {
                    "peak_tau_l": r.outcome["peak_tau_l"]["abs"],
                    "peak_tau_r": r.outcome["peak_tau_r"]["abs"]} for r in paper},
-               "run": [r.outcome["run"] for r in paper]}
-    severity = None
-    if verdict == "fails":
-        severity = "changes-the-motion"
-        numbers["severity_basis"] = _severity_basis(_failing([r.outcome for r in paper]))
-    return record(
-        SECTION4_ID, verdict=verdict,
-        summary=why[0].upper() + why[1:] + ". " + "; ".join(
-            f"{r.label}: {r.outcome['status']} at t = {r.outcome['t_end']:.4g} s, "
-            + _caught(r.outcome)
-            + (", ends upright at the origin" if r.outcome["ends_upright_at_origin"]
-               else ", does not end upright at the origin") for r in paper),
-        numbers=numbers,
-        witness={"final_state": mo["final_state"], "message": mo["message"]},
-        reproduce=reproduce_command("simulate", config, "--law hybrid"),
-        law=f"hybrid/{main.result.law}",
-        evidence=["simulated"] + (["counterexample"] if verdict == "fails" else []),
-        severity=severity,
-        notes=[f"switch levels: {lv.source}"])
+               "run": [o["run"] for o in outcomes]}
+    return _hybrid_record(
+        SECTION4_ID, verdict, outcomes, numbers=numbers, reproduce=repro,
+        summary=_say("section4", why=why[0].upper() + why[1:], runs="; ".join(
+            _say("section4.run", label=r.label, caught=_caught(r.outcome),
+                 ends=_say("ends" if r.outcome["ends_upright_at_origin"] else "ends.not"),
+                 **r.outcome) for r in paper)),
+        witness={"final_state": main.outcome["final_state"], "message": main.outcome["message"]},
+        law=f"hybrid/{main.result.law}", notes=[f"switch levels: {lv.source}"])
 
 
 def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config: Config
@@ -446,35 +487,24 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config
     config : Config
         For the ``reproduce`` command.
     """
+    repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, CheckFailure):
-        return record(
-            DAMPED_ID, verdict="inconclusive", reproduce=reproduce_command("simulate", config,
-                                                                "--law hybrid"),
-            evidence=["simulated"], **_failure_fields(runs))
+        return _failure_record(DAMPED_ID, runs, repro, "simulated")
     damped = [r for r in runs if r.gains_label != "paper"]
     dm = damped[0]
-    repro = reproduce_command("simulate", config, "--law hybrid")
     verdict, why = _run_verdict([dm.outcome])
     numbers = {r.label: {k: r.outcome[k] for k in (
         "status", "switch_time", "final_distance_to_origin", "sideways_offset",
         "final_heading", "ends_upright_at_origin")} for r in damped}
     numbers["run"] = [r.outcome["run"] for r in damped]
-    severity = None
-    if verdict == "fails":
-        severity = "changes-the-motion"
-        numbers["severity_basis"] = _severity_basis(dm.outcome)
-    return record(
-        DAMPED_ID, verdict=verdict,
-        summary=f"{dm.label}: {why}. " + "; ".join(
-            f"{r.label}: {r.outcome['status']}, " + _caught(r.outcome)
-            + f", final distance {r.outcome['final_distance_to_origin']:.3g} m, sideways "
-              f"offset {r.outcome['sideways_offset']:.3g} m" for r in damped),
-        numbers=numbers,
+    return _hybrid_record(
+        DAMPED_ID, verdict, [dm.outcome], numbers=numbers,
+        summary=_say("damped", label=dm.label, why=why, runs="; ".join(
+            _say("damped.run", label=r.label, caught=_caught(r.outcome), **r.outcome)
+            for r in damped)),
         witness={"final_state": dm.outcome["final_state"]},
         reproduce=repro + f"  # with [gains] k_v = {dm.result.gains['k_v']:.6g}",
-        law=f"hybrid/{dm.result.law}",
-        evidence=["simulated"] + (["counterexample"] if verdict == "fails" else []),
-        severity=severity)
+        law=f"hybrid/{dm.result.law}")
 
 
 def decide(an: ROAAnalysis, runs: list[HybridRun], config: Config) -> list[ClaimResult]:
