@@ -27,6 +27,27 @@ ALIGNMENT_TOL = 1e-9
 """The uncontrollable direction counts as sideways if ``|u . lateral| > 1 - ALIGNMENT_TOL``."""
 UNSTABLE_TOL = 1e-9
 """A closed-loop eigenvalue with real part above this is unstable."""
+REASONS: dict[str, str] = {
+    "summary": "Linearised at the upright equilibrium the plant has controllability rank "
+               "{rank} of {n} (every heading checked: {ranks}){sideways}; {why}.{restricted}",
+    "sideways": "; the uncontrollable direction is the sideways offset (alignment "
+                "{alignment:.12f})",
+    "restricted": " The claim holds only after restricting it to those coordinates: no linear "
+                  "(or continuous time-invariant) law regulates the robot to the origin point.",
+    "scope": "the full state",
+    "scope.restricted": "the {rank} controllable coordinates (the sideways offset is "
+                        "uncontrollable)",
+    "unstable": "the closed loop of {scope} under the design's gain has an eigenvalue "
+                "{eigenvalue:.4g} with positive real part",
+    "hurwitz": "the closed loop of {scope} is certified Hurwitz (exact LDL^T of P and "
+               "-(A^T P + P A); max Re of the eigenvalues {max_re:.4f})",
+    "not_sideways": "rank {rank} of {n} and the uncontrollable direction is not the sideways "
+                    "offset (alignment {alignment:.6f}): the restriction that would make the "
+                    "claim true is not identified",
+    "lyapunov": "the exact Lyapunov check did not pass ({reason}); max Re {max_re:.4g}",
+}
+"""Reason code -> the template of ``summary`` or of one of its parts (the verdict's reason
+``why``, the optional ``sideways`` and ``restricted``), filled from one set of values."""
 
 
 def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
@@ -64,33 +85,23 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
     lyap = lyapunov_certificate(Acl)
     unstable = max_re > UNSTABLE_TOL
     k_bad = int(np.argmax(ev.real))
-    scope = ("the full state" if full else
-             f"the {an.ctrb.rank} controllable coordinates (the sideways offset is "
-             "uncontrollable)")
+    bad = [float(ev[k_bad].real), float(ev[k_bad].imag)]
+    v = {"rank": an.ctrb.rank, "n": n, "ranks": sorted({h.rank for h in an.headings}),
+         "eigenvalue": ev[k_bad], "max_re": max_re, "reason": lyap.reason,
+         "alignment": unc.lateral_alignment if unc else 0}
+    v["scope"] = REASONS["scope" if full else "scope.restricted"].format(**v)
     if unstable:
-        verdict, why = "fails", (f"the closed loop of {scope} under the design's gain has an "
-                                 f"eigenvalue {ev[k_bad]:.4g} with positive real part")
+        verdict, code = "fails", "unstable"
     elif lyap.ok and (full or align_ok):
-        verdict = "holds" if full else "holds-after-correction"
-        why = (f"the closed loop of {scope} is certified Hurwitz (exact LDL^T of P and "
-               f"-(A^T P + P A); max Re of the eigenvalues {max_re:.4f})")
+        verdict, code = ("holds" if full else "holds-after-correction"), "hurwitz"
     elif not (full or align_ok):
-        verdict, why = "inconclusive", (
-            f"rank {an.ctrb.rank} of {n} and the uncontrollable direction is not the sideways "
-            f"offset (alignment {unc.lateral_alignment if unc else 0:.6f}): the restriction "
-            "that would make the claim true is not identified")
+        verdict, code = "inconclusive", "not_sideways"
     else:
-        verdict, why = "inconclusive", (f"the exact Lyapunov check did not pass "
-                                        f"({lyap.reason}); max Re {max_re:.4g}")
-    summary = (f"Linearised at the upright equilibrium the plant has controllability rank "
-               f"{an.ctrb.rank} of {n} (every heading checked: "
-               f"{sorted({h.rank for h in an.headings})})"
-               + ("" if full else f"; the uncontrollable direction is the sideways offset "
-                  f"(alignment {unc.lateral_alignment if unc else 0:.12f})") + f"; {why}."
-               + ("" if full or verdict != "holds-after-correction" else
-                  " The claim holds only after restricting it to those coordinates: no "
-                  "linear (or continuous time-invariant) law regulates the robot to the "
-                  "origin point."))
+        verdict, code = "inconclusive", "lyapunov"
+    summary = REASONS["summary"].format(
+        **v, why=REASONS[code].format(**v),
+        sideways="" if full else REASONS["sideways"].format(**v),
+        restricted=REASONS["restricted"] if verdict == "holds-after-correction" else "")
     numbers = {"controllability_rank": an.ctrb.rank, "n": n, "fully_controllable": full,
                "fd_error": an.lin.fd_error, "riccati_residual": d.riccati_residual,
                "max_real_closed_loop": max_re,
@@ -104,9 +115,7 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
     severity = correction = None
     if verdict == "fails":
         severity = "changes-the-motion"
-        numbers["severity_basis"] = {"max_real_closed_loop": max_re,
-                                     "unstable_eigenvalue": [float(ev[k_bad].real),
-                                                             float(ev[k_bad].imag)],
+        numbers["severity_basis"] = {"max_real_closed_loop": max_re, "unstable_eigenvalue": bad,
                                      "effect": "the linear catch diverges from the upright "
                                                "equilibrium along this mode"}
     if verdict == "holds-after-correction":
@@ -129,8 +138,7 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
                  "uncontrollable_direction": unc.vector if unc else None,
                  "brockett_min_distance": an.brockett.min_distance,
                  "brockett_minimiser": an.brockett.minimiser}
-        | ({"unstable_eigenvalue": [float(ev[k_bad].real), float(ev[k_bad].imag)]}
-           if unstable else {}),
+        | ({"unstable_eigenvalue": bad} if unstable else {}),
         notes=notes, reproduce=reproduce_command("lqr", config, "--json"), law="lqr",
         evidence=evidence, severity=severity, correction=correction)
 
