@@ -391,6 +391,12 @@ def _outcome_of(o: dict) -> str:
     return (o.get("run") or {}).get("outcome", "numerical")
 
 
+def _fails(o: dict) -> bool:
+    """A run that fails the claim: an escape, or decided at its end state off the goal."""
+    return _outcome_of(o) == "escaped" or (
+        _outcome_of(o) in ("horizon", "reached") and not o["ends_upright_at_origin"])
+
+
 def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
     """By the run outcomes of :mod:`analysis.simulation.outcome`: ``fails`` if a run escapes
     in finite time (a bound reached and the growth confirmed past the stop, or the heading
@@ -402,22 +408,15 @@ def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
     escaped = [o for o in outcomes if _outcome_of(o) == "escaped"]
     if escaped:
         return "fails", _say("run.escaped", message=escaped[0]["run"]["message"])
-    done = [o for o in outcomes if _outcome_of(o) in ("horizon", "reached")]
-    stopped = [o for o in outcomes if _outcome_of(o) == "numerical"]
-    if any(not o["ends_upright_at_origin"] for o in done):
+    if any(_fails(o) for o in outcomes):
         return "fails", _say("run.off_goal")
+    stopped = [o for o in outcomes if _outcome_of(o) == "numerical"]
     if stopped:
         o = stopped[0]
         return "inconclusive", _say("run.stopped", status=o["status"], message=o["message"],
                                     t_end=o["t_end"],
                                     why=o["run"]["message"] if o.get("run") else "no outcome")
     return "holds", _say("run.holds")
-
-
-def _failing(outcomes: list[dict]) -> dict:
-    """The first run that fails (an escape, or decided at its end state off the goal)."""
-    return next(o for o in outcomes if _outcome_of(o) == "escaped" or (
-        _outcome_of(o) in ("horizon", "reached") and not o["ends_upright_at_origin"]))
 
 
 def _hybrid_record(cid: str, verdict: str, outcomes: list[dict], **fields: Any
@@ -427,7 +426,7 @@ def _hybrid_record(cid: str, verdict: str, outcomes: list[dict], **fields: Any
     its basis and ``counterexample`` evidence."""
     fails = verdict == "fails"
     if fails:
-        o = _failing(outcomes)
+        o = next(o for o in outcomes if _fails(o))
         fields["numbers"]["severity_basis"] = {
             "final_distance_to_origin": o["final_distance_to_origin"],
             "ends_upright_at_origin": o["ends_upright_at_origin"],
