@@ -6,13 +6,14 @@ Each ``decide_*`` function turns a study result of
 :mod:`analysis.studies.lyapunov.energy`) into the claim's
 :class:`~analysis.claims.registry.ClaimResult`, with the conventions of
 :mod:`analysis.claims.lyapunov.energy` (evidence, computed severity, correction,
-50-digit re-evaluation of every counterexample state).  The claims are registered in
-:mod:`analysis.claims.lyapunov`.
+50-digit re-evaluation of every counterexample state).  The words of the summaries are the
+templates of :data:`REASONS`.  The claims are registered in :mod:`analysis.claims.lyapunov`.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -41,6 +42,78 @@ from analysis.studies.lyapunov.energy import TRAJ_TOL, ResidualStudy, Trajectory
 from models import printed as pr
 from models import symbols as s
 
+REASONS: dict[str, str] = {
+    "eq32_33": "(32) = d/dt atan2(y, x) {p32}, (33) = d/dt (32) {p33} (xdot, ydot, xddot, yddot "
+               "free; x^2 + y^2 > 0). AD along the closed loop: {r32.max_vdot:.1e} rad/s, "
+               "{r33.max_vdot:.1e} rad/s^2 (x^2 + y^2 >= {min_radius:g}).",
+    "eq34_35": "e_psidot (35) is the rate of e_psi (34): {proof} (psi_d dot = (32); AD "
+               "{r.max_vdot:.1e} rad/s). (31) fixes psi_d only modulo pi: read as arctan(y/x) the "
+               "heading points at the origin on {pct:.0f} % of the sampled box (x < 0); the laws "
+               "read psi_d = atan2(y, x) and wrap e_psi to (-pi, pi].",
+    "eq36_37": "(37) = d/dt (36) {p36} at k_psidot = {k_psidot:g} (residual {residual}; AD up to "
+               "{r.max_vdot:.3g}); (37) = d/dt (1/2 k_psi e^2 + 1/2 e'^2) {pu} (AD "
+               "{ru.max_vdot:.1e}).",
+    "premise.proved": "proved: V_psi dot = -k_psidot e_psidot^2, k_psidot = {kd:g} >= 0",
+    "premise.sampled": "holds on the sampled box (max {r.max_vdot:.3g})",
+    "premise.fails": "fails (max {r.max_vdot:.3g}, {pct:.1f} % of the samples)",
+    "eq38": "V_psi (36): Vdot <= 0 {r.verdict} (max {r.max_vdot:.3g}, violations {pct:.1f} %; "
+            "50-digit value at the worst state {digits}); unit-weight V (what (37) "
+            "differentiates): {premise}.{worst}",
+    "eq38.worst": " Worst state (unit V): {state}; driven by {terms}.",
+    "eq38.correction": "a weight (typo level): unit-weight V_psi = 1/2 k_psi e^2 + 1/2 e'^2 (what "
+                       "(37) differentiates){torque}",
+    "eq38.torque": " with the corrected torque ({law_change})",
+    "eq39": "Premise V_psi dot <= 0 (unit weight): {premise}. Starts on S^1 = {{e_psidot = 0}}: "
+            "{S1.n_left} left (median {S1.t_leave_median:.2g} s), {S1.n_stayed} stayed up to "
+            "t_max{stayed}; of {n_aligned} aligned starts (psi = psi_d) {n_left} left, {n_stay} "
+            "stayed until t_max or until they reached the origin disc{exits}. Zeros of V_psi dot "
+            "with |e_psidot| > 1e-3 (outside S^1): {n_extra} of {n_on_set}. Equilibria of the "
+            "closed loop outside the disc r < {disc:g} m from {S1.n_seeds} seeds: "
+            "{S1.n_equilibria} ({S1.n_equilibria_outside_region} roots converged to the singular "
+            "origin).{why}",
+    "eq39.stayed": ", all with |e_psi| <= {max:.1e} rad{misaligned}",
+    "eq39.misaligned": " (NOT all aligned)",
+    "eq39.exits": " (at t = {first:.2g} ... {last:.2g} s)",
+    "eq39.empty": " Inconclusive: no start on {{V_psi dot = 0}}, S^1 or psi = psi_d to judge.",
+    "pd_damping": "zeta = k_v / (2 sqrt(k_p M_eff)) = {hi:.4f} ... {lo:.4f} for M_eff in [{M:g}, "
+                  "{Mm:g}] kg (AD: M_eff = M + m sin^2 theta to {ad:.1e} kg); exactly, k_v^2 - "
+                  "4 k_p (M + m) = {disc:.4g} {damping}; zeta >= 1 needs k_v >= {k_v_req:.3f} "
+                  "N s/m (paper: {k_v:g}).",
+    "pd_damping.over": ">= 0: critically/over damped",
+    "pd_damping.under": "< 0: under-damped",
+    "eq43_46": "On psi = psi_d (atan2) with xdot = v cos psi: (43), (44), (46) and psi_d dot = 0 "
+               "{proofs}; on {r.n_states} seeded ray states (psidot = 0) psi_d ddot and psiddot "
+               "<= {rates:.1e} (the ray is invariant). With psi = psi_d but psidot = 0.5 rad/s, "
+               "psi_d ddot reaches {r.max_psi_d_ddot_off_ray:.3g} rad/s^2: (46) alone does not "
+               "give psi_d ddot = 0 (tolerance {r.tolerance:.1e}).{run}",
+    "eq43_46.proof": "({key}) {proof}",
+    "eq43_46.run": " Section 4 run ({law}): |e_psi| = {final[abs_e_psi]:.2e} rad, |xdot y - ydot "
+                   "x| = {final[abs_cross]:.2e} m^2/s at t = {t:.4g} s ({stop}).",
+    "eq51": "At {r.n_states} seeded ray states (xddot from the printed law (40) on the derived "
+            "model) (51) as printed has residual up to {r.max_abs_residual_printed:.3g} m/s^2 (50 "
+            "digits at the worst state: {digits}); the equation that does follow (residual "
+            "{follows:.1e}): (xddot + (k_v xdot + k_p x)/(M + m sin^2 theta)) / cos psi = -k_E E "
+            "thetadot cos theta (hypothesis: {hypothesis}).",
+    "trajectory": "AD Vdot vs central differences of V(x(t)) along the Section 4 run, max "
+                  "relative error: {errors} (tolerance {tol:g}); run: {stop} (the comparison "
+                  "covers the part run).",
+    "trajectory.error": "{name} {value:.1e}",
+    "trajectory.none": "the Section 4 simulation or its dense re-integration failed: nothing to "
+                       "compare",
+}
+"""Reason code -> the template of a summary or of one of its parts (``premise.*``: the
+unit-weight heading premise of (38) and (39)), or of the correction of (38)."""
+
+
+def _say(code: str, **values: Any) -> str:
+    """The words of :data:`REASONS` for ``code`` with ``values``."""
+    return REASONS[code].format(**values)
+
+
+def _digits(h: dict | None) -> str:
+    """The first 12 characters of a 50-digit value, or ``-`` without one."""
+    return h["value"][:12] if h else "-"
+
 
 def _identity_severity(r: SignCheckResult, what: str) -> tuple[str, dict]:
     big = r.max_vdot > r.tolerance
@@ -65,10 +138,8 @@ def decide_eq32_33(ctx: Context, res: ResidualStudy,
     worst = r1 if not i32.proved else r2
     return result(
         ctx, "eq32_33", verdict,
-        f"(32) = d/dt atan2(y, x) {proof_text(i32)}, (33) = d/dt (32) {proof_text(i33)} "
-        f"(xdot, ydot, xddot, yddot free; x^2 + y^2 > 0). AD along the closed loop: "
-        f"{r1.max_vdot:.1e} rad/s, {r2.max_vdot:.1e} rad/s^2 (x^2 + y^2 >= "
-        f"{ctx.st.min_radius:g}).",
+        _say("eq32_33", p32=proof_text(i32), p33=proof_text(i33), r32=r1, r33=r2,
+             min_radius=ctx.st.min_radius),
         {"identity_32": identity_json(i32), "identity_33": identity_json(i33),
          "eq32": check_json(r1), "eq33": check_json(r2)},
         evidence=["symbolic"] + ([] if verdict == "holds" else ["counterexample"]),
@@ -92,10 +163,7 @@ def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> Cla
         verdict = "holds" if frac == 0.0 else "holds-after-correction"
     return result(
         ctx, "eq34_35", verdict,
-        f"e_psidot (35) is the rate of e_psi (34): {proof_text(ident)} (psi_d dot = (32); "
-        f"AD {r.max_vdot:.1e} rad/s). (31) fixes psi_d only modulo pi: read as arctan(y/x) "
-        f"the heading points at the origin on {100 * frac:.0f} % of the sampled box "
-        f"(x < 0); the laws read psi_d = atan2(y, x) and wrap e_psi to (-pi, pi].",
+        _say("eq34_35", proof=proof_text(ident), r=r, pct=100 * frac),
         {"identity": identity_json(ident), "rate_check": check_json(r),
          "fraction_towards_origin_with_arctan": frac},
         evidence=["symbolic", "sampled"] if ident.proved else ["symbolic", "counterexample"],
@@ -128,9 +196,8 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
         verdict = fail_or_inconclusive(h)
     return result(
         ctx, "eq36_37", verdict,
-        f"(37) = d/dt (36) {proof_text(i36)} at k_psidot = {res.k_psidot:g} (residual "
-        f"{sp.sstr(sp.factor(i36.residual))}; AD up to {r.max_vdot:.3g}); (37) = d/dt "
-        f"(1/2 k_psi e^2 + 1/2 e'^2) {proof_text(iu)} (AD {ru.max_vdot:.1e}).",
+        _say("eq36_37", p36=proof_text(i36), k_psidot=res.k_psidot,
+             residual=sp.sstr(sp.factor(i36.residual)), r=r, pu=proof_text(iu), ru=ru),
         {"identity_36": identity_json(i36), "identity_unit_weight": identity_json(iu),
          "vs_36": check_json(r), "vs_unit_weight": check_json(ru), "k_psidot": res.k_psidot},
         evidence=["symbolic"] + (["counterexample"] if h else []),
@@ -148,12 +215,11 @@ def _heading_premise(ctx: Context, iu: sym.Identity, ru: SignCheckResult
     """V_psi dot <= 0 (unit weight): proved, sampled, or failed (with its 50-digit value)."""
     kd = float(ctx.k[4])
     if iu.proved and kd >= 0:
-        return True, None, f"proved: V_psi dot = -k_psidot e_psidot^2, k_psidot = {kd:g} >= 0"
+        return True, None, _say("premise.proved", kd=kd)
     if passed(ru):
-        return True, None, f"holds on the sampled box (max {ru.max_vdot:.3g})"
+        return True, None, _say("premise.sampled", r=ru)
     h = hp(ctx, sym.unit_heading_rate(sym.closed_loop(ctx.law)), ru)
-    return False, h, (f"fails (max {ru.max_vdot:.3g}, {100 * ru.violation_fraction:.1f} % of "
-                      f"the samples)")
+    return False, h, _say("premise.fails", r=ru, pct=100 * ru.violation_fraction)
 
 
 def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResult:
@@ -170,15 +236,12 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
         verdict = fail_or_inconclusive(h_u)
     if verdict == "holds" and ctx.law == "corrected":
         verdict = "holds-after-correction"
-    summary = (f"V_psi (36): Vdot <= 0 {r36.verdict} (max {r36.max_vdot:.3g}, violations "
-               f"{100 * r36.violation_fraction:.1f} %; 50-digit value at the worst state "
-               f"{h36['value'][:12] if h36 else '-'}); unit-weight V (what (37) differentiates): "
-               f"{utext}.")
-    if not ok_u:
-        summary += (f" Worst state (unit V): {format_state(ru.counterexample)}; driven by "
-                    + ", ".join(ru.positive_terms[:2]) + ".")
+    worst = "" if ok_u else _say("eq38.worst", state=format_state(ru.counterexample),
+                                 terms=", ".join(ru.positive_terms[:2]))
     return result(
-        ctx, "eq38", verdict, summary,
+        ctx, "eq38", verdict,
+        _say("eq38", r=r36, pct=100 * r36.violation_fraction, digits=_digits(h36),
+             premise=utext, worst=worst),
         {"identity_unit_weight": identity_json(iu), "V36": check_json(r36),
          "V_unit_weight": check_json(ru), "V36_high_precision": h36},
         evidence=(["symbolic", "sampled"] if iu.proved else ["sampled"])
@@ -190,11 +253,8 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
                    "high_precision_survives": survives(h_u),
                    "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"})
         if verdict == "fails" else None,
-        correction=("typo",
-                    "a weight (typo level): unit-weight V_psi = 1/2 k_psi e^2 + 1/2 e'^2 (what "
-                    "(37) differentiates)"
-                    + (" with the corrected torque (" + LAW_CHANGE[1] + ")"
-                       if ctx.law == "corrected" else "")),
+        correction=("typo", _say("eq38.correction", torque=_say(
+            "eq38.torque", law_change=LAW_CHANGE[1]) if ctx.law == "corrected" else "")),
         high_precision=h_u if not ok_u else None,
         notes=["The terms are exact: k_psi e e' + w e' (psidd - psi_d ddot) split into the "
                "commanded feedback, the plant-mismatch part (the same law on the printed plant "
@@ -216,26 +276,21 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
     if not ok_u:
         verdict = fail_or_inconclusive(h)
     elif r_vdot.n_on_set == 0 or r_set.n_left + r_set.n_stayed == 0 or res.n_aligned == 0:
-        verdict, why = "inconclusive", "no start on {V_psi dot = 0}, S^1 or psi = psi_d to judge"
+        verdict, why = "inconclusive", _say("eq39.empty")
     elif extra or stayed_misaligned:
         verdict = "fails"
     else:
         verdict = "holds"
     if verdict == "holds" and ctx.law == "corrected":
         verdict = "holds-after-correction"
-    stay_txt = (f", all with |e_psi| <= {max(stayed_e):.1e} rad"
-                f"{' (NOT all aligned)' if stayed_misaligned else ''}" if stayed_e else "")
-    summary = (f"Premise V_psi dot <= 0 (unit weight): {utext}. Starts on S^1 = {{e_psidot = 0}}: "
-               f"{r_set.n_left} left (median {r_set.t_leave_median:.2g} s), {r_set.n_stayed} "
-               f"stayed up to t_max{stay_txt}; of {res.n_aligned} aligned starts (psi = psi_d) "
-               f"{res.n_aligned_left} left, {res.n_aligned - res.n_aligned_left} stayed until "
-               f"t_max or until they reached the origin disc"
-               f"{f' (at t = {min(exits):.2g} ... {max(exits):.2g} s)' if exits else ''}. Zeros "
-               f"of V_psi dot with |e_psidot| > 1e-3 (outside S^1): {len(extra)} of "
-               f"{r_vdot.n_on_set}. Equilibria of the closed loop outside the disc r < "
-               f"{0.5 * ctx.st.min_radius:g} m from {r_set.n_seeds} seeds: {r_set.n_equilibria} "
-               f"({r_set.n_equilibria_outside_region} roots converged to the singular origin)."
-               + (f" Inconclusive: {why}." if why else ""))
+    stayed = "" if not stayed_e else _say(
+        "eq39.stayed", max=max(stayed_e),
+        misaligned=_say("eq39.misaligned") if stayed_misaligned else "")
+    summary = _say("eq39", premise=utext, S1=r_set, stayed=stayed, n_aligned=res.n_aligned,
+                   n_left=res.n_aligned_left, n_stay=res.n_aligned - res.n_aligned_left,
+                   exits=_say("eq39.exits", first=min(exits), last=max(exits)) if exits else "",
+                   n_extra=len(extra), n_on_set=r_vdot.n_on_set,
+                   disc=0.5 * ctx.st.min_radius, why=why)
     wit = None
     if extra:
         wit = {"zero_of_Vdot_outside_S1": extra[0], "e_psidot": res.first_outside_e_psidot}
@@ -276,11 +331,10 @@ def decide_pd_damping(ctx: Context, res: hst.PDStudy) -> ClaimResult:
     ok = bool(disc >= 0)
     return result(
         ctx, "pd_damping", "holds" if ok else "fails",
-        f"zeta = k_v / (2 sqrt(k_p M_eff)) = {hi['zeta']:.4f} ... {lo['zeta']:.4f} for M_eff in "
-        f"[{M_:g}, {M_ + m_:g}] kg (AD: M_eff = M + m sin^2 theta to "
-        f"{res.M_eff_AD_max_error:.1e} kg); exactly, k_v^2 - 4 k_p (M + m) = {float(disc):.4g} "
-        f"{'>=' if ok else '<'} 0: {'critically/over damped' if ok else 'under-damped'}; "
-        f"zeta >= 1 needs k_v >= {res.k_v_required:.3f} N s/m (paper: {res.k_v:g}).",
+        _say("pd_damping", hi=hi["zeta"], lo=lo["zeta"], M=M_, Mm=M_ + m_,
+             ad=res.M_eff_AD_max_error, disc=float(disc),
+             damping=_say("pd_damping.over" if ok else "pd_damping.under"),
+             k_v_req=res.k_v_required, k_v=res.k_v),
         {"k_p": res.k_p, "k_v": res.k_v, "at_M": lo, "at_M_plus_m": hi,
          "zeta_min": res.zeta_min, "k_v_required": res.k_v_required,
          "discriminant_exact": str(disc),
@@ -323,18 +377,13 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
         verdict = "fails"
     else:
         verdict = "holds"
-    summary = ("On psi = psi_d (atan2) with xdot = v cos psi: (43), (44), (46) and psi_d dot "
-               "= 0 " + ", ".join(f"({k}) {proof_text(i)}" for k, i in ids.items())
-               + f"; on {res.n_states} seeded ray states (psidot = 0) psi_d ddot and psiddot <= "
-               f"{rates:.1e} (the ray is invariant). With psi = psi_d but psidot = 0.5 rad/s, "
-               f"psi_d ddot reaches {res.max_psi_d_ddot_off_ray:.3g} rad/s^2: (46) alone does "
-               f"not give psi_d ddot = 0 (tolerance {res.tolerance:.1e}).")
-    if traj is not None:
-        summary += (f" Section 4 run ({ctx.law}): |e_psi| = {traj.final['abs_e_psi']:.2e} rad, "
-                    f"|xdot y - ydot x| = {traj.final['abs_cross']:.2e} m^2/s at "
-                    f"t = {traj.t[-1]:.4g} s ({traj.stop}).")
+    run = "" if traj is None else _say("eq43_46.run", law=ctx.law, final=traj.final,
+                                       t=traj.t[-1], stop=traj.stop)
     return result(
-        ctx, "eq43_46", verdict, summary,
+        ctx, "eq43_46", verdict,
+        _say("eq43_46", proofs=", ".join(_say("eq43_46.proof", key=k, proof=proof_text(i))
+                                         for k, i in ids.items()),
+             r=res, rates=rates, run=run),
         {"identities": {k: identity_json(i) for k, i in ids.items()},
          "residual_43": res.residual_43, "residual_44": res.residual_44,
          "residual_46": res.residual_46, "max_psi_d_dot": res.max_psi_d_dot,
@@ -366,12 +415,8 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
     verdict = "holds" if ok else fail_or_inconclusive(h)
     return result(
         ctx, "eq51", verdict,
-        f"At {res.n_states} seeded ray states (xddot from the printed law (40) on the derived "
-        f"model) (51) as printed has residual up to {res.max_abs_residual_printed:.3g} m/s^2 "
-        f"(50 digits at the worst state: {h['value'][:12] if h else '-'}); the equation that "
-        f"does follow (residual {min(res.max_abs_residual_corrections):.1e}): "
-        f"(xddot + (k_v xdot + k_p x)/(M + m sin^2 theta)) / cos psi = -k_E E thetadot "
-        f"cos theta (hypothesis: {cdesc}).",
+        _say("eq51", r=res, digits=_digits(h), follows=min(res.max_abs_residual_corrections),
+             hypothesis=cdesc),
         {"max_abs_residual_printed": res.max_abs_residual_printed,
          "max_abs_residual_corrections": list(res.max_abs_residual_corrections),
          "matching_correction": cdesc, "n_states": res.n_states,
@@ -400,16 +445,15 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
 def decide_trajectory(ctx: Context, tr: TrajectoryStudy | None) -> ClaimResult:
     """Holds if AD Vdot and the central differences agree along the run for every V."""
     if tr is None:
-        return result(ctx, "trajectory", "inconclusive",
-                      "the Section 4 simulation or its dense re-integration failed: nothing to "
-                      "compare", {}, evidence=["simulated"])
+        return result(ctx, "trajectory", "inconclusive", _say("trajectory.none"), {},
+                      evidence=["simulated"])
     errs = {k: tr.series[k].max_rel_error for k in ("V_E", "Vunit", "V36")}
     ok = all(tr.series[k].agrees for k in errs)
     return result(
         ctx, "trajectory", "holds" if ok else "fails",
-        "AD Vdot vs central differences of V(x(t)) along the Section 4 run, max relative "
-        "error: " + ", ".join(f"{k} {v:.1e}" for k, v in errs.items())
-        + f" (tolerance {TRAJ_TOL:g}); run: {tr.stop} (the comparison covers the part run).",
+        _say("trajectory", errors=", ".join(_say("trajectory.error", name=k, value=v)
+                                            for k, v in errs.items()),
+             tol=TRAJ_TOL, stop=tr.stop),
         {"max_rel_error": errs, "method": tr.series["V_E"].method, "t_final": float(tr.t[-1]),
          "source": tr.source, "final": dict(tr.final), "stop": tr.stop,
          "reintegration_max_rel_difference": tr.reintegration_max_rel_difference,
