@@ -143,8 +143,7 @@ def decide_eq32_33(ctx: Context, res: ResidualStudy,
         {"identity_32": identity_json(i32), "identity_33": identity_json(i33),
          "eq32": check_json(r1), "eq33": check_json(r2)},
         evidence=["symbolic"] + ([] if verdict == "holds" else ["counterexample"]),
-        primary=worst, severity=_identity_severity(worst, "the heading law (38)")
-        if verdict == "fails" else None, high_precision=h,
+        primary=worst, severity=_identity_severity(worst, "the heading law (38)"), high_precision=h,
         notes=["Both are singular at the origin, the regulation target: |psi_d ddot| grows "
                "like v^2 / r."])
 
@@ -167,8 +166,7 @@ def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> Cla
         {"identity": identity_json(ident), "rate_check": check_json(r),
          "fraction_towards_origin_with_arctan": frac},
         evidence=["symbolic", "sampled"] if ident.proved else ["symbolic", "counterexample"],
-        primary=r, severity=_identity_severity(r, "the heading Lyapunov function (36)")
-        if verdict == "fails" else None,
+        primary=r, severity=_identity_severity(r, "the heading Lyapunov function (36)"),
         correction=("typo", "(31) read as psi_d = atan2(y, x) (the heading away from the "
                             "origin, as the text says), e_psi wrapped to (-pi, pi]"),
         high_precision=h,
@@ -203,7 +201,7 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
         evidence=["symbolic"] + (["counterexample"] if h else []),
         primary=ru if verdict == "holds-after-correction" else r,
         witness=witness_of(r) if not i36.proved else None,
-        severity=_identity_severity(r, "the sign claim (38)") if verdict == "fails" else None,
+        severity=_identity_severity(r, "the sign claim (38)"),
         correction=("typo",
                     pr.STABILITY_CORRECTIONS["36"][0].description),
         high_precision=h, notes=["simulate.law_change.V_psi.weight is the correction record "
@@ -251,8 +249,7 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
         severity=("changes-a-conclusion",
                   {"unit_weight_violation_fraction": ru.violation_fraction,
                    "high_precision_survives": survives(h_u),
-                   "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"})
-        if verdict == "fails" else None,
+                   "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"}),
         correction=("typo", _say("eq38.correction", torque=_say(
             "eq38.torque", law_change=LAW_CHANGE[1]) if ctx.law == "corrected" else "")),
         high_precision=h_u if not ok_u else None,
@@ -310,8 +307,7 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
         severity=("changes-a-conclusion",
                   {"premise": utext, "zeros_outside_S1": len(extra),
                    "misaligned_starts_that_stayed": len(stayed_misaligned),
-                   "rule": "the LaSalle conclusion psi -> psi_d does not follow"})
-        if verdict == "fails" else None,
+                   "rule": "the LaSalle conclusion psi -> psi_d does not follow"}),
         correction=("typo",
                     "a weight (typo level): unit-weight V_psi with the corrected torque; the "
                     "invariant part psi = "
@@ -347,7 +343,7 @@ def decide_pd_damping(ctx: Context, res: hst.PDStudy) -> ClaimResult:
                                                             for e in hi["eigenvalues"]),
                                          "rule": "complex eigenvalues: the position channel "
                                                  "oscillates instead of the claimed critically "
-                                                 "damped motion"}) if not ok else None,
+                                                 "damped motion"}),
         notes=["On the ray (psidot = 0) the forward channel is M_eff (vdot - a_d) = -k_v e_v - "
                "k_p e_p with M_eff = M + m sin^2 theta (the coefficient of a_d in (30)).",
                "In the unit-mass form of (51) the damping ratio is k_v / (2 sqrt(k_p)) = "
@@ -396,8 +392,7 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
                                            "max_psi_d_ddot_off_ray":
                                                res.max_psi_d_ddot_off_ray,
                                            "rule": "the steady-state reduction (47)-(51) "
-                                                   "rests on these relations"})
-        if verdict == "fails" else None, high_precision=h,
+                                                   "rests on these relations"}), high_precision=h,
         notes=["The algebra holds on the invariant ray; the premise psi -> psi_d rests on "
                "lyapunov.<law>.eq38/eq39, and the equalities (45)-(46) only hold in the limit.",
                "(43) needs xdot != 0 and (44)-(50) 'tan psi finite' exclude the y axis."])
@@ -426,8 +421,7 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
         severity=("changes-a-conclusion", {"max_abs_residual": res.max_abs_residual_printed,
                                            "equation_that_follows": cdesc,
                                            "rule": "Section 5's stability argument analyses "
-                                                   "(51), not the equation that follows"})
-        if verdict == "fails" else None,
+                                                   "(51), not the equation that follows"}),
         differing_terms=[
             {"term": "k_v xdot + k_p x", "printed": "not divided by M + m sin^2 theta",
              "derived": "divided by M + m sin^2 theta"},
@@ -461,4 +455,4 @@ def decide_trajectory(ctx: Context, tr: TrajectoryStudy | None) -> ClaimResult:
         evidence=["simulated"],
         severity=("changes-a-conclusion", {"max_rel_error": errs, "tolerance": TRAJ_TOL,
                                            "rule": "the suite's sign checks use these AD "
-                                                   "derivatives"}) if not ok else None)
+                                                   "derivatives"}))
