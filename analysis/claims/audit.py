@@ -12,7 +12,8 @@ says which), ``fails`` (a symbolic difference, with the worst sample as a
 ``counterexample`` whose printed-minus-derived residual is re-evaluated in 50 digits),
 ``inconclusive`` (symbolic and numeric evidence disagree, or the residual at the witness
 vanishes in high precision).  The severity of a ``fails`` is decided from the audit's
-computed effect on the motion (:func:`equation_severity`).
+computed effect on the motion (:func:`equation_severity`).  The words of every summary
+come from the reason templates :data:`REASONS`.
 """
 
 from __future__ import annotations
@@ -70,14 +71,80 @@ SIGN = ("audit.eq4_eq13_sign_convention", ("4", "13", "20"),
         "(equal up to a constant); so the sign conventions of (4) and (13) do not change "
         "the motion")
 
-_EFFECT_REASONS = {
-    "residual": "the equation has no constraint force: any difference on the "
-                "constraint manifold changes the accelerations",
-    "lambda": "lambda is the lateral constraint force: a wrong formula gives "
-              "a wrong lateral (friction) force, and wrong accelerations only "
-              "if it is substituted into (16)-(17) instead of being solved for",
-    "map": "a wrong input map gives wrong F and tau for given wheel torques",
+REASONS: dict[str, str] = {
+    "eq.holds": "identical to the derivation (exact normal form)",
+    "eq.holds_constant": "identical to the derivation (exact normal form) up to an additive "
+                         "constant",
+    "eq.inconsistent": "identical but dimensionally inconsistent",
+    "eq.disagree": "symbolic and numeric comparison disagree (symbolic zero={zero}, max "
+                   "relative residual {residual:.2e})",
+    "eq.corrected": "fails as printed; holds after the typo correction: {fix}",
+    "eq.vanishes": "symbolically different, but printed minus derived vanishes at the witness "
+                   "state in 50-digit arithmetic",
+    "eq.fails": "differs from the derivation (max relative residual {residual:.2e}; at the "
+                "witness printed - derived = {at_witness:.6g} in 50 digits); {motion}"
+                "{uncorrected}",
+    "eq.uncorrected": "; no listed typo correction makes it identical{after}",
+    "eq.after": " (after '{correction}' the remaining difference does not change the motion)",
+    "motion.typo": "read literally (it is dimensionally inconsistent: a typo) the difference "
+                   "would change the motion",
+    "motion.changes": "the difference changes the motion",
+    "motion.unchanged": "the difference does not change the motion",
+    "motion.unchanged_vector": "the difference does not change the motion (T and V unchanged)",
+    "motion.unchanged_bob": "the difference does not change the motion (T is unchanged, and "
+                            "the potential (13) built on this height as V = -m_p g z is the "
+                            "derived one up to a constant: see audit.eq4_eq13_sign_convention)",
+    "effect.residual": "the equation has no constraint force: any difference on the "
+                       "constraint manifold changes the accelerations",
+    "effect.lambda": "lambda is the lateral constraint force: a wrong formula gives a wrong "
+                     "lateral (friction) force, and wrong accelerations only if it is "
+                     "substituted into (16)-(17) instead of being solved for",
+    "effect.map": "a wrong input map gives wrong F and tau for given wheel torques",
+    "eq22.holds": "the printed (22) follows from the printed (16)-(17) exactly",
+    "eq22.vanishes": "symbolically nonzero, but the difference vanishes at the witness in "
+                     "50-digit arithmetic",
+    "eq22.fails": "the printed (22) does not follow from the printed (16)-(17): (16)cos + "
+                  "(17)sin - (22) = {difference}; {effect}",
+    "eq22.same_motion": "zero at the paper's parameters, so the motion of its example is the "
+                        "same, but the derivation step is wrong",
+    "eq22.other_motion": "nonzero at the paper's parameters: (22) and (16)-(17) disagree",
+    "sign.holds": "(4) alone puts theta = 0 at the bottom of a z-up frame (z = l - l cos "
+                  "theta); (13) writes V = -m_p g z instead of +m_p g z; the two signs cancel: "
+                  "-m_p g z_bob(4) - V_derived = {with_printed_sign} (a constant) and "
+                  "-m_p g z_bob(4) - V(20) = {minus_20}, so the motion is unchanged",
+    "sign.vanishes": "the difference is not constant symbolically, but its slope vanishes at "
+                     "the witness",
+    "sign.not_20": "the potential built from (4) and (13) is the derived one, but not the "
+                   "potential of (20)",
+    "sign.not_derived": "the potential built from (4) and (13) is not the derived potential: "
+                        "the conventions do not cancel",
+    "reduction": "symbolic difference {symbolic}; max relative acceleration difference "
+                 "{err:.2e} over {n} random states (tolerance {tol:g})",
+    "reduction.exact": "0 (exact)",
+    "reduction.nonzero": "nonzero",
+    "cartpole": "exact symbolic match {symbolic_zero}, yaw decoupled {yaw_decoupled}; max "
+                "relative acceleration error {err:.2e} over {n} random states (tolerance "
+                "{tol:g})",
+    "energy": "{runs}; max lateral velocity (paper form) {lateral:.2e} m/s (tolerance {tol:g}, "
+              "{method} at rtol {rtol:g})",
+    "energy.run": "{form}: max |dE/E0| = {drift:.2e}",
+    "mass.holds": "the derived M is {derived}: the total mass of chassis and wheels",
+    "mass.fails": "the derived reduced model's M is {derived}, not the total mass {printed}: it "
+                  "adds {difference} (the wheels' spin inertia reflected to the base; "
+                  "{value:.4g} kg for the example wheels, {percent:.3g} % of the total mass "
+                  "{total:.4g} kg)",
+    "dimensions.holds": "every dimension agrees ({items})",
+    "dimension": "{name}: printed {printed}, derived {derived}",
+    "lda.holds": "with A(r, s) = {A} from (9)-(11), the printed combination (d/dt dL/dr' - "
+                 "dL/dr - f) - A^T (d/dt dL/ds' - dL/ds) annihilates every constraint force "
+                 "exactly (P A*^T = 0, rank {rank}) and the torques act only on r: it is the "
+                 "projected equations of motion",
+    "lda.fails": "the printed form does not eliminate the constraint forces: P A*^T = "
+                 "{residual} (rank {rank}, forces only in r: {forces_only_in_r})",
 }
+"""Reason code -> the template of a summary or of one of its parts (``eq.*``, ``motion.*``:
+a printed equation; ``eq22.*``, ``sign.*``: the pair claims; the self-checks and Section 2
+statements by name) or (``effect.*``: per equation kind) of why a difference matters."""
 _WITNESS_MEANINGS = {
     "residual": {"printed_value_meaning": "printed residual LHS - RHS at the derived motion",
                  "derived_value_meaning": "derived residual (zero along the motion)"},
@@ -98,6 +165,11 @@ _CROSS_REFERENCES = {
 }
 
 
+def _say(code: str, **values: Any) -> str:
+    """The words of :data:`REASONS` for ``code`` with ``values``."""
+    return REASONS[code].format(**values)
+
+
 def _reproduce(config: Config, *equations: str) -> str:
     return reproduce_command("audit", config, "--json",
                              *(f"--equation {key}" for key in equations))
@@ -116,7 +188,7 @@ def equation_statement(eq: printed.PrintedEquation) -> str:
 # ------------------------------------------------------------------ one printed equation
 def _effect(a: EquationAudit) -> dict[str, Any]:
     effect = dict(a.effect)
-    reason = _EFFECT_REASONS.get(a.counterpart.mode)
+    reason = REASONS.get(f"effect.{a.counterpart.mode}")
     if effect and reason is not None and (a.counterpart.mode != "residual"
                                           or a.counterpart.pair is None):
         rest = {k: v for k, v in effect.items() if k != "changes_motion"}
@@ -156,53 +228,54 @@ def _corrections(a: EquationAudit) -> list[dict[str, Any]]:
     return out
 
 
-def _motion_words(a: EquationAudit, effect: dict) -> str:
-    after = [c.changes_motion_after_correction for c in a.corrections]
-    if effect.get("changes_motion") and not a.dimensions["consistent"] and after \
-            and after[0] is False:
-        return ("read literally (it is dimensionally inconsistent: a typo) the difference "
-                "would change the motion")
+def _after_correction(a: EquationAudit) -> bool | None:
+    """Whether the difference left by the first listed typo correction changes the motion."""
+    return a.corrections[0].changes_motion_after_correction if a.corrections else None
+
+
+def _typo(a: EquationAudit, effect: dict) -> bool:
+    """Changes the motion only read literally: dimensionally inconsistent as printed, and
+    the difference left by the typo correction does not change the motion."""
+    return bool(effect.get("changes_motion")) and not a.dimensions["consistent"] \
+        and _after_correction(a) is False
+
+
+def _motion(a: EquationAudit, effect: dict) -> str:
+    """The ``motion.*`` code of a failing equation's effect on the motion."""
+    if _typo(a, effect):
+        return "motion.typo"
     if effect.get("changes_motion"):
-        return "the difference changes the motion"
+        return "motion.changes"
     if a.counterpart.mode == "vector" and effect.get("kinetic_energy_unchanged") \
             and a.counterpart.body != "bob":
-        return "the difference does not change the motion (T and V unchanged)"
+        return "motion.unchanged_vector"
     if a.counterpart.body == "bob" and effect.get("potential_built_as_in_(13)"):
-        return ("the difference does not change the motion (T is unchanged, and the potential "
-                "(13) built on this height as V = -m_p g z is the derived one up to a "
-                "constant: see audit.eq4_eq13_sign_convention)")
-    return "the difference does not change the motion"
+        return "motion.unchanged_bob"
+    return "motion.unchanged"
 
 
-def _equation_verdict(a: EquationAudit, effect: dict, corrections: list[dict]) -> tuple[str, str]:
+def _equation_verdict(a: EquationAudit, effect: dict) -> tuple[str, str]:
     cmp_ = a.comparison
     numeric_ok = a.numeric_agreement
     if cmp_.zero and numeric_ok:
         if not a.dimensions["consistent"]:
-            return "inconclusive", "identical but dimensionally inconsistent"
-        return "holds", "identical to the derivation (exact normal form)" + (
-            " up to an additive constant" if a.allow_constant else "")
+            return "inconclusive", _say("eq.inconsistent")
+        return "holds", _say("eq.holds_constant" if a.allow_constant else "eq.holds")
     if cmp_.zero != numeric_ok:
-        return "inconclusive", (f"symbolic and numeric comparison disagree (symbolic "
-                                f"zero={cmp_.zero}, max relative residual "
-                                f"{cmp_.max_rel_residual:.2e})")
-    if any(c["makes_it_hold"] for c in corrections):
-        fix = next(c["correction"] for c in corrections if c["makes_it_hold"])
-        return "holds-after-correction", f"fails as printed; holds after the typo correction: {fix}"
+        return "inconclusive", _say("eq.disagree", zero=cmp_.zero,
+                                    residual=cmp_.max_rel_residual)
+    fix = next((c.description for c in a.corrections if c.holds), None)
+    if fix is not None:
+        return "holds-after-correction", _say("eq.corrected", fix=fix)
     hp = a.witness_residual
     if hp is None or not hp.value.violates("==0"):
-        return "inconclusive", ("symbolically different, but printed minus derived vanishes at "
-                                "the witness state in 50-digit arithmetic")
-    summary = (f"differs from the derivation (max relative residual "
-               f"{cmp_.max_rel_residual:.2e}; at the witness printed - derived = "
-               f"{float(hp.value.value):.6g} in 50 digits); " + _motion_words(a, effect))
-    if corrections:
-        summary += "; no listed typo correction makes it identical"
-        after = [c.get("changes_motion_after_correction") for c in corrections]
-        if after and after[0] is False:
-            summary += (f" (after '{corrections[0]['correction']}' the remaining difference "
-                        "does not change the motion)")
-    return "fails", summary
+        return "inconclusive", _say("eq.vanishes")
+    uncorrected = "" if not a.corrections else _say("eq.uncorrected", after=_say(
+        "eq.after", correction=a.corrections[0].description)
+        if _after_correction(a) is False else "")
+    return "fails", _say("eq.fails", residual=cmp_.max_rel_residual,
+                         at_witness=float(hp.value.value), motion=_say(_motion(a, effect)),
+                         uncorrected=uncorrected)
 
 
 def equation_severity(a: EquationAudit, effect: dict) -> tuple[str, dict[str, Any]]:
@@ -220,16 +293,15 @@ def equation_severity(a: EquationAudit, effect: dict) -> tuple[str, dict[str, An
     Returns the severity and its basis (the computed facts and the rule applied).
     """
     moves = bool(effect.get("changes_motion"))
-    after = [c.changes_motion_after_correction for c in a.corrections]
     basis: dict[str, Any] = {
         "changes_motion_as_printed": moves,
         "dimensionally_consistent": a.dimensions["consistent"],
-        "changes_motion_after_typo_correction": after[0] if after else None,
+        "changes_motion_after_typo_correction": _after_correction(a),
         "equation_kind": a.counterpart.mode}
     if a.witness_residual is not None:
         # residual forms: the derived motion violates the printed equation by this much
         basis["printed_minus_derived_at_witness_50_digits"] = a.witness_residual.value.value
-    if moves and not a.dimensions["consistent"] and after and after[0] is False:
+    if _typo(a, effect):
         return "cosmetic", {**basis, "rule": "dimensionally inconsistent as printed (a typo); "
                             "after the typo correction the remaining difference leaves T and V "
                             "unchanged"}
@@ -268,7 +340,7 @@ def decide_equation(a: EquationAudit, config: Config) -> ClaimResult:
     eq, cmp_ = a.equation, a.comparison
     effect = _effect(a)
     corrections = _corrections(a)
-    verdict, summary = _equation_verdict(a, effect, corrections)
+    verdict, summary = _equation_verdict(a, effect)
     numbers: dict[str, Any] = {
         "max_relative_residual": cmp_.max_rel_residual, "tolerance": a.tolerance,
         "n_samples": a.n_samples, "seed": a.seed, "symbolically_identical": cmp_.zero,
@@ -317,21 +389,13 @@ def decide_eq22(r: Eq22Check, config: Config) -> ClaimResult:
     survives = r.high_precision is not None and r.high_precision.violates("==0")
     verdict = "holds" if r.zero else ("fails" if survives else "inconclusive")
     evidence = ["symbolic", "counterexample"] if verdict == "fails" else ["symbolic"]
-    if verdict == "holds":
-        summary = "the printed (22) follows from the printed (16)-(17) exactly"
-    elif verdict == "inconclusive":
-        summary = ("symbolically nonzero, but the difference vanishes at the witness in "
-                   "50-digit arithmetic")
+    if verdict != "fails":
+        summary = _say("eq22.holds" if verdict == "holds" else "eq22.vanishes")
     else:
-        summary = (f"the printed (22) does not follow from the printed (16)-(17): "
-                   f"(16)cos + (17)sin - (22) = {d}")
-        if r.zero_at_paper_parameters:
-            severity = "changes-a-conclusion"
-            summary += ("; zero at the paper's parameters, so the motion of its example is "
-                        "the same, but the derivation step is wrong")
-        else:
-            severity = "changes-the-motion"
-            summary += "; nonzero at the paper's parameters: (22) and (16)-(17) disagree"
+        summary = _say("eq22.fails", difference=d, effect=_say(
+            "eq22.same_motion" if r.zero_at_paper_parameters else "eq22.other_motion"))
+        severity = ("changes-a-conclusion" if r.zero_at_paper_parameters else
+                    "changes-the-motion")
         numbers["severity_basis"] = {
             "zero_at_paper_parameters": r.zero_at_paper_parameters,
             "rule": "changes-a-conclusion if the difference vanishes at the paper's "
@@ -357,8 +421,6 @@ def decide_sign_convention(r: SignConventionCheck, config: Config) -> ClaimResul
     potential of the model is wrong, ``changes-a-conclusion`` if only (20) disagrees.
     """
     cid, eqs, statement = SIGN
-    parts = ("(4) alone puts theta = 0 at the bottom of a z-up frame (z = l - l cos theta); "
-             "(13) writes V = -m_p g z instead of +m_p g z")
     numbers: dict[str, Any] = {
         "V_minus_derived_with_printed_sign": str(r.with_printed_sign),
         "V_minus_derived_with_physical_sign": str(r.with_physical_sign),
@@ -369,20 +431,16 @@ def decide_sign_convention(r: SignConventionCheck, config: Config) -> ClaimResul
     evidence = ["symbolic"]
     if r.holds:
         verdict = "holds"
-        summary = (f"{parts}; the two signs cancel: -m_p g z_bob(4) - V_derived = "
-                   f"{r.with_printed_sign} (a constant) and -m_p g z_bob(4) - V(20) = "
-                   f"{r.minus_20}, so the motion is unchanged")
+        summary = _say("sign.holds", with_printed_sign=r.with_printed_sign,
+                       minus_20=r.minus_20)
     elif r.high_precision is None or not r.high_precision.violates("==0"):
         verdict = "inconclusive"
-        summary = ("the difference is not constant symbolically, but its slope vanishes at the "
-                   "witness")
+        summary = _say("sign.vanishes")
     else:
         verdict, evidence = "fails", ["symbolic", "counterexample"]
         model_ok = r.errors_cancel and r.potential_sign_of_13 == -1
         severity = "changes-a-conclusion" if model_ok else "changes-the-motion"
-        summary = ("the potential built from (4) and (13) is "
-                   + ("the derived one, but not the potential of (20)" if model_ok else
-                      "not the derived potential: the conventions do not cancel"))
+        summary = _say("sign.not_20" if model_ok else "sign.not_derived")
         numbers["severity_basis"] = {
             "model_potential_right": model_ok, "consistent_with_20": r.consistent_with_20,
             "rule": "changes-the-motion if the model's potential is wrong, else "
@@ -437,9 +495,8 @@ def decide_reduction(r: ReductionCheck, config: Config) -> ClaimResult:
         "the witness, with the full model's accelerations")
     return record(
         cid, verdict=verdict,
-        summary=(f"symbolic difference {'0 (exact)' if r.symbolic_zero else 'nonzero'}; max "
-                 f"relative acceleration difference {r.max_err:.2e} over {r.n} random states "
-                 f"(tolerance {r.tolerance:g})"),
+        summary=_say("reduction", err=r.max_err, n=r.n, tol=r.tolerance, symbolic=_say(
+            "reduction.exact" if r.symbolic_zero else "reduction.nonzero")),
         numbers=numbers, witness=r.witness if verdict != "holds" else None,
         notes=[f"derived parameter map: M = {r.M}, J = {r.J}, m = m_p",
                f"derived input map: F = {r.F}, tau = {r.tau}"],
@@ -475,9 +532,9 @@ def decide_energy_conservation(r: EnergyCheck, config: Config) -> ClaimResult:
                                              "(or the constraint)"}
     return record(
         cid, verdict="holds" if ok else "fails",
-        summary=", ".join(f"{d.form}: max |dE/E0| = {d.max_rel_drift:.2e}" for d in runs)
-        + f"; max lateral velocity (paper form) {paper.max_lateral:.2e} m/s"
-        + f" (tolerance {r.tolerance:g}, {r.method} at rtol {r.rtol:g})",
+        summary=_say("energy", runs=", ".join(_say("energy.run", form=d.form,
+                                                   drift=d.max_rel_drift) for d in runs),
+                     lateral=paper.max_lateral, tol=r.tolerance, method=r.method, rtol=r.rtol),
         numbers=numbers, witness=witness, reproduce=_reproduce(config), evidence=evidence,
         severity=severity)
 
@@ -506,9 +563,8 @@ def decide_cartpole(r: CartpoleCheck, config: Config) -> ClaimResult:
                                      "rule": "the accelerations differ from the cart-pole's"}
     return record(
         cid, verdict=verdict,
-        summary=f"exact symbolic match {r.symbolic_zero}, yaw decoupled {r.yaw_decoupled}; "
-                f"max relative acceleration error {r.max_err:.2e} over {r.n} random states "
-                f"(tolerance {r.tolerance:g})",
+        summary=_say("cartpole", symbolic_zero=r.symbolic_zero,
+                     yaw_decoupled=r.yaw_decoupled, err=r.max_err, n=r.n, tol=r.tolerance),
         numbers=numbers, witness=r.witness if verdict != "holds" else None,
         reproduce=_reproduce(config), evidence=evidence, severity=severity,
         high_precision=None if hp is None else _hp_record(
@@ -536,37 +592,38 @@ def decide_total_mass(r: TotalMassCheck, config: Config) -> ClaimResult:
     numbers = {"derived_M": r.derived, "printed_M": r.printed, "difference": r.difference,
                "difference_at_example": r.value, "example_wheel_params": r.params}
     if r.equal:
-        return record(cid, verdict="holds", summary=f"the derived M is {r.derived}: the "
-                      "total mass of chassis and wheels", numbers=numbers,
-                      reproduce=_reproduce(config), evidence=["symbolic"])
+        return record(cid, verdict="holds", summary=_say("mass.holds", derived=r.derived),
+                      numbers=numbers, reproduce=_reproduce(config), evidence=["symbolic"])
     numbers["severity_basis"] = {"rule": "a parameter reading: the simulated motion with the "
                                          "paper's M = 1 kg is unchanged"}
     return record(
         cid, verdict="fails",
-        summary=f"the derived reduced model's M is {r.derived}, not the total mass "
-                f"{r.printed}: it adds {r.difference} (the wheels' spin inertia reflected to "
-                f"the base; {r.value:.4g} kg for the example wheels, "
-                f"{100 * r.value / r.printed_value:.3g} % of the total mass "
-                f"{r.printed_value:.4g} kg)",
+        summary=_say("mass.fails", derived=r.derived, printed=r.printed,
+                     difference=r.difference, value=r.value,
+                     percent=100 * r.value / r.printed_value, total=r.printed_value),
         numbers=numbers, witness={"wheel_params": r.params, "difference_kg": r.value},
         reproduce=_reproduce(config), evidence=["symbolic", "counterexample"],
         severity="cosmetic")
+
+
+def _dimension_words(items: dict[str, dict[str, Any]]) -> str:
+    return "; ".join(_say("dimension", name=k, printed=v["printed"], derived=v["derived"])
+                     for k, v in items.items())
 
 
 def decide_dimensions(r: DimensionsCheck, config: Config) -> ClaimResult:
     """``audit.dimensions``: every printed dimension equals the derived model's."""
     cid = DIMENSIONS[0]
     bad = {k: v for k, v in r.items.items() if not v["agree"]}
-    txt = "; ".join(f"{k}: printed {v['printed']}, derived {v['derived']}"
-                    for k, v in r.items.items() if not isinstance(v["printed"], list)
-                    or k != "state_vector")
     if not bad:
-        return record(cid, verdict="holds", summary=f"every dimension agrees ({txt})",
+        shown = {k: v for k, v in r.items.items()
+                 if not isinstance(v["printed"], list) or k != "state_vector"}
+        return record(cid, verdict="holds",
+                      summary=_say("dimensions.holds", items=_dimension_words(shown)),
                       numbers={"items": r.items}, reproduce=_reproduce(config),
                       evidence=["symbolic"])
     return record(cid, verdict="fails",
-                  summary="; ".join(f"{k}: printed {v['printed']}, derived {v['derived']}"
-                                    for k, v in bad.items()),
+                  summary=_dimension_words(bad),
                   numbers={"items": r.items, "severity_basis": {"rule": "a dimension count"}},
                   witness={k: v for k, v in bad.items()}, reproduce=_reproduce(config),
                   evidence=["symbolic", "counterexample"], severity="cosmetic")
@@ -580,17 +637,12 @@ def decide_lagrange_dalembert(r: LagrangeDAlembertCheck, config: Config) -> Clai
                "forces_only_in_r": r.forces_only_in_r, "A": r.A}
     if r.holds:
         return record(cid, verdict="holds",
-                      summary=f"with A(r, s) = {r.A} from (9)-(11), the printed combination "
-                              f"(d/dt dL/dr' - dL/dr - f) - A^T (d/dt dL/ds' - dL/ds) "
-                              f"annihilates every constraint force exactly (P A*^T = 0, rank "
-                              f"{r.rank}) and the torques act only on r: it is the projected "
-                              f"equations of motion",
+                      summary=_say("lda.holds", A=r.A, rank=r.rank),
                       numbers=numbers, reproduce=_reproduce(config), evidence=["symbolic"])
     numbers["severity_basis"] = {"rule": "the printed form keeps constraint forces"}
     return record(cid, verdict="fails",
-                  summary=f"the printed form does not eliminate the constraint forces: P A*^T "
-                          f"= {r.residual} (rank {r.rank}, forces only in r: "
-                          f"{r.forces_only_in_r})",
+                  summary=_say("lda.fails", residual=r.residual, rank=r.rank,
+                               forces_only_in_r=r.forces_only_in_r),
                   numbers=numbers, witness={"P_times_A_star_T": r.residual},
                   reproduce=_reproduce(config), evidence=["symbolic", "counterexample"],
                   severity="changes-the-motion")
