@@ -25,6 +25,15 @@ from typing import Any
 import sympy as sp
 
 from analysis.claims.registry import ClaimResult, record, register
+from analysis.claims.section2 import (  # noqa: F401  (decide_* are part of this module's API)
+    DIMENSIONS,
+    LDA,
+    TOTAL_MASS,
+    decide_dimensions,
+    decide_lagrange_dalembert,
+    decide_total_mass,
+    section2_claims,
+)
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.audit import AuditSettings
 from analysis.studies.audit import (
@@ -43,14 +52,7 @@ from analysis.studies.model_checks import (
     energy_conservation_check,
     reduction_check,
 )
-from analysis.studies.section2 import (
-    DimensionsCheck,
-    LagrangeDAlembertCheck,
-    TotalMassCheck,
-    dimensions_check,
-    lagrange_dalembert_check,
-    total_mass_check,
-)
+from analysis.studies.section2 import dimensions_check, lagrange_dalembert_check, total_mass_check
 from models import printed
 
 SECTION = "audit"
@@ -128,23 +130,11 @@ REASONS: dict[str, str] = {
     "energy": "{runs}; max lateral velocity (paper form) {lateral:.2e} m/s (tolerance {tol:g}, "
               "{method} at rtol {rtol:g})",
     "energy.run": "{form}: max |dE/E0| = {drift:.2e}",
-    "mass.holds": "the derived M is {derived}: the total mass of chassis and wheels",
-    "mass.fails": "the derived reduced model's M is {derived}, not the total mass {printed}: it "
-                  "adds {difference} (the wheels' spin inertia reflected to the base; "
-                  "{value:.4g} kg for the example wheels, {percent:.3g} % of the total mass "
-                  "{total:.4g} kg)",
-    "dimensions.holds": "every dimension agrees ({items})",
-    "dimension": "{name}: printed {printed}, derived {derived}",
-    "lda.holds": "with A(r, s) = {A} from (9)-(11), the printed combination (d/dt dL/dr' - "
-                 "dL/dr - f) - A^T (d/dt dL/ds' - dL/ds) annihilates every constraint force "
-                 "exactly (P A*^T = 0, rank {rank}) and the torques act only on r: it is the "
-                 "projected equations of motion",
-    "lda.fails": "the printed form does not eliminate the constraint forces: P A*^T = "
-                 "{residual} (rank {rank}, forces only in r: {forces_only_in_r})",
 }
 """Reason code -> the template of a summary or of one of its parts (``eq.*``, ``motion.*``:
-a printed equation; ``eq22.*``, ``sign.*``: the pair claims; the self-checks and Section 2
-statements by name) or (``effect.*``: per equation kind) of why a difference matters."""
+a printed equation; ``eq22.*``, ``sign.*``: the pair claims; the self-checks by name) or
+(``effect.*``: per equation kind) of why a difference matters.  The Section 2 statements'
+templates are :data:`analysis.claims.section2.REASONS`."""
 _WITNESS_MEANINGS = {
     "residual": {"printed_value_meaning": "printed residual LHS - RHS at the derived motion",
                  "derived_value_meaning": "derived residual (zero along the motion)"},
@@ -569,90 +559,6 @@ def decide_cartpole(r: CartpoleCheck, config: Config) -> ClaimResult:
         reproduce=_reproduce(config), evidence=evidence, severity=severity,
         high_precision=None if hp is None else _hp_record(
             hp, quantity="largest entry of (cart-pole - model) equations at the witness"))
-
-
-# ------------------------------------------------------------------ Section 2 statements
-TOTAL_MASS = ("audit.M_total_mass", ("16", "17"),
-              "M is the total mass of the WMR (Sec. 2): the M of (16)-(19) is m_c + 2 m_w")
-DIMENSIONS = ("audit.dimensions", ("14",),
-              "The configuration space is SE(2) x S^1 x S^1 x S^1 with the 12-entry state "
-              "vector [x, y, psi, phi_r, phi_l, theta, and their rates]; A*(q) of (14) is a "
-              "3 x 6 matrix and q a 6 x 1 vector; the reduced system's manifold is SE(2) x S^1 "
-              "(Sec. 2)")
-LDA = ("audit.lagrange_dalembert", ("14",),
-       "The Lagrange-d'Alembert equations as printed: with q = (r, s), delta s + A delta r = 0 "
-       "and the forces only on r, d/dt dL/dr' - dL/dr - f = A(r, s) (d/dt dL/ds' - dL/ds) are "
-       "the equations of motion (Sec. 2)")
-
-
-def decide_total_mass(r: TotalMassCheck, config: Config) -> ClaimResult:
-    """``audit.M_total_mass``: the derived reduced ``M`` equals ``m_c + 2 m_w`` exactly, or
-    not (the difference, exact, and its value at a wheel-level robot)."""
-    cid = TOTAL_MASS[0]
-    numbers = {"derived_M": r.derived, "printed_M": r.printed, "difference": r.difference,
-               "difference_at_example": r.value, "example_wheel_params": r.params}
-    if r.equal:
-        return record(cid, verdict="holds", summary=_say("mass.holds", derived=r.derived),
-                      numbers=numbers, reproduce=_reproduce(config), evidence=["symbolic"])
-    numbers["severity_basis"] = {"rule": "a parameter reading: the simulated motion with the "
-                                         "paper's M = 1 kg is unchanged"}
-    return record(
-        cid, verdict="fails",
-        summary=_say("mass.fails", derived=r.derived, printed=r.printed,
-                     difference=r.difference, value=r.value,
-                     percent=100 * r.value / r.printed_value, total=r.printed_value),
-        numbers=numbers, witness={"wheel_params": r.params, "difference_kg": r.value},
-        reproduce=_reproduce(config), evidence=["symbolic", "counterexample"],
-        severity="cosmetic")
-
-
-def _dimension_words(items: dict[str, dict[str, Any]]) -> str:
-    return "; ".join(_say("dimension", name=k, printed=v["printed"], derived=v["derived"])
-                     for k, v in items.items())
-
-
-def decide_dimensions(r: DimensionsCheck, config: Config) -> ClaimResult:
-    """``audit.dimensions``: every printed dimension equals the derived model's."""
-    cid = DIMENSIONS[0]
-    bad = {k: v for k, v in r.items.items() if not v["agree"]}
-    if not bad:
-        shown = {k: v for k, v in r.items.items()
-                 if not isinstance(v["printed"], list) or k != "state_vector"}
-        return record(cid, verdict="holds",
-                      summary=_say("dimensions.holds", items=_dimension_words(shown)),
-                      numbers={"items": r.items}, reproduce=_reproduce(config),
-                      evidence=["symbolic"])
-    return record(cid, verdict="fails",
-                  summary=_dimension_words(bad),
-                  numbers={"items": r.items, "severity_basis": {"rule": "a dimension count"}},
-                  witness={k: v for k, v in bad.items()}, reproduce=_reproduce(config),
-                  evidence=["symbolic", "counterexample"], severity="cosmetic")
-
-
-def decide_lagrange_dalembert(r: LagrangeDAlembertCheck, config: Config) -> ClaimResult:
-    """``audit.lagrange_dalembert``: the printed form eliminates the constraint forces
-    exactly, has full rank and the forces enter only through r."""
-    cid = LDA[0]
-    numbers = {"sign": r.sign, "P_times_A_star_T": r.residual, "rank": r.rank,
-               "forces_only_in_r": r.forces_only_in_r, "A": r.A}
-    if r.holds:
-        return record(cid, verdict="holds",
-                      summary=_say("lda.holds", A=r.A, rank=r.rank),
-                      numbers=numbers, reproduce=_reproduce(config), evidence=["symbolic"])
-    numbers["severity_basis"] = {"rule": "the printed form keeps constraint forces"}
-    return record(cid, verdict="fails",
-                  summary=_say("lda.fails", residual=r.residual, rank=r.rank,
-                               forces_only_in_r=r.forces_only_in_r),
-                  numbers=numbers, witness={"P_times_A_star_T": r.residual},
-                  reproduce=_reproduce(config), evidence=["symbolic", "counterexample"],
-                  severity="changes-the-motion")
-
-
-def section2_claims(config: Config) -> list[ClaimResult]:
-    """The Section 2 statements' claims."""
-    return [decide_total_mass(total_mass_check(), config),
-            decide_dimensions(dimensions_check(), config),
-            decide_lagrange_dalembert(lagrange_dalembert_check(), config)]
 
 
 # ------------------------------------------------------------------ the whole audit
