@@ -212,7 +212,8 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     """
     repro = reproduce_command("roa", config, "--json")
     if isinstance(an, CheckFailure):
-        return _failure_record(CATCH_REGION_ID, an, repro, "simulated", law="lqr")
+        return record(CATCH_REGION_ID, verdict="inconclusive", reproduce=repro, law="lqr",
+                      evidence=["simulated"], **_failure_fields(an))
     fw, co = an.forward, an.coupled
     cert = fw.certificate
     certified = bool(cert is not None and cert.certified and cert.rho > 0)
@@ -228,10 +229,12 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     sim_ok = any(math.isfinite(x) and x > 0 for x in sim_levels) or any(
         math.isinf(x) for x in sim_levels)
     if unstable and not sim_ok:
-        verdict, why = "fails", _say("region.fails", lin_max=lin_max)
+        verdict = "fails"
+        why = _say("region.fails", lin_max=lin_max)
     elif lin_ok and not unstable and sim_ok and inside_div == 0 and slice_div == 0:
         n_slice = sum(sm["n_certified_grid"] + sm["n_boundary"] for sm in slices)
-        verdict, why = "holds", _say(
+        verdict = "holds"
+        why = _say(
             "region.holds", lin_max=lin_max, forward=fw.simulated.rho, coupled=co.simulated.rho,
             inside=_say("region.holds.inside") if certified else "",
             slices=_say("region.holds.slices", n=n_slice) if certified and slices else "")
@@ -317,7 +320,8 @@ def decide_catch_robustness(rob: dict[str, Robustness] | CheckFailure, config: C
     """
     repro = reproduce_command("roa", config, "--json")
     if isinstance(rob, CheckFailure):
-        return _failure_record(ROBUST_ID, rob, repro, "sampled", law="lqr")
+        return record(ROBUST_ID, verdict="inconclusive", reproduce=repro, law="lqr",
+                      evidence=["sampled"], **_failure_fields(rob))
     co = rob.get("coupled")
     numbers: dict[str, Any] = {"box": box, "parameters": list(ROBUST_PARAMS),
                                "measurements": {k: r.to_json() for k, r in rob.items()},
@@ -373,14 +377,10 @@ class CheckFailure:
         return cls(f"{type(exc).__name__}: {exc}")
 
 
-def _failure_record(cid: str, failure: CheckFailure, reproduce: str, evidence: str,
-                    **fields: Any) -> ClaimResult:
-    """The ``inconclusive`` record of claim ``cid`` whose study raised: the error is the
-    reason (summary, numbers and notes)."""
-    return record(cid, verdict="inconclusive", reproduce=reproduce, evidence=[evidence],
-                  summary=_say("failure", error=failure.error),
-                  numbers={"error": failure.error},
-                  notes=["no traceback: the failure is recorded as the reason"], **fields)
+def _failure_fields(failure: CheckFailure) -> dict[str, Any]:
+    """Summary, numbers and notes of a record whose study raised: the error is the reason."""
+    return {"summary": _say("failure", error=failure.error), "numbers": {"error": failure.error},
+            "notes": ["no traceback: the failure is recorded as the reason"]}
 
 
 def _caught(o: dict) -> str:
@@ -450,7 +450,8 @@ def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
     """
     repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, CheckFailure):
-        return _failure_record(SECTION4_ID, runs, repro, "simulated")
+        return record(SECTION4_ID, verdict="inconclusive", reproduce=repro,
+                      evidence=["simulated"], **_failure_fields(runs))
     paper = [r for r in runs if r.gains_label == "paper"]
     main = paper[0]
     lv = main.result.levels
@@ -488,7 +489,8 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config
     """
     repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, CheckFailure):
-        return _failure_record(DAMPED_ID, runs, repro, "simulated")
+        return record(DAMPED_ID, verdict="inconclusive", reproduce=repro,
+                      evidence=["simulated"], **_failure_fields(runs))
     damped = [r for r in runs if r.gains_label != "paper"]
     dm = damped[0]
     verdict, why = _run_verdict([dm.outcome])
