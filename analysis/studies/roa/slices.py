@@ -172,12 +172,16 @@ class Slice:
                 "converged": self.converged.astype(int).tolist(), "summary": self.summary()}
 
 
+def _p_block(sub: Subsystem, coords: tuple[str, str]) -> np.ndarray:
+    """The 2 x 2 block of ``sub.P`` of the slice ``coords`` (``V`` on the slice)."""
+    i, j = (sub.coords.index(c) for c in coords)
+    return sub.P[np.ix_([i, j], [i, j])]
+
+
 def window(sub: Subsystem, coords: tuple[str, str], rho: float) -> tuple[float, float]:
     """Half-widths of the window of the slice ``coords``: :data:`WINDOW_FACTOR` times those
     of ``{V <= rho}`` on the slice (``theta`` read through :func:`angle_of`, ``<= pi``)."""
-    i, j = (sub.coords.index(c) for c in coords)
-    P2 = sub.P[np.ix_([i, j], [i, j])]
-    ext = WINDOW_FACTOR * np.sqrt(max(rho, 0.0) * np.diag(np.linalg.inv(P2)))
+    ext = WINDOW_FACTOR * np.sqrt(max(rho, 0.0) * np.diag(np.linalg.inv(_p_block(sub, coords))))
     out = []
     for c, e in zip(coords, ext, strict=True):
         out.append(float(angle_of(min(e, 2.0)) if c == "theta" else e))
@@ -222,15 +226,15 @@ def slice_check(sub: Subsystem, params: ReducedParams, coords: tuple[str, str],
     Z = Zf.reshape(6, nf, nf)[:, ::REFINE, ::REFINE].reshape(6, -1)
     nb = 0
     if rho_certified is not None:  # starts on the slice of {V = rho_certified}
-        i, j = (sub.coords.index(c) for c in coords)
-        L2 = np.linalg.cholesky(sub.P[np.ix_([i, j], [i, j])])
+        L2 = np.linalg.cholesky(_p_block(sub, coords))
         nb = 4 * n_grid
         ang = np.linspace(0, 2 * np.pi, nb, endpoint=False)
         pts = math.sqrt(rho_certified) * np.linalg.solve(L2.T, np.vstack([np.cos(ang),
                                                                           np.sin(ang)]))
         Zb = np.zeros((6, nb))
         Zb[ia], Zb[ib] = pts
-        Zb[2] = angle_of(Zb[2])
+        it = CONTROLLABLE_COORDS.index("theta")
+        Zb[it] = angle_of(Zb[it])
         Z = np.hstack([Z, Zb])
     b = simulate_batch(sub, params, Z, t_sim)
     ng = n_grid * n_grid
