@@ -1,26 +1,23 @@
 """Claims of the region of attraction and the hybrid controller (:mod:`analysis.studies.roa`).
 
-* ``roa.catch_region`` -- there is a region around the upright equilibrium from which the
-  linear catch converges (decided from :class:`analysis.studies.roa.ROAAnalysis`: an exact
-  Lyapunov certificate of the linearisation proves existence, an unstable linearisation with
-  diverging simulated starts refutes it; the SOS level is its certified size, or "no
+* ``roa.catch_region`` -- a region around the upright equilibrium from which the linear catch
+  converges exists (:func:`decide_catch_region`; its size is the SOS level, or "no
   certificate" and why);
-* ``roa.catch_robustness`` -- the nominal coupled certificate (gains, ``V`` and level)
-  keeps ``Vdot < 0`` on its set for the plant with ``M, m, J, l`` off by up to
-  ``[roa] robust_box`` (sampled, :mod:`analysis.studies.roa.robust`);
-* ``roa.hybrid.section4`` -- swing-up plus the linear catch ends upright at the origin
-  from the Section 4 start with the paper's gains;
+* ``roa.catch_robustness`` -- the nominal coupled certificate keeps ``Vdot < 0`` on its set
+  for the plant with ``M, m, J, l`` off by up to ``[roa] robust_box`` (sampled);
+* ``roa.hybrid.section4`` -- swing-up plus the linear catch ends upright at the origin from
+  the Section 4 start with the paper's gains;
 * ``roa.hybrid.critically_damped`` -- the same with ``k_v`` critically damped (both decided
-  from :func:`analysis.studies.roa.section4_runs` by the run outcomes of
-  :mod:`analysis.simulation.outcome`: a confirmed finite-time escape fails, a numerical stop
-  -- the step size, the budget, chattering past the switch cap, an unconfirmed escape
-  candidate -- gives ``inconclusive``).
+  by the run outcomes of :mod:`analysis.simulation.outcome`, :func:`_run_verdict`).
+
+Each claim is a row of :data:`CLAIMS`; a study that raises one of :data:`CHECK_ERRORS` makes
+its claims ``inconclusive`` with the error as the reason (no traceback reaches the user).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,42 +27,15 @@ from analysis.config import Config, reproduce_command
 from analysis.config.sections.hybrid import HybridSettings
 from analysis.config.sections.roa import ROASettings
 from analysis.numerics import sos_level, sos_verify
-from analysis.studies.roa import (
-    HybridRun,
-    ROAAnalysis,
-    analyse,
-    ratios,
-    resolve_levels,
-    robustness_study,
-    section4_runs,
-)
+from analysis.studies import roa as roa_study
+from analysis.studies.roa import HybridRun, ROAAnalysis
 from analysis.studies.roa.robust import ROBUST_PARAMS, Robustness
 
 SECTION_KEY = "roa"
 CATCH_REGION_ID = "roa.catch_region"
-CATCH_REGION_STATEMENT = (
-    "Once the states come close to the desired states a linear controller is implemented "
-    "(Introduction): there is a region around the upright equilibrium from which the linear "
-    "catch converges.")
-SECTION4_ID = "roa.hybrid.section4"
-SECTION4_EQUATIONS = ("40",)
-SECTION4_STATEMENT = (
-    "Swing-up followed by a linear controller once the states come close to the desired "
-    "states (Introduction) brings the pendulum upright with the robot at the origin from the "
-    "Section 4 initial state, gains and parameters.")
 ROBUST_ID = "roa.catch_robustness"
-ROBUST_STATEMENT = (
-    "The suite's coupled catch certificate (nominal LQR gain, V = z_c^T P z_c and certified "
-    "level) keeps Vdot < 0 on its set {V <= rho_certified} for a plant whose M, m, J, l are "
-    "each off by up to the configured box [roa] robust_box (one at a time and at the box's "
-    "corners; sampled).")
+SECTION4_ID = "roa.hybrid.section4"
 DAMPED_ID = "roa.hybrid.critically_damped"
-DAMPED_EQUATIONS = ("40", "41", "42")
-DAMPED_STATEMENT = (
-    "With the PD gains restricted to a critically damped choice (Section 3) the swing-up "
-    "plus linear catch ends upright at the origin from the Section 4 initial state.")
-
-
 UNSTABLE_TOL = 1e-9
 """A linearised closed-loop eigenvalue with real part above this is unstable."""
 CHECK_ERRORS = (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError)
@@ -76,17 +46,15 @@ def sos_status(cert) -> dict[str, Any]:
     """The SOS level as the record states it: the certified level, or "no certificate" and why."""
     if cert is None:
         return {"rho_certified": None, "certificate": "no certificate: not computed"}
-    lev = cert.level
-    ver = lev.verification
-    out: dict[str, Any] = {
+    lev, ver = cert.level, cert.level.verification
+    return {
         "rho_certified": cert.rho if cert.certified else None,
         "certificate": ("certified" if cert.certified else f"no certificate: {cert.reason}"),
         "rho_numerical": cert.rho_numerical,
         "rigorous_check": None if ver is None else {
             "passed": ver.ok, "method": ver.method, "rho_exact_scaled": ver.rho_exact,
             "min_pivot": ver.min_pivot, "min_eigenvalue": ver.min_eigenvalue,
-            "interior_t": ver.interior_t, "correction": ver.correction,
-            "reason": ver.reason},
+            "interior_t": ver.interior_t, "correction": ver.correction, "reason": ver.reason},
         "levels_tried": [a.rho * cert.rho_cap for a in lev.attempts],
         "rejections": [{"rho": a.rho * cert.rho_cap, "why": a.rejection,
                         "settings_tried": [t["setting"] for t in a.tries]}
@@ -101,7 +69,6 @@ def sos_status(cert) -> dict[str, Any]:
         "scs_cross_solve": None if lev.cross is None else {
             "status": lev.cross.status, "accepted": lev.cross.accepted,
             "note": "reported cross-solve, not a veto"}}
-    return out
 
 
 REASONS: dict[str, str] = {
@@ -177,6 +144,14 @@ def _say(code: str, **values: Any) -> str:
     return REASONS[code].format(**values)
 
 
+def _failed(exc: BaseException, repro: str, evidence: str, law: str | None = None) -> dict:
+    """The fields but the verdict of a record whose study raised ``exc``: it is the reason."""
+    error = f"{type(exc).__name__}: {exc}"
+    return {"summary": _say("failure", error=error), "numbers": {"error": error},
+            "notes": ["no traceback: the failure is recorded as the reason"],
+            "reproduce": repro, "evidence": [evidence], "law": law}
+
+
 def _sos_text(cert, err: str) -> str:
     if cert is None:
         return _say("sos.none", error=err or "not computed")
@@ -187,39 +162,25 @@ def _sos_text(cert, err: str) -> str:
                 reason=cert.reason)
 
 
-def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> ClaimResult:
-    """``roa.catch_region`` from the ROA study.
+def decide_catch_region(an: ROAAnalysis | BaseException, config: Config) -> ClaimResult:
+    """``roa.catch_region`` from the ROA study (an existence claim).
 
-    The statement is an existence claim.  ``holds`` if the closed loop of the full ``z``
-    linearised at the upright equilibrium is certified Hurwitz (exact Lyapunov inequality:
-    by Lyapunov's indirect method a region of attraction then exists), no simulated start
-    inside an SOS-certified set diverged and some simulated level converged; ``fails`` if the
-    linearisation has an eigenvalue with positive real part (the equilibrium is unstable:
-    no region) and no simulated level converged (the diverging start is the counterexample);
-    otherwise ``inconclusive`` with the reason (also when the study itself raised: ``an``
-    is then a :class:`CheckFailure`).  The SOS level of the forward subsystem is reported as
-    its size (certified, or "no certificate" and why).
-
-    Parameters
-    ----------
-    an : ROAAnalysis or CheckFailure
-    config : Config
-        For the ``reproduce`` command.
-
-    Returns
-    -------
-    ClaimResult
+    ``holds`` if the closed loop of the full ``z`` linearised at the upright equilibrium is
+    certified Hurwitz (exact Lyapunov inequality: by Lyapunov's indirect method a region of
+    attraction exists), no simulated start inside an SOS-certified set diverged and some
+    simulated level converged; ``fails`` if the linearisation has an eigenvalue with positive
+    real part (the equilibrium is unstable) and no simulated level converged (the diverging
+    start is the counterexample); otherwise, and when the study raised (``an`` is then the
+    exception), ``inconclusive`` with the reason.
     """
     repro = reproduce_command("roa", config, "--json")
-    if isinstance(an, CheckFailure):
-        return record(CATCH_REGION_ID, verdict="inconclusive", reproduce=repro, law="lqr",
-                      evidence=["simulated"], **_failure_fields(an))
+    if isinstance(an, BaseException):
+        return record(CATCH_REGION_ID, verdict="inconclusive",
+                      **_failed(an, repro, "simulated", "lqr"))
     fw, co = an.forward, an.coupled
-    cert = fw.certificate
+    cert, lin, lin_max = fw.certificate, co.linear_certificate, co.linear_max_real
     certified = bool(cert is not None and cert.certified and cert.rho > 0)
-    lin = co.linear_certificate
     lin_ok = bool(lin is not None and lin.ok)
-    lin_max = co.linear_max_real
     unstable = bool(math.isfinite(lin_max) and lin_max > UNSTABLE_TOL)
     inside_div = sum(c.inside_diverged for r in (fw, co) for c in r.confusion
                      if c.label == "certified")
@@ -228,12 +189,15 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     sim_levels = [r.simulated.rho for r in (fw, co)]
     sim_ok = any(math.isfinite(x) and x > 0 for x in sim_levels) or any(
         math.isinf(x) for x in sim_levels)
+    evidence = ["sampled", "simulated"]
     if unstable and not sim_ok:
         verdict = "fails"
+        evidence = ["counterexample", "simulated"]
         why = _say("region.fails", lin_max=lin_max)
     elif lin_ok and not unstable and sim_ok and inside_div == 0 and slice_div == 0:
         n_slice = sum(sm["n_certified_grid"] + sm["n_boundary"] for sm in slices)
         verdict = "holds"
+        evidence = ["certificate", *evidence]
         why = _say(
             "region.holds", lin_max=lin_max, forward=fw.simulated.rho, coupled=co.simulated.rho,
             inside=_say("region.holds.inside") if certified else "",
@@ -256,14 +220,11 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
                    rho_sampled=fw.sampled.rho, n_samples=fw.sampled.n_samples,
                    rho_simulated=fw.simulated.rho)
     numbers = {**sos_status(cert), "rho_sampled": fw.sampled.rho,
-               "rho_simulated": fw.simulated.rho, "ratios": ratios(fw),
-               "coupled": sos_status(co.certificate) | {"ratios": ratios(co)},
-               "coupled_rho_sampled": co.sampled.rho,
-               "coupled_rho_simulated": co.simulated.rho,
-               "n_samples": fw.sampled.n_samples,
-               "n_simulated_starts": fw.simulated.n_starts,
-               "linear_max_real": lin_max,
-               "linear_certificate": None if lin is None else {
+               "rho_simulated": fw.simulated.rho, "ratios": roa_study.ratios(fw),
+               "coupled": sos_status(co.certificate) | {"ratios": roa_study.ratios(co)},
+               "coupled_rho_sampled": co.sampled.rho, "coupled_rho_simulated": co.simulated.rho,
+               "n_samples": fw.sampled.n_samples, "n_simulated_starts": fw.simulated.n_starts,
+               "linear_max_real": lin_max, "linear_certificate": None if lin is None else {
                    "ok": lin.ok, "method": lin.method, "min_pivot_P": lin.min_pivot_P,
                    "min_pivot_Q": lin.min_pivot_Q, "reason": lin.reason},
                "inside_certified_diverged": inside_div,
@@ -273,14 +234,8 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
                           "converged at the horizon / stopped at the divergence bound on V / "
                           "numerical stop (undecided; counted as not converged by the "
                           "confusion table, so the estimates stay conservative)"}}
-    evidence = ["sampled", "simulated"]
-    severity = None
     witness = fw.sampled.witness
-    if verdict == "holds":
-        evidence = ["certificate"] + evidence
     if verdict == "fails":
-        evidence = ["counterexample", "simulated"]
-        severity = "changes-the-motion"
         witness = fw.simulated.witness or co.simulated.witness
         numbers["severity_basis"] = {"linear_max_real": lin_max,
                                      "simulated_levels": sim_levels,
@@ -289,39 +244,28 @@ def decide_catch_region(an: ROAAnalysis | CheckFailure, config: Config) -> Claim
     notes = [f"theta extent of the SOS-certified set on the slice p = v = 0: "
              f"{fw.sub.theta_extent(cert.rho):.4f} rad" if certified else
              "no SOS-certified set: the size of the region is only sampled and simulated "
-             "(never a proof)"]
-    if fw.certificate_error:
-        notes.append(fw.certificate_error)
-    for r in (fw, co):
-        if r.batch_note:
-            notes.append(f"{r.sub.name}: {r.batch_note}")
+             "(never a proof)", *([fw.certificate_error] if fw.certificate_error else []),
+             *(f"{r.sub.name}: {r.batch_note}" for r in (fw, co) if r.batch_note)]
     return record(
         CATCH_REGION_ID, verdict=verdict, summary=summary, numbers=numbers, witness=witness,
-        reproduce=repro, law="lqr", notes=notes, evidence=evidence, severity=severity)
+        reproduce=repro, law="lqr", notes=notes, evidence=evidence,
+        severity="changes-the-motion" if verdict == "fails" else None)
 
 
-def decide_catch_robustness(rob: dict[str, Robustness] | CheckFailure, config: Config,
-                            box: float) -> ClaimResult:
-    """``roa.catch_robustness`` from :func:`analysis.studies.roa.robust_measurements`.
+def decide_catch_robustness(rob: dict[str, Robustness] | BaseException, config: Config,
+                            box: float | None = None) -> ClaimResult:
+    """``roa.catch_robustness`` from :func:`analysis.studies.roa.robustness_study`.
 
     ``holds`` (sampled) if no sample of the coupled certified set shows ``Vdot >= 0`` on any
-    perturbed plant up to ``+-box`` (one at a time and the corners); ``fails`` with the
-    violating state (the smallest scaling's, smallest ``V``) if one does; ``inconclusive``
-    without a coupled certificate or when the study raised.  The forward certificate's
-    measurement is reported alongside.
-
-    Parameters
-    ----------
-    rob : dict of Robustness, or CheckFailure
-    config : Config
-        For the ``reproduce`` command.
-    box : float
-        ``[roa] robust_box``.
+    perturbed plant up to ``+-box`` (``[roa] robust_box`` unless given; one at a time and the
+    corners); ``fails`` with the violating state (the smallest scaling's, smallest ``V``) if
+    one does; ``inconclusive`` without a coupled certificate or when the study raised.  The
+    forward certificate's measurement is reported alongside.
     """
     repro = reproduce_command("roa", config, "--json")
-    if isinstance(rob, CheckFailure):
-        return record(ROBUST_ID, verdict="inconclusive", reproduce=repro, law="lqr",
-                      evidence=["sampled"], **_failure_fields(rob))
+    if isinstance(rob, BaseException):
+        return record(ROBUST_ID, verdict="inconclusive", **_failed(rob, repro, "sampled", "lqr"))
+    box = ROASettings.from_config(config).robust_box if box is None else box
     co = rob.get("coupled")
     numbers: dict[str, Any] = {"box": box, "parameters": list(ROBUST_PARAMS),
                                "measurements": {k: r.to_json() for k, r in rob.items()},
@@ -362,27 +306,6 @@ def decide_catch_robustness(rob: dict[str, Robustness] | CheckFailure, config: C
                          "no exact check of the perturbed polynomial model was run"])
 
 
-@dataclass(frozen=True)
-class CheckFailure:
-    """A study that raised one of :data:`CHECK_ERRORS`: the method could not decide.
-
-    The decide functions take it in place of the study result and say ``inconclusive``
-    with the error as the reason (no traceback reaches the user).
-    """
-
-    error: str
-
-    @classmethod
-    def of(cls, exc: BaseException) -> CheckFailure:
-        return cls(f"{type(exc).__name__}: {exc}")
-
-
-def _failure_fields(failure: CheckFailure) -> dict[str, Any]:
-    """Summary, numbers and notes of a record whose study raised: the error is the reason."""
-    return {"summary": _say("failure", error=failure.error), "numbers": {"error": failure.error},
-            "notes": ["no traceback: the failure is recorded as the reason"]}
-
-
 def _caught(o: dict) -> str:
     return _say("caught.none") if o["switch_time"] is None else _say("caught", **o)
 
@@ -398,13 +321,12 @@ def _fails(o: dict) -> bool:
 
 
 def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
-    """By the run outcomes of :mod:`analysis.simulation.outcome`: ``fails`` if a run escapes
-    in finite time (a bound reached and the growth confirmed past the stop, or the heading
-    singularity reached at speed and confirmed) or a run decided at its end state (horizon,
-    or the end state reached early) does not end upright at the origin; ``inconclusive`` if
-    no run fails and some run stopped for a numerical reason (step size, budget, the switch
-    cap, an unconfirmed escape candidate); ``holds`` if every run ends upright at the
-    origin.  The verdict and its words (:data:`REASONS` ``run.*``)."""
+    """The verdict of hybrid runs and its words (:data:`REASONS` ``run.*``) by the outcomes of
+    :mod:`analysis.simulation.outcome`: ``fails`` if a run escapes in finite time (a bound or
+    the heading singularity at speed, confirmed past the stop) or a run decided at its end
+    state (horizon, or reached early) does not end upright at the origin; else
+    ``inconclusive`` if a run stopped for a numerical reason (step size, budget, the switch
+    cap, an unconfirmed escape candidate); else ``holds``."""
     escaped = [o for o in outcomes if _outcome_of(o) == "escaped"]
     if escaped:
         return "fails", _say("run.escaped", message=escaped[0]["run"]["message"])
@@ -436,22 +358,14 @@ def _hybrid_record(cid: str, verdict: str, outcomes: list[dict], **fields: Any
                   evidence=["simulated"] + (["counterexample"] if fails else []), **fields)
 
 
-def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
+def decide_hybrid_section4(runs: list[HybridRun] | BaseException, config: Config
                            ) -> ClaimResult:
-    """``roa.hybrid.section4`` from the paper-gains runs (see :func:`_run_verdict`).
-
-    Parameters
-    ----------
-    runs : list of HybridRun or CheckFailure
-        :func:`analysis.studies.roa.section4_runs` (the paper-gains runs are used), or the
-        failure of computing them (``inconclusive``).
-    config : Config
-        For the ``reproduce`` command.
-    """
+    """``roa.hybrid.section4`` from the paper-gains runs of
+    :func:`analysis.studies.roa.section4_runs` (:func:`_run_verdict`), or the exception of
+    computing them (``inconclusive``)."""
     repro = reproduce_command("simulate", config, "--law hybrid")
-    if isinstance(runs, CheckFailure):
-        return record(SECTION4_ID, verdict="inconclusive", reproduce=repro,
-                      evidence=["simulated"], **_failure_fields(runs))
+    if isinstance(runs, BaseException):
+        return record(SECTION4_ID, verdict="inconclusive", **_failed(runs, repro, "simulated"))
     paper = [r for r in runs if r.gains_label == "paper"]
     main = paper[0]
     lv = main.result.levels
@@ -474,23 +388,15 @@ def decide_hybrid_section4(runs: list[HybridRun] | CheckFailure, config: Config
         law=f"hybrid/{main.result.law}", notes=[f"switch levels: {lv.source}"])
 
 
-def decide_hybrid_critically_damped(runs: list[HybridRun] | CheckFailure, config: Config
+def decide_hybrid_critically_damped(runs: list[HybridRun] | BaseException, config: Config
                                     ) -> ClaimResult:
-    """``roa.hybrid.critically_damped`` from the first critically damped run (the configured
-    swing-up law; see :func:`_run_verdict`); the other law's run is reported.
-
-    Parameters
-    ----------
-    runs : list of HybridRun or CheckFailure
-        :func:`analysis.studies.roa.section4_runs` (the non-paper-gains runs are used), or
-        the failure of computing them (``inconclusive``).
-    config : Config
-        For the ``reproduce`` command.
-    """
+    """``roa.hybrid.critically_damped`` from the first non-paper-gains run of
+    :func:`analysis.studies.roa.section4_runs` (the configured swing-up law;
+    :func:`_run_verdict`), the other law's run reported; or the exception of computing them
+    (``inconclusive``)."""
     repro = reproduce_command("simulate", config, "--law hybrid")
-    if isinstance(runs, CheckFailure):
-        return record(DAMPED_ID, verdict="inconclusive", reproduce=repro,
-                      evidence=["simulated"], **_failure_fields(runs))
+    if isinstance(runs, BaseException):
+        return record(DAMPED_ID, verdict="inconclusive", **_failed(runs, repro, "simulated"))
     damped = [r for r in runs if r.gains_label != "paper"]
     dm = damped[0]
     verdict, why = _run_verdict([dm.outcome])
@@ -520,63 +426,51 @@ def decide(an: ROAAnalysis, runs: list[HybridRun], config: Config) -> list[Claim
 
 def undecided(config: Config, exc: BaseException) -> list[ClaimResult]:
     """Every claim of the topic when the study itself could not run (``inconclusive``)."""
-    failure = CheckFailure.of(exc)
-    return [decide_catch_region(failure, config),
-            decide_catch_robustness(failure, config, ROASettings.from_config(config).robust_box),
-            decide_hybrid_section4(failure, config),
-            decide_hybrid_critically_damped(failure, config)]
+    return [row[-1](exc, config) for row in CLAIMS]
 
 
 def _runs(config: Config, quick: bool) -> list[HybridRun]:
     """The Section 4 hybrid runs with the settings of ``quick`` mode (levels from the ROA)."""
     hst = HybridSettings.from_config(config, quick)
-    lv = resolve_levels(config, hst, ROASettings.from_config(config, quick))
-    return section4_runs(config, hst, lv)
+    lv = roa_study.resolve_levels(config, hst, ROASettings.from_config(config, quick))
+    return roa_study.section4_runs(config, hst, lv)
 
 
-def _runs_or_failure(config: Config, quick: bool) -> list[HybridRun] | CheckFailure:
+CLAIMS = (
+    (CATCH_REGION_ID, (), "suite-design",
+     "Once the states come close to the desired states a linear controller is implemented "
+     "(Introduction): there is a region around the upright equilibrium from which the linear "
+     "catch converges.",
+     lambda c, q: roa_study.analyse(c, ROASettings.from_config(c, q)),
+     decide_catch_region),
+    (ROBUST_ID, (), "suite-check",
+     "The suite's coupled catch certificate (nominal LQR gain, V = z_c^T P z_c and certified "
+     "level) keeps Vdot < 0 on its set {V <= rho_certified} for a plant whose M, m, J, l are "
+     "each off by up to the configured box [roa] robust_box (one at a time and at the box's "
+     "corners; sampled).",
+     lambda c, q: roa_study.robustness_study(c, ROASettings.from_config(c, q)),
+     decide_catch_robustness),
+    (SECTION4_ID, ("40",), "suite-design",
+     "Swing-up followed by a linear controller once the states come close to the desired "
+     "states (Introduction) brings the pendulum upright with the robot at the origin from the "
+     "Section 4 initial state, gains and parameters.", _runs, decide_hybrid_section4),
+    (DAMPED_ID, ("40", "41", "42"), "suite-design",
+     "With the PD gains restricted to a critically damped choice (Section 3) the swing-up "
+     "plus linear catch ends upright at the origin from the Section 4 initial state.",
+     _runs, decide_hybrid_critically_damped),
+)
+"""Id, equations, kind, statement, study ``(config, quick)`` and decide ``(study result or
+the exception it raised, config)`` of every claim, in registration order."""
+
+
+def _study(study: Callable[[Config, bool], Any], session: Session) -> Any:
+    """The study for the session's config and mode, or the exception of a failed method."""
     try:
-        return _runs(config, quick)
+        return study(session.config, session.quick)
     except CHECK_ERRORS as exc:
-        return CheckFailure.of(exc)
+        return exc
 
 
-@register(CATCH_REGION_ID, (), CATCH_REGION_STATEMENT, SECTION_KEY, kind="suite-design")
-def check_catch_region(session: Session) -> ClaimResult:
-    """``roa.catch_region`` for the session's config (a failure of a method:
-    ``inconclusive``)."""
-    config = session.config
-    try:
-        an: ROAAnalysis | CheckFailure = analyse(config, ROASettings.from_config(
-            config, session.quick))
-    except CHECK_ERRORS as exc:
-        an = CheckFailure.of(exc)
-    return decide_catch_region(an, config)
-
-
-@register(ROBUST_ID, (), ROBUST_STATEMENT, SECTION_KEY, kind="suite-check")
-def check_catch_robustness(session: Session) -> ClaimResult:
-    """``roa.catch_robustness`` for the session's config (a failure of a method:
-    ``inconclusive``)."""
-    config = session.config
-    st = ROASettings.from_config(config, session.quick)
-    try:
-        rob: dict[str, Robustness] | CheckFailure = robustness_study(config, st)
-    except CHECK_ERRORS as exc:
-        rob = CheckFailure.of(exc)
-    return decide_catch_robustness(rob, config, st.robust_box)
-
-
-@register(SECTION4_ID, SECTION4_EQUATIONS, SECTION4_STATEMENT, SECTION_KEY, kind="suite-design")
-def check_hybrid_section4(session: Session) -> ClaimResult:
-    """``roa.hybrid.section4`` for the session's config."""
-    return decide_hybrid_section4(_runs_or_failure(session.config, session.quick),
-                                  session.config)
-
-
-@register(DAMPED_ID, DAMPED_EQUATIONS, DAMPED_STATEMENT, SECTION_KEY, kind="suite-design")
-def check_hybrid_critically_damped(session: Session) -> ClaimResult:
-    """``roa.hybrid.critically_damped`` for the session's config."""
-    return decide_hybrid_critically_damped(_runs_or_failure(session.config, session.quick),
-                                           session.config)
-
+for _cid, _eqs, _kind, _stmt, _run_study, _decide in CLAIMS:
+    register(_cid, _eqs, _stmt, SECTION_KEY, kind=_kind)(
+        lambda s, st=_run_study, d=_decide: d(_study(st, s), s.config))
