@@ -1,30 +1,15 @@
 """Claims of the sweep: basins of attraction of the paper's controllers and the tuned hybrid.
 
-* ``sweep.basin.<controller>`` (printed, corrected, hybrid): "upright at the
-  origin from almost all initial conditions" -- judged on the ``(theta0,
-  thetad0)`` map around the Section 4 start with the paper's gains
-  (:func:`basin_verdict`): holds (after correction for the corrected law and
-  the hybrid controller, which are not the printed law) when at least
-  :data:`SUCCESS_THRESHOLD` of the starts are a success; fails when even
-  counting every undecided run (not caught within the horizon, a numerical stop of
-  :mod:`analysis.simulation.outcome`, an escape candidate not confirmed past the stop) as a
-  success the share
-  stays below it, and the witness (the first decided failure) keeps its status
-  when re-simulated tightly; inconclusive otherwise and on an empty map.  The
-  severity of a ``fails``: ``changes-the-motion`` when the base start (the
-  paper's Section 4 experiment) itself is no success under the tight
-  integrator, else ``changes-a-conclusion`` (the experiment stands, "almost
-  all" does not).
-* ``sweep.tuned_hybrid``: with gains and switch level tuned for it, the hybrid
-  controller catches at least :data:`SUCCESS_THRESHOLD` of held-out seeded
-  starts within the wheel-torque bound (:func:`tuned_verdict`): holds with the
-  paper's gains, holds after correction (``gain change``) with the tuned ones;
-  a search that finds no such gains proves nothing (inconclusive, never
-  fails), nor does an empty validation set.
+* ``sweep.basin.<controller>`` (printed, corrected, hybrid): "upright at the origin from
+  almost all initial conditions", judged on the ``(theta0, thetad0)`` map around the
+  Section 4 start with the paper's gains (:func:`basin_verdict`, :func:`decide_basin`);
+* ``sweep.tuned_hybrid``: with gains and switch level tuned for it, the hybrid controller
+  catches at least :data:`SUCCESS_THRESHOLD` of held-out seeded starts within the
+  wheel-torque bound (:func:`tuned_verdict`, :func:`decide_tuned`).
 
-The verdicts are functions of :class:`analysis.studies.sweep.SweepStudy`
-(:func:`decide_basin`, :func:`decide_tuned`, :func:`decide_all`); the report
-section and the ``sweep`` command call them on the study they computed.
+The verdicts are functions of :class:`analysis.studies.sweep.SweepStudy`: the report section
+and the ``sweep`` command call :func:`decide_all` on the study they computed, the registered
+checks (:data:`CLAIMS`) decide on the report's study (:func:`report_study`).
 """
 
 from __future__ import annotations
@@ -42,17 +27,6 @@ from analysis.studies.sweep.basins import TIGHT, Recheck
 SECTION = "sweep"
 SUCCESS_THRESHOLD = 0.95
 """Success rate at or above which 'from almost all initial conditions' counts as holding."""
-BASIN_EQUATIONS = ("40", "38")
-BASIN_STATEMENTS = {
-    "printed": "The printed controller (40), (38) brings the pendulum upright and the robot "
-               "to the origin from the Section 4 start and from 'almost all initial "
-               "conditions' (energy shaping, Introduction).",
-    "corrected": "With the law corrected to the derived model the same holds: upright at "
-                 "the origin from almost all starts near the Section 4 experiment.",
-    "hybrid": "Energy shaping plus a linear controller near the upright (as the Introduction "
-              "prescribes) catches the pendulum upright at the origin from almost all "
-              "starts near the Section 4 experiment (paper gains).",
-}
 REASONS: dict[str, str] = {
     "basin": "{controller}: {pct:.1f} % of {n} starts on the (theta0, thetadot0) map around the "
              "Section 4 start are caught upright at the origin within {t_final:g} s (threshold "
@@ -86,10 +60,24 @@ REASONS: dict[str, str] = {
 }
 """Reason code -> the template of a summary, of a verdict's reason or (``correction.*``:
 per basin controller, and the tuned gains) of a holds-after-correction's change."""
-TUNED_EQUATIONS = ("20", "30", "38", "40")
-TUNED_STATEMENT = ("Energy shaping with a linear controller near the upright (Introduction) "
-                   "brings the system upright at the origin from almost all initial "
-                   "conditions -- with gains chosen for it.")
+BASIN_NOTES = (
+    "The witness is the first decided failure in grid order (else the first start that is no "
+    "success), re-simulated with DOP853 at rtol = atol = 1e-10 (verdict inconclusive if its "
+    "outcome changes).",
+    "Every run's outcome follows the one table of analysis.simulation.outcome: a run that "
+    "leaves the bounds, or reaches the heading singularity at speed, is a decided failure only "
+    "when its continuation past the stop (tight tolerance, bounds lifted) confirms the escape; "
+    "otherwise it is a numerical stop and counts as undecided; a run at the singular radius at "
+    "rest has reached its end state.")
+TUNED_NOTES = (
+    "Correction = different gains (the law's structure is the corrected law plus the LQR "
+    "catch of analysis/control/hybrid.py).",
+    "A search that finds no gains above the threshold gives 'inconclusive' (it is no proof "
+    "that none exist); the witness is re-simulated with DOP853 at rtol = atol = 1e-10.",
+    "The robust rate runs the tuned design (catch LQR at its nominal design) on the 16 corners "
+    "and seeded samples of +-robust_error in M, m, J, l; it is reported, not part of the "
+    "verdict.")
+"""The notes of the basin and of the tuned-hybrid records."""
 
 
 def reproduce(config: Config, quick: bool) -> str:
@@ -122,17 +110,13 @@ def _run(r: Recheck | None) -> list[dict[str, Any]]:
 
 def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: bool,
                   corrected: bool, threshold: float = SUCCESS_THRESHOLD) -> tuple[str, str]:
-    """Verdict of a basin claim from its counts, and the reason.
-
-    Parameters
-    ----------
-    n, n_success, n_undecided : int
-        Starts, successes, and runs whose outcome the simulation did not decide.
-    witness_consistent : bool
-        The witness keeps its outcome under the tight integrator.
-    corrected : bool
-        The law is not the printed one (a holds is a holds-after-correction).
-    """
+    """Verdict of a basin claim from its counts (``n`` starts, ``n_success`` successes,
+    ``n_undecided`` runs the simulation did not decide), and the reason: ``inconclusive`` on
+    an empty map; ``holds`` (``holds-after-correction`` if ``corrected``: the law is not the
+    printed one) when at least ``threshold`` of the starts are a success; ``inconclusive``
+    when the undecided runs counted as successes would reach it, or when the witness does
+    not keep its outcome under the tight integrator (not ``witness_consistent``); else
+    ``fails``."""
     if n == 0:
         return "inconclusive", _say("basin.empty")
     if n_success / n >= threshold:
@@ -145,13 +129,12 @@ def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: 
 
 
 def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
-    """Verdict of ``sweep.basin.<controller>`` from the study's map and its re-checks.
-
-    Raises
-    ------
-    KeyError
-        The study has no ``theta`` map of ``controller`` with the paper's gains.
-    """
+    """Verdict of ``sweep.basin.<controller>`` from the study's map and its re-checks
+    (:func:`basin_verdict`; undecided: not caught within the horizon, and every numerical stop
+    of :mod:`analysis.simulation.outcome`, an unconfirmed escape too).  A ``fails`` is
+    ``changes-the-motion`` when the base start (the Section 4 experiment) is no success under
+    the tight integrator, else ``changes-a-conclusion``.  ``KeyError`` if the study has no
+    ``theta`` map of ``controller`` with the paper's gains."""
     ctx = study.ctx
     m = study.basin_maps()[controller]
     chk = study.map_checks[controller]
@@ -160,11 +143,8 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
     n = int(s["n"])
     n_success = int(np.sum(m.result.success))
     oc = chk.outcome_counts()
-    # undecided: not caught within the horizon (decided from the end state, as before: not
-    # yet caught) and every numerical stop of the outcome table (an unconfirmed escape too)
     n_undecided = int(cnt.get("horizon", 0) + oc["numerical"])
-    witness = None
-    consistent = True
+    witness, consistent = None, True
     if chk.index is not None:
         i, rc = chk.index, chk.recheck
         status = m.result.status_names()[i]
@@ -175,25 +155,16 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
         consistent = rc.status == status and not rc.success
     verdict, reason = basin_verdict(n, n_success, n_undecided, consistent,
                                     controller != "printed")
-    evidence = ["simulated", "sampled"]
-    if witness is not None and not chk.recheck.success:
-        evidence.append("counterexample")
+    counterexample = witness is not None and not chk.recheck.success
     base = chk.base
-    notes = []
     n_switched = int(np.sum(np.asarray(m.result.n_switches) > 0))
-    if controller == "hybrid" and n_switched == 0:
-        notes.append("No run of this map switched to the LQR catch: the runs are those of the "
-                     "corrected law (sweep.basin.corrected has the same counts), not an "
-                     "independent confirmation.")
     numbers = {"success_rate": s["success_rate"], "n": n, "n_success": n_success,
                "n_undecided": n_undecided, "status_counts": cnt, "outcome_counts": oc,
-               "run": _run(base),
-               "threshold": SUCCESS_THRESHOLD, "horizon": ctx.settings.t_final,
+               "run": _run(base), "threshold": SUCCESS_THRESHOLD, "horizon": ctx.settings.t_final,
                "integrator": _integrator(ctx), "verdict_reason": reason,
                "median_peak_wheel_torque": s["peak_wheel_torque"]["median"],
-               "mean_time_to_catch": s["time_to_catch"]["mean"],
-               "rho_in": m.rho_in, "catch_level": ctx.catch.catch_level,
-               "n_switched_to_catch": n_switched,
+               "mean_time_to_catch": s["time_to_catch"]["mean"], "rho_in": m.rho_in,
+               "catch_level": ctx.catch.catch_level, "n_switched_to_catch": n_switched,
                "sample": {"grid": [f"{a.name}0 in [{a.lo:g}, {a.hi:g}], {a.n} values"
                                    for a in m.grid.axes], "n": n,
                           "other_coordinates": "from the base start"},
@@ -219,18 +190,13 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
         summary=_say("basin", controller=controller, pct=100 * s["success_rate"], n=n,
                      t_final=ctx.settings.t_final, threshold=100 * SUCCESS_THRESHOLD, cnt=cnt,
                      oc=oc, n_undecided=n_undecided, reason=reason),
-        numbers=numbers, witness=witness,
-        notes=notes + [
-            "The witness is the first decided failure in grid order (else the first start "
-            "that is no success), re-simulated with DOP853 at rtol = atol = 1e-10 (verdict "
-            "inconclusive if its outcome changes).",
-            "Every run's outcome follows the one table of analysis.simulation.outcome: a run "
-            "that leaves the bounds, or reaches the heading singularity at speed, is a decided "
-            "failure only when its continuation past the stop (tight tolerance, bounds "
-            "lifted) confirms the escape; otherwise it is a numerical stop and counts as "
-            "undecided; a run at the singular radius at rest has reached its end state."],
-        reproduce=repro + f" --grid theta --controller {controller}", law=controller,
-        evidence=evidence, severity=severity, correction=correction)
+        numbers=numbers, witness=witness, severity=severity, correction=correction,
+        notes=(["No run of this map switched to the LQR catch: the runs are those of the "
+                "corrected law (sweep.basin.corrected has the same counts), not an independent "
+                "confirmation."] if controller == "hybrid" and n_switched == 0 else [])
+        + list(BASIN_NOTES), reproduce=repro + f" --grid theta --controller {controller}",
+        law=controller,
+        evidence=["simulated", "sampled"] + (["counterexample"] if counterexample else []))
 
 
 def _gains(items) -> str:
@@ -239,7 +205,10 @@ def _gains(items) -> str:
 
 def tuned_verdict(n_validate: int, paper_rate: float, tuned_rate: float,
                   threshold: float = SUCCESS_THRESHOLD) -> tuple[str, str]:
-    """Verdict of the tuned-hybrid claim from the validation rates, and the reason."""
+    """Verdict of the tuned-hybrid claim from the validation rates, and the reason: ``holds``
+    if the paper's gains reach ``threshold``, ``holds-after-correction`` (a gain change) if the
+    tuned ones do; ``inconclusive`` without validation starts and when the search found no
+    such gains (no proof that none exist; never ``fails``)."""
     if n_validate == 0:
         return "inconclusive", _say("tuned.empty")
     if paper_rate >= threshold:
@@ -250,19 +219,13 @@ def tuned_verdict(n_validate: int, paper_rate: float, tuned_rate: float,
 
 
 def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
-    """Verdict of ``sweep.tuned_hybrid`` from the tuned gains' validation run.
-
-    Raises
-    ------
-    ValueError
-        The study did not tune.
-    """
+    """Verdict of ``sweep.tuned_hybrid`` from the tuned gains' validation run
+    (:func:`tuned_verdict`); ``ValueError`` if the study did not tune."""
     ctx, t, v = study.ctx, study.run.tuned, study.tuned_check
     if t is None or v is None:
         raise ValueError("sweep.tuned_hybrid: the study has no tuned gains (run with --tune)")
     st = ctx.settings
-    witness = None
-    tight_ok = None
+    witness = tight_ok = None
     if v.index is not None:
         i, rc, res = v.index, v.recheck, v.result
         tight_ok = bool(rc.success and rc.peak_wheel_torque <= st.torque_bound)
@@ -275,7 +238,6 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
     n_validate = int(v.starts.shape[0])
     paper = t.validation["paper"]["success_within_torque_bound"]
     verdict, reason = tuned_verdict(n_validate, paper, rate)
-    evidence = ["simulated", "sampled"] + (["counterexample"] if tight_ok is False else [])
     correction = None
     if verdict == "holds-after-correction":
         correction = {"kind": "tuned gains", "text": _say(
@@ -301,25 +263,16 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                             "box": f"x, y in [-{st.start_xy:g}, {st.start_xy:g}] m, psi, theta "
                                    f"in [-pi, pi], v, psid, thetad in [-{st.start_rate:g}, "
                                    f"{st.start_rate:g}]"},
-                 "robust": {k: {kk: vv for kk, vv in r.items() if kk not in ("per_set",
-                                                                             "labels")}
+                 "robust": {k: {kk: vv for kk, vv in r.items() if kk not in ("per_set", "labels")}
                             for k, r in (t.robust or {}).items()},
                  "damping": t.damping or {}, "zeta_min_tuned": damp.get("zeta_min"),
                  "stopping": t.settings.get("stopping"),
                  "generations": t.settings.get("generations"),
-                 "outcome_counts": v.outcome_counts(),
-                 "run": _run(v.recheck)},
-        witness=witness,
-        notes=["Correction = different gains (the law's structure is the corrected law plus "
-               "the LQR catch of analysis/control/hybrid.py).",
-               "A search that finds no gains above the threshold gives 'inconclusive' (it is "
-               "no proof that none exist); the witness is re-simulated with DOP853 at rtol = "
-               "atol = 1e-10.",
-               "The robust rate runs the tuned design (catch LQR at its nominal design) on the "
-               "16 corners and seeded samples of +-robust_error in M, m, J, l; it is reported, "
-               "not part of the verdict."],
-        reproduce=repro + " --grid theta,xy --controller hybrid --tune --json",
-        law="hybrid", evidence=evidence, correction=correction)
+                 "outcome_counts": v.outcome_counts(), "run": _run(v.recheck)},
+        witness=witness, notes=list(TUNED_NOTES),
+        reproduce=repro + " --grid theta,xy --controller hybrid --tune --json", law="hybrid",
+        evidence=["simulated", "sampled"] + (["counterexample"] if tight_ok is False else []),
+        correction=correction)
 
 
 def decide_all(study: SweepStudy, repro: str) -> list[ClaimResult]:
@@ -331,17 +284,29 @@ def decide_all(study: SweepStudy, repro: str) -> list[ClaimResult]:
     return out
 
 
+BASIN_EQUATIONS = ("40", "38")
 CLAIMS = (
-    *((f"sweep.basin.{c}", BASIN_EQUATIONS, BASIN_STATEMENTS[c],
-       lambda study, repro, c=c: decide_basin(study, c, repro))
-      for c in ("printed", "corrected", "hybrid")),
-    ("sweep.tuned_hybrid", TUNED_EQUATIONS, TUNED_STATEMENT, decide_tuned),
+    ("sweep.basin.printed", BASIN_EQUATIONS, "paper-claim",
+     "The printed controller (40), (38) brings the pendulum upright and the robot to the "
+     "origin from the Section 4 start and from 'almost all initial conditions' (energy "
+     "shaping, Introduction).", lambda study, repro: decide_basin(study, "printed", repro)),
+    ("sweep.basin.corrected", BASIN_EQUATIONS, "paper-claim",
+     "With the law corrected to the derived model the same holds: upright at the origin from "
+     "almost all starts near the Section 4 experiment.",
+     lambda study, repro: decide_basin(study, "corrected", repro)),
+    ("sweep.basin.hybrid", BASIN_EQUATIONS, "suite-design",
+     "Energy shaping plus a linear controller near the upright (as the Introduction "
+     "prescribes) catches the pendulum upright at the origin from almost all starts near the "
+     "Section 4 experiment (paper gains).",
+     lambda study, repro: decide_basin(study, "hybrid", repro)),
+    ("sweep.tuned_hybrid", ("20", "30", "38", "40"), "suite-design",
+     "Energy shaping with a linear controller near the upright (Introduction) brings the "
+     "system upright at the origin from almost all initial conditions -- with gains chosen "
+     "for it.", decide_tuned),
 )
-"""Id, equations, statement and decide ``(report study, reproduce)`` of every claim; each
-is checked on the report's sweep study (:func:`report_study`)."""
+"""Id, equations, kind, statement and decide ``(report study, reproduce)`` of every claim;
+each is checked on the report's sweep study (:func:`report_study`)."""
 
-for _cid, _eqs, _stmt, _decide in CLAIMS:
-    register(_cid, _eqs, _stmt, SECTION,
-             kind="suite-design" if _cid in ("sweep.basin.hybrid", "sweep.tuned_hybrid")
-             else "paper-claim")(
+for _cid, _eqs, _kind, _stmt, _decide in CLAIMS:
+    register(_cid, _eqs, _stmt, SECTION, kind=_kind)(
         lambda s, d=_decide: d(report_study(s.config, s.quick), reproduce(s.config, s.quick)))
