@@ -1,14 +1,12 @@
 """Claims of the region of attraction and the hybrid controller (:mod:`analysis.studies.roa`).
 
-* ``roa.catch_region`` -- a region around the upright equilibrium from which the linear catch
-  converges exists (:func:`decide_catch_region`; its size is the SOS level, or "no
-  certificate" and why);
+* ``roa.catch_region`` -- there is a region around the upright equilibrium from which the
+  linear catch converges (its size: the SOS level, or "no certificate" and why);
 * ``roa.catch_robustness`` -- the nominal coupled certificate keeps ``Vdot < 0`` on its set
   for the plant with ``M, m, J, l`` off by up to ``[roa] robust_box`` (sampled);
-* ``roa.hybrid.section4`` -- swing-up plus the linear catch ends upright at the origin from
-  the Section 4 start with the paper's gains;
-* ``roa.hybrid.critically_damped`` -- the same with ``k_v`` critically damped (both decided
-  by the run outcomes of :mod:`analysis.simulation.outcome`, :func:`_run_verdict`).
+* ``roa.hybrid.section4`` / ``roa.hybrid.critically_damped`` -- swing-up plus the linear catch
+  ends upright at the origin from the Section 4 start with the paper's gains / with ``k_v``
+  critically damped (decided by the run outcomes: :func:`_run_verdict`).
 
 Each claim is a row of :data:`CLAIMS`; a study that raises one of :data:`CHECK_ERRORS` makes
 its claims ``inconclusive`` with the error as the reason (no traceback reaches the user).
@@ -341,8 +339,7 @@ def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
     return "holds", _say("run.holds")
 
 
-def _hybrid_record(cid: str, verdict: str, outcomes: list[dict], **fields: Any
-                   ) -> ClaimResult:
+def _hybrid_record(cid: str, verdict: str, outcomes: list[dict], **fields: Any) -> ClaimResult:
     """The record of a ``roa.hybrid.*`` claim whose runs' ``outcomes`` gave ``verdict``
     (:func:`_run_verdict`): a ``fails`` is ``changes-the-motion`` with the first failing run as
     its basis and ``counterexample`` evidence."""

@@ -135,14 +135,10 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
     ``changes-the-motion`` when the base start (the Section 4 experiment) is no success under
     the tight integrator, else ``changes-a-conclusion``.  ``KeyError`` if the study has no
     ``theta`` map of ``controller`` with the paper's gains."""
-    ctx = study.ctx
-    m = study.basin_maps()[controller]
-    chk = study.map_checks[controller]
-    s = m.summary
-    cnt = s["status_counts"]
-    n = int(s["n"])
+    ctx, m, chk = study.ctx, study.basin_maps()[controller], study.map_checks[controller]
+    s, oc = m.summary, chk.outcome_counts()
+    cnt, n = s["status_counts"], int(s["n"])
     n_success = int(np.sum(m.result.success))
-    oc = chk.outcome_counts()
     n_undecided = int(cnt.get("horizon", 0) + oc["numerical"])
     witness, consistent = None, True
     if chk.index is not None:
