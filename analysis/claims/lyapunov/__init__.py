@@ -32,41 +32,6 @@ from analysis.studies.lyapunov import symbolic as sym
 
 SECTION = ecl.SECTION
 
-STMT_21 = "The swing-up energy rate is Edot = (m l^2 thetaddot - m g l sin theta) thetadot (21)."
-STMT_22 = ("Derivation step: substituting (18) and (22) into (21) gives (23) (the printed "
-           "algebra from (21) to (23); (22) as a model equation is audit.eq22).")
-STMT_23 = ("Substituting (18) gives Edot = m l [a_l - l psidot^2 sin theta] cos theta thetadot "
-           "(23), a_l the forward acceleration.")
-STMT_25 = ("With F of (30) (a_l = (24), k_p = k_v = 0), Edot = -m l k_E thetadot^2 cos^2 "
-           "theta (25).")
-STMT_26 = "V_E = 1/2 E^2 (26) is a positive definite function."
-STMT_27 = ("V_E dot = E Edot = -m l k_E E^2 thetadot^2 cos^2 theta <= 0 (27) under F of (30).")
-STMT_30 = ("The force F of (30), F = (M + m sin^2 theta) a_d + nu_1, makes the forward "
-           "acceleration a_l equal to a_d (24).")
-STMT_28 = ("D = {thetadot != 0 and theta != (2n+1) pi} (28) is the set of feasible initial "
-           "conditions; the paper's Section 4 initial condition is used with this law.")
-STMT_29 = ("S = {V_E dot = 0} = {thetadot = 0 or theta = (2p+1) pi/2} (29), S subset of D.")
-STMT_29L = ("There are no trajectories in S that also lie in D apart from E = 0, so by LaSalle "
-            "E -> 0 for all initial conditions in D.")
-STMT_32 = ("psi_d dot (32) and psi_d ddot (33) are the derivatives of psi_d with "
-           "tan psi_d = y/x (31).")
-STMT_35 = ("e_psi = psi - psi_d (34) and e_psidot = psidot - psi_d dot (35) are a heading "
-           "error and its rate; psi_d (31) points away from the origin.")
-STMT_37 = ("V_psi dot (37) is the derivative of V_psi (36).")
-STMT_38 = ("With tau of (38), V_psi dot is negative semidefinite (V_psi of (36), derivative (37)).")
-STMT_39 = ("S^1 = {V_psi dot = 0} = {psidot = psi_d dot} (39); no trajectory stays in S^1 "
-           "apart from psi = psi_d, so psi -> psi_d by LaSalle.")
-STMT_PD = ("The PD gains k_v, k_p of (40) make the position dynamics critically or over "
-           "damped (the paper's gains k_p = 0.8, k_v = 0.16).")
-STMT_43 = ("(43)-(46): the constraint gives tan psi = ydot/xdot; after psi -> psi_d, "
-           "y/x = ydot/xdot, xdot y - ydot x = 0, and psi_d dot, psi_d ddot -> 0 (psi tends to "
-           "a constant).")
-STMT_51 = ("(51) as printed follows from (40) on the ray: on y = k x the printed law (40) "
-           "reduces to (xddot + k_v xdot + k_p x) sqrt(k^2+1) = -E thetadot cos theta / "
-           "(M + m sin^2 theta).")
-STMT_TRAJ = ("Consistency (suite): along the Section 4 trajectory the AD derivatives of V_E "
-             "and V_psi agree with finite differences of V(x(t)).")
-
 
 def check(key: str, config: Config, law: str = "printed", *,
           quick: bool = False) -> ClaimResult:
@@ -77,57 +42,78 @@ def check(key: str, config: Config, law: str = "printed", *,
     return DECIDE[key](ctx)
 
 
-def _eq28(ctx) -> ClaimResult:
-    """(28) with both laws' swing-up runs."""
-    other = ecl.study_context(ctx.config, "corrected", ctx.st.quick)
-    return ecl.decide_eq28(ctx, est.study_eq28(ctx, (other,)))
-
-
-CLAIMS: tuple[tuple[str, tuple[str, ...], str, Callable[[Any], ClaimResult]], ...] = (
-    ("eq21", ("21",), STMT_21, lambda c: ecl.decide_eq21(c, est.study_eq21(c), sym.eq21())),
-    ("eq22", ("18", "21", "22", "23"), STMT_22, lambda c: ecl.decide_eq22(
-        c, est.study_eq22(c), sym.eq22_derivation(), est.study_eq23(c).residual)),
-    ("eq23", ("18", "23"), STMT_23, lambda c: ecl.decide_eq23(c, est.study_eq23(c), sym.eq23())),
-    ("eq25", ("24", "25", "30"), STMT_25,
-     lambda c: ecl.decide_eq25(c, est.study_eq25(c), sym.eq25(c.law))),
-    ("eq30", ("22", "24", "30"), STMT_30,
-     lambda c: ecl.decide_eq30(c, est.study_eq30(c), sym.eq30(c.law))),
-    ("eq26", ("26",), STMT_26, lambda c: ecl.decide_eq26(c, est.study_eq26(c))),
-    ("eq27", ("26", "27", "30", "40"), STMT_27,
-     lambda c: ecl.decide_eq27(c, est.study_eq27(c), sym.eq27(c.law))),
-    ("eq28", ("28",), STMT_28, _eq28),
-    ("eq29", ("28", "29"), STMT_29, lambda c: ecl.decide_eq29(c, est.study_eq29(c))),
-    ("eq29_lasalle", ("26", "27", "29"), STMT_29L,
-     lambda c: ecl.decide_eq29_lasalle(c, est.study_eq29_lasalle(c), sym.eq27(c.law))),
-    ("eq32_33", ("31", "32", "33"), STMT_32,
-     lambda c: hcl.decide_eq32_33(c, hst.study_eq32_33(c), sym.eq32_33())),
-    ("eq34_35", ("31", "34", "35"), STMT_35,
-     lambda c: hcl.decide_eq34_35(c, hst.study_eq34_35(c), sym.eq35())),
-    ("eq36_37", ("36", "37"), STMT_37,
-     lambda c: hcl.decide_eq36_37(c, hst.study_eq36_37(c), sym.eq37(float(c.k[4])))),
-    ("eq38", ("36", "37", "38"), STMT_38,
-     lambda c: hcl.decide_eq38(c, hst.study_eq38(c), sym.eq38_unit(c.law))),
-    ("eq39", ("37", "38", "39"), STMT_39,
-     lambda c: hcl.decide_eq39(c, hst.study_eq39(c), sym.eq38_unit(c.law))),
-    ("pd_damping", ("40", "41", "42"), STMT_PD,
-     lambda c: hcl.decide_pd_damping(c, hst.study_pd_damping(c))),
-    ("eq43_46", ("43", "44", "45", "46"), STMT_43,
-     lambda c: hcl.decide_eq43_46(c, hst.study_eq43_46(c))),
-    ("eq51", ("40", "47", "48", "49", "50", "51"), STMT_51,
-     lambda c: hcl.decide_eq51(c, hst.study_eq51(c))),
-    ("trajectory", ("26", "36", "37"), STMT_TRAJ,
-     lambda c: hcl.decide_trajectory(c, est.trajectory(c))),
+CLAIMS: tuple[tuple[str, tuple[str, ...], Callable[[Any], ClaimResult], str], ...] = (
+    ("eq21", ("21",), lambda c: ecl.decide_eq21(c, est.study_eq21(c), sym.eq21()),
+     "The swing-up energy rate is Edot = (m l^2 thetaddot - m g l sin theta) thetadot (21)."),
+    ("eq22", ("18", "21", "22", "23"), lambda c: ecl.decide_eq22(
+        c, est.study_eq22(c), sym.eq22_derivation(), est.study_eq23(c).residual),
+     "Derivation step: substituting (18) and (22) into (21) gives (23) (the printed algebra "
+     "from (21) to (23); (22) as a model equation is audit.eq22)."),
+    ("eq23", ("18", "23"), lambda c: ecl.decide_eq23(c, est.study_eq23(c), sym.eq23()),
+     "Substituting (18) gives Edot = m l [a_l - l psidot^2 sin theta] cos theta thetadot "
+     "(23), a_l the forward acceleration."),
+    ("eq25", ("24", "25", "30"), lambda c: ecl.decide_eq25(c, est.study_eq25(c), sym.eq25(c.law)),
+     "With F of (30) (a_l = (24), k_p = k_v = 0), Edot = -m l k_E thetadot^2 cos^2 theta (25)."),
+    ("eq30", ("22", "24", "30"), lambda c: ecl.decide_eq30(c, est.study_eq30(c), sym.eq30(c.law)),
+     "The force F of (30), F = (M + m sin^2 theta) a_d + nu_1, makes the forward acceleration "
+     "a_l equal to a_d (24)."),
+    ("eq26", ("26",), lambda c: ecl.decide_eq26(c, est.study_eq26(c)),
+     "V_E = 1/2 E^2 (26) is a positive definite function."),
+    ("eq27", ("26", "27", "30", "40"),
+     lambda c: ecl.decide_eq27(c, est.study_eq27(c), sym.eq27(c.law)),
+     "V_E dot = E Edot = -m l k_E E^2 thetadot^2 cos^2 theta <= 0 (27) under F of (30)."),
+    ("eq28", ("28",), lambda c: ecl.decide_eq28(c, est.study_eq28(  # with both laws' runs
+        c, (ecl.study_context(c.config, "corrected", c.st.quick),))),
+     "D = {thetadot != 0 and theta != (2n+1) pi} (28) is the set of feasible initial "
+     "conditions; the paper's Section 4 initial condition is used with this law."),
+    ("eq29", ("28", "29"), lambda c: ecl.decide_eq29(c, est.study_eq29(c)),
+     "S = {V_E dot = 0} = {thetadot = 0 or theta = (2p+1) pi/2} (29), S subset of D."),
+    ("eq29_lasalle", ("26", "27", "29"),
+     lambda c: ecl.decide_eq29_lasalle(c, est.study_eq29_lasalle(c), sym.eq27(c.law)),
+     "There are no trajectories in S that also lie in D apart from E = 0, so by LaSalle "
+     "E -> 0 for all initial conditions in D."),
+    ("eq32_33", ("31", "32", "33"),
+     lambda c: hcl.decide_eq32_33(c, hst.study_eq32_33(c), sym.eq32_33()),
+     "psi_d dot (32) and psi_d ddot (33) are the derivatives of psi_d with tan psi_d = y/x "
+     "(31)."),
+    ("eq34_35", ("31", "34", "35"),
+     lambda c: hcl.decide_eq34_35(c, hst.study_eq34_35(c), sym.eq35()),
+     "e_psi = psi - psi_d (34) and e_psidot = psidot - psi_d dot (35) are a heading error and "
+     "its rate; psi_d (31) points away from the origin."),
+    ("eq36_37", ("36", "37"),
+     lambda c: hcl.decide_eq36_37(c, hst.study_eq36_37(c), sym.eq37(float(c.k[4]))),
+     "V_psi dot (37) is the derivative of V_psi (36)."),
+    ("eq38", ("36", "37", "38"),
+     lambda c: hcl.decide_eq38(c, hst.study_eq38(c), sym.eq38_unit(c.law)),
+     "With tau of (38), V_psi dot is negative semidefinite (V_psi of (36), derivative (37))."),
+    ("eq39", ("37", "38", "39"),
+     lambda c: hcl.decide_eq39(c, hst.study_eq39(c), sym.eq38_unit(c.law)),
+     "S^1 = {V_psi dot = 0} = {psidot = psi_d dot} (39); no trajectory stays in S^1 apart "
+     "from psi = psi_d, so psi -> psi_d by LaSalle."),
+    ("pd_damping", ("40", "41", "42"), lambda c: hcl.decide_pd_damping(c, hst.study_pd_damping(c)),
+     "The PD gains k_v, k_p of (40) make the position dynamics critically or over damped (the "
+     "paper's gains k_p = 0.8, k_v = 0.16)."),
+    ("eq43_46", ("43", "44", "45", "46"), lambda c: hcl.decide_eq43_46(c, hst.study_eq43_46(c)),
+     "(43)-(46): the constraint gives tan psi = ydot/xdot; after psi -> psi_d, y/x = ydot/xdot, "
+     "xdot y - ydot x = 0, and psi_d dot, psi_d ddot -> 0 (psi tends to a constant)."),
+    ("eq51", ("40", "47", "48", "49", "50", "51"),
+     lambda c: hcl.decide_eq51(c, hst.study_eq51(c)),
+     "(51) as printed follows from (40) on the ray: on y = k x the printed law (40) reduces to "
+     "(xddot + k_v xdot + k_p x) sqrt(k^2+1) = -E thetadot cos theta / (M + m sin^2 theta)."),
+    ("trajectory", ("26", "36", "37"), lambda c: hcl.decide_trajectory(c, est.trajectory(c)),
+     "Consistency (suite): along the Section 4 trajectory the AD derivatives of V_E and V_psi "
+     "agree with finite differences of V(x(t))."),
 )
-"""Key, equations, statement and decide function (of the study context) of every
+"""Key, equations, decide function (of the study context) and statement of every
 stability claim, in report order: one row per claim."""
-DECIDE: dict[str, Callable[[Any], ClaimResult]] = {k: d for k, _, _, d in CLAIMS}
+DECIDE: dict[str, Callable[[Any], ClaimResult]] = {k: d for k, _, d, _ in CLAIMS}
 
 LAW_OF: dict[str, str | None] = {}
 """Claim id -> the law it is judged under (None: a law-independent statement)."""
 KEY_OF: dict[str, str] = {}
 """Claim id -> its key (``"eq27"``)."""
 
-for _key, _eqs, _stmt, _ in CLAIMS:
+for _key, _eqs, _, _stmt in CLAIMS:
     for _law in LAW_NAMES if _key in ecl.LAW_DEPENDENT else (None,):
         _id = ecl.claim_id(_key, _law)
         register(_id, _eqs, f"{_stmt} ({_law} law)" if _law else _stmt, SECTION,
@@ -152,45 +138,27 @@ def resolve_ids(only: list[str] | None) -> list[str] | None:
     if not only:
         return None
     known = claim_ids()
-    out: list[str] = []
-    bad = []
+    hits = []
     for c in only:
         name = c.removeprefix("lyapunov.")
-        hits = [i for i in known if i == f"lyapunov.{name}" or KEY_OF[i] == name]
-        if not hits:
-            bad.append(c)
-        out.extend(h for h in hits if h not in out)
+        hits.append((c, [i for i in known if i == f"lyapunov.{name}" or KEY_OF[i] == name]))
+    bad = [c for c, h in hits if not h]
     if bad:
         raise ConfigError(f"--claim: unknown claim(s) {bad}; allowed {sorted(known)} (or a key "
                           f"such as eq27 for every law)")
-    return out
+    return list(dict.fromkeys(i for _, h in hits for i in h))
 
 
 def run_claims(config: Config, laws: tuple[str, ...], quick: bool = False,
                only: list[str] | None = None) -> list[ClaimResult]:
-    """Check every registered stability claim (or ``only`` those ids).
-
-    Parameters
-    ----------
-    config : Config
-    laws : tuple of str
-        Control laws of the law-dependent claims (law-independent claims run once).
-    quick : bool
-        Quick presets of the ``[lyapunov]`` settings.
-    only : list of str, optional
-        Claim ids or keys (see :func:`resolve_ids`).
-
-    Returns
-    -------
-    list of ClaimResult
-        In registration order; progress lines go to stderr.
-    """
+    """Check every registered stability claim (or ``only`` those ids or keys, see
+    :func:`resolve_ids`), the law-dependent ones under each of ``laws`` (law-independent
+    claims run once), with the quick ``[lyapunov]`` presets if ``quick``.  The results are in
+    registration order; progress lines go to stderr."""
     ids = resolve_ids(only)
     out = []
     for c in claims(SECTION):
-        if ids is not None and c.id not in ids:
-            continue
-        if LAW_OF[c.id] is not None and LAW_OF[c.id] not in laws:
+        if (ids is not None and c.id not in ids) or LAW_OF[c.id] not in (None, *laws):
             continue
         t0 = time.perf_counter()
         out.append(c.check(config, quick=quick))
