@@ -187,30 +187,24 @@ class ClaimResult:
         ``counterexample`` state witness on a ``fails`` carries its high-precision
         re-evaluation where ``high_precision`` applies.
         """
-        out = []
-        if not self.evidence:
-            out.append("no evidence kind")
-        if self.verdict == "fails" and self.severity is None:
-            out.append("fails without severity")
-        if self.verdict != "fails" and self.severity is not None:
-            out.append(f"severity on a {self.verdict}")
-        if self.verdict == "holds-after-correction" and not self.correction:
-            out.append("holds-after-correction without correction")
-        if self.verdict != "holds-after-correction" and self.correction:
-            out.append(f"correction on a {self.verdict}")
-        if (self.kind == "paper-claim" and self.verdict == "holds-after-correction"
-                and self.correction
-                and correction_verdict(self.correction.get("kind", "")) != self.verdict):
-            out.append(f"holds-after-correction on a non-local correction "
-                       f"({self.correction.get('kind')})")
-        if self.remedy and self.verdict != "fails":
-            out.append(f"remedy on a {self.verdict}")
-        if self.kind == "paper-claim" and self.verdict == "fails" and not self.defects:
-            out.append("fails without a root defect")
-        if self.high_precision is not None and not self.high_precision.get("sign_survives", True) \
-                and self.verdict == "fails":
-            out.append("fails on a counterexample whose sign did not survive high precision")
-        return out
+        v, c, paper = self.verdict, self.correction, self.kind == "paper-claim"
+        non_local = (paper and v == "holds-after-correction" and c
+                     and correction_verdict(c.get("kind", "")) != v)
+        hp_lost = self.high_precision is not None and not self.high_precision.get(
+            "sign_survives", True)
+        rules = ((not self.evidence, "no evidence kind"),
+                 (v == "fails" and self.severity is None, "fails without severity"),
+                 (v != "fails" and self.severity is not None, f"severity on a {v}"),
+                 (v == "holds-after-correction" and not c,
+                  "holds-after-correction without correction"),
+                 (v != "holds-after-correction" and c, f"correction on a {v}"),
+                 (non_local, f"holds-after-correction on a non-local correction "
+                             f"({(c or {}).get('kind')})"),
+                 (self.remedy and v != "fails", f"remedy on a {v}"),
+                 (paper and v == "fails" and not self.defects, "fails without a root defect"),
+                 (hp_lost and v == "fails",
+                  "fails on a counterexample whose sign did not survive high precision"))
+        return [msg for bad, msg in rules if bad]
 
     def to_json(self) -> dict[str, Any]:
         """The record as JSON, settled (:func:`settle`: its registered kind, the correction
