@@ -4,7 +4,7 @@ One record per statement: a statement that does not depend on the control law (a
 identity of the model, a set, the gains) is one claim ``lyapunov.<key>``; a statement
 about the closed loop is judged once per law, ``lyapunov.printed.<key>`` and
 ``lyapunov.corrected.<key>`` (its statement names the law).  Each check,
-``check(config, *, quick=False)``, resolves the ``[lyapunov]`` settings once
+``check(key, config, law, *, quick=False)``, resolves the ``[lyapunov]`` settings once
 (:class:`~analysis.config.sections.lyapunov.LyapunovSettings`), takes the cached
 study result (:mod:`analysis.studies.lyapunov.energy`, :mod:`analysis.studies.lyapunov.heading`)
 and decides the verdict with the claim's ``decide_*`` function
