@@ -12,21 +12,15 @@ computed, and the registered ``check`` runs the smallest study that decides the 
 from __future__ import annotations
 
 import math
+from collections import Counter
 from typing import Any
 
 from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.floquet import FloquetSettings
 from analysis.control import laws
+from analysis.studies import floquet as fq
 from analysis.studies.eq51 import CHECK_TOL, ReductionStudy, reduction_study
-from analysis.studies.floquet import (
-    COMMAND,
-    HomoclinicStudy,
-    OrbitResult,
-    OrbitStudy,
-    homoclinic_study,
-    multiplier_table,
-)
 from analysis.studies.reduced_loop import STATE, target_level
 
 SECTION = "floquet"
@@ -35,6 +29,13 @@ WITNESS_STATE: tuple[str, ...] = ("s", "s_dot", "theta", "theta_dot")
 """Field names of the orbit point in the ``floquet.chung_hauser`` witness: the published
 names of the claim record (kept so the report's claims do not change), in the order of
 :data:`~analysis.studies.reduced_loop.STATE`."""
+ORBIT_FIELDS = ("e_ref_mgl law model gains period max_nontrivial_modulus trivial_defect "
+                "liouville_residual fd_error deflation_discrepancy intended_orbit verdict "
+                "reasons error")
+"""The fields of each orbit in ``numbers.orbits`` of ``floquet.chung_hauser``, in order."""
+WITNESS_FIELDS = ("e_ref e_ref_mgl law model period multipliers orbit_point trivial_defect "
+                  "liouville_residual fd_error verdict")
+"""The fields of the worst orbit, the ``floquet.chung_hauser`` witness, in order."""
 SLOPE_TOL = 0.01
 """Largest relative error of the fitted period slopes for ``floquet.homoclinic_limit``
 (the neglected terms of ``K(m) ~ ln(4/sqrt(1-m))`` are ``O((1-m) ln(1-m))``: below 1 % in
@@ -98,25 +99,32 @@ def _say(code: str, **values: Any) -> str:
     return REASONS[code].format(**values)
 
 
+def _record(cid: str, config: Config, option: str, verdict: str, numbers: dict[str, Any],
+            severity: tuple[str, dict[str, Any] | None], **fields: Any) -> ClaimResult:
+    """The record of claim ``cid`` with its reproducing ``floquet <option> --json`` command;
+    ``severity = (kind, basis)`` is kept only on a ``fails`` (the basis into ``numbers``)."""
+    if verdict == "fails":
+        numbers["severity_basis"] = severity[1]
+    return record(cid, verdict=verdict, numbers=numbers,
+                  severity=severity[0] if verdict == "fails" else None,
+                  reproduce=reproduce_command(fq.COMMAND, config, option, "--json"), **fields)
+
+
 # ------------------------------------------------------------------ the ray reduction
 def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     """Decide the ray reduction from :func:`~analysis.studies.eq51.reduction_study`.
 
     ``holds`` if, for both laws, the full closed loop on the ray (s > 0) has ``psi_ddot =
     0`` and equals the 1-D field under test at every sampled state (relative tolerance
-    :data:`~analysis.studies.eq51.CHECK_TOL`), ``fails`` if it differs at some state
-    (the witness), ``inconclusive`` with no states.  Evidence ``sampled``, plus
-    ``symbolic`` where :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved, for
-    both laws, ``tau = 0`` and ``psi_ddot = 0`` on the ray for every ``s > 0`` (then the
-    full loop is the plant with ``tau = 0``, which is how the 1-D field is built; the
-    sampled check confirms that the field the Floquet study integrates is that one).
-    Severity: ``changes-the-motion`` if
-    ``s_ddot`` or ``theta_ddot`` differ (the 1-D study integrates another motion), else
-    ``changes-a-conclusion`` (the ray is not invariant: the 1-D study does not describe the
-    full loop).  ``config`` only names the reproducing command.
+    :data:`~analysis.studies.eq51.CHECK_TOL`), ``fails`` if it differs at some state (the
+    witness; ``changes-the-motion`` if ``s_ddot`` or ``theta_ddot`` differ, else
+    ``changes-a-conclusion``: the ray is not invariant), ``inconclusive`` with no states.
+    Evidence ``sampled``, plus ``symbolic`` where
+    :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved ``tau = 0`` and
+    ``psi_ddot = 0`` on the ray for every ``s > 0`` and both laws (then the full loop is the
+    plant with ``tau = 0``, which is how the 1-D field is built).
     """
-    red, dims = study.check, study.dimensions
-    n = int(red["n_states"])
+    red, n, sym = study.check, int(study.check["n_states"]), study.symbolic
 
     def per_law(key):
         return {law: red[law][key] for law in laws.LAW_NAMES}
@@ -127,7 +135,6 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     worst_rel = max(max(v["max_rel_diff_s_ddot"], v["max_rel_diff_theta_ddot"])
                     for v in inv.values())
     neg = max(v["max_abs_psi_ddot"] for v in negative.values())
-    sym = study.symbolic
     proved = bool(sym) and all(sym[law]["s_pos"]["holds"] for law in laws.LAW_NAMES)
     turns = bool(sym) and all(sym[law]["s_neg"]["turns_round"] for law in laws.LAW_NAMES)
     eqp = {e["form"]: e for e in red["printed"]["eq51"]}
@@ -137,37 +144,29 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
         verdict = "fails"
     else:
         verdict = "holds"
-    severity = basis = None
-    if verdict == "fails":
-        motion = worst_rel > CHECK_TOL
-        severity = "changes-the-motion" if motion else "changes-a-conclusion"
-        basis = {"max_rel_diff_s_ddot_theta_ddot": worst_rel, "max_abs_psi_ddot": worst_pdd,
-                 "tolerance": CHECK_TOL,
-                 "rule": "changes-the-motion if the 1-D field's s_ddot or theta_ddot differ "
-                         "from the full loop's (relative > tolerance), else "
-                         "changes-a-conclusion (only psi_ddot != 0: the ray is not invariant)"}
-    fields = sorted({v.get("reduced_function", "") for v in inv.values()})
     summary = _say("eq51.empty") if n == 0 else _say(
-        "eq51", n=n, worst_pdd=worst_pdd, fields=", ".join(fields), worst_rel=worst_rel,
-        tol=CHECK_TOL, neg=neg, printed=eqp["printed"]["max_rel_residual"],
+        "eq51", n=n, worst_pdd=worst_pdd, worst_rel=worst_rel, tol=CHECK_TOL, neg=neg,
+        fields=", ".join(sorted({v.get("reduced_function", "") for v in inv.values()})),
+        printed=eqp["printed"]["max_rel_residual"],
         reduction=_say("eq51.not_reduction" if bad else "eq51.reduction", bad=", ".join(bad)),
         symbolic=_say("eq51.proved" if proved else "eq51.unproved"),
         turns=_say("eq51.turns") if turns else "")
-    witness = inv[bad[0]]["witness"] | {"law": bad[0]} if bad else None
-    numbers: dict[str, Any] = {
-        "n_states": n, "seed": red["seed"], "tolerance": red["tolerance"],
-        "sampling": red["sampling"], "ray_invariance": inv, "symbolic": sym,
-        "symbolic_proved": proved,
-        "negative_s": negative,
-        "eq51_as_printed": {"note": "informational; the verdict on (51) as printed is "
-                                    "lyapunov.eq51", "eq51": per_law("eq51"),
-                            "printed51_vs_reduction": per_law("printed51_vs_reduction"),
-                            "dimensions": dims}}
-    if basis is not None:
-        numbers["severity_basis"] = basis
-    return record(
-        "floquet.eq51_reduction", verdict=verdict, summary=summary, numbers=numbers,
-        witness=witness,
+    return _record(
+        "floquet.eq51_reduction", config, "--check-reduction", verdict,
+        {"n_states": n, "seed": red["seed"], "tolerance": red["tolerance"],
+         "sampling": red["sampling"], "ray_invariance": inv, "symbolic": sym,
+         "symbolic_proved": proved, "negative_s": negative,
+         "eq51_as_printed": {"note": "informational; the verdict on (51) as printed is "
+                                     "lyapunov.eq51", "eq51": per_law("eq51"),
+                             "printed51_vs_reduction": per_law("printed51_vs_reduction"),
+                             "dimensions": study.dimensions}},
+        ("changes-the-motion" if worst_rel > CHECK_TOL else "changes-a-conclusion",
+         {"max_rel_diff_s_ddot_theta_ddot": worst_rel, "max_abs_psi_ddot": worst_pdd,
+          "tolerance": CHECK_TOL,
+          "rule": "changes-the-motion if the 1-D field's s_ddot or theta_ddot differ from the "
+                  "full loop's (relative > tolerance), else changes-a-conclusion (only "
+                  "psi_ddot != 0: the ray is not invariant)"}),
+        summary=summary, witness=inv[bad[0]]["witness"] | {"law": bad[0]} if bad else None,
         notes=[
             "Reduction: the minimal state x7 = (s cos psi, s sin psi, psi, theta, s_dot, 0, "
             "theta_dot) with the law's F and tau = 0 on the derived plant; compared with "
@@ -180,23 +179,17 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
             "(numbers.negative_s), so the 1-D system is a reduction only on the half-line "
             "s > 0; its periodic orbits (s = 0) sit at the origin, where (31)-(33) are "
             "undefined."],
-        reproduce=reproduce_command(COMMAND, config, "--check-reduction", "--json"),
-        evidence=(["symbolic"] if proved else []) + (["sampled"] if n else []),
-        severity=severity)
+        evidence=(["symbolic"] if proved else []) + (["sampled"] if n else []))
 
 
 # ------------------------------------------------------------------ Chung & Hauser
-def _orbit_record(r: OrbitResult) -> dict[str, Any]:
-    return {"e_ref_mgl": r.e_ref_mgl, "law": r.law, "model": r.model,
-            "gains": r.gains, "period": r.period,
-            "max_nontrivial_modulus": r.max_nontrivial_modulus,
-            "trivial_defect": r.trivial_defect, "liouville_residual": r.liouville_residual,
-            "fd_error": r.fd_error, "deflation_discrepancy": r.deflation_discrepancy,
-            "intended_orbit": r.orbit_check.get("intended"), "verdict": r.verdict,
-            "reasons": r.reasons, "error": r.error}
+def _fields(r: fq.OrbitResult, names: str, **given: Any) -> dict[str, Any]:
+    """The attributes ``names`` (space-separated) of orbit ``r`` in that order, the values
+    ``given`` in their places."""
+    return {k: given[k] if k in given else getattr(r, k) for k in names.split()}
 
 
-def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printed",
+def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "printed",
                         e_target: float = 0.0) -> ClaimResult:
     """Decide the appeal to Chung & Hauser from the orbits' multipliers and the target level.
 
@@ -207,31 +200,30 @@ def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printe
     all stable: ``holds`` if the target level ``E = e_target`` (the paper's: 0) is itself
     a periodic orbit, ``holds-after-correction`` (restricted to the periodic orbits
     ``E_ref != e_target``) if it is homoclinic (:func:`target_level`: the level contains
-    the upright saddle, infinite period).  ``config`` names the reproducing command.
+    the upright saddle, infinite period).
     """
     laws.check_law(law)
     st = FloquetSettings.from_config(config)
     orbits = study.table + study.sweep
     target = target_level(e_target, config.params, config.gains, st.ray_angle, law)
-
-    def count(lw, model, verdict):
-        return sum(1 for r in orbits if r.law == lw and r.model == model
-                   and r.verdict == verdict)
-
-    variants = sorted({(r.law, r.model) for r in orbits})
-    counts = {f"{lw}/{model}": {v: count(lw, model, v) for v in
-                                ("stable", "unstable", "inconclusive")}
-              for lw, model in variants}
+    tally = Counter((r.law, r.model, r.verdict) for r in orbits)
+    counts = {f"{lw}/{md}": {v: tally[lw, md, v] for v in ("stable", "unstable", "inconclusive")}
+              for lw, md in sorted({(r.law, r.model) for r in orbits})}
     judged = [r for r in orbits if r.law == law]
     n_s = sum(r.verdict == "stable" for r in judged)
     n_u = sum(r.verdict == "unstable" for r in judged)
     n_i = len(judged) - n_s - n_u
     found = [r for r in judged if r.period is not None]
     worst = max(found, key=lambda r: r.max_nontrivial_modulus, default=None)
+    basis = None
     if n_u:
         worst = max((r for r in judged if r.verdict == "unstable"),
                     key=lambda r: r.max_nontrivial_modulus)
         verdict = "fails"
+        basis = {"unstable_orbits": n_u, "max_nontrivial_modulus": worst.max_nontrivial_modulus,
+                 "rule": "the paper concludes stability from Floquet theory; a computed "
+                         "multiplier outside the unit circle contradicts that conclusion (the "
+                         "argument's result), whatever the target level"}
     elif n_s == 0 or n_i:
         verdict = "inconclusive"
     elif target["homoclinic"] or not target["period_finite"]:
@@ -239,45 +231,28 @@ def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printe
     else:
         verdict = "holds"
     rhos = [r.max_nontrivial_modulus for r in found]
-    lo, hi = (min(rhos), max(rhos)) if rhos else (math.nan, math.nan)
     tgt = _say("ch.homoclinic" if target["homoclinic"] else
                "ch.periodic" if target["period_finite"] else "ch.no_period", **target)
-    summary = _say("ch", law=law, n=len(judged), n_u=n_u, n_s=n_s, n_i=n_i, lo=lo, hi=hi,
+    summary = _say("ch", law=law, n=len(judged), n_u=n_u, n_s=n_s, n_i=n_i,
+                   lo=min(rhos, default=math.nan), hi=max(rhos, default=math.nan),
                    e_target_mgl=target["e_target_mgl"], target=tgt,
                    variants="; ".join(_say("ch.variant", variant=k, **v)
                                       for k, v in counts.items()))
-    severity = correction = None
     if verdict == "inconclusive":
         why = (_say("ch.undecided", n_i=n_i, n=len(judged), reasons="; ".join(sorted(
             {"; ".join(r.reasons) for r in judged if r.verdict == "inconclusive"}))[:300])
                if judged else _say("ch.no_orbit", law=law))
         summary = _say("ch.inconclusive", why=why, summary=summary)
-    numbers: dict[str, Any] = {
-        "judged_law": law, "counts": counts,
-        "judged": {"stable": n_s, "unstable": n_u, "inconclusive": n_i},
-        "target": target, "settings": st.numerics(),
-        "orbits": [_orbit_record(r) for r in orbits]}
-    if verdict == "fails":
-        severity = "changes-a-conclusion"
-        numbers["severity_basis"] = {
-            "unstable_orbits": n_u, "max_nontrivial_modulus": worst.max_nontrivial_modulus,
-            "rule": "the paper concludes stability from Floquet theory; a computed multiplier "
-                    "outside the unit circle contradicts that conclusion (the argument's "
-                    "result), whatever the target level"}
-    if verdict == "holds-after-correction":
-        correction = {"kind": "restricted claim", "text": _say(
-            "ch.restricted", e_target_mgl=target["e_target_mgl"], n_s=n_s)}
-    evidence = ["simulated", "symbolic"] + (["counterexample"] if verdict == "fails" else [])
-    return record(
-        "floquet.chung_hauser", verdict=verdict,
-        summary=summary, numbers=numbers,
-        witness=None if worst is None else {
-            "e_ref": worst.e_ref, "e_ref_mgl": worst.e_ref_mgl, "law": worst.law,
-            "model": worst.model, "period": worst.period, "multipliers": worst.multipliers,
-            "orbit_point": {w: worst.x0[k] for w, k in zip(WITNESS_STATE, STATE, strict=True)},
-            "trivial_defect": worst.trivial_defect,
-            "liouville_residual": worst.liouville_residual, "fd_error": worst.fd_error,
-            "verdict": worst.verdict},
+    return _record(
+        "floquet.chung_hauser", config, f"--law {law}", verdict,
+        {"judged_law": law, "counts": counts,
+         "judged": {"stable": n_s, "unstable": n_u, "inconclusive": n_i},
+         "target": target, "settings": st.numerics(),
+         "orbits": [_fields(r, ORBIT_FIELDS, intended_orbit=r.orbit_check.get("intended"))
+                    for r in orbits]},
+        ("changes-a-conclusion", basis), summary=summary,
+        witness=None if worst is None else _fields(worst, WITNESS_FIELDS, orbit_point={
+            w: worst.x0[k] for w, k in zip(WITNESS_STATE, STATE, strict=True)}),
         notes=["Evidence: simulated (multipliers from the monodromy of the variational "
                "equations at the stated CVODES tolerances, with the trivial-multiplier, "
                "Liouville and FD-vs-AD checks of each orbit in numbers.orbits); symbolic (E = 0 "
@@ -291,70 +266,65 @@ def decide_chung_hauser(study: OrbitStudy, config: Config, *, law: str = "printe
                "A Chung-Hauser-type Floquet argument gives orbital stability of periodic "
                "orbits; it says nothing about a homoclinic target or the full 3-D closed loop "
                "away from the ray (see floquet.homoclinic_limit)."],
-        reproduce=reproduce_command(COMMAND, config, f"--law {law}", "--json"),
-        evidence=evidence, severity=severity, correction=correction)
+        evidence=["simulated", "symbolic"] + (["counterexample"] if verdict == "fails" else []),
+        correction={"kind": "restricted claim", "text": _say(
+            "ch.restricted", e_target_mgl=target["e_target_mgl"], n_s=n_s)}
+        if verdict == "holds-after-correction" else None)
 
 
 # ------------------------------------------------------------------ homoclinic limit
-def decide_homoclinic(study: HomoclinicStudy, config: Config) -> ClaimResult:
+def decide_homoclinic(study: fq.HomoclinicStudy, config: Config) -> ClaimResult:
     """Decide the homoclinic limit from the E_ref sweep's period slopes.
 
     ``holds`` if on both sides the fitted slope of ``T`` against ``ln(m g l/|E_ref|)`` is
     within :data:`SLOPE_TOL` of the elliptic-integral theory and the fit's relative
     residuals within :data:`RESIDUAL_TOL`, ``inconclusive`` if a side has fewer than two
-    points, else ``fails`` (severity ``changes-a-conclusion``:
-    the divergence law the non-finite-time and non-Floquet conclusions rest on is not
-    confirmed).  ``config`` only names the reproducing command.
+    points, else ``fails`` (the divergence law the non-finite-time and non-Floquet
+    conclusions rest on is not confirmed).
     """
-    slopes, sweep = study.slopes, study.sweep
+    slopes = study.slopes
     enough = all("slope" in s_ for s_ in slopes.values())
     ok = enough and all(s_["relative_error"] <= SLOPE_TOL
                         and s_["max_relative_residual"] <= RESIDUAL_TOL for s_ in slopes.values())
     verdict = "holds" if ok else ("inconclusive" if not enough else "fails")
-    found = [r for r in sweep if r.period is not None]
+    found = [r for r in study.sweep if r.period is not None]
     maxdef = max((abs(r.orbit_check.get("period_defect", 0.0)) / r.elliptic_period
                   for r in found), default=float("nan"))
     parts = [_say("hom.fit", side=k, tol=SLOPE_TOL, **v) for k, v in slopes.items()
              if "slope" in v]
     parts += [_say("hom.no_fit", side=k, **v) for k, v in slopes.items() if "slope" not in v]
     fit_max = next(iter(slopes.values()))["fit_max_mgl"] if slopes else float("nan")
-    numbers: dict[str, Any] = {
-        "slopes": slopes, "slope_tolerance": SLOPE_TOL, "residual_tolerance": RESIDUAL_TOL,
-        "max_relative_period_defect": maxdef,
-        "periods": [{"e_ref_mgl": r.e_ref_mgl, "period": r.period,
-                     "elliptic_period": r.elliptic_period} for r in found
-                    if r.law == "corrected" and r.model == "reduction"]}
-    severity = None
-    if verdict == "fails":
-        severity = "changes-a-conclusion"
-        numbers["severity_basis"] = {
+    return _record(
+        "floquet.homoclinic_limit", config, "--e-ref 1e-4", verdict,
+        {"slopes": slopes, "slope_tolerance": SLOPE_TOL, "residual_tolerance": RESIDUAL_TOL,
+         "max_relative_period_defect": maxdef,
+         "periods": [{"e_ref_mgl": r.e_ref_mgl, "period": r.period,
+                      "elliptic_period": r.elliptic_period} for r in found
+                     if r.law == "corrected" and r.model == "reduction"]},
+        ("changes-a-conclusion", None if verdict != "fails" else {
             "relative_slope_errors": {k: v["relative_error"] for k, v in slopes.items()},
             "max_relative_residuals": {k: v["max_relative_residual"] for k, v in slopes.items()},
             "rule": "the ln(1/|E_ref|) divergence is what makes the target's period infinite "
                     "(no Floquet theory, no finite-time arrival); a slope off the theory "
-                    "leaves those conclusions unconfirmed"}
-    return record(
-        "floquet.homoclinic_limit", verdict=verdict,
+                    "leaves those conclusions unconfirmed"}),
         summary=_say("hom", fit_max=fit_max, sides="; ".join(parts), maxdef=maxdef),
-        numbers=numbers,
         notes=["Theory (closed form): T = 4 sqrt(l/g) K(k^2) (swinging), 2 sqrt(l/g) "
                "K(1/k^2)/k (rotating), k^2 = 1 + E_ref/(2 m g l); K(m) ~ ln(4/sqrt(1-m)) gives "
                "slopes 2 sqrt(l/g) and sqrt(l/g).",
                "Evidence: fit (slope and residuals of T against ln(m g l/|E_ref|)) and "
                "simulated (shooting periods at the stated tolerances, checked against the "
                "closed form)."],
-        reproduce=reproduce_command(COMMAND, config, "--e-ref 1e-4", "--json"),
-        evidence=["fit", "simulated"], severity=severity)
+        evidence=["fit", "simulated"])
 
 
 # ------------------------------------------------------------------ registered checks
 CLAIMS = (
     ("floquet.eq51_reduction", EQ_RAY, STMT_51,  # the ray reduction at n_check seeded states
-     lambda config, st: decide_eq51(reduction_study(config, st), config)),
+     lambda c, st: decide_eq51(reduction_study(c, st), c)),
     ("floquet.chung_hauser", ("51",), STMT_CH,  # decided from the multiplier table alone
-     lambda config, st: decide_chung_hauser(OrbitStudy(multiplier_table(config, st)), config)),
+     lambda c, st: decide_chung_hauser(fq.OrbitStudy(fq.multiplier_table(c, st)), c)),
     ("floquet.homoclinic_limit", ("20", "51"), STMT_HOM,  # the corrected law's E_ref sweep
-     lambda config, st: decide_homoclinic(homoclinic_study(config, st), config)),
+     lambda c, st: decide_homoclinic(fq.homoclinic_study(c, st), c)),
 )
 """Id, equations, statement and decide ``(config, [floquet] settings)`` of every claim."""
 
