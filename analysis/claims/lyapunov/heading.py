@@ -1,13 +1,12 @@
 """Verdicts of the Section 5 stability claims: heading (31)-(39), PD (40), (43)-(51), the run.
 
-Each ``decide_*`` function turns a study result of
-:mod:`analysis.studies.lyapunov.heading` (with the exact identities of
-:mod:`analysis.studies.lyapunov.symbolic`, or the trajectory of
+Each ``decide_*`` function turns a study result of :mod:`analysis.studies.lyapunov.heading` (with
+the exact identities of :mod:`analysis.studies.lyapunov.symbolic`, or the trajectory of
 :mod:`analysis.studies.lyapunov.energy`) into the claim's
-:class:`~analysis.claims.registry.ClaimResult`, with the conventions of
-:mod:`analysis.claims.lyapunov.energy` (evidence, computed severity, correction,
-50-digit re-evaluation of every counterexample state).  The words of the summaries are the
-templates of :data:`REASONS`.  The claims are registered in :mod:`analysis.claims.lyapunov`.
+:class:`~analysis.claims.registry.ClaimResult`, with the conventions and helpers of
+:mod:`analysis.claims.lyapunov.energy` (evidence, computed severity, correction, 50-digit
+re-evaluation of every counterexample state).  The words of the summaries are the templates of
+:data:`REASONS`.  The claims are registered in :mod:`analysis.claims.lyapunov`.
 """
 
 from __future__ import annotations
@@ -18,23 +17,9 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from analysis.claims.lyapunov.energy import (
-    LAW_CHANGE,
-    check_json,
-    fail_or_inconclusive,
-    format_state,
-    hp,
-    identity_json,
-    lasalle_json,
-    passed,
-    proof_text,
-    result,
-    survives,
-    witness_of,
-)
+from analysis.claims.lyapunov import energy as ecl
 from analysis.claims.registry import ClaimResult
 from analysis.numerics import signcheck as sc
-from analysis.numerics.signcheck import SignCheckResult
 from analysis.studies.lyapunov import heading as hst
 from analysis.studies.lyapunov import symbolic as sym
 from analysis.studies.lyapunov.context import STATE, Context
@@ -76,9 +61,9 @@ REASONS: dict[str, str] = {
     "eq39.exits": " (at t = {first:.2g} ... {last:.2g} s)",
     "eq39.empty": " Inconclusive: no start on {{V_psi dot = 0}}, S^1 or psi = psi_d to judge.",
     "pd_damping": "zeta = k_v / (2 sqrt(k_p M_eff)) = {hi:.4f} ... {lo:.4f} for M_eff in [{M:g}, "
-                  "{Mm:g}] kg (AD: M_eff = M + m sin^2 theta to {ad:.1e} kg); exactly, k_v^2 - "
-                  "4 k_p (M + m) = {disc:.4g} {damping}; zeta >= 1 needs k_v >= {k_v_req:.3f} "
-                  "N s/m (paper: {k_v:g}).",
+                  "{Mm:g}] kg (AD: M_eff = M + m sin^2 theta to {ad:.1e} kg); exactly, k_v^2 - 4 "
+                  "k_p (M + m) = {disc:.4g} {damping}; zeta >= 1 needs k_v >= {k_v_req:.3f} N s/m "
+                  "(paper: {k_v:g}).",
     "pd_damping.over": ">= 0: critically/over damped",
     "pd_damping.under": "< 0: under-damped",
     "eq43_46": "On psi = psi_d (atan2) with xdot = v cos psi: (43), (44), (46) and psi_d dot = 0 "
@@ -115,63 +100,62 @@ def _digits(h: dict | None) -> str:
     return h["value"][:12] if h else "-"
 
 
-def _identity_severity(r: SignCheckResult, what: str) -> tuple[str, dict]:
-    big = r.max_vdot > r.tolerance
-    return ("changes-a-conclusion" if big else "cosmetic",
+def _identity_severity(r: sc.SignCheckResult, what: str) -> tuple[str, dict]:
+    return ("changes-a-conclusion" if r.max_vdot > r.tolerance else "cosmetic",
             {"max_abs_residual": r.max_vdot, "tolerance": r.tolerance,
-             "rule": f"changes-a-conclusion if the residual exceeds the tolerance on the box "
+             "rule": "changes-a-conclusion if the residual exceeds the tolerance on the box "
                      f"({what} uses it), else cosmetic"})
+
+
+def _loop_hp(ctx: Context, ident: sym.Identity, r: sc.SignCheckResult) -> dict | None:
+    """The 50-digit residual of ``ident`` on the closed loop at the worst state of ``r``
+    (None for a proved identity)."""
+    if ident.proved:
+        return None
+    return ecl.hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), r)
 
 
 def decide_eq32_33(ctx: Context, res: ResidualStudy,
                    ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
     """(32) and (33) are the derivatives of atan2(y, x): exact, or a counterexample."""
-    i32, i33 = ids
-    r1, r2 = res.residual, res.alternative
-    loop = sym.closed_loop(ctx.law)
-    h = None
-    if not i32.proved:
-        h = hp(ctx, sym.with_loop(i32.residual, loop), r1)
-    elif not i33.proved:
-        h = hp(ctx, sym.with_loop(i33.residual, loop), r2)
-    verdict = "holds" if i32.proved and i33.proved else fail_or_inconclusive(h)
-    worst = r1 if not i32.proved else r2
-    return result(
+    (i32, i33), r1, r2 = ids, res.residual, res.alternative
+    bad, worst = (i32, r1) if not i32.proved else (i33, r2)
+    h = _loop_hp(ctx, bad, worst)
+    verdict = "holds" if bad.proved else ecl.fail_or_inconclusive(h)
+    return ecl.result(
         ctx, "eq32_33", verdict,
-        _say("eq32_33", p32=proof_text(i32), p33=proof_text(i33), r32=r1, r33=r2,
+        _say("eq32_33", p32=ecl.proof_text(i32), p33=ecl.proof_text(i33), r32=r1, r33=r2,
              min_radius=ctx.st.min_radius),
-        {"identity_32": identity_json(i32), "identity_33": identity_json(i33),
-         "eq32": check_json(r1), "eq33": check_json(r2)},
+        {"identity_32": ecl.identity_json(i32), "identity_33": ecl.identity_json(i33),
+         "eq32": ecl.check_json(r1), "eq33": ecl.check_json(r2)},
         evidence=["symbolic"] + ([] if verdict == "holds" else ["counterexample"]),
-        primary=worst, severity=_identity_severity(worst, "the heading law (38)"), high_precision=h,
-        notes=["Both are singular at the origin, the regulation target: |psi_d ddot| grows "
-               "like v^2 / r."])
+        primary=worst, severity=_identity_severity(worst, "the heading law "
+                                                          "(38)"), high_precision=h,
+        notes=["Both are singular at the origin, the regulation target: |psi_d ddot| grows like "
+               "v^2 / r."])
 
 
 def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> ClaimResult:
     """(35) is the rate of (34) (exact); (31) read as atan2 points away from the origin."""
-    r = res.rate
-    frac = res.fraction_towards_origin
-    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
-                                     r)
+    r, frac = res.rate, res.fraction_towards_origin
+    h = _loop_hp(ctx, ident, r)
     if not ident.proved:
-        verdict = fail_or_inconclusive(h)
+        verdict = ecl.fail_or_inconclusive(h)
     elif not math.isfinite(frac):
         verdict = "inconclusive"
     else:
         verdict = "holds" if frac == 0.0 else "holds-after-correction"
-    return result(
-        ctx, "eq34_35", verdict,
-        _say("eq34_35", proof=proof_text(ident), r=r, pct=100 * frac),
-        {"identity": identity_json(ident), "rate_check": check_json(r),
+    return ecl.result(
+        ctx, "eq34_35", verdict, _say("eq34_35", proof=ecl.proof_text(ident), r=r, pct=100 * frac),
+        {"identity": ecl.identity_json(ident), "rate_check": ecl.check_json(r),
          "fraction_towards_origin_with_arctan": frac},
-        evidence=["symbolic", "sampled"] if ident.proved else ["symbolic", "counterexample"],
+        evidence=["symbolic", "sampled" if ident.proved else "counterexample"],
         primary=r, severity=_identity_severity(r, "the heading Lyapunov function (36)"),
-        correction=("typo", "(31) read as psi_d = atan2(y, x) (the heading away from the "
-                            "origin, as the text says), e_psi wrapped to (-pi, pi]"),
+        correction=("typo", "(31) read as psi_d = atan2(y, x) (the heading away from the origin, "
+                            "as the text says), e_psi wrapped to (-pi, pi]"),
         high_precision=h,
-        notes=["Without wrapping, e_psi = psi - psi_d counts whole turns of psi (an angle on "
-               "S^1) and the torque would unwind them.",
+        notes=["Without wrapping, e_psi = psi - psi_d counts whole turns of psi (an angle on S^1) "
+               "and the torque would unwind them.",
                "e_psi jumps by 2 pi where psi - psi_d crosses pi; V_psi is continuous there but "
                "not differentiable."])
 
@@ -179,8 +163,7 @@ def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> Cla
 def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
                    ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
     """(37) is d/dt (36) exactly, or of the unit-weight V (a different V), or neither."""
-    i36, iu = ids
-    r, ru = res.vs_36, res.vs_unit_weight
+    (i36, iu), r, ru = ids, res.vs_36, res.vs_unit_weight
     h = None
     if i36.proved:
         verdict = "holds"
@@ -191,74 +174,72 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
         atoms = {pr.e_psidot_s: float(ctx.fn("e_psidot")(x)), s.psidd: float(ctx.fn("psidd")(x)),
                  pr.psi_d_ddot_s: float(ctx.fn("psi_d_ddot")(x))}
         h = sym.high_precision(i36.residual, r.counterexample, ctx.p, ctx.k, "==0", extra=atoms)
-        verdict = fail_or_inconclusive(h)
-    return result(
+        verdict = ecl.fail_or_inconclusive(h)
+    return ecl.result(
         ctx, "eq36_37", verdict,
-        _say("eq36_37", p36=proof_text(i36), k_psidot=res.k_psidot,
-             residual=sp.sstr(sp.factor(i36.residual)), r=r, pu=proof_text(iu), ru=ru),
-        {"identity_36": identity_json(i36), "identity_unit_weight": identity_json(iu),
-         "vs_36": check_json(r), "vs_unit_weight": check_json(ru), "k_psidot": res.k_psidot},
+        _say("eq36_37", p36=ecl.proof_text(i36), k_psidot=res.k_psidot,
+             residual=sp.sstr(sp.factor(i36.residual)), r=r, pu=ecl.proof_text(iu), ru=ru),
+        {"identity_36": ecl.identity_json(i36), "identity_unit_weight": ecl.identity_json(iu),
+         "vs_36": ecl.check_json(r), "vs_unit_weight": ecl.check_json(ru),
+         "k_psidot": res.k_psidot},
         evidence=["symbolic"] + (["counterexample"] if h else []),
         primary=ru if verdict == "holds-after-correction" else r,
-        witness=witness_of(r) if not i36.proved else None,
+        witness=ecl.witness_of(r) if not i36.proved else None,
         severity=_identity_severity(r, "the sign claim (38)"),
-        correction=("typo",
-                    pr.STABILITY_CORRECTIONS["36"][0].description),
-        high_precision=h, notes=["simulate.law_change.V_psi.weight is the correction record "
-                                 "of this claim (D6)."])
+        correction=("typo", pr.STABILITY_CORRECTIONS["36"][0].description), high_precision=h,
+        notes=["simulate.law_change.V_psi.weight is the correction record of this claim (D6)."])
 
 
-def _heading_premise(ctx: Context, iu: sym.Identity, ru: SignCheckResult
+def _heading_premise(ctx: Context, iu: sym.Identity, ru: sc.SignCheckResult
                      ) -> tuple[bool, dict | None, str]:
     """V_psi dot <= 0 (unit weight): proved, sampled, or failed (with its 50-digit value)."""
     kd = float(ctx.k[4])
     if iu.proved and kd >= 0:
         return True, None, _say("premise.proved", kd=kd)
-    if passed(ru):
+    if ecl.passed(ru):
         return True, None, _say("premise.sampled", r=ru)
-    h = hp(ctx, sym.unit_heading_rate(sym.closed_loop(ctx.law)), ru)
+    h = ecl.hp(ctx, sym.unit_heading_rate(sym.closed_loop(ctx.law)), ru)
     return False, h, _say("premise.fails", r=ru, pct=100 * ru.violation_fraction)
 
 
 def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResult:
     """(38): V_psi dot <= 0 for (36), or for the unit-weight V (proved), or a counterexample."""
     r36, ru = res.V36, res.V_unit_weight
-    loop = sym.closed_loop(ctx.law)
     ok_u, h_u, utext = _heading_premise(ctx, iu, ru)
-    h36 = hp(ctx, sym.v36_rate(loop), r36) if r36.verdict == sc.FAILS else None
-    if passed(r36):
+    h36 = ecl.hp(ctx, sym.v36_rate(sym.closed_loop(ctx.law)), r36) if r36.verdict == sc.FAILS \
+        else None
+    if ecl.passed(r36) and ctx.law != "corrected":
         verdict = "holds"
-    elif ok_u:
+    elif ecl.passed(r36) or ok_u:
         verdict = "holds-after-correction"
     else:
-        verdict = fail_or_inconclusive(h_u)
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
-    worst = "" if ok_u else _say("eq38.worst", state=format_state(ru.counterexample),
+        verdict = ecl.fail_or_inconclusive(h_u)
+    worst = "" if ok_u else _say("eq38.worst", state=ecl.format_state(ru.counterexample),
                                  terms=", ".join(ru.positive_terms[:2]))
-    return result(
+    return ecl.result(
         ctx, "eq38", verdict,
         _say("eq38", r=r36, pct=100 * r36.violation_fraction, digits=_digits(h36),
              premise=utext, worst=worst),
-        {"identity_unit_weight": identity_json(iu), "V36": check_json(r36),
-         "V_unit_weight": check_json(ru), "V36_high_precision": h36},
+        {"identity_unit_weight": ecl.identity_json(iu), "V36": ecl.check_json(r36),
+         "V_unit_weight": ecl.check_json(ru), "V36_high_precision": h36},
         evidence=(["symbolic", "sampled"] if iu.proved else ["sampled"])
         + (["counterexample"] if (h_u or h36) else []),
         primary=ru if verdict != "holds" else r36,
-        witness=witness_of(ru) if not ok_u else (witness_of(r36) if not passed(r36) else None),
-        severity=("changes-a-conclusion",
-                  {"unit_weight_violation_fraction": ru.violation_fraction,
-                   "high_precision_survives": survives(h_u),
-                   "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"}),
+        witness=ecl.witness_of(ru) if not ok_u else (
+            ecl.witness_of(r36) if not ecl.passed(r36) else None),
+        severity=("changes-a-conclusion", {
+            "unit_weight_violation_fraction": ru.violation_fraction,
+            "high_precision_survives": ecl.survives(h_u),
+            "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"}),
         correction=("typo", _say("eq38.correction", torque=_say(
-            "eq38.torque", law_change=LAW_CHANGE[1]) if ctx.law == "corrected" else "")),
+            "eq38.torque", law_change=ecl.LAW_CHANGE[1]) if ctx.law == "corrected" else "")),
         high_precision=h_u if not ok_u else None,
         notes=["The terms are exact: k_psi e e' + w e' (psidd - psi_d ddot) split into the "
                "commanded feedback, the plant-mismatch part (the same law on the printed plant "
                "(16)-(19)) and the missing/incorrect psi_d ddot feedforward; w = k_psidot for "
                "(36), 1 for the unit-weight V.",
-               f"Box without the disc x^2 + y^2 < {ctx.st.min_radius:g}^2 m^2 (psi_d is "
-               "singular at the origin).",
+               f"Box without the disc x^2 + y^2 < {ctx.st.min_radius:g}^2 m^2 (psi_d is singular "
+               "at the origin).",
                "With the corrected torque e'' = -k_psi e - k_psidot e', so the rate of (36) is "
                "k_psi (1 - k_psidot) e e' - k_psidot^2 e'^2: indefinite unless k_psidot = 1."])
 
@@ -271,15 +252,13 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
     stayed_misaligned = [e for e in stayed_e if e > 1e-6]
     why = ""
     if not ok_u:
-        verdict = fail_or_inconclusive(h)
+        verdict = ecl.fail_or_inconclusive(h)
     elif r_vdot.n_on_set == 0 or r_set.n_left + r_set.n_stayed == 0 or res.n_aligned == 0:
         verdict, why = "inconclusive", _say("eq39.empty")
     elif extra or stayed_misaligned:
         verdict = "fails"
     else:
-        verdict = "holds"
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
+        verdict = "holds-after-correction" if ctx.law == "corrected" else "holds"
     stayed = "" if not stayed_e else _say(
         "eq39.stayed", max=max(stayed_e),
         misaligned=_say("eq39.misaligned") if stayed_misaligned else "")
@@ -288,14 +267,12 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
                    exits=_say("eq39.exits", first=min(exits), last=max(exits)) if exits else "",
                    n_extra=len(extra), n_on_set=r_vdot.n_on_set,
                    disc=0.5 * ctx.st.min_radius, why=why)
-    wit = None
+    wit = ecl.witness_of(ru) if not ok_u else None
     if extra:
         wit = {"zero_of_Vdot_outside_S1": extra[0], "e_psidot": res.first_outside_e_psidot}
-    elif not ok_u:
-        wit = witness_of(ru)
-    return result(
+    return ecl.result(
         ctx, "eq39", verdict, summary,
-        {"lasalle_S1": lasalle_json(r_set), "lasalle_Vdot_zero": lasalle_json(r_vdot),
+        {"lasalle_S1": ecl.lasalle_json(r_set), "lasalle_Vdot_zero": ecl.lasalle_json(r_vdot),
          "stayed_abs_e_psi": stayed_e, "aligned_starts": res.n_aligned,
          "aligned_starts_that_left": res.n_aligned_left, "aligned_exit_times": exits,
          "zeros_outside_S1": len(extra), "prerequisite": utext,
@@ -303,29 +280,26 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
          "counterexample": ru.counterexample if not ok_u else None},
         evidence=(["symbolic", "simulated"] if iu.proved else ["sampled", "simulated"])
         + (["counterexample"] if h else []),
-        witness=wit,
-        severity=("changes-a-conclusion",
-                  {"premise": utext, "zeros_outside_S1": len(extra),
-                   "misaligned_starts_that_stayed": len(stayed_misaligned),
-                   "rule": "the LaSalle conclusion psi -> psi_d does not follow"}),
-        correction=("typo",
-                    "a weight (typo level): unit-weight V_psi with the corrected torque; the "
-                    "invariant part psi = "
-                    "psi_d holds while r > 0 (the runs stop at the origin disc)"),
-        high_precision=h,
-        notes=["The claimed invariant part psi = psi_d is a manifold of moving states (the "
-               "robot on a ray), not an equilibrium; the closed loop with the PD terms has no "
+        witness=wit, high_precision=h,
+        severity=("changes-a-conclusion", {
+            "premise": utext, "zeros_outside_S1": len(extra),
+            "misaligned_starts_that_stayed": len(stayed_misaligned),
+            "rule": "the LaSalle conclusion psi -> psi_d does not follow"}),
+        correction=("typo", "a weight (typo level): unit-weight V_psi with the corrected torque; "
+                            "the invariant part psi = psi_d holds while r > 0 (the runs stop at "
+                            "the origin disc)"),
+        notes=["The claimed invariant part psi = psi_d is a manifold of moving states (the robot "
+               "on a ray), not an equilibrium; the closed loop with the PD terms has no "
                "equilibrium away from the origin."])
 
 
 def decide_pd_damping(ctx: Context, res: hst.PDStudy) -> ClaimResult:
     """zeta >= 1 on M_eff in [M, M + m], exactly: k_v^2 >= 4 k_p (M + m) (k_p > 0)."""
     lo, hi, M_, m_ = res.at_M, res.at_M_plus_m, res.M, res.m
-    def q(v):
-        return (sp.Rational(repr(float(v))))
-    disc = q(res.k_v)**2 - 4 * q(res.k_p) * (q(M_) + q(m_))
+    q_v, q_p, q_M, q_m = (sp.Rational(repr(float(v))) for v in (res.k_v, res.k_p, M_, m_))
+    disc = q_v**2 - 4 * q_p * (q_M + q_m)
     ok = bool(disc >= 0)
-    return result(
+    return ecl.result(
         ctx, "pd_damping", "holds" if ok else "fails",
         _say("pd_damping", hi=hi["zeta"], lo=lo["zeta"], M=M_, Mm=M_ + m_,
              ad=res.M_eff_AD_max_error, disc=float(disc),
@@ -333,21 +307,24 @@ def decide_pd_damping(ctx: Context, res: hst.PDStudy) -> ClaimResult:
              k_v_req=res.k_v_required, k_v=res.k_v),
         {"k_p": res.k_p, "k_v": res.k_v, "at_M": lo, "at_M_plus_m": hi,
          "zeta_min": res.zeta_min, "k_v_required": res.k_v_required,
-         "discriminant_exact": str(disc),
-         "M_eff_AD_range": list(res.M_eff_AD_range),
+         "discriminant_exact": str(disc), "M_eff_AD_range": list(res.M_eff_AD_range),
          "M_eff_AD_max_error": res.M_eff_AD_max_error},
         evidence=["symbolic"],
         witness={"k_p": res.k_p, "k_v": res.k_v, "M_eff": M_ + m_, "zeta": hi["zeta"]},
-        severity=("changes-the-motion", {"eigenvalues_at_M_plus_m": hi["eigenvalues"],
-                                         "oscillatory": any(abs(e[1]) > 0
-                                                            for e in hi["eigenvalues"]),
-                                         "rule": "complex eigenvalues: the position channel "
-                                                 "oscillates instead of the claimed critically "
-                                                 "damped motion"}),
+        severity=("changes-the-motion", {
+            "eigenvalues_at_M_plus_m": hi["eigenvalues"],
+            "oscillatory": any(abs(e[1]) > 0 for e in hi["eigenvalues"]),
+            "rule": "complex eigenvalues: the position channel oscillates instead of the claimed "
+                    "critically damped motion"}),
         notes=["On the ray (psidot = 0) the forward channel is M_eff (vdot - a_d) = -k_v e_v - "
                "k_p e_p with M_eff = M + m sin^2 theta (the coefficient of a_d in (30)).",
                "In the unit-mass form of (51) the damping ratio is k_v / (2 sqrt(k_p)) = "
                f"{res.k_v / (2 * math.sqrt(res.k_p)) if res.k_p > 0 else float('inf'):.4f}."])
+
+
+EQ43_NUMBERS = ("residual_43", "residual_44", "residual_46", "max_psi_d_dot", "max_psi_d_ddot",
+                "max_psiddot_on_ray", "max_psi_d_ddot_off_ray", "n_states", "tolerance")
+"""The fields of the (43)-(46) study copied into the claim's ``numbers``, in order."""
 
 
 def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
@@ -363,8 +340,8 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
         verdict = "inconclusive"
     elif bad:
         h = sym.high_precision(res.expressions[bad[0]], res.worst_states[bad[0]], ctx.p, ctx.k,
-                              "==0")
-        verdict = fail_or_inconclusive(h)
+                               "==0")
+        verdict = ecl.fail_or_inconclusive(h)
     elif rates >= res.tolerance or not ids["32"].proved:
         verdict = "fails"
     elif not res.max_psi_d_ddot_off_ray < res.tolerance:
@@ -375,24 +352,18 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
         verdict = "holds"
     run = "" if traj is None else _say("eq43_46.run", law=ctx.law, final=traj.final,
                                        t=traj.t[-1], stop=traj.stop)
-    return result(
+    return ecl.result(
         ctx, "eq43_46", verdict,
-        _say("eq43_46", proofs=", ".join(_say("eq43_46.proof", key=k, proof=proof_text(i))
-                                         for k, i in ids.items()),
-             r=res, rates=rates, run=run),
-        {"identities": {k: identity_json(i) for k, i in ids.items()},
-         "residual_43": res.residual_43, "residual_44": res.residual_44,
-         "residual_46": res.residual_46, "max_psi_d_dot": res.max_psi_d_dot,
-         "max_psi_d_ddot": res.max_psi_d_ddot, "max_psiddot_on_ray": res.max_psiddot_on_ray,
-         "max_psi_d_ddot_off_ray": res.max_psi_d_ddot_off_ray, "n_states": res.n_states,
-         "tolerance": res.tolerance,
+        _say("eq43_46", proofs=", ".join(_say("eq43_46.proof", key=k, proof=ecl.proof_text(i))
+                                         for k, i in ids.items()), r=res, rates=rates, run=run),
+        {"identities": {k: ecl.identity_json(i) for k, i in ids.items()},
+         **{f: getattr(res, f) for f in EQ43_NUMBERS},
          "section4_final": dict(traj.final) if traj is not None else None},
-        evidence=["symbolic", "sampled"] + (["counterexample"] if h else []),
-        severity=("changes-a-conclusion", {"not_identities": bad, "max_rate_on_ray": rates,
-                                           "max_psi_d_ddot_off_ray":
-                                               res.max_psi_d_ddot_off_ray,
-                                           "rule": "the steady-state reduction (47)-(51) "
-                                                   "rests on these relations"}), high_precision=h,
+        evidence=["symbolic", "sampled"] + (["counterexample"] if h else []), high_precision=h,
+        severity=("changes-a-conclusion", {
+            "not_identities": bad, "max_rate_on_ray": rates,
+            "max_psi_d_ddot_off_ray": res.max_psi_d_ddot_off_ray,
+            "rule": "the steady-state reduction (47)-(51) rests on these relations"}),
         notes=["The algebra holds on the invariant ray; the premise psi -> psi_d rests on "
                "lyapunov.<law>.eq38/eq39, and the equalities (45)-(46) only hold in the limit.",
                "(43) needs xdot != 0 and (44)-(50) 'tan psi finite' exclude the y axis."])
@@ -403,12 +374,10 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
     ok = res.max_abs_residual_printed < 1e-9
     cdesc = ("; ".join(pr.EQ51.corrections[j].description for j in res.matching)
              if res.matching else "none")
-    h = None
-    if not ok:
-        h = sym.high_precision(sym.eq51_residual(res.expr, ctx.law), res.witness["state"], ctx.p,
-                              ctx.k, "==0")
-    verdict = "holds" if ok else fail_or_inconclusive(h)
-    return result(
+    h = None if ok else sym.high_precision(sym.eq51_residual(res.expr, ctx.law),
+                                           res.witness["state"], ctx.p, ctx.k, "==0")
+    verdict = "holds" if ok else ecl.fail_or_inconclusive(h)
+    return ecl.result(
         ctx, "eq51", verdict,
         _say("eq51", r=res, digits=_digits(h), follows=min(res.max_abs_residual_corrections),
              hypothesis=cdesc),
@@ -418,20 +387,21 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
          "M_eff_range": list(res.M_eff_range)},
         evidence=["sampled"] + (["counterexample"] if h else []),
         witness=dict(res.witness), high_precision=h,
-        severity=("changes-a-conclusion", {"max_abs_residual": res.max_abs_residual_printed,
-                                           "equation_that_follows": cdesc,
-                                           "rule": "Section 5's stability argument analyses "
-                                                   "(51), not the equation that follows"}),
+        severity=("changes-a-conclusion", {
+            "max_abs_residual": res.max_abs_residual_printed, "equation_that_follows": cdesc,
+            "rule": "Section 5's stability argument analyses (51), not the equation that "
+                    "follows"}),
         differing_terms=[
             {"term": "k_v xdot + k_p x", "printed": "not divided by M + m sin^2 theta",
              "derived": "divided by M + m sin^2 theta"},
-            {"term": "E thetadot cos theta", "printed": "-E thetadot cos theta / (M + m sin^2 "
-             "theta), no k_E", "derived": "-k_E E thetadot cos theta"},
+            {"term": "E thetadot cos theta",
+             "printed": "-E thetadot cos theta / (M + m sin^2 theta), no k_E",
+             "derived": "-k_E E thetadot cos theta"},
             {"term": "sqrt(k^2+1)", "printed": "+sqrt(k^2+1)",
              "derived": "1/cos psi = sign(x) sqrt(k^2+1) for psi = atan2(y, x)"}],
         notes=["Statement of this record: (51) as printed follows from the printed law (40) on "
-               "the ray. The corrected 1-D system the Floquet study uses is a different "
-               "statement (floquet.*, D1).",
+               "the ray. The corrected 1-D system the Floquet study uses is a different statement "
+               "(floquet.*, D1).",
                "(51) and its hypotheses are models.printed.EQ51 (shared with the Floquet "
                "analysis)."])
 
@@ -439,11 +409,11 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
 def decide_trajectory(ctx: Context, tr: TrajectoryStudy | None) -> ClaimResult:
     """Holds if AD Vdot and the central differences agree along the run for every V."""
     if tr is None:
-        return result(ctx, "trajectory", "inconclusive", _say("trajectory.none"), {},
-                      evidence=["simulated"])
+        return ecl.result(ctx, "trajectory", "inconclusive", _say("trajectory.none"), {},
+                          evidence=["simulated"])
     errs = {k: tr.series[k].max_rel_error for k in ("V_E", "Vunit", "V36")}
     ok = all(tr.series[k].agrees for k in errs)
-    return result(
+    return ecl.result(
         ctx, "trajectory", "holds" if ok else "fails",
         _say("trajectory", errors=", ".join(_say("trajectory.error", name=k, value=v)
                                             for k, v in errs.items()),
@@ -453,6 +423,6 @@ def decide_trajectory(ctx: Context, tr: TrajectoryStudy | None) -> ClaimResult:
          "reintegration_max_rel_difference": tr.reintegration_max_rel_difference,
          "min_radius_along": tr.min_radius_along},
         evidence=["simulated"],
-        severity=("changes-a-conclusion", {"max_rel_error": errs, "tolerance": TRAJ_TOL,
-                                           "rule": "the suite's sign checks use these AD "
-                                                   "derivatives"}))
+        severity=("changes-a-conclusion", {
+            "max_rel_error": errs, "tolerance": TRAJ_TOL,
+            "rule": "the suite's sign checks use these AD derivatives"}))
