@@ -1,12 +1,12 @@
 """Claims of the Floquet section: the ray reduction, Chung & Hauser, the homoclinic limit.
 
-Registered: ``floquet.eq51_reduction`` (the suite's 1-D reduction on the ray, the
-prerequisite of the Floquet study; (51) *as printed* is judged by ``lyapunov.eq51``),
-``floquet.chung_hauser`` and ``floquet.homoclinic_limit``.  Each verdict is decided
-from a study result of :mod:`analysis.studies.eq51` / :mod:`analysis.studies.floquet`
-by a ``decide_*`` function, as an expression of the computed numbers; the report
-section and the ``floquet`` command call the same functions on the results they
-computed, and the registered ``check`` runs the smallest study that decides the claim.
+Registered: ``floquet.eq51_reduction`` (the suite's 1-D reduction on the ray, the prerequisite
+of the Floquet study; (51) *as printed* is judged by ``lyapunov.eq51``), ``floquet.chung_hauser``
+and ``floquet.homoclinic_limit``.  Each verdict is decided from a study result of
+:mod:`analysis.studies.eq51` / :mod:`analysis.studies.floquet` by a ``decide_*`` function, as an
+expression of the computed numbers; the report section and the ``floquet`` command call the same
+functions on the results they computed, and the registered ``check`` runs the smallest study
+that decides the claim.
 """
 
 from __future__ import annotations
@@ -26,9 +26,8 @@ from analysis.studies.reduced_loop import STATE, target_level
 SECTION = "floquet"
 """Report section key of these claims."""
 WITNESS_STATE: tuple[str, ...] = ("s", "s_dot", "theta", "theta_dot")
-"""Field names of the orbit point in the ``floquet.chung_hauser`` witness: the published
-names of the claim record (kept so the report's claims do not change), in the order of
-:data:`~analysis.studies.reduced_loop.STATE`."""
+"""Field names of the orbit point in the ``floquet.chung_hauser`` witness (the record's published
+names), in the order of :data:`~analysis.studies.reduced_loop.STATE`."""
 ORBIT_FIELDS = ("e_ref_mgl law model gains period max_nontrivial_modulus trivial_defect "
                 "liouville_residual fd_error deflation_discrepancy intended_orbit verdict "
                 "reasons error")
@@ -37,13 +36,12 @@ WITNESS_FIELDS = ("e_ref e_ref_mgl law model period multipliers orbit_point triv
                   "liouville_residual fd_error verdict")
 """The fields of the worst orbit, the ``floquet.chung_hauser`` witness, in order."""
 SLOPE_TOL = 0.01
-"""Largest relative error of the fitted period slopes for ``floquet.homoclinic_limit``
-(the neglected terms of ``K(m) ~ ln(4/sqrt(1-m))`` are ``O((1-m) ln(1-m))``: below 1 % in
-the fit window ``|E_ref| <= 0.02 m g l``)."""
+"""Largest relative error of the fitted period slopes for ``floquet.homoclinic_limit`` (the
+neglected terms of ``K(m) ~ ln(4/sqrt(1-m))`` are ``O((1-m) ln(1-m))``: below 1 % in the fit
+window ``|E_ref| <= 0.02 m g l``)."""
 RESIDUAL_TOL = 0.01
 """Largest relative residual ``|T - a ln(m g l/|E_ref|) - b| / T`` of the fitted law."""
 
-EQ_RAY = ("40", "47", "48", "49", "50")
 STMT_51 = ("On every ray y = x tan psi with s > 0 (s the distance along the heading psi) and "
            "the heading converged (psi = psi_d, psidot = 0), the full closed loop (40) keeps the "
            "ray invariant (psi_ddot = 0), and its s_ddot and theta_ddot are those of the "
@@ -112,18 +110,13 @@ def _record(cid: str, config: Config, option: str, verdict: str, numbers: dict[s
 
 # ------------------------------------------------------------------ the ray reduction
 def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
-    """Decide the ray reduction from :func:`~analysis.studies.eq51.reduction_study`.
-
-    ``holds`` if, for both laws, the full closed loop on the ray (s > 0) has ``psi_ddot =
-    0`` and equals the 1-D field under test at every sampled state (relative tolerance
-    :data:`~analysis.studies.eq51.CHECK_TOL`), ``fails`` if it differs at some state (the
-    witness; ``changes-the-motion`` if ``s_ddot`` or ``theta_ddot`` differ, else
-    ``changes-a-conclusion``: the ray is not invariant), ``inconclusive`` with no states.
-    Evidence ``sampled``, plus ``symbolic`` where
-    :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved ``tau = 0`` and
-    ``psi_ddot = 0`` on the ray for every ``s > 0`` and both laws (then the full loop is the
-    plant with ``tau = 0``, which is how the 1-D field is built).
-    """
+    """Decide the ray reduction from :func:`~analysis.studies.eq51.reduction_study`: ``holds``
+    if, for both laws, the full loop on the ray (s > 0) has ``psi_ddot = 0`` and equals the 1-D
+    field under test at every sampled state (relative :data:`~analysis.studies.eq51.CHECK_TOL`),
+    ``fails`` at a state where it does not (the witness), ``inconclusive`` without states.
+    Evidence ``symbolic`` where :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved
+    ``tau = 0`` and ``psi_ddot = 0`` on the ray for both laws (then the full loop is the plant
+    with ``tau = 0``, which is how the 1-D field is built)."""
     red, n, sym = study.check, int(study.check["n_states"]), study.symbolic
 
     def per_law(key):
@@ -193,14 +186,12 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
                         e_target: float = 0.0) -> ClaimResult:
     """Decide the appeal to Chung & Hauser from the orbits' multipliers and the target level.
 
-    The orbits of ``law`` (default the paper's printed law; both reduced models) decide:
-    ``fails`` if any is unstable (a nontrivial multiplier outside the unit circle beyond
-    the error margin: the counterexample orbit), ``inconclusive`` if none is stable or
-    some are undecided (accuracy checks failed, no orbit found, margin below the error);
-    all stable: ``holds`` if the target level ``E = e_target`` (the paper's: 0) is itself
-    a periodic orbit, ``holds-after-correction`` (restricted to the periodic orbits
-    ``E_ref != e_target``) if it is homoclinic (:func:`target_level`: the level contains
-    the upright saddle, infinite period).
+    The orbits of ``law`` (both reduced models) decide: ``fails`` if any is unstable (a
+    nontrivial multiplier outside the unit circle beyond the error margin), ``inconclusive`` if
+    none is stable or some are undecided (accuracy checks failed, no orbit found, margin below
+    the error); all stable: ``holds`` if the target level ``E = e_target`` (the paper's: 0) is
+    a periodic orbit, ``holds-after-correction`` (restricted to the periodic orbits) if it is
+    homoclinic (:func:`target_level`: it contains the upright saddle, infinite period).
     """
     laws.check_law(law)
     st = FloquetSettings.from_config(config)
@@ -274,14 +265,10 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
 
 # ------------------------------------------------------------------ homoclinic limit
 def decide_homoclinic(study: fq.HomoclinicStudy, config: Config) -> ClaimResult:
-    """Decide the homoclinic limit from the E_ref sweep's period slopes.
-
-    ``holds`` if on both sides the fitted slope of ``T`` against ``ln(m g l/|E_ref|)`` is
-    within :data:`SLOPE_TOL` of the elliptic-integral theory and the fit's relative
-    residuals within :data:`RESIDUAL_TOL`, ``inconclusive`` if a side has fewer than two
-    points, else ``fails`` (the divergence law the non-finite-time and non-Floquet
-    conclusions rest on is not confirmed).
-    """
+    """Decide the homoclinic limit from the E_ref sweep's period slopes: ``holds`` if on both
+    sides the fitted slope of ``T`` against ``ln(m g l/|E_ref|)`` is within :data:`SLOPE_TOL` of
+    the elliptic-integral theory and the fit's relative residuals within :data:`RESIDUAL_TOL`,
+    ``inconclusive`` if a side has fewer than two points, else ``fails``."""
     slopes = study.slopes
     enough = all("slope" in s_ for s_ in slopes.values())
     ok = enough and all(s_["relative_error"] <= SLOPE_TOL
@@ -319,8 +306,8 @@ def decide_homoclinic(study: fq.HomoclinicStudy, config: Config) -> ClaimResult:
 
 # ------------------------------------------------------------------ registered checks
 CLAIMS = (
-    ("floquet.eq51_reduction", EQ_RAY, STMT_51,  # the ray reduction at n_check seeded states
-     lambda c, st: decide_eq51(reduction_study(c, st), c)),
+    ("floquet.eq51_reduction", ("40", "47", "48", "49", "50"), STMT_51,
+     lambda c, st: decide_eq51(reduction_study(c, st), c)),  # at n_check seeded ray states
     ("floquet.chung_hauser", ("51",), STMT_CH,  # decided from the multiplier table alone
      lambda c, st: decide_chung_hauser(fq.OrbitStudy(fq.multiplier_table(c, st)), c)),
     ("floquet.homoclinic_limit", ("20", "51"), STMT_HOM,  # the corrected law's E_ref sweep

@@ -108,8 +108,7 @@ def _identity_severity(r: sc.SignCheckResult, what: str) -> tuple[str, dict]:
 
 
 def _loop_hp(ctx: Context, ident: sym.Identity, r: sc.SignCheckResult) -> dict | None:
-    """The 50-digit residual of ``ident`` on the closed loop at the worst state of ``r``
-    (None for a proved identity)."""
+    """The 50-digit residual of unproved ``ident`` on the closed loop at ``r``'s worst state."""
     if ident.proved:
         return None
     return ecl.hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), r)
@@ -206,8 +205,7 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
     """(38): V_psi dot <= 0 for (36), or for the unit-weight V (proved), or a counterexample."""
     r36, ru = res.V36, res.V_unit_weight
     ok_u, h_u, utext = _heading_premise(ctx, iu, ru)
-    h36 = ecl.hp(ctx, sym.v36_rate(sym.closed_loop(ctx.law)), r36) if r36.verdict == sc.FAILS \
-        else None
+    h36 = None if ecl.passed(r36) else ecl.hp(ctx, sym.v36_rate(sym.closed_loop(ctx.law)), r36)
     if ecl.passed(r36) and ctx.law != "corrected":
         verdict = "holds"
     elif ecl.passed(r36) or ok_u:
