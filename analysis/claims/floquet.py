@@ -177,8 +177,7 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
 
 # ------------------------------------------------------------------ Chung & Hauser
 def _fields(r: fq.OrbitResult, names: str, **given: Any) -> dict[str, Any]:
-    """The attributes ``names`` (space-separated) of orbit ``r`` in that order, the values
-    ``given`` in their places."""
+    """The attributes ``names`` (space-separated) of orbit ``r``, in order, or the ``given``."""
     return {k: given[k] if k in given else getattr(r, k) for k in names.split()}
 
 

@@ -122,9 +122,8 @@ def decide_eq32_33(ctx: Context, res: ResidualStudy,
     h = _loop_hp(ctx, bad, worst)
     verdict = "holds" if bad.proved else ecl.fail_or_inconclusive(h)
     return ecl.result(
-        ctx, "eq32_33", verdict,
-        _say("eq32_33", p32=ecl.proof_text(i32), p33=ecl.proof_text(i33), r32=r1, r33=r2,
-             min_radius=ctx.st.min_radius),
+        ctx, "eq32_33", verdict, _say("eq32_33", p32=ecl.proof_text(i32), p33=ecl.proof_text(i33),
+                                      r32=r1, r33=r2, min_radius=ctx.st.min_radius),
         {"identity_32": ecl.identity_json(i32), "identity_33": ecl.identity_json(i33),
          "eq32": ecl.check_json(r1), "eq33": ecl.check_json(r2)},
         evidence=["symbolic"] + ([] if verdict == "holds" else ["counterexample"]),
@@ -215,9 +214,8 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
     worst = "" if ok_u else _say("eq38.worst", state=ecl.format_state(ru.counterexample),
                                  terms=", ".join(ru.positive_terms[:2]))
     return ecl.result(
-        ctx, "eq38", verdict,
-        _say("eq38", r=r36, pct=100 * r36.violation_fraction, digits=_digits(h36),
-             premise=utext, worst=worst),
+        ctx, "eq38", verdict, _say("eq38", r=r36, pct=100 * r36.violation_fraction,
+                                   digits=_digits(h36), premise=utext, worst=worst),
         {"identity_unit_weight": ecl.identity_json(iu), "V36": ecl.check_json(r36),
          "V_unit_weight": ecl.check_json(ru), "V36_high_precision": h36},
         evidence=(["symbolic", "sampled"] if iu.proved else ["sampled"])
@@ -340,11 +338,10 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
         h = sym.high_precision(res.expressions[bad[0]], res.worst_states[bad[0]], ctx.p, ctx.k,
                                "==0")
         verdict = ecl.fail_or_inconclusive(h)
-    elif rates >= res.tolerance or not ids["32"].proved:
-        verdict = "fails"
-    elif not res.max_psi_d_ddot_off_ray < res.tolerance:
-        # the statement's "psi_d ddot -> 0" from (46): the same witness as
-        # prose.s5_heading_tends_to_constant (one statement, one verdict)
+    elif (rates >= res.tolerance or not ids["32"].proved
+          # the statement's "psi_d ddot -> 0" from (46): the same witness as
+          # prose.s5_heading_tends_to_constant (one statement, one verdict)
+          or not res.max_psi_d_ddot_off_ray < res.tolerance):
         verdict = "fails"
     else:
         verdict = "holds"
@@ -376,9 +373,8 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
                                            res.witness["state"], ctx.p, ctx.k, "==0")
     verdict = "holds" if ok else ecl.fail_or_inconclusive(h)
     return ecl.result(
-        ctx, "eq51", verdict,
-        _say("eq51", r=res, digits=_digits(h), follows=min(res.max_abs_residual_corrections),
-             hypothesis=cdesc),
+        ctx, "eq51", verdict, _say("eq51", r=res, digits=_digits(h), hypothesis=cdesc,
+                                   follows=min(res.max_abs_residual_corrections)),
         {"max_abs_residual_printed": res.max_abs_residual_printed,
          "max_abs_residual_corrections": list(res.max_abs_residual_corrections),
          "matching_correction": cdesc, "n_states": res.n_states,
