@@ -18,20 +18,23 @@ from analysis.claims.prose import energy as prose_s3  # noqa: F401  (their @regi
 from analysis.claims.prose import experiment as prose_s5  # noqa: F401
 from analysis.claims.prose import heading as prose_s3b  # noqa: F401
 from analysis.claims.prose.common import (
+    HAC,
     NOT_REGISTERED,
     OK,
     PROSE,
     S4_SINGULAR,
+    attrs,
     claim,
-    inconclusive_from,
+    listing,
     per_law,
     record,
     rest,
+    restate,
     section4,
-    undecided,
-    worst_severity,
+    tagged,
 )
 from analysis.claims.prose.energy import paper_has_catch
+from analysis.claims.prose.experiment import from_section4
 from analysis.claims.prose.heading import energy_at
 from analysis.claims.registry import REGISTRY, ClaimResult, Session
 from analysis.control.linearize import brockett_gap
@@ -76,31 +79,25 @@ def _swing_up_and_regulate_inputs(session: Session) -> tuple:
 def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
                                  hybrid_damped: ClaimResult) -> ClaimResult:
     """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims."""
-    rests = (*s4.values(), hybrid_damped)
-    notes = ["roa.hybrid.section4 (the hybrid from the Section 4 start, paper gains) uses the "
-             "same runs as the Section 4 claims (the catch never engages before the runs stop), "
-             "so it is not counted again."]
-    if s4["printed.upright"].verdict == "holds" and s4["printed.regulation"].verdict == "holds":
-        return record(cid, "holds", "the printed law from the Section 4 start ends upright at "
-                      "the origin", evidence=["simulated"], rests=rests, notes=notes)
-    txt = "; ".join(f"{r.id}: {r.verdict}" for r in s4.values())
-    if hybrid_damped.verdict == "holds":
-        return record(
-            cid, "holds-after-correction",
-            f"{txt}; with the corrected law, critically damped PD gains and a linear catch: "
-            f"{hybrid_damped.id} holds ({hybrid_damped.summary[:200]})",
-            evidence=["simulated"], rests=rests, notes=notes,
-            correction={"kind": "added controller", "record": hybrid_damped.id,
-                        "text": "corrected swing-up and heading law, k_v "
-                        "raised to critical damping, LQR catch near upright (the catch the "
-                        "Introduction describes and Section 3 never designs)"})
-    if undecided(rests):
-        return inconclusive_from(cid, rests, ["simulated"], notes=notes)
-    return record(cid, "fails", f"{txt}; {hybrid_damped.id}: {hybrid_damped.verdict}",
-                  evidence=["simulated"], rests=rests, notes=notes,
-                  severity="changes-a-conclusion",
-                  severity_basis="no run of the paper's design, corrected or not, achieves the "
-                                 "task the paper proposes")
+    txt, h = listing(s4.values(), lambda r: r.id), hybrid_damped
+    return restate(
+        cid, (*s4.values(), h),
+        s4["printed.upright"].verdict == "holds" and s4["printed.regulation"].verdict == "holds",
+        h.verdict == "holds",
+        {"holds": "the printed law from the Section 4 start ends upright at the origin",
+         HAC: f"{txt}; with the corrected law, critically damped PD gains and a linear catch: "
+              f"{h.id} holds ({h.summary[:200]})",
+         "fails": f"{txt}; {h.id}: {h.verdict}"},
+        evidence=["simulated"], severity="changes-a-conclusion",
+        severity_basis="no run of the paper's design, corrected or not, achieves the task the "
+                       "paper proposes",
+        correction={"kind": "added controller", "record": h.id,
+                    "text": "corrected swing-up and heading law, k_v raised to critical "
+                    "damping, LQR catch near upright (the catch the Introduction describes and "
+                    "Section 3 never designs)"},
+        notes=["roa.hybrid.section4 (the hybrid from the Section 4 start, paper gains) uses the "
+               "same runs as the Section 4 claims (the catch never engages before the runs stop), "
+               "so it is not counted again."])
 
 
 @claim("prose.abstract_nonholonomic_planar_base",
@@ -109,16 +106,12 @@ def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
 def decide_planar_base(cid: str, eq9: ClaimResult, conservation: ClaimResult) -> ClaimResult:
     rests = (eq9, conservation)
     lat = conservation.numbers.get("paper_max_lateral_velocity")
-    ok = eq9.verdict == "holds" and conservation.verdict == "holds"
-    if not ok and undecided(rests):
-        return inconclusive_from(cid, rests, ["symbolic", "simulated"])
-    return record(
-        cid, "holds" if ok else "fails",
-        f"{eq9.id}: {eq9.verdict} (the constraint (9) is the derived one); {conservation.id}: "
-        f"{conservation.verdict}, max lateral velocity along the 8-state run {lat} m/s",
-        evidence=["symbolic", "simulated"], numbers={"max_lateral_velocity": lat}, rests=rests,
-        severity=worst_severity(rests, "changes-the-motion"),
-        severity_basis="the severity of the claims it rests on")
+    txt = (f"{eq9.id}: {eq9.verdict} (the constraint (9) is the derived one); {conservation.id}: "
+           f"{conservation.verdict}, max lateral velocity along the 8-state run {lat} m/s")
+    return restate(cid, rests, eq9.verdict == "holds" and conservation.verdict == "holds", False,
+                   {"holds": txt, "fails": txt}, evidence=["symbolic", "simulated"], terse=True,
+                   numbers={"max_lateral_velocity": lat},
+                   fallback="changes-the-motion")
 
 
 @claim("prose.abstract_time_invariant_law",
@@ -147,29 +140,22 @@ def _static_regulates_inputs(session: Session) -> tuple:
 @claim("prose.abstract_static_law_regulates", _static_regulates_inputs)
 def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
                             well_posed: ClaimResult) -> ClaimResult:
-    num = {"psi_d_limits_at_goal": ti.psi_d_limits, "brockett_min_distance": gap.min_distance,
-           "brockett_bound": gap.bound, "eta": gap.eta, "radius": gap.radius,
-           "n_starts": gap.n_starts}
-    if ti.continuous_at_goal and gap.min_distance <= 0:
-        return record(cid, "holds", "the law is continuous at the goal and Brockett's condition "
-                      "is not violated", evidence=["symbolic", "sampled"], numbers=num,
-                      rests=(well_posed,))
+    ok = ti.continuous_at_goal and gap.min_distance <= 0
     return record(
-        cid, "fails",
+        cid, "holds" if ok else "fails",
+        "the law is continuous at the goal and Brockett's condition is not violated" if ok else
         f"psi_d = atan2(y, x) has no limit at the goal (0 along +x, "
         f"{ti.psi_d_limits['along +y']:.4g} along +y), so the law is discontinuous exactly "
         f"there; and no continuous time-invariant law can stabilise the goal: the image of "
         f"f(x, u) near it misses a sideways velocity of size {gap.eta:g} by at least "
         f"{gap.min_distance:.3g} (analytic bound {gap.bound:.3g}); the paper's law reaches the "
         f"goal region only through its singularity ({well_posed.id}: {well_posed.verdict})",
-        evidence=["symbolic", "sampled"], numbers=num, rests=(well_posed,),
+        evidence=["symbolic", "sampled"], rests=(well_posed,),
+        numbers={"psi_d_limits_at_goal": ti.psi_d_limits, **attrs(
+            gap, "brockett_min_distance=min_distance brockett_bound=bound eta radius n_starts")},
         severity="changes-a-conclusion",
         severity_basis="a static stabiliser of the goal needs a discontinuity or a switch "
                        "(the suite's working designs are hybrid)")
-
-
-def _all_runs_ok(rs: list[ClaimResult]) -> bool:
-    return all(r.verdict == "holds" for r in rs)
 
 
 @claim("prose.abstract_effectiveness_demonstrated",
@@ -178,31 +164,17 @@ def _all_runs_ok(rs: list[ClaimResult]) -> bool:
            "heading_converges|well_posed", "swing_up", "upright", "regulation")),))
 def decide_effectiveness(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
     """``s4``: law -> that law's Section 4 claims (the ones the statement needs)."""
-    rests = tuple(r for rs in s4.values() for r in rs)
-    txt = "; ".join(f"{r.id}: {r.verdict}" for r in rests)
     ends = {law: (rs[0].numbers.get("status"), rs[0].numbers.get("t_end"))
             for law, rs in s4.items()}
-    num = {"run_ends": ends, "figures_in_paper": "empty \\includegraphics{ } (nothing to "
-           "compare with)"}
-    if _all_runs_ok(s4["printed"]):
-        return record(cid, "holds", "the printed law's Section 4 run achieves the task",
-                      evidence=["simulated"], numbers=num, rests=rests)
-    if _all_runs_ok(s4["corrected"]):
-        return record(cid, "holds-after-correction", f"{txt}", evidence=["simulated"],
-                      numbers=num, rests=rests,
-                      correction={"kind": "law change", "text": "the corrected law"})
-    if not any(r.verdict == "fails" for r in rests):
-        return record(cid, "inconclusive", f"no claim fails, not all hold: {txt}",
-                      evidence=["simulated"], numbers=num, rests=rests)
-    return record(
-        cid, "fails",
-        f"from the Section 4 data neither law achieves the task: {txt}; the runs end "
-        + ", ".join(f"{law} {st_} at t = {t:.4g} s" for law, (st_, t) in ends.items()
-                    if t is not None),
-        evidence=["simulated", "counterexample"], numbers=num, rests=rests,
-        severity="changes-a-conclusion",
-        severity_basis="the only evidence the paper offers for its law is this experiment",
-        notes=["The paper's figures are empty, so what the author plotted cannot be compared."])
+    return from_section4(
+        cid, s4, "the printed law's Section 4 run achieves the task",
+        "from the Section 4 data neither law achieves the task",
+        "the only evidence the paper offers for its law is this experiment",
+        "The paper's figures are empty, so what the author plotted cannot be compared.",
+        "; the runs end " + ", ".join(f"{law} {st_} at t = {t:.4g} s"
+                                      for law, (st_, t) in ends.items() if t is not None),
+        numbers={"run_ends": ends,
+                 "figures_in_paper": "empty \\includegraphics{ } (nothing to compare with)"})
 
 
 # ---------------------------------------------------------------- introduction
@@ -216,25 +188,21 @@ def _almost_all_ic_inputs(session: Session) -> tuple:
 def decide_almost_all_ic(cid: str, basins: tuple[ClaimResult, ...],
                          tuned: ClaimResult) -> ClaimResult:
     """``basins``: ``sweep.basin.{printed,corrected,hybrid}``."""
-    rests = (*basins, tuned)
     txt = "; ".join(f"{r.id}: {r.verdict} ({r.summary[:90]})" for r in basins)
-    if any(r.verdict == "holds" for r in basins):
-        return record(cid, "holds", txt, evidence=["sampled", "simulated"], rests=rests)
-    if all(r.verdict == "inconclusive" for r in basins):
-        return record(cid, "inconclusive", txt, evidence=["sampled"], rests=rests)
-    if tuned.verdict in OK:
-        return record(cid, "holds-after-correction",
-                      f"at the paper's gains: {txt}; {tuned.id}: {tuned.verdict} "
-                      f"({tuned.summary[:160]})", evidence=["sampled", "simulated"],
-                      rests=rests, correction={"kind": "tuned gains", "record": tuned.id,
-                                               "text": "gains and "
-                                               "switch level tuned (sweep.tuned_hybrid), "
-                                               "corrected law with a catch"})
-    return record(cid, "fails", f"at the paper's gains: {txt}; {tuned.id}: {tuned.verdict}",
-                  evidence=["sampled", "simulated"], rests=rests,
-                  severity="changes-a-conclusion",
-                  severity_basis="the basin of the paper's design is (nearly) empty on the "
-                                 "sweep maps")
+    unknown = all(r.verdict == "inconclusive" for r in basins)
+    return restate(
+        cid, (*basins, tuned), any(r.verdict == "holds" for r in basins),
+        not unknown and tuned.verdict in OK,
+        {"holds": txt, "inconclusive": txt,
+         HAC: f"at the paper's gains: {txt}; {tuned.id}: {tuned.verdict} "
+              f"({tuned.summary[:160]})",
+         "fails": f"at the paper's gains: {txt}; {tuned.id}: {tuned.verdict}"},
+        open_=unknown, evidence=["sampled"],
+        more={v: ["simulated"] for v in ("holds", HAC, "fails")},
+        correction={"kind": "tuned gains", "record": tuned.id, "text": "gains and switch level "
+                    "tuned (sweep.tuned_hybrid), corrected law with a catch"},
+        severity="changes-a-conclusion",
+        severity_basis="the basin of the paper's design is (nearly) empty on the sweep maps")
 
 
 def _linear_catch_inputs(session: Session) -> tuple:
@@ -249,32 +217,25 @@ def decide_linear_catch(cid: str, has_catch: bool, linear: ClaimResult, hybrid: 
     """``hybrid``: the hybrid run of the paper's design if it has a catch
     (``roa.hybrid.section4``), else the corrected design with a catch
     (``roa.hybrid.critically_damped``)."""
-    rests = (linear, hybrid)
-    num = {"paper_law_has_catch": has_catch,
-           "sub_claims": {"(a) linear stabilisability": linear.id,
-                          "(b) catch region": "roa.catch_region",
-                          "(c) hybrid from the Section 4 start": "roa.hybrid.section4",
-                          "(d) hybrid, critically damped": "roa.hybrid.critically_damped"}}
-    txt = "; ".join(f"{r.id}: {r.verdict}" for r in rests)
-    if has_catch and hybrid.verdict == "holds":
-        return record(cid, "holds", txt, evidence=["simulated"], numbers=num, rests=rests)
-    if not has_catch and linear.verdict in OK and hybrid.verdict == "holds":
-        return record(
-            cid, "holds-after-correction",
-            f"the paper's controller (Sections 3-4) contains no linear catch (no switched or "
-            f"piecewise part); a linear catch is feasible for 6 of 7 coordinates and, added to "
-            f"the corrected law, it works: {txt}",
-            evidence=["symbolic", "simulated"], numbers=num, rests=rests,
-            correction={"kind": "added controller", "record": hybrid.id,
-                        "text": "add the LQR catch near upright "
-                        "(stabilises upright and the distance along the heading; the sideways "
-                        "offset is uncontrollable)"})
-    if undecided(rests):
-        return inconclusive_from(cid, rests, ["simulated"], numbers=num)
-    return record(cid, "fails", f"paper has a catch: {has_catch}; {txt}",
-                  evidence=["simulated"], numbers=num, rests=rests,
-                  severity="changes-a-conclusion",
-                  severity_basis="without a working catch the upright state is not stabilised")
+    txt, works = listing((linear, hybrid), lambda r: r.id), hybrid.verdict == "holds"
+    return restate(
+        cid, (linear, hybrid), has_catch and works,
+        not has_catch and linear.verdict in OK and works,
+        {"holds": txt, "fails": f"paper has a catch: {has_catch}; {txt}",
+         HAC: f"the paper's controller (Sections 3-4) contains no linear catch (no switched or "
+              f"piecewise part); a linear catch is feasible for 6 of 7 coordinates and, added "
+              f"to the corrected law, it works: {txt}"},
+        evidence=["simulated"], more={HAC: ["symbolic"]},
+        numbers={"paper_law_has_catch": has_catch,
+                 "sub_claims": {"(a) linear stabilisability": linear.id,
+                                "(b) catch region": "roa.catch_region",
+                                "(c) hybrid from the Section 4 start": "roa.hybrid.section4",
+                                "(d) hybrid, critically damped": "roa.hybrid.critically_damped"}},
+        correction={"kind": "added controller", "record": hybrid.id,
+                    "text": "add the LQR catch near upright (stabilises upright and the "
+                    "distance along the heading; the sideways offset is uncontrollable)"},
+        severity="changes-a-conclusion",
+        severity_basis="without a working catch the upright state is not stabilised")
 
 
 def _homoclinic_inputs(session: Session) -> tuple:
@@ -286,24 +247,21 @@ def _homoclinic_inputs(session: Session) -> tuple:
 @claim("prose.intro_E0_is_homoclinic", _homoclinic_inputs)
 def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
                       homoclinic: ClaimResult) -> ClaimResult:
-    ok = sep.on_level_residual == "0" and upright_eq
-    num = {"branch": f"thetadot = +-{sep.speed}", "on_level_residual": sep.on_level_residual,
-           "upright_on_level": upright_eq}
-    if ok and homoclinic.verdict in OK:
-        return record(
-            cid, "holds",
-            f"E = 0 is exactly the upright equilibrium and the two branches thetadot = "
-            f"+-{sep.speed} (residual {sep.on_level_residual}), which leave and return to "
-            f"upright; {homoclinic.id}: {homoclinic.verdict} ({homoclinic.summary[:140]})",
-            evidence=["symbolic", "fit"], numbers=num, rests=(homoclinic,))
-    if not ok or homoclinic.verdict == "fails":
-        return record(cid, "fails", f"the level E = 0 is not the homoclinic orbit "
-                      f"({sep.on_level_residual}; {homoclinic.verdict})",
-                      evidence=["symbolic", "fit"], numbers=num, rests=(homoclinic,),
-                      severity="changes-a-conclusion",
-                      severity_basis="the swing-up target would not lead to upright")
-    return record(cid, "inconclusive", f"{homoclinic.id}: {homoclinic.verdict}",
-                  evidence=["symbolic"], numbers=num, rests=(homoclinic,))
+    ok, hom = sep.on_level_residual == "0" and upright_eq, homoclinic
+    return restate(
+        cid, (hom,), ok and hom.verdict in OK, False,
+        {"holds": f"E = 0 is exactly the upright equilibrium and the two branches thetadot = "
+                  f"+-{sep.speed} (residual {sep.on_level_residual}), which leave and return "
+                  f"to upright; {hom.id}: {hom.verdict} ({hom.summary[:140]})",
+         "fails": f"the level E = 0 is not the homoclinic orbit ({sep.on_level_residual}; "
+                  f"{hom.verdict})",
+         "inconclusive": f"{hom.id}: {hom.verdict}"},
+        open_=ok and hom.verdict != "fails", evidence=["symbolic"],
+        more={"holds": ["fit"], "fails": ["fit"]},
+        numbers={"branch": f"thetadot = +-{sep.speed}", "on_level_residual": sep.on_level_residual,
+                 "upright_on_level": upright_eq},
+        severity="changes-a-conclusion",
+        severity_basis="the swing-up target would not lead to upright")
 
 
 @claim("prose.intro_energy_square_lyapunov",
@@ -312,21 +270,15 @@ def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
 def decide_energy_square(cid: str, eq27: tuple[ClaimResult, ClaimResult],
                          runs_: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """Pairs (printed, corrected): ``lyapunov.eq27`` and ``simulate.swing_up_only.*``."""
-    rests = (*eq27, *runs_)
-    txt = "; ".join(f"{r.id}{' [' + r.law + ']' if r.law else ''}: {r.verdict}" for r in rests)
-    if eq27[0].verdict == "holds" and runs_[0].verdict == "holds":
-        return record(cid, "holds", txt, evidence=["sampled", "simulated"], rests=rests)
-    if eq27[1].verdict in OK and runs_[1].verdict == "holds":
-        return record(cid, "holds-after-correction", f"printed law fails, corrected holds: {txt}",
-                      evidence=["sampled", "simulated", "counterexample"], rests=rests,
-                      correction={"kind": "law change", "text": "the corrected swing-up law "
-                                  "(k_p = k_v = 0)"},
-                      notes=["As a statement about [4] it is literature, not decided here."])
-    if undecided(rests):
-        return inconclusive_from(cid, rests, ["sampled", "simulated"])
-    return record(cid, "fails", txt, evidence=["sampled", "simulated", "counterexample"],
-                  rests=rests, severity=worst_severity(rests),
-                  severity_basis="the severity of the claims it rests on")
+    txt = listing((*eq27, *runs_), tagged)
+    return restate(
+        cid, (*eq27, *runs_), eq27[0].verdict == "holds" and runs_[0].verdict == "holds",
+        eq27[1].verdict in OK and runs_[1].verdict == "holds",
+        {"holds": txt, HAC: f"printed law fails, corrected holds: {txt}", "fails": txt},
+        evidence=["sampled", "simulated"],
+        more={HAC: ["counterexample"], "fails": ["counterexample"]},
+        correction={"kind": "law change", "text": "the corrected swing-up law (k_p = k_v = 0)"},
+        only={HAC: {"notes": ["As a statement about [4] it is literature, not decided here."]}})
 
 
 def _not_stabilising_inputs(session: Session) -> tuple:
@@ -338,38 +290,32 @@ def _not_stabilising_inputs(session: Session) -> tuple:
 @claim("prose.intro_homoclinic_orbit_not_stabilising", _not_stabilising_inputs)
 def decide_not_stabilising(cid: str, spec: pst.EquilibriumSpectrum, esc: runs.UprightEscape
                            ) -> ClaimResult:
-    num = {"jacobian": spec.jacobian, "eigenvalues": [str(e) for e in spec.eigenvalues],
-           "kind": spec.kind, "decoupled": spec.coupling_zero,
-           "escape": {"start": esc.start, "E0": esc.energy_initial, "t_leave": esc.t_leave,
-                      "radius": esc.radius, "max_abs_theta": esc.max_abs_theta,
-                      "full_revolution": esc.revolution}}
-    if spec.max_real > 0:
-        return record(
-            cid, "holds",
-            f"with the energy law alone ({spec.law}, k_p = k_v = 0) the exact Jacobian of "
-            f"(theta, thetadot) at upright is {spec.jacobian} (the k_E term is cubic there), "
-            f"eigenvalues {', '.join(f'{e.real:.4g}' for e in spec.eigenvalues)}: a saddle, "
-            f"not stable; from {esc.start} the pendulum leaves |theta| < {esc.radius:g} at "
-            f"t = {esc.t_leave} s and " + ("completes a full revolution" if esc.revolution
-                                            else f"reaches |theta| = {esc.max_abs_theta:.3g}"),
-            evidence=["symbolic", "simulated"], numbers=num)
-    return record(cid, "fails", f"the equilibrium is {spec.kind} (max Re {spec.max_real:.3g})",
-                  evidence=["symbolic", "simulated"], numbers=num,
-                  severity="changes-a-conclusion",
-                  severity_basis="the paper's reason for a catch would be void")
+    ok = spec.max_real > 0
+    return record(
+        cid, "holds" if ok else "fails",
+        (f"with the energy law alone ({spec.law}, k_p = k_v = 0) the exact Jacobian of "
+         f"(theta, thetadot) at upright is {spec.jacobian} (the k_E term is cubic there), "
+         f"eigenvalues {', '.join(f'{e.real:.4g}' for e in spec.eigenvalues)}: a saddle, "
+         f"not stable; from {esc.start} the pendulum leaves |theta| < {esc.radius:g} at "
+         f"t = {esc.t_leave} s and " + ("completes a full revolution" if esc.revolution
+                                         else f"reaches |theta| = {esc.max_abs_theta:.3g}"))
+        if ok else f"the equilibrium is {spec.kind} (max Re {spec.max_real:.3g})",
+        evidence=["symbolic", "simulated"],
+        numbers={"jacobian": spec.jacobian, "eigenvalues": [str(e) for e in spec.eigenvalues],
+                 "kind": spec.kind, "decoupled": spec.coupling_zero, "escape": attrs(
+                     esc, "start E0=energy_initial t_leave radius max_abs_theta "
+                     "full_revolution=revolution")},
+        severity="changes-a-conclusion",
+        severity_basis="the paper's reason for a catch would be void")
 
 
 @claim("prose.intro_closer_to_cart_pole_chung_hauser",
        lambda session: (rest(session, "model.cartpole_limit"),))
 def decide_cart_pole(cid: str, cartpole: ClaimResult) -> ClaimResult:
-    if cartpole.verdict == "inconclusive":
-        return inconclusive_from(cid, (cartpole,), ["symbolic", "sampled"])
-    ok = cartpole.verdict == "holds"
-    return record(cid, "holds" if ok else "fails",
-                  f"(a) with the heading frozen the model is the cart-pole: {cartpole.id} "
-                  f"{cartpole.verdict} ({cartpole.summary[:120]})",
-                  evidence=["symbolic", "sampled"], rests=(cartpole,),
-                  severity=worst_severity((cartpole,)), severity_basis="the severity of "
-                  "model.cartpole_limit",
-                  notes=["(b) what [7] does (pendulum energy plus a PD term on the cart) is "
-                         "literature, not decided here."])
+    txt = (f"(a) with the heading frozen the model is the cart-pole: {cartpole.id} "
+           f"{cartpole.verdict} ({cartpole.summary[:120]})")
+    return restate(cid, (cartpole,), cartpole.verdict == "holds", False,
+                   {"holds": txt, "fails": txt}, evidence=["symbolic", "sampled"], terse=True,
+                   severity_basis="the severity of model.cartpole_limit",
+                   notes=["(b) what [7] does (pendulum energy plus a PD term on the cart) is "
+                          "literature, not decided here."])

@@ -9,7 +9,7 @@ their registered checks through :data:`analysis.claims.registry.REGISTRY` (once 
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from analysis.claims import (  # noqa: F401  (their @register side effects fill REGISTRY)
@@ -17,18 +17,19 @@ from analysis.claims import (  # noqa: F401  (their @register side effects fill 
     floquet,
     lqr,
     lyapunov,
+    registry,
     roa,
     simulate,
     sweep,
 )
 from analysis.claims.registry import EVIDENCE_KINDS, REGISTRY, ClaimResult, Session, register
-from analysis.config import Config, reproduce_command
 
 SECTION = "prose"
 S4_SINGULAR = ("simulate.section4.corrected.avoids_singularity|"
                "simulate.section4.corrected.well_posed")
 """The corrected Section 4 run's well-posedness claim (split or not by the simulate topic)."""
-OK = ("holds", "holds-after-correction")
+HAC = "holds-after-correction"
+OK = ("holds", HAC)
 """Verdicts that count as "the statement is right (possibly after its correction)"."""
 
 # id -> (the paper's words, where, equations)
@@ -217,11 +218,6 @@ NOT_REGISTERED: tuple[tuple[str, str, str], ...] = (
 """Prose statements not registered as claims: literature, opinion, or an alias."""
 
 
-def statement(cid: str) -> str:
-    quote, where, _ = PROSE[cid]
-    return f'"{quote}" ({where})'
-
-
 def claim(cid: str, inputs: Callable[[Session], tuple]):
     """Register the prose claim ``cid`` (equations and statement from :data:`PROSE`), decided
     by the decorated ``decide(cid, *args)`` from ``inputs(session)`` (the studies and the
@@ -231,7 +227,8 @@ def claim(cid: str, inputs: Callable[[Session], tuple]):
     the inputs only; a decide function shared by several claims is registered once per id.
     """
     def deco(decide: Callable[..., ClaimResult]) -> Callable[..., ClaimResult]:
-        register(cid, PROSE[cid][2], statement(cid), SECTION)(
+        quote, where, equations = PROSE[cid]
+        register(cid, equations, f'"{quote}" ({where})', SECTION)(
             lambda session: decide(cid, *inputs(session)))
         return functools.update_wrapper(functools.partial(decide, cid), decide)
 
@@ -242,24 +239,23 @@ def resolve(cid: str, law: str | None = None) -> str:
     """The registered id that judges ``cid`` (for ``law``).
 
     The other topics register law-specific claims as ``lyapunov.<law>.<eq>`` (or, formerly,
-    one id checked per law); either form is found.  ``cid`` may also be a tuple-joined
-    list of alternatives ``"a|b"`` (a renamed claim): the first registered one is used.
+    one id checked per law); either form is found.  ``cid`` may also be a list of
+    alternatives ``"a|b"`` (a renamed claim): the first registered one is used.
     """
     for alt in cid.split("|"):
-        if law is not None and alt.count(".") >= 1:
+        if law is not None and "." in alt:
             head, tail = alt.split(".", 1)
-            lawful = f"{head}.{law}.{tail}"
-            if lawful in REGISTRY:
-                return lawful
+            if f"{head}.{law}.{tail}" in REGISTRY:
+                return f"{head}.{law}.{tail}"
         if alt in REGISTRY:
             return alt
     raise KeyError(f"no registered claim for {cid!r} (law {law})")
 
 
 def rest(session: Session, cid: str, law: str | None = None) -> ClaimResult:
-    """The result of registered claim ``cid`` (for ``law``): the session's record if it has
-    one (computed before or shared by the report), else the claim's check, kept in the
-    session.  See :func:`resolve` for the id forms."""
+    """The result of registered claim ``cid`` (for ``law``, :func:`resolve`): the session's
+    record if it has one (computed before or shared by the report), else the claim's check,
+    kept in the session."""
     real = resolve(cid, law)
     if real not in session.results:
         session.results[real] = REGISTRY[real].check(session.config, quick=session.quick,
@@ -291,17 +287,28 @@ def ref(r: ClaimResult) -> str:
         else r.id
 
 
+def tagged(r: ClaimResult) -> str:
+    """``id [law]`` for every record with a law (unlike :func:`ref`)."""
+    return f"{r.id}{' [' + r.law + ']' if r.law else ''}"
+
+
+def listing(rests: Iterable[ClaimResult], name: Callable[[ClaimResult], str] = ref) -> str:
+    """``name: verdict`` of each record of ``rests``, joined by ``; ``."""
+    return "; ".join(f"{name(r)}: {r.verdict}" for r in rests)
+
+
 def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
            numbers: dict[str, Any] | None = None, rests: tuple[ClaimResult, ...] = (),
            severity: str | None = None, severity_basis: str | None = None,
-           correction: dict[str, str] | None = None, witness: dict | None = None,
-           high_precision: dict | None = None, notes: list[str] | None = None,
-           config: Config | None = None) -> ClaimResult:
-    """A prose claim's record: the paper's words, the verdict and what it rests on.
+           correction: dict[str, str] | None = None, notes: list[str] | None = None,
+           **fields: Any) -> ClaimResult:
+    """A prose claim's record: the paper's words, the verdict and what it rests on
+    (``fields``: ``witness``, ``high_precision``).
 
-    ``severity`` and ``correction`` are kept only with the verdict they belong to.  A record
-    resting on others inherits their evidence kinds (``numbers["rests_on_evidence"]``, and in
-    ``evidence``) and its summary cites the weakest link (:func:`weakest_link`).
+    ``severity`` (and ``severity_basis``) and ``correction`` are kept only with the verdict
+    they belong to.  A record resting on others inherits their evidence kinds
+    (``numbers["rests_on_evidence"]``, and in ``evidence``) and its summary cites the weakest
+    link (:func:`weakest_link`).
     """
     nums = dict(numbers or {})
     rests = tuple({(r.id, r.law if ref(r) != r.id else None): r for r in rests}.values())
@@ -323,15 +330,53 @@ def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
         nums["severity_basis"] = severity_basis
     if cid in RESTATES:
         nums["restates"] = list(RESTATES[cid])
-    return ClaimResult(
-        id=cid, equations=list(PROSE[cid][2]), statement=statement(cid), verdict=verdict,
-        summary=summary, numbers=nums, witness=witness, notes=list(notes or []),
-        reproduce=(reproduce_command("report", config, "--only prose") if config is not None
-                   else "python -m analysis report --only prose"),
-        section=SECTION, evidence=list(evidence),
+    return registry.record(
+        cid, verdict=verdict, summary=summary, numbers=nums, notes=list(notes or []),
+        reproduce="python -m analysis report --only prose", evidence=list(evidence),
         severity=severity if verdict == "fails" else None,
-        correction=correction if verdict == "holds-after-correction" else None,
-        high_precision=high_precision)
+        correction=correction if verdict == HAC else None, **fields)
+
+
+def restate(cid: str, rests: tuple[ClaimResult, ...], as_printed: bool, corrected: bool,
+            words: dict[str, str], *, evidence: list[str],
+            more: dict[str, list[str]] | None = None, open_: bool | None = None,
+            only: dict[str, dict[str, Any]] | None = None, terse: bool = False,
+            severity: str | None = None, fallback: str = "changes-a-conclusion",
+            severity_basis: str = "the severity of the claims it rests on",
+            **kw: Any) -> ClaimResult:
+    """The record of a claim decided from ``rests``: ``holds`` if the paper's design shows
+    it (``as_printed``), else ``holds-after-correction`` if the corrected one does
+    (``corrected``), else ``inconclusive`` if ``open_`` (by default :func:`undecided`), else
+    ``fails`` (``severity``, by default the worst of ``rests`` or ``fallback``,
+    :func:`worst_severity`).
+
+    ``words``: verdict -> summary (an inconclusive one by default lists the rested verdicts);
+    ``more``: verdict -> the evidence kinds it adds to ``evidence``; ``kw``: as
+    :func:`record`, with ``only``: verdict -> the fields of that verdict's record only;
+    ``terse``: an inconclusive record has none of ``kw``.
+    """
+    if open_ is None:
+        open_ = undecided(rests)
+    if as_printed:
+        verdict = "holds"
+    elif corrected:
+        verdict = HAC
+    elif open_:
+        verdict = "inconclusive"
+    else:
+        verdict = "fails"
+    summary = words.get(verdict) or f"the claims it rests on do not decide it: {listing(rests)}"
+    if terse and verdict == "inconclusive":
+        kw = {}
+    return record(cid, verdict, summary, evidence=evidence + (more or {}).get(verdict, []),
+                  rests=rests, severity=severity or worst_severity(rests, fallback),
+                  severity_basis=severity_basis, **kw, **(only or {}).get(verdict, {}))
+
+
+def attrs(obj: Any, names: str) -> dict[str, Any]:
+    """``{key: obj.key}`` for each ``key`` (or ``{key: obj.attr}`` for ``key=attr``) of the
+    space-separated ``names``, in their order: a study's fields in a record's numbers."""
+    return {k: getattr(obj, a or k) for k, _, a in (n.partition("=") for n in names.split())}
 
 
 def run_records(*items) -> list[dict[str, Any]]:
@@ -347,14 +392,11 @@ def run_records(*items) -> list[dict[str, Any]]:
     return list(out.values())
 
 
-def _strength(r: ClaimResult) -> int:
-    """The index in :data:`EVIDENCE_KINDS` (strongest first) of ``r``'s strongest kind."""
-    return min((EVIDENCE_KINDS.index(k) for k in r.evidence), default=len(EVIDENCE_KINDS))
-
-
 def weakest_link(rests) -> ClaimResult:
-    """The record among ``rests`` whose strongest evidence is the weakest (the first such)."""
-    return max(rests, key=_strength)
+    """The record among ``rests`` whose strongest evidence is the weakest (the first such;
+    :data:`EVIDENCE_KINDS` is strongest first)."""
+    return max(rests, key=lambda r: min((EVIDENCE_KINDS.index(k) for k in r.evidence),
+                                        default=len(EVIDENCE_KINDS)))
 
 
 def undecided(rests) -> bool:
@@ -363,15 +405,7 @@ def undecided(rests) -> bool:
             and any(r.verdict == "inconclusive" for r in rests))
 
 
-def inconclusive_from(cid: str, rests, evidence: list[str], **kw) -> ClaimResult:
-    """The record of a restatement whose deciding claims are inconclusive."""
-    txt = "; ".join(f"{ref(r)}: {r.verdict}" for r in rests)
-    return record(cid, "inconclusive", f"the claims it rests on do not decide it: {txt}",
-                  evidence=evidence, rests=tuple(rests), **kw)
-
-
-def worst_severity(rs: tuple[ClaimResult, ...] | list[ClaimResult],
-                   default: str = "changes-a-conclusion") -> str:
+def worst_severity(rs: Iterable[ClaimResult], default: str = "changes-a-conclusion") -> str:
     """The strongest severity among the failing records ``rs`` (``default`` if none has one)."""
     order = ("changes-the-motion", "changes-a-conclusion", "cosmetic")
     found = [r.severity for r in rs if r.verdict == "fails" and r.severity in order]

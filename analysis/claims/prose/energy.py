@@ -1,26 +1,15 @@
 """Prose claims of Section 3 (control design), part 1: energy shaping (l.126-l.175).
 
-Every ``decide_*`` takes the claim id and the computed results (studies of
-:mod:`analysis.studies.prose` / :mod:`analysis.studies.prose_runs`, and the records of the
-claims it rests on) and returns the record; its ``@claim(cid, inputs)``
-(:func:`analysis.claims.prose.common.claim`) registers it with ``inputs(session)``, which
-computes those results, and binds the id, so ``decide_*(results...)`` is called without it.
+Each ``decide_*`` takes the computed results (studies of :mod:`analysis.studies.prose` /
+:mod:`analysis.studies.prose_runs`, and the records it rests on) and returns the record; its
+``@claim(cid, inputs)`` (:func:`analysis.claims.prose.common.claim`) registers it.
 """
 
 from __future__ import annotations
 
 import sympy as sp
 
-from analysis.claims.prose.common import (
-    OK,
-    claim,
-    inconclusive_from,
-    per_law,
-    record,
-    rest,
-    undecided,
-    worst_severity,
-)
+from analysis.claims.prose.common import HAC, OK, attrs, claim, per_law, record, rest, restate
 from analysis.claims.registry import ClaimResult, Session
 from analysis.studies import prose as pst
 from analysis.studies import prose_runs as runs
@@ -79,31 +68,28 @@ def decide_E_zero_upright(cid: str, energy: sp.Expr) -> ClaimResult:
 def decide_finite_time(cid: str, sep: pst.SeparatrixTime, homoclinic: ClaimResult,
                        paper_has_catch: bool) -> ClaimResult:
     times = ", ".join(f"{v:.3g} s to {k} rad" for k, v in sep.times.items())
-    num = {"speed_on_level": sep.speed, "on_level_residual": sep.on_level_residual,
-           "exponent": sep.exponent, "antiderivative": sep.antiderivative,
-           "antiderivative_verified": sep.antiderivative_ok,
-           "limit_at_upright": sep.limit_at_upright, "theta0": sep.theta0,
-           "times_to_eps": sep.times, "paper_has_catch": paper_has_catch}
-    if sep.finite_time:
-        return record(cid, "holds", f"on the level thetadot ~ theta^{sep.exponent:g} with "
-                      f"exponent < 1: the time to upright is finite ({times})",
-                      evidence=["symbolic"], numbers=num, rests=(homoclinic,))
-    return record(
-        cid, "fails",
-        f"on E = 0, thetadot = {sep.speed} ~ theta^{sep.exponent:g} near upright, so "
-        f"t(theta0 -> theta) = T(theta0) - T(theta) with T = {sep.antiderivative} (verified "
-        f"by differentiation: {sep.antiderivative_ok}) and lim T = {sep.limit_at_upright} at "
-        f"theta -> 0: the upright state is reached only as t -> infinity ({times} from "
-        f"theta0 = {sep.theta0:.4g}); {homoclinic.id} ({homoclinic.verdict}) shows the same "
-        "divergence as orbit periods",
-        evidence=["symbolic", "fit"], numbers=num, rests=(homoclinic,),
+    return restate(
+        cid, (homoclinic,), sep.finite_time, False,
+        {"holds": f"on the level thetadot ~ theta^{sep.exponent:g} with exponent < 1: the time "
+                  f"to upright is finite ({times})",
+         "fails": f"on E = 0, thetadot = {sep.speed} ~ theta^{sep.exponent:g} near upright, so "
+                  f"t(theta0 -> theta) = T(theta0) - T(theta) with T = {sep.antiderivative} "
+                  f"(verified by differentiation: {sep.antiderivative_ok}) and lim T = "
+                  f"{sep.limit_at_upright} at theta -> 0: the upright state is reached only as "
+                  f"t -> infinity ({times} from theta0 = {sep.theta0:.4g}); {homoclinic.id} "
+                  f"({homoclinic.verdict}) shows the same divergence as orbit periods"},
+        open_=False, evidence=["symbolic"], more={"fails": ["fit"]},
+        numbers={**attrs(sep, "speed_on_level=speed on_level_residual exponent antiderivative "
+                         "antiderivative_verified=antiderivative_ok limit_at_upright theta0 "
+                         "times_to_eps=times"), "paper_has_catch": paper_has_catch},
         severity="cosmetic" if paper_has_catch else "changes-a-conclusion",
         severity_basis=("the paper's design has no catch, so its route to upright relies on "
                         "the swing-up alone, which never arrives" if not paper_has_catch else
                         "a catch takes over near upright, so the infinite time is not used"),
-        notes=["Holds with 'asymptotically (as t -> infinity)' in place of 'in a finite time'. "
-               "For the corrected law E = 0 is invariant (Edot has the factor E), so the "
-               "free-pendulum separatrix applies exactly."])
+        only={"fails": {"notes": [
+            "Holds with 'asymptotically (as t -> infinity)' in place of 'in a finite time'. For "
+            "the corrected law E = 0 is invariant (Edot has the factor E), so the free-pendulum "
+            "separatrix applies exactly."]}})
 
 
 def paper_has_catch() -> bool:
@@ -132,30 +118,23 @@ def decide_al(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
 @claim("prose.s3_F_can_realise_al_for_any_kE",
        lambda session: per_law(session, "lyapunov.eq30"))
 def decide_F_realises_al(cid: str, printed: ClaimResult, corrected: ClaimResult) -> ClaimResult:
-    rests = (printed, corrected)
-    note = ["The residual vdot - a_d is affine in k_E and the gap m l psidot^2 sin theta / "
-            "(M + m sin^2 theta) is free of k_E, so the verdict is the same for every k_E > 0; "
-            "M + m sin^2 theta > 0, so any a_l can be commanded."]
-    if printed.verdict == "holds":
-        return record(cid, "holds", f"{printed.id} holds for the printed (30)",
-                      evidence=["symbolic", "sampled"], rests=rests, notes=note)
-    if corrected.verdict in OK:
-        return record(
-            cid, "holds-after-correction",
-            f"the printed F (30) does not give vdot = a_d ({printed.id} [printed]: "
-            f"{printed.verdict}; {printed.summary[:160]}); the corrected force does "
-            f"({corrected.id} [corrected]: {corrected.verdict})",
-            evidence=["symbolic", "sampled", "counterexample"], rests=rests,
-            correction={"kind": "law change", "text": "add the bob's centripetal force to nu_1 "
-                        "(the corrected law's F = (M + m sin^2 theta) a_d + nu_1 solved from "
-                        "the derived forward and pendulum equations)"}, notes=note)
-    if undecided(rests):
-        return inconclusive_from(cid, rests, ["sampled"], notes=note)
-    return record(cid, "fails", f"neither the printed nor the corrected F realises a_l "
-                  f"({printed.verdict} / {corrected.verdict})",
-                  evidence=["sampled", "counterexample"], rests=rests,
-                  severity=worst_severity(rests, "changes-the-motion"),
-                  severity_basis="the severity of the claims it rests on", notes=note)
+    return restate(
+        cid, (printed, corrected), printed.verdict == "holds", corrected.verdict in OK,
+        {"holds": f"{printed.id} holds for the printed (30)",
+         HAC: f"the printed F (30) does not give vdot = a_d ({printed.id} [printed]: "
+              f"{printed.verdict}; {printed.summary[:160]}); the corrected force does "
+              f"({corrected.id} [corrected]: {corrected.verdict})",
+         "fails": f"neither the printed nor the corrected F realises a_l ({printed.verdict} / "
+                  f"{corrected.verdict})"},
+        evidence=["sampled"], fallback="changes-the-motion",
+        more={"holds": ["symbolic"], HAC: ["symbolic", "counterexample"],
+              "fails": ["counterexample"]},
+        correction={"kind": "law change", "text": "add the bob's centripetal force to nu_1 (the "
+                    "corrected law's F = (M + m sin^2 theta) a_d + nu_1 solved from the derived "
+                    "forward and pendulum equations)"},
+        notes=["The residual vdot - a_d is affine in k_E and the gap m l psidot^2 sin theta / "
+               "(M + m sin^2 theta) is free of k_E, so the verdict is the same for every k_E > 0; "
+               "M + m sin^2 theta > 0, so any a_l can be commanded."])
 
 
 def _exponential_inputs(session: Session) -> tuple:
@@ -169,48 +148,40 @@ def decide_exponential(cid: str, printed_run: ClaimResult, decay: runs.EnergyDec
                        printed_decay: runs.EnergyDecay | None = None) -> ClaimResult:
     """Printed law: E must converge at all (``simulate.swing_up_only.printed.energy``); then
     the window rates of ``ln|E|`` must not fall below :data:`RATE_RATIO` of the first."""
-    rates = [w["rate"] for w in decay.windows]
-    num = {"law_fitted": decay.law, "windows": decay.windows, "rate_ratio": decay.rate_ratio,
-           "rate_ratio_required": RATE_RATIO, "fit_linear_in_t": decay.fit_t,
-           "fit_linear_in_sqrt_t": decay.fit_sqrt_t, "floor_J": decay.floor,
-           "tolerances": {"rtol": decay.rtol, "atol": decay.atol}, "e_ref": decay.e_ref,
-           "energy_final": decay.energy_final, "run": decay.run}
-    rests = (printed_run,)
+    num = {"law_fitted": decay.law, **attrs(decay, "windows rate_ratio"),
+           "rate_ratio_required": RATE_RATIO,
+           **attrs(decay, "fit_linear_in_t=fit_t fit_linear_in_sqrt_t=fit_sqrt_t floor_J=floor"),
+           "tolerances": {"rtol": decay.rtol, "atol": decay.atol},
+           **attrs(decay, "e_ref energy_final run")}
+    pr_run = printed_run
     if decay.rate_ratio is None:
         return record(cid, "inconclusive", f"fewer than two windows of {decay.window:g} s above "
                       f"the floor {decay.floor:.2g} J (run {decay.status})",
-                      evidence=["fit"], numbers=num, rests=rests)
-    expo = decay.rate_ratio >= RATE_RATIO and all(r < 0 for r in rates)
+                      evidence=["fit"], numbers=num, rests=(pr_run,))
+    expo = decay.rate_ratio >= RATE_RATIO and all(w["rate"] < 0 for w in decay.windows)
     rtxt = ", ".join(f"{-w['rate']:.3g}" for w in decay.windows)
     fits = (f"ln|E| fitted linear in t: RMS {decay.fit_t['rms']:.3g}; linear in sqrt(t): RMS "
             f"{decay.fit_sqrt_t['rms']:.3g}")
-    if printed_run.verdict == "holds" and printed_decay is not None:
-        pr_ok = (printed_decay.rate_ratio or 0) >= RATE_RATIO
-        if pr_ok:
-            return record(cid, "holds", "the printed law's energy decays at a steady rate",
-                          evidence=["simulated", "fit"], numbers=num, rests=rests)
-    if printed_run.verdict != "holds" and expo:
-        return record(
-            cid, "holds-after-correction",
-            f"the printed law does not bring E to 0 ({printed_run.id}: {printed_run.verdict}); "
-            f"with the corrected law the decay rate of |E| stays steady (1/s per window: "
-            f"{rtxt}; last/first {decay.rate_ratio:.3g} >= {RATE_RATIO}); {fits}",
-            evidence=["simulated", "fit"], numbers=num, rests=rests,
-            correction={"kind": "law change", "text": "the corrected swing-up law (factor E "
-                        "in (25)) gives an exponential decay of E"})
-    return record(
-        cid, "fails",
-        f"printed law: {printed_run.id} {printed_run.verdict} ("
-        f"{printed_run.summary[:120]}); corrected law: the rate d ln|E|/dt falls window by "
-        f"window ({rtxt} 1/s over {decay.window:g} s windows; last/first "
-        f"{decay.rate_ratio:.3g} < {RATE_RATIO}), so the convergence is slower than any "
-        f"exponential: {fits} (the per-swing loss is fixed while the swing period grows like "
-        f"ln(1/|E|))",
-        evidence=["simulated", "fit"], numbers=num, rests=rests,
+    return restate(
+        cid, (pr_run,), pr_run.verdict == "holds" and printed_decay is not None
+        and (printed_decay.rate_ratio or 0) >= RATE_RATIO, pr_run.verdict != "holds" and expo,
+        {"holds": "the printed law's energy decays at a steady rate",
+         HAC: f"the printed law does not bring E to 0 ({pr_run.id}: {pr_run.verdict}); with the "
+              f"corrected law the decay rate of |E| stays steady (1/s per window: {rtxt}; "
+              f"last/first {decay.rate_ratio:.3g} >= {RATE_RATIO}); {fits}",
+         "fails": f"printed law: {pr_run.id} {pr_run.verdict} ({pr_run.summary[:120]}); "
+                  f"corrected law: the rate d ln|E|/dt falls window by window ({rtxt} 1/s over "
+                  f"{decay.window:g} s windows; last/first {decay.rate_ratio:.3g} < "
+                  f"{RATE_RATIO}), so the convergence is slower than any exponential: {fits} "
+                  f"(the per-swing loss is fixed while the swing period grows like ln(1/|E|))"},
+        open_=False, evidence=["simulated", "fit"], numbers=num,
+        correction={"kind": "law change", "text": "the corrected swing-up law (factor E in (25)) "
+                    "gives an exponential decay of E"},
         severity="changes-a-conclusion",
         severity_basis=(f"the corrected law converges only asymptotically (rate ratio "
                         f"{decay.rate_ratio:.3g}); the printed law not at all"),
-        notes=["Holds with 'asymptotically' in place of 'exponentially' for the corrected law."])
+        only={"fails": {"notes": ["Holds with 'asymptotically' in place of 'exponentially' for "
+                                  "the corrected law."]}})
 
 
 def _almost_all_inputs(session: Session) -> tuple:
@@ -223,51 +194,41 @@ def _almost_all_inputs(session: Session) -> tuple:
 def decide_almost_all(cid: str, bottom_printed: pst.EquilibriumSpectrum,
                       bottom_corrected: pst.EquilibriumSpectrum,
                       basin: runs.PendulumBasin) -> ClaimResult:
-    num = {"bottom_eigenvalues_printed": [str(e) for e in bottom_printed.eigenvalues],
-           "bottom_eigenvalues_corrected": [str(e) for e in bottom_corrected.eigenvalues],
-           "bottom_kind": {"printed": bottom_printed.kind, "corrected": bottom_corrected.kind},
-           "jacobian": {"printed": bottom_printed.jacobian,
-                        "corrected": bottom_corrected.jacobian},
-           "basin": {"law": basin.law, "n": basin.n, "n_converged": basin.n_converged,
-                     "share": basin.share, "grid": [basin.n_theta, basin.n_thetad],
-                     "thetad_range": basin.thetad_range, "t_final": basin.t_final,
-                     "energy_tol": basin.energy_tol, "tolerances": [basin.rtol, basin.atol],
-                     "failures": basin.failures[:10],
-                     "failures_near_bottom": basin.failures_near_bottom},
-           "share_required": BASIN_SHARE}
-    corr_ok = (bottom_corrected.kind == "repelling" and basin.share >= BASIN_SHARE
-               and basin.failures_near_bottom)
-    ev = ["symbolic", "sampled"]
-    if bottom_printed.kind == "attracting":
-        if corr_ok:
-            return record(
-                cid, "holds-after-correction",
-                f"printed law: the bottom is an attracting focus (eigenvalues "
-                f"{bottom_printed.eigenvalues[0]:.4g}, conj.), so an open set of starts ends "
-                f"hanging at rest, not on E = 0; corrected law: the bottom is a repelling "
-                f"focus ({bottom_corrected.eigenvalues[0]:.4g}, conj.) whose stable set is the "
-                f"point itself, and {basin.n_converged} of {basin.n} grid starts "
-                f"({100 * basin.share:.1f} %) reach |E| <= {basin.energy_tol:g} J by "
-                f"t = {basin.t_final:g} s",
-                evidence=ev + ["counterexample"], numbers=num,
-                correction={"kind": "law change", "text": "the corrected swing-up law (sign "
-                            "of the energy term of (24)); the exception set is the bottom "
-                            "equilibrium only"})
-        return record(cid, "fails", f"the printed law's bottom equilibrium attracts an open set "
-                      f"({bottom_printed.kind}); corrected: bottom {bottom_corrected.kind}, "
-                      f"{100 * basin.share:.1f} % of the grid converge",
-                      evidence=ev + ["counterexample"], numbers=num,
-                      severity="changes-a-conclusion",
-                      severity_basis="an open set of starts (the Section 4 start among them) "
-                                     "does not reach E = 0")
-    if bottom_printed.kind == "repelling" and corr_ok:
-        return record(cid, "holds", "the bottom repels under both laws and the grid converges",
-                      evidence=ev, numbers=num)
-    return record(cid, "inconclusive",
-                  f"the printed bottom is {bottom_printed.kind} (no open attracting set) but "
-                  f"the printed loop is not a closed 2-state system, so no sampled basin; "
-                  f"corrected: bottom {bottom_corrected.kind}, {100 * basin.share:.1f} % "
-                  "converge", evidence=ev, numbers=num)
+    bp, bc = bottom_printed, bottom_corrected
+    corr_ok = bc.kind == "repelling" and basin.share >= BASIN_SHARE and basin.failures_near_bottom
+    grid = f"{100 * basin.share:.1f} %"
+    return restate(
+        cid, (), bp.kind == "repelling" and corr_ok, bp.kind == "attracting" and corr_ok,
+        {"holds": "the bottom repels under both laws and the grid converges",
+         HAC: f"printed law: the bottom is an attracting focus (eigenvalues "
+              f"{bp.eigenvalues[0]:.4g}, conj.), so an open set of starts ends hanging at rest, "
+              f"not on E = 0; corrected law: the bottom is a repelling focus "
+              f"({bc.eigenvalues[0]:.4g}, conj.) whose stable set is the point itself, and "
+              f"{basin.n_converged} of {basin.n} grid starts ({grid}) reach |E| <= "
+              f"{basin.energy_tol:g} J by t = {basin.t_final:g} s",
+         "fails": f"the printed law's bottom equilibrium attracts an open set ({bp.kind}); "
+                  f"corrected: bottom {bc.kind}, {grid} of the grid converge",
+         "inconclusive": f"the printed bottom is {bp.kind} (no open attracting set) but the "
+                         f"printed loop is not a closed 2-state system, so no sampled basin; "
+                         f"corrected: bottom {bc.kind}, {grid} converge"},
+        open_=bp.kind != "attracting", evidence=["symbolic", "sampled"],
+        more={HAC: ["counterexample"], "fails": ["counterexample"]},
+        numbers={"bottom_eigenvalues_printed": [str(e) for e in bp.eigenvalues],
+                 "bottom_eigenvalues_corrected": [str(e) for e in bc.eigenvalues],
+                 "bottom_kind": {"printed": bp.kind, "corrected": bc.kind},
+                 "jacobian": {"printed": bp.jacobian, "corrected": bc.jacobian},
+                 "basin": {**attrs(basin, "law n n_converged share"),
+                           "grid": [basin.n_theta, basin.n_thetad],
+                           **attrs(basin, "thetad_range t_final energy_tol"),
+                           "tolerances": [basin.rtol, basin.atol],
+                           "failures": basin.failures[:10],
+                           "failures_near_bottom": basin.failures_near_bottom},
+                 "share_required": BASIN_SHARE},
+        correction={"kind": "law change", "text": "the corrected swing-up law (sign of the "
+                    "energy term of (24)); the exception set is the bottom equilibrium only"},
+        severity="changes-a-conclusion",
+        severity_basis="an open set of starts (the Section 4 start among them) does not reach "
+                       "E = 0")
 
 
 @claim("prose.s3_VE_proves_energy_convergence",
@@ -277,28 +238,21 @@ def decide_VE_proof(cid: str, eq26: tuple[ClaimResult, ClaimResult],
                     eq27: tuple[ClaimResult, ClaimResult],
                     lasalle: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """Each pair is (printed, corrected)."""
-    rests = (*eq26, *eq27, *lasalle)
-    printed = (eq26[0], eq27[0], lasalle[0])
-    if all(r.verdict == "holds" for r in printed):
-        return record(cid, "holds", "V_E is positive definite, non-increasing, and LaSalle "
-                      "gives E -> 0 for the printed law", evidence=["sampled"], rests=rests)
-    if eq27[1].verdict in OK and lasalle[1].verdict in OK:
-        return record(
-            cid, "holds-after-correction",
-            f"printed law: {eq27[0].id} {eq27[0].verdict}, {lasalle[0].id} {lasalle[0].verdict}; "
-            f"corrected law: {eq27[1].id} {eq27[1].verdict}, {lasalle[1].id} "
-            f"{lasalle[1].verdict}; V_E = E^2/2 is positive definite in E but only "
-            f"semidefinite in the state ({eq26[0].id}: {eq26[0].verdict})",
-            evidence=["sampled", "counterexample"], rests=rests,
-            correction={"kind": "law change", "text": "with the corrected swing-up law V_E dot "
-                        "<= 0 and LaSalle gives E -> 0; 'positive definite' holds as a "
-                        "function of E only"})
-    if undecided(rests):
-        return inconclusive_from(cid, rests, ["sampled"])
-    return record(cid, "fails", "V_E dot <= 0 fails for both laws or LaSalle does not apply",
-                  evidence=["sampled", "counterexample"], rests=rests,
-                  severity=worst_severity(rests), severity_basis="the severity of the claims "
-                  "it rests on")
+    return restate(
+        cid, (*eq26, *eq27, *lasalle),
+        all(r.verdict == "holds" for r in (eq26[0], eq27[0], lasalle[0])),
+        eq27[1].verdict in OK and lasalle[1].verdict in OK,
+        {"holds": "V_E is positive definite, non-increasing, and LaSalle gives E -> 0 for the "
+                  "printed law",
+         HAC: f"printed law: {eq27[0].id} {eq27[0].verdict}, {lasalle[0].id} "
+              f"{lasalle[0].verdict}; corrected law: {eq27[1].id} {eq27[1].verdict}, "
+              f"{lasalle[1].id} {lasalle[1].verdict}; V_E = E^2/2 is positive definite in E "
+              f"but only semidefinite in the state ({eq26[0].id}: {eq26[0].verdict})",
+         "fails": "V_E dot <= 0 fails for both laws or LaSalle does not apply"},
+        evidence=["sampled"], more={HAC: ["counterexample"], "fails": ["counterexample"]},
+        correction={"kind": "law change", "text": "with the corrected swing-up law V_E dot <= 0 "
+                    "and LaSalle gives E -> 0; 'positive definite' holds as a function of E "
+                    "only"})
 
 
 def _D_inputs(session: Session) -> tuple:
@@ -312,20 +266,18 @@ def decide_D(cid: str, eq28: ClaimResult, basin: runs.PendulumBasin,
              start_in_D: bool) -> ClaimResult:
     out_n = basin.n - basin.in_D["n"]
     out_conv = basin.n_converged - basin.in_D["n_converged"]
-    num = {"grid_starts_outside_D": out_n, "converged_outside_D": out_conv,
-           "section4_start_in_D": start_in_D}
-    if out_conv == 0 and eq28.verdict == "inconclusive":
-        return inconclusive_from(cid, (eq28,), ["sampled"], numbers=num)
-    if out_conv == 0 and eq28.verdict == "holds":
-        return record(cid, "holds", "no start outside D converges", evidence=["sampled"],
-                      numbers=num, rests=(eq28,))
-    return record(
-        cid, "fails",
-        f"D excludes the whole line thetadot = 0, yet {out_conv} of the {out_n} grid starts "
-        f"outside D converge to E = 0 under the corrected law ({basin.law}); the paper's own "
-        f"Section 4 start (thetadot = 0) is outside D ({eq28.id}: {eq28.verdict}); the "
-        "exception set of l.151 (the bottom at rest) is the right one",
-        evidence=["counterexample", "sampled"], numbers=num, rests=(eq28,),
+    return restate(
+        cid, (eq28,), out_conv == 0 and eq28.verdict == "holds", False,
+        {"holds": "no start outside D converges",
+         "fails": f"D excludes the whole line thetadot = 0, yet {out_conv} of the {out_n} grid "
+                  f"starts outside D converge to E = 0 under the corrected law ({basin.law}); "
+                  f"the paper's own Section 4 start (thetadot = 0) is outside D ({eq28.id}: "
+                  f"{eq28.verdict}); the exception set of l.151 (the bottom at rest) is the "
+                  "right one"},
+        open_=out_conv == 0 and eq28.verdict == "inconclusive", evidence=["sampled"],
+        more={"fails": ["counterexample"]},
+        numbers={"grid_starts_outside_D": out_n, "converged_outside_D": out_conv,
+                 "section4_start_in_D": start_in_D},
         severity="changes-a-conclusion" if not start_in_D else "cosmetic",
         severity_basis=("the paper's experiment starts outside D, so its LaSalle argument on "
                         "D does not cover its own experiment" if not start_in_D else
@@ -342,22 +294,14 @@ def decide_lasalle_D(cid: str, printed: ClaimResult, corrected: ClaimResult,
     if nD == 0:
         return record(cid, "inconclusive", "no grid start lies in D", evidence=["sampled"],
                       numbers=num, rests=rests)
-    if printed.verdict == "holds":
-        return record(cid, "holds", f"{printed.id} holds for the printed law",
-                      evidence=["simulated", "sampled"], numbers=num, rests=rests)
-    if corrected.verdict in OK and cD == nD:
-        return record(
-            cid, "holds-after-correction",
-            f"printed law: {printed.id} {printed.verdict}; corrected law: {corrected.id} "
-            f"{corrected.verdict}, and all {nD} grid starts in D converge to E = 0",
-            evidence=["simulated", "sampled"], numbers=num, rests=rests,
-            correction={"kind": "law change", "text": "corrected swing-up law, k_p = k_v = 0 "
-                        "((theta, thetadot) is then autonomous and {|E| <= c} is compact on "
-                        "S^1 x R)"})
-    if undecided(rests):
-        return inconclusive_from(cid, rests, ["simulated", "sampled"], numbers=num)
-    return record(cid, "fails", f"{printed.id}: {printed.verdict}; corrected: "
-                  f"{corrected.verdict}; {cD} of {nD} starts in D converge",
-                  evidence=["simulated", "sampled", "counterexample"], numbers=num,
-                  rests=rests, severity=worst_severity(rests),
-                  severity_basis="the severity of the claims it rests on")
+    return restate(
+        cid, rests, printed.verdict == "holds", corrected.verdict in OK and cD == nD,
+        {"holds": f"{printed.id} holds for the printed law",
+         HAC: f"printed law: {printed.id} {printed.verdict}; corrected law: {corrected.id} "
+              f"{corrected.verdict}, and all {nD} grid starts in D converge to E = 0",
+         "fails": f"{printed.id}: {printed.verdict}; corrected: {corrected.verdict}; {cD} of "
+                  f"{nD} starts in D converge"},
+        evidence=["simulated", "sampled"], more={"fails": ["counterexample"]}, numbers=num,
+        correction={"kind": "law change", "text": "corrected swing-up law, k_p = k_v = 0 "
+                    "((theta, thetadot) is then autonomous and {|E| <= c} is compact on "
+                    "S^1 x R)"})

@@ -8,14 +8,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.claims.prose.common import (
+    HAC,
     OK,
     claim,
-    inconclusive_from,
+    listing,
     per_law,
     record,
     rest,
+    restate,
     section4,
-    undecided,
+    tagged,
     worst_severity,
 )
 from analysis.claims.prose.heading import energy_at, start_lateral_velocity
@@ -106,18 +108,19 @@ def decide_fig3_total_energy(cid: str, traces: dict[str, EnergyTrace]) -> ClaimR
                     f"s of {n['t_final']:g} s, energy balance residual "
                     f"{n['balance_residual']:.2g}"
                     for law, n in num.items() if law != "tolerance")
-    if not p["balance_residual"] <= ENERGY_BALANCE_TOL:
-        return record(cid, "inconclusive", f"the energy balance does not close: {txt}",
-                      evidence=["simulated"], numbers=num)
-    if p["status"] == "completed" and p["t_end"] >= p["t_final"] * (1 - 1e-9):
-        return record(cid, "holds", f"the total energy is defined over the whole run: {txt}",
-                      evidence=["simulated"], numbers=num)
-    return record(cid, "fails", f"the total system energy of the paper's run cannot be "
-                  f"plotted over the experiment: {txt}", evidence=["simulated", "counterexample"],
-                  numbers=num, witness={"printed_run_end": {k: p[k] for k in (
-                      "status", "t_end", "E_total_end", "E_total_max")}},
-                  severity="changes-a-conclusion",
-                  severity_basis="the figure's energy curve ends where the run escapes")
+    balanced = p["balance_residual"] <= ENERGY_BALANCE_TOL
+    return restate(
+        cid, (), balanced and p["status"] == "completed"
+        and p["t_end"] >= p["t_final"] * (1 - 1e-9), False,
+        {"inconclusive": f"the energy balance does not close: {txt}",
+         "holds": f"the total energy is defined over the whole run: {txt}",
+         "fails": f"the total system energy of the paper's run cannot be plotted over the "
+                  f"experiment: {txt}"},
+        open_=not balanced, evidence=["simulated"], more={"fails": ["counterexample"]},
+        numbers=num, only={"fails": {"witness": {"printed_run_end": {k: p[k] for k in (
+            "status", "t_end", "E_total_end", "E_total_max")}}}},
+        severity="changes-a-conclusion",
+        severity_basis="the figure's energy curve ends where the run escapes")
 
 
 @claim("prose.s4_initial_state_admissible",
@@ -146,26 +149,32 @@ def decide_initial_state(cid: str, x8: dict[str, float], params) -> ClaimResult:
         severity_basis="the start would violate (9), the runs would not be of the model")
 
 
+def from_section4(cid: str, s4: dict[str, list[ClaimResult]], holds: str | None, fails: str,
+                  basis: str, note: str, tail: str = "", **kw) -> ClaimResult:
+    """A claim on what the Section 4 runs show, from their claims (law -> records):
+    ``holds`` if the printed law's all hold, else ``holds-after-correction`` if the corrected
+    law's do, else ``inconclusive`` if none fails.  ``holds``: that summary (default: the
+    rested verdicts); ``fails`` + the verdicts + ``tail``: a failure's, with ``note``."""
+    rests = tuple(r for rs in s4.values() for r in rs)
+    txt = listing(rests, lambda r: r.id)
+    return restate(
+        cid, rests, all(r.verdict == "holds" for r in s4["printed"]),
+        all(r.verdict == "holds" for r in s4["corrected"]),
+        {"holds": holds or txt, HAC: txt, "fails": f"{fails}: {txt}{tail}",
+         "inconclusive": f"no claim fails, not all hold: {txt}"},
+        open_=not any(r.verdict == "fails" for r in rests), evidence=["simulated"],
+        more={"fails": ["counterexample"]}, severity="changes-a-conclusion",
+        severity_basis=basis, correction={"kind": "law change", "text": "the corrected law"},
+        only={"fails": {"notes": [note]}}, **kw)
+
+
 def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
     """A figure's content claim from the Section 4 claims it shows (per law)."""
-    rests = tuple(r for rs in s4.values() for r in rs)
-    txt = "; ".join(f"{r.id}: {r.verdict}" for r in rests)
-    if all(r.verdict == "holds" for r in s4["printed"]):
-        return record(cid, "holds", txt, evidence=["simulated"], rests=rests)
-    if all(r.verdict == "holds" for r in s4["corrected"]):
-        return record(cid, "holds-after-correction", txt, evidence=["simulated"], rests=rests,
-                      correction={"kind": "law change", "text": "the corrected law"})
-    if not any(r.verdict == "fails" for r in rests):
-        return record(cid, "inconclusive", f"no claim fails, not all hold: {txt}",
-                      evidence=["simulated"], rests=rests)
-    return record(cid, "fails",
-                  f"the reproduced runs do not show what the caption implies: {txt}",
-                  evidence=["simulated", "counterexample"], rests=rests,
-                  severity="changes-a-conclusion",
-                  severity_basis="the figure is the paper's evidence of effectiveness",
-                  notes=["The paper's figure is empty (\\includegraphics{ }); a comparison with "
-                         "it is not possible. The suite's reproduction is in the simulate "
-                         "section."])
+    return from_section4(
+        cid, s4, None, "the reproduced runs do not show what the caption implies",
+        "the figure is the paper's evidence of effectiveness",
+        "The paper's figure is empty (\\includegraphics{ }); a comparison with it is not "
+        "possible. The suite's reproduction is in the simulate section.")
 
 
 decide_fig2 = claim(
@@ -190,17 +199,16 @@ def decide_pd_break(cid: str, eq27: tuple[ClaimResult, ClaimResult]) -> ClaimRes
     if any(f is None for f in frac):
         return record(cid, "inconclusive", "no with-PD sign check in lyapunov.eq27",
                       evidence=["sampled"], numbers=num, rests=eq27)
-    if any(f > 0 for f in frac):
-        return record(
-            cid, "holds",
-            "with the PD terms V_E dot > 0 on "
-            + ", ".join(f"{100 * v['violation_fraction']:.0f} % ({law}, max "
-                        f"{v['max_vdot']:.3g})" for law, v in pd.items())
-            + " of the sampled states: the energy argument no longer applies, as the paper "
-              "concedes", evidence=["sampled", "counterexample"], numbers=num, rests=eq27)
-    return record(cid, "fails", "V_E dot <= 0 at every sample even with the PD terms",
-                  evidence=["sampled"], numbers=num, rests=eq27, severity="cosmetic",
-                  severity_basis="the paper would merely have missed an easier proof")
+    return restate(
+        cid, eq27, any(f > 0 for f in frac), False,
+        {"holds": "with the PD terms V_E dot > 0 on "
+                  + ", ".join(f"{100 * v['violation_fraction']:.0f} % ({law}, max "
+                              f"{v['max_vdot']:.3g})" for law, v in pd.items())
+                  + " of the sampled states: the energy argument no longer applies, as the "
+                    "paper concedes",
+         "fails": "V_E dot <= 0 at every sample even with the PD terms"},
+        open_=False, evidence=["sampled"], more={"holds": ["counterexample"]}, numbers=num,
+        severity="cosmetic", severity_basis="the paper would merely have missed an easier proof")
 
 
 @claim("prose.s5_heading_tends_to_constant",
@@ -209,23 +217,21 @@ def decide_pd_break(cid: str, eq27: tuple[ClaimResult, ClaimResult]) -> ClaimRes
 def decide_heading_constant(cid: str, eq43: ClaimResult, hybrid: ClaimResult) -> ClaimResult:
     off = eq43.numbers.get("max_psi_d_ddot_off_ray")
     num = {"max_psi_d_ddot_aligned_not_on_ray": off, "tolerance": PSI_D_DDOT_TOL}
-    rests = (eq43, hybrid)
     if off is None:
         return record(cid, "inconclusive", "lyapunov.eq43_46 has no off-ray psi_d ddot",
-                      evidence=["sampled"], numbers=num, rests=rests)
-    if off <= PSI_D_DDOT_TOL:
-        return record(cid, "holds", "psi_d ddot vanishes wherever (46) holds",
-                      evidence=["sampled"], numbers=num, rests=rests)
-    return record(
-        cid, "fails",
-        f"(46) makes psi_d dot = 0 but not psi_d ddot: with psi = psi_d and (46) at an instant "
-        f"psi_d ddot reaches {off:.3g} rad/s^2 ({eq43.id}); and psi_d dot -> 0 alone does not "
-        f"make psi converge; as an outcome psi does settle in the working corrected design "
-        f"({hybrid.id}: {hybrid.verdict})",
-        evidence=["counterexample", "sampled", "simulated"], numbers=num, rests=rests,
-        severity="cosmetic" if hybrid.verdict == "holds" else "changes-a-conclusion",
+                      evidence=["sampled"], numbers=num, rests=(eq43, hybrid))
+    works = hybrid.verdict == "holds"
+    return restate(
+        cid, (eq43, hybrid), off <= PSI_D_DDOT_TOL, False,
+        {"holds": "psi_d ddot vanishes wherever (46) holds",
+         "fails": f"(46) makes psi_d dot = 0 but not psi_d ddot: with psi = psi_d and (46) at an "
+                  f"instant psi_d ddot reaches {off:.3g} rad/s^2 ({eq43.id}); and psi_d dot -> 0 "
+                  f"alone does not make psi converge; as an outcome psi does settle in the "
+                  f"working corrected design ({hybrid.id}: {hybrid.verdict})"},
+        open_=False, evidence=["sampled"], more={"fails": ["counterexample", "simulated"]},
+        numbers=num, severity="cosmetic" if works else "changes-a-conclusion",
         severity_basis=("the inference is invalid but its conclusion holds in the working "
-                        "design" if hybrid.verdict == "holds" else
+                        "design" if works else
                         "the inference is invalid and no run shows the conclusion"))
 
 
@@ -235,30 +241,21 @@ def decide_heading_constant(cid: str, eq43: ClaimResult, hybrid: ClaimResult) ->
                         rest(session, "model.cartpole_limit")))
 def decide_reduction(cid: str, eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
                      cartpole: ClaimResult) -> ClaimResult:
-    rests = (*eq51, ray, cartpole)
-    txt = "; ".join(f"{r.id}{' [' + r.law + ']' if r.law else ''}: {r.verdict}" for r in rests)
-    notes = ["'One dimension' is loose: the reduced system is (s, theta), 4 states; 'at "
-             "steady state' means on the invariant ray, not at an equilibrium."]
-    if eq51[0].verdict == "holds":
-        return record(cid, "holds", txt, evidence=["sampled", "symbolic"], rests=rests,
-                      notes=notes)
-    if ray.verdict in OK and cartpole.verdict == "holds":
-        corr = ray.correction or {}
-        return record(
-            cid, "holds-after-correction",
-            f"(51) as printed does not follow; the corrected reduction on the ray (s > 0) "
-            f"does, and it is a cart-pole: {txt}",
-            evidence=["sampled", "symbolic"], rests=rests, notes=notes,
-            correction={"kind": "restricted claim", "record": ray.id,
-                        "text": "restricted to the invariant ray s > 0, with the equation that "
-                                "does follow from (40) there (recorded by lyapunov.eq51 and "
-                                "floquet.eq51_reduction) in place of the printed (51)"
-                                + (f"; {corr['text']}" if corr.get("text") else "")})
-    if undecided(rests):
-        return inconclusive_from(cid, rests, ["sampled", "symbolic"], notes=notes)
-    return record(cid, "fails", txt, evidence=["sampled", "symbolic"], rests=rests, notes=notes,
-                  severity=worst_severity(rests), severity_basis="the severity of the claims "
-                  "it rests on")
+    txt, corr = listing((*eq51, ray, cartpole), tagged), ray.correction or {}
+    return restate(
+        cid, (*eq51, ray, cartpole), eq51[0].verdict == "holds",
+        ray.verdict in OK and cartpole.verdict == "holds",
+        {"holds": txt, "fails": txt,
+         HAC: f"(51) as printed does not follow; the corrected reduction on the ray (s > 0) "
+              f"does, and it is a cart-pole: {txt}"},
+        evidence=["sampled", "symbolic"],
+        correction={"kind": "restricted claim", "record": ray.id,
+                    "text": "restricted to the invariant ray s > 0, with the equation that does "
+                            "follow from (40) there (recorded by lyapunov.eq51 and "
+                            "floquet.eq51_reduction) in place of the printed (51)"
+                            + (f"; {corr['text']}" if corr.get("text") else "")},
+        notes=["'One dimension' is loose: the reduced system is (s, theta), 4 states; 'at "
+               "steady state' means on the invariant ray, not at an equilibrium."])
 
 
 @claim("prose.s5_stability_by_floquet_chung_hauser",
@@ -280,17 +277,14 @@ def decide_floquet(cid: str, ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
                          rest(session, "lyapunov.eq51", "printed"),
                          rest(session, "floquet.chung_hauser")),))
 def decide_argument(cid: str, links: tuple[ClaimResult, ...]) -> ClaimResult:
-    txt = "; ".join(f"{r.id}{' [' + r.law + ']' if r.law else ''}: {r.verdict}" for r in links)
-    failing = [r for r in links if r.verdict == "fails"]
-    if failing:
-        return record(cid, "fails", f"{len(failing)} of {len(links)} links fail: {txt}",
-                      evidence=["sampled", "simulated"], rests=links,
-                      numbers={"failing_links": [r.id for r in failing]},
-                      severity="changes-a-conclusion",
-                      severity_basis="a chain of inferences with a failing link proves nothing",
-                      notes=["The argument also never shows that the ray is reached, nor "
-                             "treats s < 0 or the catch."])
-    if all(r.verdict == "holds" for r in links):
-        return record(cid, "holds", txt, evidence=["sampled", "simulated"], rests=links)
-    return record(cid, "inconclusive", f"no link fails, not all hold: {txt}",
-                  evidence=["sampled", "simulated"], rests=links)
+    txt = listing(links, tagged)
+    failing = [r.id for r in links if r.verdict == "fails"]
+    return restate(
+        cid, links, all(r.verdict == "holds" for r in links), False,
+        {"holds": txt, "inconclusive": f"no link fails, not all hold: {txt}",
+         "fails": f"{len(failing)} of {len(links)} links fail: {txt}"},
+        open_=not failing, evidence=["sampled", "simulated"], severity="changes-a-conclusion",
+        severity_basis="a chain of inferences with a failing link proves nothing",
+        only={"fails": {"numbers": {"failing_links": failing}, "notes": [
+            "The argument also never shows that the ray is reached, nor treats s < 0 or the "
+            "catch."]}})

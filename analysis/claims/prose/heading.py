@@ -6,17 +6,8 @@ import math
 
 import sympy as sp
 
-from analysis.claims.prose.common import (
-    OK,
-    S4_SINGULAR,
-    claim,
-    inconclusive_from,
-    per_law,
-    record,
-    rest,
-    undecided,
-    worst_severity,
-)
+from analysis.claims.prose import common as pc
+from analysis.claims.prose.common import HAC, OK, S4_SINGULAR, claim, per_law, record, rest, restate
 from analysis.claims.registry import ClaimResult, Session
 from analysis.numerics.highprec import reevaluate
 from analysis.studies import prose as pst
@@ -53,14 +44,14 @@ def decide_pd_regulate(cid: str, s4: tuple[ClaimResult, ClaimResult],
                                       "regulated (the final heading is free)"})
     reg = [(r.numbers.get("parts") or {}).get("regulation", r.verdict) for r in damped]
     dtxt = f"{txt}; critically damped regulation: {reg[0]} / {reg[1]}"
-    if any(r.verdict == "inconclusive" for r in s4) or "inconclusive" in reg:
-        return record(cid, "inconclusive",
-                      f"{dtxt}: the runs stop (bound or singular radius) before the claim is "
-                      "decided, and none reaches the origin regulated",
-                      evidence=["simulated"], rests=rests)
-    return record(cid, "fails", dtxt, evidence=["simulated", "counterexample"], rests=rests,
-                  severity="changes-a-conclusion",
-                  severity_basis="no run with the paper's structure reaches the origin")
+    return restate(
+        cid, rests, False, False,
+        {"inconclusive": f"{dtxt}: the runs stop (bound or singular radius) before the claim "
+                         "is decided, and none reaches the origin regulated", "fails": dtxt},
+        open_=any(r.verdict == "inconclusive" for r in s4) or "inconclusive" in reg,
+        evidence=["simulated"], more={"fails": ["counterexample"]},
+        severity="changes-a-conclusion",
+        severity_basis="no run with the paper's structure reaches the origin")
 
 
 @claim("prose.s3_F_alone_cannot_regulate",
@@ -96,30 +87,28 @@ def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
     hp = reevaluate(AIM_EXPR, {s.psi: x0["psi"], s.x: x0["x"], s.y: x0["y"]},
                     double=track.aimed_away_t0)
     rec = hp.record(">=0")  # "always aiming away": cos(psi - atan2) >= 0
-    num = {"cos_aim_t0": track.aimed_away_t0, "e_p0": track.e_p0,
-           "aimed_away_share_of_samples": track.aimed_away_share, "run_law": track.law,
-           "run_status": track.status, "run_t_end": track.t_end, "run": track.run}
-    if track.aimed_away_t0 >= 0 and track.aimed_away_share == 1.0:
-        return record(cid, "holds", "the robot is aimed away from the origin at every sample",
-                      evidence=["sampled", "simulated"], numbers=num, rests=(eq35,))
-    if not rec["sign_survives"]:
-        return record(cid, "inconclusive", "the sign at t = 0 does not survive 50 digits",
-                      evidence=["counterexample"], numbers=num, rests=(eq35,),
-                      high_precision=rec)
-    return record(
-        cid, "fails",
-        f"at the Section 4 start cos(psi - atan2(y, x)) = {track.aimed_away_t0:.4g} (50 digits: "
-        f"{rec['value'][:12]}), e_p = {track.e_p0:.4g} m: the robot is aimed towards the "
-        f"origin; along the {track.law} run it is aimed away on "
-        f"{100 * track.aimed_away_share:.1f} % of the samples; (31) fixes psi_d only modulo pi "
-        f"({eq35.id}: {eq35.verdict})",
-        evidence=["counterexample", "simulated"], numbers=num, rests=(eq35,),
-        witness={"state": x0, "cos_aim": track.aimed_away_t0}, high_precision=rec,
+    return restate(
+        cid, (eq35,), track.aimed_away_t0 >= 0 and track.aimed_away_share == 1.0, False,
+        {"holds": "the robot is aimed away from the origin at every sample",
+         "inconclusive": "the sign at t = 0 does not survive 50 digits",
+         "fails": f"at the Section 4 start cos(psi - atan2(y, x)) = {track.aimed_away_t0:.4g} "
+                  f"(50 digits: {rec['value'][:12]}), e_p = {track.e_p0:.4g} m: the robot is "
+                  f"aimed towards the origin; along the {track.law} run it is aimed away on "
+                  f"{100 * track.aimed_away_share:.1f} % of the samples; (31) fixes psi_d only "
+                  f"modulo pi ({eq35.id}: {eq35.verdict})"},
+        open_=not rec["sign_survives"], evidence=[],
+        more={"holds": ["sampled", "simulated"], "inconclusive": ["counterexample"],
+              "fails": ["counterexample", "simulated"]},
+        numbers=pc.attrs(track, "cos_aim_t0=aimed_away_t0 e_p0 aimed_away_share_of_samples="
+                         "aimed_away_share run_law=law run_status=status run_t_end=t_end run"),
+        only={"inconclusive": {"high_precision": rec},
+              "fails": {"witness": {"state": x0, "cos_aim": track.aimed_away_t0},
+                        "high_precision": rec, "notes": [
+                            "Holds after restriction: psi_d = atan2(y, x) points away, and psi "
+                            "follows it after the heading transient."]}},
         severity="changes-a-conclusion",
         severity_basis=(f"Section 5 assumes the aligned ray (e_p = s > 0); the paper's own start "
-                        f"has e_p = {track.e_p0:.3g} m < 0"),
-        notes=["Holds after restriction: psi_d = atan2(y, x) points away, and psi follows it "
-               "after the heading transient."])
+                        f"has e_p = {track.e_p0:.3g} m < 0"))
 
 
 @claim("prose.s3_heading_converges_asymptotically",
@@ -128,38 +117,31 @@ def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
 def decide_heading(cid: str, eq39: tuple[ClaimResult, ClaimResult],
                    eq38: tuple[ClaimResult, ClaimResult],
                    track: runs.HeadingTrack) -> ClaimResult:
-    rests = (*eq39, *eq38)
-    num = {"closed_form_max_dev": track.closed_form_max_dev, "tolerance": HEADING_TOL,
-           "e0": track.e0, "e0_dot": track.e0_dot, "final_error": track.final_error,
-           "run_status": track.status, "run_t_end": track.t_end,
-           "final_distance": track.final_distance, "run": track.run}
-    notes = ["Sec. 5, l.248 restates this claim ('we have also shown that the actual "
-             "orientation asymptotically converges'); it is judged here once."]
-    if eq39[0].verdict == "holds" and eq38[0].verdict == "holds":
-        return record(cid, "holds", "V_psi dot <= 0 and LaSalle hold for the printed law",
-                      evidence=["sampled"], numbers=num, rests=rests, notes=notes)
-    if eq39[1].verdict in OK and track.closed_form_max_dev <= HEADING_TOL:
-        return record(
-            cid, "holds-after-correction",
-            f"printed law: {eq38[0].id} {eq38[0].verdict}, {eq39[0].id} {eq39[0].verdict}; "
-            f"corrected law: the heading error follows e'' + k_psidot e' + k_psi e = 0 exactly "
-            f"(max deviation from the closed form {track.closed_form_max_dev:.2g} rad along "
-            f"the Section 4 run), so it converges exponentially while the solution exists; "
-            f"that run stops ({track.status}; outcome "
-            f"{(track.run or {}).get('outcome', 'not classified')}) at t = {track.t_end:.4g} s, "
-            f"{track.final_distance:.3g} m from the origin, with e_psi = "
-            f"{track.final_error:.3g} rad",
-            evidence=["sampled", "simulated"], numbers=num, rests=rests, notes=notes,
-            correction={"kind": "law change", "text": "corrected torque (38) with the psi_d "
-                        "ddot feed-forward and the yaw coupling; convergence holds while "
-                        "r > 0 (the desired heading is undefined at the origin)"})
-    if undecided(rests) and track.closed_form_max_dev <= HEADING_TOL:
-        return inconclusive_from(cid, rests, ["sampled", "simulated"], numbers=num, notes=notes)
-    return record(cid, "fails", f"printed: {eq39[0].verdict}; corrected: {eq39[1].verdict}, "
-                  f"closed-form deviation {track.closed_form_max_dev:.3g} rad",
-                  evidence=["sampled", "simulated"], numbers=num, rests=rests, notes=notes,
-                  severity=worst_severity(rests), severity_basis="the severity of the claims "
-                  "it rests on")
+    rests, exact = (*eq39, *eq38), track.closed_form_max_dev <= HEADING_TOL
+    return restate(
+        cid, rests, eq39[0].verdict == "holds" and eq38[0].verdict == "holds",
+        eq39[1].verdict in OK and exact,
+        {"holds": "V_psi dot <= 0 and LaSalle hold for the printed law",
+         HAC: f"printed law: {eq38[0].id} {eq38[0].verdict}, {eq39[0].id} {eq39[0].verdict}; "
+              f"corrected law: the heading error follows e'' + k_psidot e' + k_psi e = 0 "
+              f"exactly (max deviation from the closed form {track.closed_form_max_dev:.2g} "
+              f"rad along the Section 4 run), so it converges exponentially while the solution "
+              f"exists; that run stops ({track.status}; outcome "
+              f"{(track.run or {}).get('outcome', 'not classified')}) at t = "
+              f"{track.t_end:.4g} s, {track.final_distance:.3g} m from the origin, with e_psi = "
+              f"{track.final_error:.3g} rad",
+         "fails": f"printed: {eq39[0].verdict}; corrected: {eq39[1].verdict}, closed-form "
+                  f"deviation {track.closed_form_max_dev:.3g} rad"},
+        open_=pc.undecided(rests) and exact, evidence=["sampled"],
+        more={v: ["simulated"] for v in (HAC, "inconclusive", "fails")},
+        numbers={"closed_form_max_dev": track.closed_form_max_dev, "tolerance": HEADING_TOL,
+                 **pc.attrs(track, "e0 e0_dot final_error run_status=status run_t_end=t_end "
+                            "final_distance run")},
+        correction={"kind": "law change", "text": "corrected torque (38) with the psi_d ddot "
+                    "feed-forward and the yaw coupling; convergence holds while r > 0 (the "
+                    "desired heading is undefined at the origin)"},
+        notes=["Sec. 5, l.248 restates this claim ('we have also shown that the actual "
+               "orientation asymptotically converges'); it is judged here once."])
 
 
 def _vpsi_inputs(session: Session) -> tuple:
@@ -177,29 +159,24 @@ def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
     if printed_w.nsd and printed_w.positive_definite_V:
         return record(cid, "holds", f"with (36) V dot = {printed_w.vdot} <= 0",
                       evidence=["symbolic"], numbers=num, rests=rests)
-    hp = None
-    if printed_w.witness:
+    hp, w = None, printed_w.witness
+    if w:
         e, ed = pst.HEADING_SYMBOLS
-        hp = reevaluate(printed_w.expr, {e: printed_w.witness["e"], ed: 1.0},
-                        double=printed_w.witness["vdot"]).record("<=0")
-    if unit_w.nsd:
-        return record(
-            cid, "holds-after-correction",
-            f"V_psi > 0 for positive gains, but with (36) as printed and the closed heading "
-            f"loop V dot = {printed_w.vdot} is indefinite unless k_psidot = 1 (e.g. V dot = "
-            f"{printed_w.witness.get('vdot')} at (e, e') = ({printed_w.witness.get('e')}, 1)); "
-            f"with the unit weight that (37) differentiates V dot = {unit_w.vdot} <= 0",
-            evidence=["symbolic", "counterexample"], numbers=num, rests=rests,
-            witness=printed_w.witness, high_precision=hp,
-            correction={"kind": "typo", "text": "a typo-level change of a weight: V_psi = "
-                        "1/2 k_psi e^2 + 1/2 e'^2 (unit weight on the rate term, the function "
-                        "(37) differentiates)"})
-    return record(cid, "fails", f"V dot = {printed_w.vdot} (36) and {unit_w.vdot} (unit "
-                  "weight): neither is negative semidefinite",
-                  evidence=["symbolic", "counterexample"], numbers=num, rests=rests,
-                  witness=printed_w.witness, high_precision=hp,
-                  severity="changes-a-conclusion", severity_basis="no Lyapunov argument for "
-                  "the heading loop remains")
+        hp = reevaluate(printed_w.expr, {e: w["e"], ed: 1.0}, double=w["vdot"]).record("<=0")
+    return restate(
+        cid, rests, False, unit_w.nsd,
+        {HAC: f"V_psi > 0 for positive gains, but with (36) as printed and the closed heading "
+              f"loop V dot = {printed_w.vdot} is indefinite unless k_psidot = 1 (e.g. V dot = "
+              f"{w.get('vdot')} at (e, e') = ({w.get('e')}, 1)); with the unit weight that "
+              f"(37) differentiates V dot = {unit_w.vdot} <= 0",
+         "fails": f"V dot = {printed_w.vdot} (36) and {unit_w.vdot} (unit weight): neither is "
+                  "negative semidefinite"},
+        open_=False, evidence=["symbolic", "counterexample"], numbers=num, witness=w,
+        high_precision=hp, severity="changes-a-conclusion",
+        severity_basis="no Lyapunov argument for the heading loop remains",
+        correction={"kind": "typo", "text": "a typo-level change of a weight: V_psi = 1/2 k_psi "
+                    "e^2 + 1/2 e'^2 (unit weight on the rate term, the function (37) "
+                    "differentiates)"})
 
 
 def _critical_inputs(session: Session) -> tuple:
@@ -214,29 +191,28 @@ def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
                     s4: ClaimResult) -> ClaimResult:
     crossing = next((c for c in cc.crossings if c["t_cross"] is not None), None)
     num = {"lambda": cc.lam, "solution_verified": cc.solution_ok, "starts": cc.crossings}
-    rests = (damped, s4)
     if crossing is None:
         return record(cid, "holds", "no critically damped start crosses the origin",
-                      evidence=["symbolic"], numbers=num, rests=rests)
+                      evidence=["symbolic"], numbers=num, rests=(damped, s4))
     t, lam, s0, s0d = pst.CROSS_SYMBOLS
     hp = reevaluate(cc.speed_expr, {t: crossing["t_cross"], lam: cc.lam, s0: crossing["s0"],
                                     s0d: crossing["s0_dot"]},
                     double=crossing["speed_at_cross"]).record("==0")
-    if not hp["sign_survives"]:
-        return record(cid, "inconclusive", "the crossing speed vanishes in 50 digits",
-                      evidence=["counterexample"], numbers=num, rests=rests, high_precision=hp)
-    return record(
-        cid, "fails",
-        f"critical damping s'' + 2 lam s' + lam^2 s = 0 (lam = sqrt(k_p/M_eff) = {cc.lam:.4g} "
-        f"1/s) has s(t) = (s0 + (s0' + lam s0) t) e^(-lam t) (verified: {cc.solution_ok}); "
-        f"from s0 = {crossing['s0']:g} m, s0' = {crossing['s0_dot']:.4g} m/s it reaches the "
-        f"origin at t = {crossing['t_cross']:.4g} s with speed {crossing['speed_at_cross']:.4g} "
-        f"m/s (50 digits: {hp['value'][:12]}): critical damping alone does not prevent "
-        f"crossing the origin with nonzero speed (it also needs s0' > -lam s0); at the Section "
-        f"4 start with critical gains: {damped.id} {damped.verdict}; with the paper's "
-        f"under-damped gains: {s4.id} {s4.verdict}",
-        evidence=["symbolic", "counterexample", "simulated"], numbers=num, rests=rests,
-        witness=crossing, high_precision=hp, severity="changes-a-conclusion",
+    return restate(
+        cid, (damped, s4), False, False,
+        {"inconclusive": "the crossing speed vanishes in 50 digits",
+         "fails": f"critical damping s'' + 2 lam s' + lam^2 s = 0 (lam = sqrt(k_p/M_eff) = "
+                  f"{cc.lam:.4g} 1/s) has s(t) = (s0 + (s0' + lam s0) t) e^(-lam t) (verified: "
+                  f"{cc.solution_ok}); from s0 = {crossing['s0']:g} m, s0' = "
+                  f"{crossing['s0_dot']:.4g} m/s it reaches the origin at t = "
+                  f"{crossing['t_cross']:.4g} s with speed {crossing['speed_at_cross']:.4g} m/s "
+                  f"(50 digits: {hp['value'][:12]}): critical damping alone does not prevent "
+                  f"crossing the origin with nonzero speed (it also needs s0' > -lam s0); at "
+                  f"the Section 4 start with critical gains: {damped.id} {damped.verdict}; "
+                  f"with the paper's under-damped gains: {s4.id} {s4.verdict}"},
+        open_=not hp["sign_survives"], evidence=["counterexample"],
+        more={"fails": ["symbolic", "simulated"]}, numbers=num, high_precision=hp,
+        only={"fails": {"witness": crossing}}, severity="changes-a-conclusion",
         severity_basis="the only gain condition the paper states does not guarantee the "
                        "well-posedness it is stated for")
 
@@ -255,7 +231,7 @@ def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: C
         return record(cid, "holds", f"zeta in {zeta} >= 1", evidence=["symbolic"],
                       rests=rests)
     if damping.verdict == "inconclusive":
-        return inconclusive_from(cid, (damping,), ["symbolic"])
+        return restate(cid, (damping,), False, False, {}, evidence=["symbolic"])
     s_st, d_st = s4.numbers.get("status"), damped.numbers.get("status")
     differ = s4.verdict != damped.verdict or s_st != d_st
     return record(
