@@ -14,25 +14,8 @@ defined here (abstract, introduction), in :mod:`analysis.claims.prose.energy`,
 
 from __future__ import annotations
 
-from analysis.claims.prose import energy as prose_s3  # noqa: F401  (their @register)
-from analysis.claims.prose import experiment as prose_s5  # noqa: F401
-from analysis.claims.prose import heading as prose_s3b  # noqa: F401
-from analysis.claims.prose.common import (
-    HAC,
-    NOT_REGISTERED,
-    OK,
-    PROSE,
-    S4_SINGULAR,
-    attrs,
-    claim,
-    listing,
-    per_law,
-    record,
-    rest,
-    restate,
-    section4,
-    tagged,
-)
+from analysis.claims.prose import common as pc
+from analysis.claims.prose.common import HAC, NOT_REGISTERED, OK, claim, record, rest, restate
 from analysis.claims.prose.energy import paper_has_catch
 from analysis.claims.prose.experiment import from_section4
 from analysis.claims.prose.heading import energy_at
@@ -57,7 +40,7 @@ HEADLINE_IDS: tuple[str, ...] = (
     "prose.s5_stability_by_floquet_chung_hauser",
 )
 
-ORDER: tuple[str, ...] = tuple(PROSE)
+ORDER: tuple[str, ...] = tuple(pc.PROSE)
 """Every registered prose claim id, in the paper's order."""
 __all__ = ["HEADLINE_IDS", "NOT_REGISTERED", "ORDER", "run_claims"]
 
@@ -79,7 +62,7 @@ def _swing_up_and_regulate_inputs(session: Session) -> tuple:
 def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
                                  hybrid_damped: ClaimResult) -> ClaimResult:
     """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims."""
-    txt, h = listing(s4.values(), lambda r: r.id), hybrid_damped
+    txt, h = pc.listing(s4.values(), lambda r: r.id), hybrid_damped
     return restate(
         cid, (*s4.values(), h),
         s4["printed.upright"].verdict == "holds" and s4["printed.regulation"].verdict == "holds",
@@ -134,7 +117,7 @@ def _static_regulates_inputs(session: Session) -> tuple:
     n_starts = 4 if session.quick else 20
     return (pst.law_time_invariance("printed"),
             brockett_gap(session.config.params, n_starts=n_starts),
-            rest(session, S4_SINGULAR))
+            rest(session, pc.S4_SINGULAR))
 
 
 @claim("prose.abstract_static_law_regulates", _static_regulates_inputs)
@@ -151,7 +134,7 @@ def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
         f"{gap.min_distance:.3g} (analytic bound {gap.bound:.3g}); the paper's law reaches the "
         f"goal region only through its singularity ({well_posed.id}: {well_posed.verdict})",
         evidence=["symbolic", "sampled"], rests=(well_posed,),
-        numbers={"psi_d_limits_at_goal": ti.psi_d_limits, **attrs(
+        numbers={"psi_d_limits_at_goal": ti.psi_d_limits, **pc.attrs(
             gap, "brockett_min_distance=min_distance brockett_bound=bound eta radius n_starts")},
         severity="changes-a-conclusion",
         severity_basis="a static stabiliser of the goal needs a discontinuity or a switch "
@@ -159,7 +142,7 @@ def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
 
 
 @claim("prose.abstract_effectiveness_demonstrated",
-       lambda session: (section4(session, (
+       lambda session: (pc.section4(session, (
            "bounded|well_posed", "avoids_singularity|well_posed",
            "heading_converges|well_posed", "swing_up", "upright", "regulation")),))
 def decide_effectiveness(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
@@ -217,7 +200,7 @@ def decide_linear_catch(cid: str, has_catch: bool, linear: ClaimResult, hybrid: 
     """``hybrid``: the hybrid run of the paper's design if it has a catch
     (``roa.hybrid.section4``), else the corrected design with a catch
     (``roa.hybrid.critically_damped``)."""
-    txt, works = listing((linear, hybrid), lambda r: r.id), hybrid.verdict == "holds"
+    txt, works = pc.listing((linear, hybrid), lambda r: r.id), hybrid.verdict == "holds"
     return restate(
         cid, (linear, hybrid), has_catch and works,
         not has_catch and linear.verdict in OK and works,
@@ -265,12 +248,12 @@ def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
 
 
 @claim("prose.intro_energy_square_lyapunov",
-       lambda session: (per_law(session, "lyapunov.eq27"),
-                        per_law(session, "simulate.swing_up_only.{law}.energy")))
+       lambda session: (pc.per_law(session, "lyapunov.eq27"),
+                        pc.per_law(session, "simulate.swing_up_only.{law}.energy")))
 def decide_energy_square(cid: str, eq27: tuple[ClaimResult, ClaimResult],
                          runs_: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     """Pairs (printed, corrected): ``lyapunov.eq27`` and ``simulate.swing_up_only.*``."""
-    txt = listing((*eq27, *runs_), tagged)
+    txt = pc.listing((*eq27, *runs_), pc.tagged)
     return restate(
         cid, (*eq27, *runs_), eq27[0].verdict == "holds" and runs_[0].verdict == "holds",
         eq27[1].verdict in OK and runs_[1].verdict == "holds",
@@ -302,7 +285,7 @@ def decide_not_stabilising(cid: str, spec: pst.EquilibriumSpectrum, esc: runs.Up
         if ok else f"the equilibrium is {spec.kind} (max Re {spec.max_real:.3g})",
         evidence=["symbolic", "simulated"],
         numbers={"jacobian": spec.jacobian, "eigenvalues": [str(e) for e in spec.eigenvalues],
-                 "kind": spec.kind, "decoupled": spec.coupling_zero, "escape": attrs(
+                 "kind": spec.kind, "decoupled": spec.coupling_zero, "escape": pc.attrs(
                      esc, "start E0=energy_initial t_leave radius max_abs_theta "
                      "full_revolution=revolution")},
         severity="changes-a-conclusion",

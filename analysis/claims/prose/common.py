@@ -32,156 +32,148 @@ HAC = "holds-after-correction"
 OK = ("holds", HAC)
 """Verdicts that count as "the statement is right (possibly after its correction)"."""
 
-# id -> (the paper's words, where, equations)
-PROSE: dict[str, tuple[str, str, tuple[str, ...]]] = {
+# id -> (the paper's words, where, its equations separated by spaces)
+PROSE: dict[str, tuple[str, str, str]] = {
     "prose.abstract_swing_up_and_regulate": (
         "we propose a nonlinear control strategy for swinging up a pendulum to its upright "
-        "equilibrium position by shaping its swinging energy along with regulating the cart "
-        "to a desired location", "Abstract, l.27 (restated Sec. 3, l.126)",
-        ("20", "24", "30", "38", "40", "41", "42")),
+        "equilibrium position by shaping its swinging energy along with regulating the cart to a "
+        "desired location", "Abstract, l.27 (restated Sec. 3, l.126)", "20 24 30 38 40 41 42"),
     "prose.abstract_nonholonomic_planar_base": (
         "the present system is allowed to move in the x-y plane with a nonholonomic consraint "
-        "that its allowable velocity is only along its orientation", "Abstract, l.27",
-        ("9", "10", "11")),
+        "that its allowable velocity is only along its orientation", "Abstract, l.27", "9 10 11"),
     "prose.abstract_time_invariant_law": (
         "A simple time invariant control law has been presented", "Abstract, l.27",
-        ("24", "30", "31", "32", "33", "34", "35", "38", "40", "41", "42")),
+        "24 30 31 32 33 34 35 38 40 41 42"),
     "prose.abstract_static_law_regulates": (
         "A simple time invariant control law has been presented [...] Most of the controllers "
         "that are derived for nonholonomic systems are either time dependent or at kinematic "
         "level -- read as: this static law achieves the regulation task",
-        "Abstract, l.27, with Introduction, l.31", ("31", "38", "40")),
+        "Abstract, l.27, with Introduction, l.31", "31 38 40"),
     "prose.abstract_effectiveness_demonstrated": (
         "its effectiveness has been demonstrated using numerical experiments",
-        "Abstract, l.27 (data of Sec. 4, l.227)", ("20", "24", "30", "38", "40")),
+        "Abstract, l.27 (data of Sec. 4, l.227)", "20 24 30 38 40"),
     "prose.intro_energy_shaping_almost_all_ic": (
-        "This ensures bringing the states of the system close to the desire states from "
-        "almost all initial conditions", "Introduction, l.33", ("20", "24", "30", "40")),
+        "This ensures bringing the states of the system close to the desire states from almost "
+        "all initial conditions", "Introduction, l.33", "20 24 30 40"),
     "prose.intro_linear_catch": (
         "Once the system is put in the orbit (of that particular energy level), a linear "
         "controller is implemented once the states of the system come close to the desired "
-        "states. [...] Therefore, a need to use a linear controller near the unstable "
-        "equilibrium point arises", "Introduction, l.33", ("16", "17", "18", "19")),
+        "states. [...] Therefore, a need to use a linear controller near the unstable equilibrium "
+        "point arises", "Introduction, l.33", "16 17 18 19"),
     "prose.intro_E0_is_homoclinic": (
         "the energy of the whole system is converged to this energy level, which basically is "
-        "same as bringing the states of the system onto a homoclinic orbit which starts and "
-        "ends at the same unstable equilibrium point", "Introduction, l.33", ("20",)),
+        "same as bringing the states of the system onto a homoclinic orbit which starts and ends "
+        "at the same unstable equilibrium point", "Introduction, l.33", "20"),
     "prose.intro_energy_square_lyapunov": (
-        "A lyapunov function can be constructed by taking the square of the error in the "
-        "desired energy and by deriving a control law based on the error in the energy, it "
-        "can be shown that the error asymptotically converges to zero", "Introduction, l.33",
-        ("26", "27", "29")),
+        "A lyapunov function can be constructed by taking the square of the error in the desired "
+        "energy and by deriving a control law based on the error in the energy, it can be shown "
+        "that the error asymptotically converges to zero", "Introduction, l.33", "26 27 29"),
     "prose.intro_homoclinic_orbit_not_stabilising": (
-        "just bringing the states of the pendulum to the homoclinic orbit does not stabilize "
-        "the system about its upright equilibrium point, since any small disturbance would "
-        "make the control law to converge the system back to the homoclinic orbit which might "
-        "require the pendulum to complete one full revolution", "Introduction, l.33",
-        ("20", "24")),
+        "just bringing the states of the pendulum to the homoclinic orbit does not stabilize the "
+        "system about its upright equilibrium point, since any small disturbance would make the "
+        "control law to converge the system back to the homoclinic orbit which might require the "
+        "pendulum to complete one full revolution", "Introduction, l.33", "20 24"),
     "prose.intro_closer_to_cart_pole_chung_hauser": (
         "our present system is closer to a cart-pole [7] where the pendulum's energy alone is "
         "considered and a pd controller is added to regulate the position of the cart",
-        "Introduction, l.35", ("16", "17", "18")),
+        "Introduction, l.35", "16 17 18"),
     "prose.s3_goal_at_origin_wlog": (
         "Without loss of generality we assume the desired position to be the origin in our "
-        "further discussions", "Sec. 3, l.126", ("16", "17", "18", "19", "31", "40", "42")),
+        "further discussions", "Sec. 3, l.126", "16 17 18 19 31 40 42"),
     "prose.s3_E_zero_at_upright_rest": (
         "It can easily be seen that the swing up energy when the pendulum is stationary with "
-        "respect to the WMR at its upright position E = 0", "Sec. 3, l.131", ("20",)),
+        "respect to the WMR at its upright position E = 0", "Sec. 3, l.131", "20"),
     "prose.s3_E0_level_reaches_upright_in_finite_time": (
-        "Once the states of the pendulum are such that they are on this swing up energy level "
-        "E = 0, the pendulum reaches its upright position with with zero velocity in a finite "
-        "time", "Sec. 3, l.131", ("20", "24", "30")),
+        "Once the states of the pendulum are such that they are on this swing up energy level E = "
+        "0, the pendulum reaches its upright position with with zero velocity in a finite time",
+        "Sec. 3, l.131", "20 24 30"),
     "prose.s3_al_is_forward_acceleration": (
         "It is easy to see that xddot cos psi + yddot sin psi is the acceleration of the WMR "
-        "along the direction of its orientation (a_l)", "Sec. 3, l.146", ("9", "23")),
+        "along the direction of its orientation (a_l)", "Sec. 3, l.146", "9 23"),
     "prose.s3_F_can_realise_al_for_any_kE": (
-        "F can be applied in such a way that [a_l = (24)] for any positive value k_E. [...] "
-        "An F defined in the following way makes a_l equal to (24)", "Sec. 3, l.146-150, "
-        "l.175", ("22", "24", "30")),
+        "F can be applied in such a way that [a_l = (24)] for any positive value k_E. [...] An F "
+        "defined in the following way makes a_l equal to (24)", "Sec. 3, l.146-150, l.175",
+        "22 24 30"),
     "prose.s3_energy_converges_exponentially": (
-        "Such a value ensures that the swing up energy exponentially converges to the orbit "
-        "E = 0", "Sec. 3, l.151", ("24", "25", "27", "30")),
+        "Such a value ensures that the swing up energy exponentially converges to the orbit E = 0",
+        "Sec. 3, l.151", "24 25 27 30"),
     "prose.s3_energy_converges_almost_all_ic": (
         "for almost all initial conditions except the ones starting at the downright position "
-        "with zero velocity with respect to the WMR", "Sec. 3, l.151", ("24", "25", "30")),
+        "with zero velocity with respect to the WMR", "Sec. 3, l.151", "24 25 30"),
     "prose.s3_VE_proves_energy_convergence": (
-        "Constructing a lyapunov function in the following way proves that the swing up "
-        "energy converges to zero. [...] The lyapunov function here is a simple quadratic "
-        "function of the energy which is a positive definite function",
-        "Sec. 3, l.155 and l.159", ("26", "27")),
+        "Constructing a lyapunov function in the following way proves that the swing up energy "
+        "converges to zero. [...] The lyapunov function here is a simple quadratic function of "
+        "the energy which is a positive definite function", "Sec. 3, l.155 and l.159", "26 27"),
     "prose.s3_feasible_set_D_matches_exceptions": (
         "Let D be the set of feasible initial conditions for the above control law to work",
-        "Sec. 3, l.164 (against l.151)", ("28", "29")),
+        "Sec. 3, l.164 (against l.151)", "28 29"),
     "prose.s3_lasalle_energy_all_D": (
-        "There are no trajectories in S that also lie in D apart from the trivial trajectory "
-        "E=0, therefore by LaSalle's invariance principle, the swing up energy asymptotically "
+        "There are no trajectories in S that also lie in D apart from the trivial trajectory E=0, "
+        "therefore by LaSalle's invariance principle, the swing up energy asymptotically "
         "converges to the desired energy level for all conditions in D", "Sec. 3, l.174",
-        ("26", "27", "28", "29")),
+        "26 27 28 29"),
     "prose.s3_pd_terms_regulate_to_origin": (
-        "We can now add a PD term to F defined above to regulate the cart to the origin. [...] "
-        "We now define the PD terms to be added to F so that the system is regulated to the "
-        "origin", "Sec. 3, l.181 and l.214", ("38", "40", "41", "42")),
+        "We can now add a PD term to F defined above to regulate the cart to the origin. [...] We "
+        "now define the PD terms to be added to F so that the system is regulated to the origin",
+        "Sec. 3, l.181 and l.214", "38 40 41 42"),
     "prose.s3_F_alone_cannot_regulate": (
-        "Since the nonholonomic constraints allow F to be only in the direction of "
-        "orientation of the WMR, modifying F alone does not regulate the system to the origin",
-        "Sec. 3, l.181", ("9", "16", "17", "18", "19")),
+        "Since the nonholonomic constraints allow F to be only in the direction of orientation of "
+        "the WMR, modifying F alone does not regulate the system to the origin", "Sec. 3, l.181",
+        "9 16 17 18 19"),
     "prose.s3_heading_aims_away_from_origin": (
-        "Therefore we design tau in such a way that the orientation of WMR is always aiming "
-        "away from the origin", "Sec. 3, l.181", ("31", "34", "35", "38")),
+        "Therefore we design tau in such a way that the orientation of WMR is always aiming away "
+        "from the origin", "Sec. 3, l.181", "31 34 35 38"),
     "prose.s3_heading_converges_asymptotically": (
-        "a controller that can asymptotically converge the orientation to the desired "
-        "orientation [...] by LaSalle's invariance principle psi converges to psi_d "
-        "asymptotically", "Sec. 3, l.196 and l.213 (restated Sec. 5, l.248)",
-        ("31", "32", "33", "34", "35", "36", "37", "38", "39")),
+        "a controller that can asymptotically converge the orientation to the desired orientation "
+        "[...] by LaSalle's invariance principle psi converges to psi_d asymptotically",
+        "Sec. 3, l.196 and l.213 (restated Sec. 5, l.248)", "31 32 33 34 35 36 37 38 39"),
     "prose.s3_Vpsi_for_positive_gains": (
         "for some positive k_psi and k_psidot [...] To make V_psi dot to be negative semi "
-        "definite, we define [tau (38)]", "Sec. 3, l.200 and l.204", ("36", "37", "38")),
+        "definite, we define [tau (38)]", "Sec. 3, l.200 and l.204", "36 37 38"),
     "prose.s3_critical_damping_prevents_singularity": (
-        "We restrict the PD gains to be in such a way that the dynamics is critically/over "
-        "damped to prevent psi_d dot from becoming infinity when the WMR approaches the origin "
-        "with nonzero velocity", "Sec. 3, l.214-215", ("32", "40", "41", "42", "51")),
+        "We restrict the PD gains to be in such a way that the dynamics is critically/over damped "
+        "to prevent psi_d dot from becoming infinity when the WMR approaches the origin with "
+        "nonzero velocity", "Sec. 3, l.214-215", "32 40 41 42 51"),
     "prose.s3_pd_gains_used_satisfy_condition": (
         "for some k_v and k_p satisfying the above mentioned conditions [with Sec. 4: "
-        "[k_E,k_p,k_v,k_psi,k_psidot] = [1,0.8,0.16,1,2]]", "Sec. 3, l.219, with Sec. 4, "
-        "l.227", ("40", "51")),
+        "[k_E,k_p,k_v,k_psi,k_psidot] = [1,0.8,0.16,1,2]]", "Sec. 3, l.219, with Sec. 4, l.227",
+        "40 51"),
     "prose.s3_error_terms_radial": (
         "The velocity and position like error terms are defined as follows in a slightly "
         "unconventional way, the relevance of which will be understood in the next section",
-        "Sec. 3, l.221", ("41", "42", "47", "48", "49", "50", "51")),
+        "Sec. 3, l.221", "41 42 47 48 49 50 51"),
     "prose.s4_initial_state_admissible": (
         "initial conditions [x,y,psi,xdot,ydot,psidot.theta,thetadot] = "
-        "[20,30,pi,0.5,0,-1.5,pi/4,0]", "Sec. 4, l.227", ("9", "20", "28")),
+        "[20,30,pi,0.5,0,-1.5,pi/4,0]", "Sec. 4, l.227", "9 20 28"),
     "prose.s4_fig2_state_evolution": (
-        "Evolution of states with time", "Sec. 4, l.231 (caption of Fig. 2; the figure is "
-        "empty)", ("16", "17", "18", "19", "38", "40")),
+        "Evolution of states with time", "Sec. 4, l.231 (caption of Fig. 2; the figure is empty)",
+        "16 17 18 19 38 40"),
     "prose.s4_fig3_path_phase_energy": (
-        "Plots showing the path, phase portrait, total system energy versus time and the "
-        "swing up energy versus time", "Sec. 4, l.237 (caption of Fig. 3; the figure is "
-        "empty)", ("20", "40")),
+        "Plots showing the path, phase portrait, total system energy versus time and the swing up "
+        "energy versus time", "Sec. 4, l.237 (caption of Fig. 3; the figure is empty)", "20 40"),
     "prose.s4_fig3_total_energy": (
-        "Plots showing [...] total system energy versus time", "Sec. 4, l.237 (caption of "
-        "Fig. 3; the figure is empty) -- read as: the total system energy T + V along the "
-        "Section 4 run (printed law), over the experiment, changing only by the inputs' work",
-        ("12", "13", "16", "17", "18", "19")),
+        "Plots showing [...] total system energy versus time",
+        "Sec. 4, l.237 (caption of Fig. 3; the figure is empty) -- read as: the total system "
+        "energy T + V along the Section 4 run (printed law), over the experiment, changing only "
+        "by the inputs' work", "12 13 16 17 18 19"),
     "prose.s5_pd_terms_break_energy_lyapunov": (
-        "Since modifying F in (40) also modifies the way E evolves with time, it is not "
-        "trivial to show that the desired task is achieved using Lyapunov analysis",
-        "Sec. 5, l.242", ("27", "40")),
+        "Since modifying F in (40) also modifies the way E evolves with time, it is not trivial "
+        "to show that the desired task is achieved using Lyapunov analysis", "Sec. 5, l.242",
+        "27 40"),
     "prose.s5_heading_tends_to_constant": (
         "Substituting (46) in (32), we obtain that psi_d dot and psi_d ddot both converge to "
-        "zero, implying that, psi_d and therefore psi tend to a constant value",
-        "Sec. 5, l.260", ("32", "33", "46")),
+        "zero, implying that, psi_d and therefore psi tend to a constant value", "Sec. 5, l.260",
+        "32 33 46"),
     "prose.s5_reduction_to_1d_cart_pole": (
         "Substituting (47) through (50) in the control law, at steady state we obtain [(51)] "
         "which is an equation in one dimension and is analogous to the motion of cart pole",
-        "Sec. 5, l.268-272", ("18", "40", "47", "48", "49", "50", "51")),
+        "Sec. 5, l.268-272", "18 40 47 48 49 50 51"),
     "prose.s5_stability_by_floquet_chung_hauser": (
         "The proof of stability of this system has been presented using Floquet theory in [7] "
-        "which the reader is encouraged to refer", "Sec. 5, l.272", ("51",)),
+        "which the reader is encouraged to refer", "Sec. 5, l.272", "51"),
     "prose.s5_task_achieved_by_the_argument": (
         "[the argument of Sec. 5: heading convergence -> ray -> (51) -> [7]] shows that the "
-        "desired task is achieved", "Sec. 5, l.242-272",
-        ("38", "39", "43", "44", "45", "46", "51")),
+        "desired task is achieved", "Sec. 5, l.242-272", "38 39 43 44 45 46 51"),
 }
 
 RESTATES: dict[str, tuple[str, ...]] = {
@@ -228,7 +220,7 @@ def claim(cid: str, inputs: Callable[[Session], tuple]):
     """
     def deco(decide: Callable[..., ClaimResult]) -> Callable[..., ClaimResult]:
         quote, where, equations = PROSE[cid]
-        register(cid, equations, f'"{quote}" ({where})', SECTION)(
+        register(cid, tuple(equations.split()), f'"{quote}" ({where})', SECTION)(
             lambda session: decide(cid, *inputs(session)))
         return functools.update_wrapper(functools.partial(decide, cid), decide)
 

@@ -7,19 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.claims.prose.common import (
-    HAC,
-    OK,
-    claim,
-    listing,
-    per_law,
-    record,
-    rest,
-    restate,
-    section4,
-    tagged,
-    worst_severity,
-)
+from analysis.claims.prose import common as pc
+from analysis.claims.prose.common import HAC, OK, claim, record, rest, restate
 from analysis.claims.prose.heading import energy_at, start_lateral_velocity
 from analysis.claims.registry import ClaimResult, Session
 from analysis.config import CONSTRAINT_TOL
@@ -156,7 +145,7 @@ def from_section4(cid: str, s4: dict[str, list[ClaimResult]], holds: str | None,
     law's do, else ``inconclusive`` if none fails.  ``holds``: that summary (default: the
     rested verdicts); ``fails`` + the verdicts + ``tail``: a failure's, with ``note``."""
     rests = tuple(r for rs in s4.values() for r in rs)
-    txt = listing(rests, lambda r: r.id)
+    txt = pc.listing(rests, lambda r: r.id)
     return restate(
         cid, rests, all(r.verdict == "holds" for r in s4["printed"]),
         all(r.verdict == "holds" for r in s4["corrected"]),
@@ -179,18 +168,18 @@ def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
 
 decide_fig2 = claim(
     "prose.s4_fig2_state_evolution",
-    lambda session: (section4(session, ("bounded|well_posed", "avoids_singularity|well_posed",
+    lambda session: (pc.section4(session, ("bounded|well_posed", "avoids_singularity|well_posed",
                                         "upright", "regulation")),))(decide_figure)
 """Fig. 2's claim: :func:`decide_figure` with its id bound."""
 decide_fig3 = claim(
     "prose.s4_fig3_path_phase_energy",
-    lambda session: (section4(session, ("swing_up", "regulation")),))(decide_figure)
+    lambda session: (pc.section4(session, ("swing_up", "regulation")),))(decide_figure)
 """Fig. 3's claim: :func:`decide_figure` with its id bound."""
 
 
 # ---------------------------------------------------------------- Section 5
 @claim("prose.s5_pd_terms_break_energy_lyapunov",
-       lambda session: (per_law(session, "lyapunov.eq27"),))
+       lambda session: (pc.per_law(session, "lyapunov.eq27"),))
 def decide_pd_break(cid: str, eq27: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
     pd = {r.law: r.numbers.get("with_pd_terms") or {} for r in eq27}
     num = {law: {k: v.get(k) for k in ("verdict", "max_vdot", "violation_fraction",
@@ -236,12 +225,12 @@ def decide_heading_constant(cid: str, eq43: ClaimResult, hybrid: ClaimResult) ->
 
 
 @claim("prose.s5_reduction_to_1d_cart_pole",
-       lambda session: (per_law(session, "lyapunov.eq51"),
+       lambda session: (pc.per_law(session, "lyapunov.eq51"),
                         rest(session, "floquet.eq51_reduction"),
                         rest(session, "model.cartpole_limit")))
 def decide_reduction(cid: str, eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
                      cartpole: ClaimResult) -> ClaimResult:
-    txt, corr = listing((*eq51, ray, cartpole), tagged), ray.correction or {}
+    txt, corr = pc.listing((*eq51, ray, cartpole), pc.tagged), ray.correction or {}
     return restate(
         cid, (*eq51, ray, cartpole), eq51[0].verdict == "holds",
         ray.verdict in OK and cartpole.verdict == "holds",
@@ -267,7 +256,7 @@ def decide_floquet(cid: str, ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
     return record(
         cid, v, f"{ch.id}: {v} ({ch.summary[:260]}); {hom.id}: {hom.verdict}",
         evidence=["simulated", "fit"], rests=rests,
-        severity=worst_severity((ch,)), severity_basis="the severity of floquet.chung_hauser",
+        severity=pc.worst_severity((ch,)), severity_basis="the severity of floquet.chung_hauser",
         correction=ch.correction or {"kind": "restricted claim", "text": ch.summary[:200]})
 
 
@@ -277,7 +266,7 @@ def decide_floquet(cid: str, ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
                          rest(session, "lyapunov.eq51", "printed"),
                          rest(session, "floquet.chung_hauser")),))
 def decide_argument(cid: str, links: tuple[ClaimResult, ...]) -> ClaimResult:
-    txt = listing(links, tagged)
+    txt = pc.listing(links, pc.tagged)
     failing = [r.id for r in links if r.verdict == "fails"]
     return restate(
         cid, links, all(r.verdict == "holds" for r in links), False,
