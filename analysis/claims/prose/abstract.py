@@ -52,13 +52,10 @@ def run_claims(session: Session) -> list[ClaimResult]:
 
 
 # ---------------------------------------------------------------- abstract
-def _swing_up_and_regulate_inputs(session: Session) -> tuple:
-    s4 = {f"{law}.{k}": rest(session, f"simulate.section4.{law}.{k}")
-          for law in ("printed", "corrected") for k in ("upright", "regulation")}
-    return s4, rest(session, "roa.hybrid.critically_damped")
-
-
-@claim("prose.abstract_swing_up_and_regulate", _swing_up_and_regulate_inputs)
+@claim("prose.abstract_swing_up_and_regulate",
+       lambda session: ({f"{law}.{k}": rest(session, f"simulate.section4.{law}.{k}")
+                         for law in ("printed", "corrected") for k in ("upright", "regulation")},
+                        rest(session, "roa.hybrid.critically_damped")))
 def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
                                  hybrid_damped: ClaimResult) -> ClaimResult:
     """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims."""
@@ -113,14 +110,10 @@ def decide_time_invariant(cid: str, ti: pst.TimeInvariance) -> ClaimResult:
                "claim prose.abstract_static_law_regulates."])
 
 
-def _static_regulates_inputs(session: Session) -> tuple:
-    n_starts = 4 if session.quick else 20
-    return (pst.law_time_invariance("printed"),
-            brockett_gap(session.config.params, n_starts=n_starts),
-            rest(session, pc.S4_SINGULAR))
-
-
-@claim("prose.abstract_static_law_regulates", _static_regulates_inputs)
+@claim("prose.abstract_static_law_regulates",
+       lambda session: (pst.law_time_invariance("printed"),
+                        brockett_gap(session.config.params, n_starts=4 if session.quick else 20),
+                        rest(session, pc.S4_SINGULAR)))
 def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
                             well_posed: ClaimResult) -> ClaimResult:
     ok = ti.continuous_at_goal and gap.min_distance <= 0
@@ -161,13 +154,10 @@ def decide_effectiveness(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimRes
 
 
 # ---------------------------------------------------------------- introduction
-def _almost_all_ic_inputs(session: Session) -> tuple:
-    basins = tuple(rest(session, f"sweep.basin.{k}")
-                   for k in ("printed", "corrected", "hybrid"))
-    return basins, rest(session, "sweep.tuned_hybrid")
-
-
-@claim("prose.intro_energy_shaping_almost_all_ic", _almost_all_ic_inputs)
+@claim("prose.intro_energy_shaping_almost_all_ic",
+       lambda session: (tuple(rest(session, f"sweep.basin.{k}")
+                              for k in ("printed", "corrected", "hybrid")),
+                        rest(session, "sweep.tuned_hybrid")))
 def decide_almost_all_ic(cid: str, basins: tuple[ClaimResult, ...],
                          tuned: ClaimResult) -> ClaimResult:
     """``basins``: ``sweep.basin.{printed,corrected,hybrid}``."""
@@ -221,13 +211,10 @@ def decide_linear_catch(cid: str, has_catch: bool, linear: ClaimResult, hybrid: 
         severity_basis="without a working catch the upright state is not stabilised")
 
 
-def _homoclinic_inputs(session: Session) -> tuple:
-    sep = pst.separatrix_time(session.config.params)
-    return (sep, energy_at(0.0, 0.0, session.config.params) == 0.0,
-            rest(session, "floquet.homoclinic_limit"))
-
-
-@claim("prose.intro_E0_is_homoclinic", _homoclinic_inputs)
+@claim("prose.intro_E0_is_homoclinic",
+       lambda session: (pst.separatrix_time(session.config.params),
+                        energy_at(0.0, 0.0, session.config.params) == 0.0,
+                        rest(session, "floquet.homoclinic_limit")))
 def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
                       homoclinic: ClaimResult) -> ClaimResult:
     ok, hom = sep.on_level_residual == "0" and upright_eq, homoclinic

@@ -31,13 +31,12 @@ def _basin(session: Session) -> runs.PendulumBasin:
 # ---------------------------------------------------------------- l.126
 @claim("prose.s3_goal_at_origin_wlog", lambda session: (pst.translation_equivariance(),))
 def decide_goal_wlog(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
-    ok = chk.holds
     return record(
-        cid, "holds" if ok else "fails",
+        cid, "holds" if chk.holds else "fails",
         ("the projected equations of motion (16)-(19) contain x and y only through their "
          "rates (d/dx, d/dy of mass and right-hand side are exactly 0), and the law uses x, y "
          "only in psi_d (31) and e_p (42): shifting (x, y) by the goal maps solutions to "
-         "solutions, so the origin is no loss of generality" if ok else
+         "solutions, so the origin is no loss of generality" if chk.holds else
          "the equations of motion depend on the position itself: " + str(chk.residuals)),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, "zero": chk.zero},
         severity="changes-a-conclusion",
@@ -102,13 +101,12 @@ def paper_has_catch() -> bool:
 @claim("prose.s3_al_is_forward_acceleration",
        lambda session: (pst.forward_acceleration_identity(),))
 def decide_al(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
-    ok = chk.holds
     return record(
-        cid, "holds" if ok else "fails",
+        cid, "holds" if chk.holds else "fails",
         ("d/dt (xdot cos psi + ydot sin psi) = xddot cos psi + yddot sin psi + psidot "
          "(-xdot sin psi + ydot cos psi), and the bracket is the constraint (9): exactly "
          "a_l = vdot on the constraint manifold (off it the difference is "
-         f"{chk.facts.get('off_manifold')})" if ok else
+         f"{chk.facts.get('off_manifold')})" if chk.holds else
          f"vdot - a_l is not a multiple of the constraint: {chk.residuals}"),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, **chk.facts},
         severity="changes-a-conclusion",

@@ -167,8 +167,8 @@ def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
         cid, rests, False, unit_w.nsd,
         {HAC: f"V_psi > 0 for positive gains, but with (36) as printed and the closed heading "
               f"loop V dot = {printed_w.vdot} is indefinite unless k_psidot = 1 (e.g. V dot = "
-              f"{w.get('vdot')} at (e, e') = ({w.get('e')}, 1)); with the unit weight that "
-              f"(37) differentiates V dot = {unit_w.vdot} <= 0",
+              f"{(w or {}).get('vdot')} at (e, e') = ({(w or {}).get('e')}, 1)); with the unit "
+              f"weight that (37) differentiates V dot = {unit_w.vdot} <= 0",
          "fails": f"V dot = {printed_w.vdot} (36) and {unit_w.vdot} (unit weight): neither is "
                   "negative semidefinite"},
         open_=False, evidence=["symbolic", "counterexample"], numbers=num, witness=w,
@@ -179,14 +179,11 @@ def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
                     "differentiates)"})
 
 
-def _critical_inputs(session: Session) -> tuple:
-    p = session.config.params
-    return (pst.critical_crossing(session.config.gains["k_p"], p.M + p.m),
-            rest(session, "simulate.critically_damped.corrected.task"),
-            rest(session, S4_SINGULAR))
-
-
-@claim("prose.s3_critical_damping_prevents_singularity", _critical_inputs)
+@claim("prose.s3_critical_damping_prevents_singularity",
+       lambda session: (pst.critical_crossing(session.config.gains["k_p"],
+                                              session.config.params.M + session.config.params.m),
+                        rest(session, "simulate.critically_damped.corrected.task"),
+                        rest(session, S4_SINGULAR)))
 def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
                     s4: ClaimResult) -> ClaimResult:
     crossing = next((c for c in cc.crossings if c["t_cross"] is not None), None)
@@ -248,13 +245,12 @@ def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: C
 @claim("prose.s3_error_terms_radial",
        lambda session: (pst.radial_error_terms(), rest(session, "floquet.eq51_reduction")))
 def decide_radial(cid: str, chk: pst.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
-    ok = chk.holds
     return record(
-        cid, "holds" if ok else "fails",
+        cid, "holds" if chk.holds else "fails",
         ("exactly: e_p = r cos(psi - phi), e_v = v on the constraint, rdot = v cos(psi - phi); "
          "so on the aligned ray psi = phi = atan2(y, x) e_p = r and e_v = rdot (the PD terms "
          f"act on the radial motion); on the arctan branch psi = phi + pi, e_p = -r ({ray.id}: "
-         f"{ray.verdict}); 'the next section' is Section 5" if ok else
+         f"{ray.verdict}); 'the next section' is Section 5" if chk.holds else
          f"a residual is not zero: {chk.residuals}"),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, **chk.facts}, rests=(ray,),
         severity="changes-a-conclusion", severity_basis="(51) uses e_p, e_v as radial terms")
