@@ -19,10 +19,6 @@ from models.dynamics import MINIMAL_STATE
 
 SECTION_KEY = "lqr"
 LINEAR_CATCH_ID = "lqr.linear_catch"
-LINEAR_CATCH_EQUATIONS = ("16", "17", "18", "19")
-LINEAR_CATCH_STATEMENT = (
-    "Once the states come close to the desired (upright, at the origin) states, a linear "
-    "controller takes over and stabilises the system (Introduction).")
 ALIGNMENT_TOL = 1e-9
 """The uncontrollable direction counts as sideways if ``|u . lateral| > 1 - ALIGNMENT_TOL``."""
 UNSTABLE_TOL = 1e-9
@@ -48,10 +44,25 @@ REASONS: dict[str, str] = {
 }
 """Reason code -> the template of ``summary`` or of one of its parts (the verdict's reason
 ``why``, the optional ``sideways`` and ``restricted``), filled from one set of values."""
+NOTES = ("The Brockett gap is computed by bounded least squares on |f(x,u) - target| over a "
+         "box of half-width 0.5 around the equilibrium (inputs 5).",
+         "The controllability rank is numerical (SVD of the scaled controllability matrix); "
+         "the stability of the linear closed loop is certified in exact rational arithmetic "
+         "for the double-precision AD linearisation and gain.")
+"""The notes of every ``lqr.linear_catch`` record."""
+
+
+@register(LINEAR_CATCH_ID, ("16", "17", "18", "19"), "Once the states come close to the "
+          "desired (upright, at the origin) states, a linear controller takes over and "
+          "stabilises the system (Introduction).", SECTION_KEY)
+def check_linear_catch(session: Session) -> ClaimResult:
+    """``lqr.linear_catch`` for the session's config (the study is the same in quick
+    mode)."""
+    return decide_linear_catch(analyse(session.config), session.config)
 
 
 def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
-    """Verdict of ``lqr.linear_catch`` from the LQR study.
+    """Verdict of ``lqr.linear_catch`` from the LQR study ``an`` of ``config``.
 
     * fully controllable (rank ``n`` at the reported heading and at every heading checked):
       ``holds`` if the closed loop ``A - B K7`` of the design is certified Hurwitz (exact
@@ -60,26 +71,14 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
       ``holds-after-correction`` (restricted claim) if the closed loop of the controllable
       coordinates ``Ac - Bc K`` is certified Hurwitz, ``fails`` if it is unstable;
     * otherwise ``inconclusive``, with the reason.
-
-    Parameters
-    ----------
-    an : LQRAnalysis
-        The study result.
-    config : Config
-        The config it was computed from (for the ``reproduce`` command).
-
-    Returns
-    -------
-    ClaimResult
     """
-    d = an.design
     n = int(an.lin.A.shape[0])
     unc = an.uncontrollable_directions[0] if an.uncontrollable_directions else None
     full = an.ctrb.rank == n and all(h.rank == n for h in an.headings)
     align_ok = bool(an.uncontrollable_directions) and all(
         u.lateral_alignment > 1 - ALIGNMENT_TOL for u in an.uncontrollable_directions) and all(
         h.lateral_alignment > 1 - ALIGNMENT_TOL for h in an.headings if h.rank < n)
-    Acl = (an.lin.A - an.lin.B @ an.K7) if full else (an.dec.Ac - an.dec.Bc @ d.K)
+    Acl = (an.lin.A - an.lin.B @ an.K7) if full else (an.dec.Ac - an.dec.Bc @ an.design.K)
     ev = np.linalg.eigvals(Acl)
     max_re = float(np.max(ev.real))
     lyap = lyapunov_certificate(Acl)
@@ -103,13 +102,10 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
         sideways="" if full else REASONS["sideways"].format(**v),
         restricted=REASONS["restricted"] if verdict == "holds-after-correction" else "")
     numbers = {"controllability_rank": an.ctrb.rank, "n": n, "fully_controllable": full,
-               "fd_error": an.lin.fd_error, "riccati_residual": d.riccati_residual,
-               "max_real_closed_loop": max_re,
-               "closed_loop_dimension": int(Acl.shape[0]),
-               "lyapunov_certificate": {"ok": lyap.ok, "method": lyap.method,
-                                        "min_pivot_P": lyap.min_pivot_P,
-                                        "min_pivot_Q": lyap.min_pivot_Q,
-                                        "reason": lyap.reason},
+               "fd_error": an.lin.fd_error, "riccati_residual": an.design.riccati_residual,
+               "max_real_closed_loop": max_re, "closed_loop_dimension": int(Acl.shape[0]),
+               "lyapunov_certificate": {k: getattr(lyap, k) for k in (
+                   "ok", "method", "min_pivot_P", "min_pivot_Q", "reason")},
                "headings_checked": [h.heading for h in an.headings],
                "heading_ranks": [h.rank for h in an.headings]}
     severity = correction = None
@@ -125,13 +121,7 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
                               "uncontrollable mode (rank 6 of 7) and stays constant"}
     evidence = ["certificate"] if lyap.ok and not unstable else (
         ["counterexample"] if unstable else ["sampled"])
-    notes = ["The Brockett gap is computed by bounded least squares on |f(x,u) - target| over "
-             "a box of half-width 0.5 around the equilibrium (inputs 5).",
-             "The controllability rank is numerical (SVD of the scaled controllability "
-             "matrix); the stability of the linear closed loop is certified in exact rational "
-             "arithmetic for the double-precision AD linearisation and gain."]
-    if evidence == ["sampled"]:
-        notes.append("No certificate: the verdict rests on the computed eigenvalues only.")
+    no_certificate = ["No certificate: the verdict rests on the computed eigenvalues only."]
     return record(
         LINEAR_CATCH_ID, verdict=verdict, summary=summary, numbers=numbers,
         witness={"state": dict(zip(MINIMAL_STATE, an.lin.x0.tolist(), strict=True)),
@@ -139,17 +129,11 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
                  "brockett_min_distance": an.brockett.min_distance,
                  "brockett_minimiser": an.brockett.minimiser}
         | ({"unstable_eigenvalue": bad} if unstable else {}),
-        notes=notes, reproduce=reproduce_command("lqr", config, "--json"), law="lqr",
+        notes=[*NOTES, *(no_certificate if evidence == ["sampled"] else [])],
+        reproduce=reproduce_command("lqr", config, "--json"), law="lqr",
         evidence=evidence, severity=severity, correction=correction)
 
 
 def decide(an: LQRAnalysis, config: Config) -> list[ClaimResult]:
     """Every claim of the ``lqr`` topic from one study result (report and CLI use this)."""
     return [decide_linear_catch(an, config)]
-
-
-@register(LINEAR_CATCH_ID, LINEAR_CATCH_EQUATIONS, LINEAR_CATCH_STATEMENT, SECTION_KEY)
-def check_linear_catch(session: Session) -> ClaimResult:
-    """``lqr.linear_catch`` for the session's config (the study is the same in quick
-    mode)."""
-    return decide_linear_catch(analyse(session.config), session.config)
