@@ -2,12 +2,10 @@
 
 Every verdict is decided from a study result of :mod:`analysis.studies.simulate`:
 
-* ``simulate.section4.<law>.<kind>`` for :data:`RUN_KINDS` -- the Section 4 run
-  (:func:`decide_experiment`);
-* ``simulate.swing_up_only.<law>.energy`` -- the energy law alone
-  (:func:`decide_swing_up_only`);
-* ``simulate.critically_damped.<law>.task`` -- critically damped PD gains
-  (:func:`decide_damped`);
+* ``simulate.<experiment>.<law>.<kind>`` for :data:`EXPERIMENTS` -- the claims of one law's
+  robust run (:func:`decide_experiment`): the Section 4 run (:data:`RUN_KINDS`), the energy
+  law alone (``swing_up_only``, kind ``energy``) and critically damped PD gains
+  (``critically_damped``, kind ``task``);
 * ``simulate.law_change.<id>`` for :data:`LAW_CHANGE_CLAIMS` -- an identity the suite's
   corrected law is derived for, proved symbolically (:func:`decide_law_changes`).
 
@@ -32,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, Session, record, register, registered_kind
+from analysis.claims.registry import ClaimResult, Session, record, register
 from analysis.config import Config, reproduce_command
 from analysis.control import laws
 from analysis.numerics.highprec import reevaluate
@@ -53,10 +51,6 @@ from analysis.studies.simulate import (
 from models.dynamics import MINIMAL_STATE
 
 SECTION_KEY = "simulate"
-RUN_KINDS: tuple[str, ...] = ("swing_up", "upright", "regulation", "bounded",
-                              "avoids_singularity", "heading_converges")
-"""The claims of one law's Section 4 run, in order."""
-
 RUN_CLAIMS: dict[str, tuple[tuple[str, ...], str]] = {
     "swing_up": (("20", "24", "25", "27", "30"),
                  "Section 4: from the Section 4 initial state the swing-up energy converges to "
@@ -73,23 +67,53 @@ RUN_CLAIMS: dict[str, tuple[tuple[str, ...], str]] = {
     "heading_converges": (("34", "35", "38", "39"),
                           "Section 3/4: the heading converges to psi_d (psi - psi_d -> 0, "
                           "psidot - psi_d dot -> 0)"),
+    "energy": (("24", "25", "26", "27", "29"),
+               "(24)-(29): with the energy law alone (k_p = k_v = 0) V_E = E^2/2 is "
+               "non-increasing and E converges to 0 from the Section 4 initial state"),
+    "task": (("24", "30", "38", "40", "51"),
+             "With PD gains that satisfy the paper's stated condition (critically damped, k_v = "
+             "2 sqrt(k_p (M + m))) and otherwise the Section 4 values, the law achieves the "
+             "task: the robot is regulated to the origin and the pendulum is at rest upright"),
 }
-"""Claim kind of the Section 4 run -> (equations, statement)."""
+"""Claim kind -> (equations, statement) of ``simulate.<experiment>.<law>.<kind>``."""
 
-EXPERIMENT_CLAIMS: dict[str, tuple[str, tuple[str, ...], str, str]] = {
-    "swing_up_only": ("energy", ("24", "25", "26", "27", "29"),
-                      "(24)-(29): with the energy law alone (k_p = k_v = 0) V_E = E^2/2 is "
-                      "non-increasing and E converges to 0 from the Section 4 initial state",
-                      "paper-claim"),
-    "critically_damped": ("task", ("24", "30", "38", "40", "51"),
-                          "With PD gains that satisfy the paper's stated condition (critically "
-                          "damped, k_v = 2 sqrt(k_p (M + m))) and otherwise the Section 4 "
-                          "values, the law achieves the task: the robot is regulated to the "
-                          "origin and the pendulum is at rest upright", "suite-design"),
+RUN_KINDS: tuple[str, ...] = ("swing_up", "upright", "regulation", "bounded",
+                              "avoids_singularity", "heading_converges")
+"""The claims of one law's Section 4 run, in order."""
+
+EXPERIMENTS: dict[str, tuple[tuple[str, ...], str, str, str, str]] = {
+    "section4": (RUN_KINDS, "paper-claim", "", "{summary}",
+                 "The six claims of this run rest on the same three runs (base, tight, 8-state); "
+                 "roa.hybrid.section4 starts from the same state, and where the hybrid never "
+                 "switches its run is this one (the same evidence)."),
+    "swing_up_only": (("energy",), "paper-claim", "  # with [gains] k_p = k_v = 0", "{summary}",
+                      ""),
+    "critically_damped": (("task",), "suite-design", "  # with [gains] k_v = {k_v:.6g}",
+                          "k_v = {k_v:.4g}: {summary}",
+                          "Whether the Section 4 gains k_p = 0.8, k_v = 0.16 meet the damping "
+                          "condition is judged by lyapunov.pd_damping (they do not)."),
 }
-"""The other experiments: name -> (claim kind, equations, statement, record kind); their
-claims are ``simulate.<name>.<law>.<claim kind>``."""
+"""Experiment -> (its claim kinds, their record kind, the comment on their reproduce command,
+the template of their summary, their note); ``{k_v}`` is the run's gain."""
 
+RUN_NUMBERS: dict[str, tuple[str, ...]] = {
+    "swing_up": ("energy_initial", "energy_final", "energy_extreme", "t_energy_extreme",
+                 "t_energy_converged", "energy_max_deviation", "energy_escape_bound",
+                 "energy_tol"),
+    "upright": ("final_theta", "final_thetad", "time_near_upright", "upright_tol", "rest_tol",
+                "energy_max_deviation"),
+    "regulation": ("min_distance", "t_min_distance", "final_distance", "final_v", "origin_tol"),
+    "bounded": (),
+    "avoids_singularity": ("min_distance", "final_distance", "psi_d_dot_final",
+                           "singular_radius", "rate_bound"),
+    "heading_converges": ("final_heading", "final_heading_error"),
+    "energy": ("energy_initial", "energy_final", "energy_extreme", "energy_final_level",
+               "energy_monotone", "t_energy_converged"),
+    "task": ("k_v", "final_distance", "final_v", "final_theta", "final_thetad", "energy_final",
+             "energy_final_level", "min_distance", "upright_at_rest", "reached_goal"),
+}
+"""Claim kind -> the numbers its record adds, by name: a key of the base run's settings (a
+tolerance) or gains, else an :class:`Assessment` attribute of the base run."""
 
 # ---------------------------------------------------------------- decisions of one run
 REASONS: dict[str, str] = {
@@ -292,116 +316,64 @@ def _repro(config: Config, law: str) -> str:
     return reproduce_command("simulate", config, f"--law {law}", "--json")
 
 
-def _robust_numbers(rr: RobustRun) -> dict[str, Any]:
-    out = {}
-    for key, a in rr.assessments.items():
-        run = rr.base if key == "base" else rr.variants[key]
-        out[key] = {"form": run.form, "rtol": run.rtol, "atol": run.atol, "status": a.status,
-                    "stop_reason": a.stop_reason, "t_end": a.t_end,
-                    **{k: v for k, v in a.conclusion().items() if k != "status"}}
-    return out
-
-
-def _tolerances(rr: RobustRun) -> dict[str, Any]:
-    t = rr.variants["tight"]
-    return {"method": "DOP853", "rtol": rr.base.rtol, "atol": rr.base.atol,
-            "tight_rtol": t.rtol, "tight_atol": t.atol, "forms": ["minimal", "paper"]}
-
-
-def _witness_state(res: SimulationResult) -> dict[str, Any]:
-    return {"t": res.t_end, "state": res.final_state()["minimal"],
-            "initial_state": dict(zip(MINIMAL_STATE, res.x0.tolist(), strict=True))}
-
-
 def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, extra: dict[str, Any],
-               reproduce: str | None = None) -> ClaimResult:
+               reproduce: str) -> ClaimResult:
+    """The record of claim ``kind`` on the robust run: the robust decision, the base run's
+    outcome, the robustness runs, its gains and ``extra`` in ``numbers``."""
     d, per = robust_decision(kind, rr)
     a, res = rr.assessments["base"], rr.base
+    t = rr.variants["tight"]
+    runs = {"base": rr.base, **rr.variants}
+    robustness = {key: {"form": runs[key].form, "rtol": runs[key].rtol, "atol": runs[key].atol,
+                        "status": b.status, "stop_reason": b.stop_reason, "t_end": b.t_end,
+                        **{k: v for k, v in b.conclusion().items() if k != "status"}}
+                  for key, b in rr.assessments.items()}
     numbers = {"status": a.status, "stop_reason": a.stop_reason, "t_end": a.t_end,
                "message": res.message, "run": a.outcome.as_record(),
                "verdict_per_run": per, "reason": d.reason, "reason_code": d.code,
-               "tolerances": _tolerances(rr), "robustness": _robust_numbers(rr),
-               **({"parts": d.parts} if d.parts else {}),
+               "tolerances": {"method": "DOP853", "rtol": rr.base.rtol, "atol": rr.base.atol,
+                              "tight_rtol": t.rtol, "tight_atol": t.atol,
+                              "forms": ["minimal", "paper"]},
+               "robustness": robustness, **({"parts": d.parts} if d.parts else {}),
                "gains": res.gains, **extra}
     severity = None
     if d.verdict == "fails":
         numbers["severity_basis"] = d.basis
         severity = "changes-the-motion" if d.basis.get("exceeds") else "cosmetic"
     return record(
-        cid, verdict=d.verdict, summary=d.reason, numbers=numbers, witness=_witness_state(res),
-        reproduce=reproduce or _repro(config, rr.law), law=rr.law,
+        cid, verdict=d.verdict, summary=d.reason, numbers=numbers,
+        witness={"t": res.t_end, "state": res.final_state()["minimal"],
+                 "initial_state": dict(zip(MINIMAL_STATE, res.x0.tolist(), strict=True))},
+        reproduce=reproduce, law=rr.law,
         evidence=["simulated"] + (["counterexample"] if d.verdict == "fails" else []),
         severity=severity)
 
 
-def decide_experiment(config: Config, rr: RobustRun, experiment: str = "section4"
-                      ) -> list[ClaimResult]:
-    """The claims of one law's run of the Section 4 experiment (order :data:`RUN_KINDS`)."""
+def decide_experiment(config: Config, rr: RobustRun, experiment: str = "section4",
+                      damping: PDDamping | None = None) -> list[ClaimResult]:
+    """The claims of one law's robust run of ``experiment`` (order of its kinds in
+    :data:`EXPERIMENTS`); ``damping`` (of the Section 4 gains, :func:`pd_damping`) is
+    reported with the ``task`` claim."""
+    kinds, _, comment, summary, note = EXPERIMENTS[experiment]
     a, res = rr.assessments["base"], rr.base
-    st = res.settings
-    extra = {
-        "swing_up": {"energy_initial": a.energy_initial, "energy_final": a.energy_final,
-                     "energy_extreme": a.energy_extreme, "t_energy_extreme": a.t_energy_extreme,
-                     "t_energy_converged": a.t_energy_converged,
-                     "energy_max_deviation": a.energy_max_deviation,
-                     "energy_escape_bound": a.energy_escape_bound,
-                     "energy_tol": st["energy_tol"]},
-        "upright": {"final_theta": a.final_theta, "final_thetad": a.final_thetad,
-                    "time_near_upright": a.time_near_upright, "upright_tol": st["upright_tol"],
-                    "rest_tol": st["rest_tol"], "energy_max_deviation": a.energy_max_deviation},
-        "regulation": {"min_distance": a.min_distance, "t_min_distance": a.t_min_distance,
-                       "final_distance": a.final_distance, "final_v": a.final_v,
-                       "origin_tol": st["origin_tol"]},
-        "bounded": {"bounds": {k: st[k] for k in BOUND_KEYS},
-                    "events": [asdict(e) for e in res.events if e.name == "diverged"]},
-        "avoids_singularity": {"min_distance": a.min_distance, "final_distance": a.final_distance,
-                               "psi_d_dot_final": a.psi_d_dot_final,
-                               "singular_radius": st["singular_radius"],
-                               "rate_bound": st["rate_bound"]},
-        "heading_converges": {"final_heading": a.final_heading,
-                              "final_heading_error": a.final_heading_error},
-    }
-    out = [_run_claim(config, rr, f"simulate.{experiment}.{rr.law}.{kind}", kind, extra[kind])
-           for kind in RUN_KINDS]
-    for c in out:
-        c.notes.append("The six claims of this run rest on the same three runs (base, tight, "
-                       "8-state); roa.hybrid.section4 starts from the same state, and where the "
-                       "hybrid never switches its run is this one (the same evidence).")
+    st, k_v, p = res.settings, res.gains["k_v"], res.params
+    added = {"bounded": {"bounds": {k: st[k] for k in BOUND_KEYS},
+                         "events": [asdict(e) for e in res.events if e.name == "diverged"]},
+             "energy": {"bottom_energy": -2 * p["m"] * p["g"] * p["l"]},
+             "task": {} if damping is None else {
+                 "zeta_range_section4_gains": [min(damping.zetas), max(damping.zetas)],
+                 "k_v_for_critical_damping": damping.k_v_critical}}
+    out = []
+    for kind in kinds:
+        extra = {k: st[k] if k in st else res.gains[k] if k in res.gains else getattr(a, k)
+                 for k in RUN_NUMBERS[kind]}
+        c = _run_claim(config, rr, f"simulate.{experiment}.{rr.law}.{kind}", kind,
+                       extra | added.get(kind, {}), _repro(config, rr.law)
+                       + comment.format(k_v=k_v))
+        c.summary = summary.format(summary=c.summary, k_v=k_v)
+        c.notes += [note] if note else []
+        out.append(c)
     return out
-
-
-def decide_swing_up_only(config: Config, rr: RobustRun) -> ClaimResult:
-    """With ``k_p = k_v = 0``: is the energy Lyapunov function non-increasing and E -> 0?"""
-    a, res = rr.assessments["base"], rr.base
-    return _run_claim(
-        config, rr, f"simulate.swing_up_only.{rr.law}.energy", "energy",
-        {"energy_initial": a.energy_initial, "energy_final": a.energy_final,
-         "energy_extreme": a.energy_extreme, "energy_final_level": a.energy_final_level,
-         "energy_monotone": a.energy_monotone, "t_energy_converged": a.t_energy_converged,
-         "bottom_energy": -2 * res.params["m"] * res.params["g"] * res.params["l"]},
-        _repro(config, rr.law) + "  # with [gains] k_p = k_v = 0")
-
-
-def decide_damped(config: Config, rr: RobustRun, damping: PDDamping | None = None
-                  ) -> ClaimResult:
-    """With PD gains meeting the paper's damping condition: robot at the origin and the
-    pendulum at rest upright?"""
-    a, res = rr.assessments["base"], rr.base
-    extra = {"k_v": res.gains["k_v"], "final_distance": a.final_distance, "final_v": a.final_v,
-             "final_theta": a.final_theta, "final_thetad": a.final_thetad,
-             "energy_final": a.energy_final, "energy_final_level": a.energy_final_level,
-             "min_distance": a.min_distance, "upright_at_rest": a.upright_at_rest,
-             "reached_goal": a.reached_goal}
-    if damping is not None:
-        extra["zeta_range_section4_gains"] = [min(damping.zetas), max(damping.zetas)]
-        extra["k_v_for_critical_damping"] = damping.k_v_critical
-    c = _run_claim(
-        config, rr, f"simulate.critically_damped.{rr.law}.task", "task", extra,
-        _repro(config, rr.law) + f"  # with [gains] k_v = {res.gains['k_v']:.6g}")
-    c.summary = f"k_v = {res.gains['k_v']:.4g}: {c.summary}"
-    c.notes.append("Whether the Section 4 gains k_p = 0.8, k_v = 0.16 meet the damping "
-                   "condition is judged by lyapunov.pd_damping (they do not).")
-    return c
 
 
 # ---------------------------------------------------------------- law-change claims
@@ -456,7 +428,7 @@ def decide_law_change(config: Config, cid: str, checks: dict[str, IdentityCheck]
     ``inconclusive``); severity ``changes-the-motion`` if the residual at the samples
     exceeds the tolerance, else ``cosmetic``.
     """
-    equations, keys, statement, elsewhere = LAW_CHANGE_CLAIMS[cid]
+    _, keys, _, elsewhere = LAW_CHANGE_CLAIMS[cid]
     tol = laws.CHECK_TOL * 1e3
     cs = [checks[k] for k in keys]
     impl = change.residual_corrected if change is not None else float("nan")
@@ -501,20 +473,18 @@ def decide_law_change(config: Config, cid: str, checks: dict[str, IdentityCheck]
         summary = (f"{', '.join(keys)}: exactly 0 (sympy, trig on the unit circle, no "
                    f"heuristic simplify); the implemented law's max |residual| at {n_states} "
                    f"seeded states is {impl:.3g}")
+    terms, notes = [], [f"The printed statement is judged elsewhere: {elsewhere}."]
     if change is not None:
         summary += (f". Changed from the printed '{change.printed}' (printed law's max "
                     f"|residual| {change.residual_printed:.3g})")
-    return ClaimResult(
-        id=f"simulate.law_change.{cid}", equations=list(equations), statement=statement,
-        verdict=verdict, summary=summary, numbers=numbers, witness=witness,
-        differing_terms=([{"side": "printed", "term": change.printed},
-                          {"side": "corrected", "term": change.corrected}]
-                         if change is not None else []),
-        notes=([change.reason] if change is not None else [])
-        + [f"The printed statement is judged elsewhere: {elsewhere}."],
+        terms = [{"side": "printed", "term": change.printed},
+                 {"side": "corrected", "term": change.corrected}]
+        notes.insert(0, change.reason)
+    return record(
+        f"simulate.law_change.{cid}", verdict=verdict, summary=summary, numbers=numbers,
+        witness=witness, differing_terms=terms, notes=notes, law=cs[0].law,
         reproduce=reproduce_command("simulate", config, "--law-changes", "--json"),
-        law=cs[0].law, section=SECTION_KEY, evidence=evidence, severity=severity,
-        high_precision=hp, kind=registered_kind(f"simulate.law_change.{cid}"))
+        evidence=evidence, severity=severity, high_precision=hp)
 
 
 def decide_law_changes(config: Config, changes: list[LawChange],
@@ -528,59 +498,46 @@ def decide_law_changes(config: Config, changes: list[LawChange],
 def runs_differ(a: SimulationResult, b: SimulationResult) -> dict[str, Any]:
     """How far two runs from the same start differ: max |state difference| over the samples
     both have (same output grid), and their statuses and end times."""
-    n = min(len(a.t), len(b.t)) - 1  # the last sample may be a stop time
-    n = max(n, 1)
+    n = max(min(len(a.t), len(b.t)) - 1, 1)  # the last sample may be a stop time
     same_grid = bool(np.allclose(a.t[:n], b.t[:n]))
     diff = float(np.max(np.abs(a.x_min[:n] - b.x_min[:n]))) if same_grid else float("nan")
     return {"max_state_difference": diff, "over_t": [0.0, float(a.t[n - 1])],
             "status": [a.status, b.status], "t_end": [a.t_end, b.t_end]}
 
 
-def _printed_vs_corrected(claims: list[ClaimResult], groups: dict[str, dict[str, RobustRun]]
-                          ) -> None:
-    """On a printed-law ``fails``: the corrected law's verdict on the same claim and how the
-    two runs differ (the printed law's effect on the motion) in the severity basis."""
-    by_id = {c.id: c for c in claims}
-    for c in claims:
-        if c.law != "printed" or c.verdict != "fails":
-            continue
-        other = by_id.get(c.id.replace(".printed.", ".corrected."))
-        group = groups.get(c.id.split(".")[1])
-        if other is None or group is None:
-            continue
-        c.numbers["severity_basis"]["corrected_law"] = {
-            "verdict": other.verdict,
-            **runs_differ(group["printed"].base, group["corrected"].base)}
-
-
 def decide_all(config: Config, ex: ExperimentResult) -> list[ClaimResult]:
-    """Every claim of the section, decided from one experiment study, in the report's order."""
-    out: list[ClaimResult] = []
-    for law in laws.LAW_NAMES:
-        out += decide_experiment(config, ex.paper[law], "section4")
-    out += [decide_swing_up_only(config, ex.swing_up_only[law]) for law in laws.LAW_NAMES]
-    out += [decide_damped(config, ex.damped[law], ex.damping) for law in laws.LAW_NAMES]
-    _printed_vs_corrected(out, {"section4": ex.paper, "swing_up_only": ex.swing_up_only,
-                                "critically_damped": ex.damped})
-    out += decide_law_changes(config, ex.changes, ex.identities, ex.settings.law_change_states)
-    return out
+    """Every claim of the section, decided from one experiment study, in the report's order.
+
+    On a printed-law ``fails`` of a run claim, the severity basis adds the corrected law's
+    verdict on the same claim and how the two runs differ (the printed law's effect on the
+    motion)."""
+    groups = {"section4": ex.paper, "swing_up_only": ex.swing_up_only,
+              "critically_damped": ex.damped}
+    out = [c for name, group in groups.items() for law in laws.LAW_NAMES
+           for c in decide_experiment(config, group[law], name, ex.damping)]
+    by_id = {c.id: c for c in out}
+    for c in out:
+        other = by_id.get(c.id.replace(".printed.", ".corrected."))
+        if c.law == "printed" and c.verdict == "fails" and other is not None:
+            group = groups[c.id.split(".")[1]]
+            c.numbers["severity_basis"]["corrected_law"] = {
+                "verdict": other.verdict,
+                **runs_differ(group["printed"].base, group["corrected"].base)}
+    return out + decide_law_changes(config, ex.changes, ex.identities,
+                                    ex.settings.law_change_states)
 
 
 # ---------------------------------------------------------------- registry
-_DECIDE = {"section4": lambda c, rr: decide_experiment(c, rr, "section4"),
-           "swing_up_only": lambda c, rr: [decide_swing_up_only(c, rr)],
-           "critically_damped": lambda c, rr: [decide_damped(c, rr, pd_damping(c))]}
-"""Experiment -> its decide function (the claims of one law's robust run)."""
-
-
 def _run_check(cid: str, experiment: str, law: str):
     """The check of claim ``cid`` of ``simulate.<experiment>.<law>.*``: the experiment's
-    robust run (once per session) decided by :data:`_DECIDE`."""
+    robust run, decided once per session."""
     def check(session: Session) -> ClaimResult:
         def run():
-            rr = experiment_run(session.config, experiment, law,
-                                ExperimentSettings.from_config(session.config, session.quick))
-            return {c.id: c for c in _DECIDE[experiment](session.config, rr)}
+            cfg = session.config
+            rr = experiment_run(cfg, experiment, law,
+                                ExperimentSettings.from_config(cfg, session.quick))
+            damping = pd_damping(cfg) if experiment == "critically_damped" else None
+            return {c.id: c for c in decide_experiment(cfg, rr, experiment, damping)}
         return session.memoised(("simulate", experiment, law), run)[cid]
     return check
 
@@ -600,13 +557,12 @@ def _change_check(change_id: str):
     return check
 
 
-_ROWS = [(f"simulate.section4.{law}.{kind}", *RUN_CLAIMS[kind], "paper-claim", "section4", law)
-         for law in laws.LAW_NAMES for kind in RUN_KINDS]
-_ROWS += [(f"simulate.{ex}.{law}.{kind}", eqs, stmt, rkind, ex, law)
-          for ex, (kind, eqs, stmt, rkind) in EXPERIMENT_CLAIMS.items() for law in laws.LAW_NAMES]
-for _id, _eqs, _stmt, _kind, _ex, _law in _ROWS:
-    register(_id, _eqs, f"{_stmt} ({_law} law)", SECTION_KEY, kind=_kind)(
-        _run_check(_id, _ex, _law))
+for _ex, (_kinds, _rkind, *_) in EXPERIMENTS.items():
+    for _law in laws.LAW_NAMES:
+        for _kind in _kinds:
+            _id, (_eqs, _stmt) = f"simulate.{_ex}.{_law}.{_kind}", RUN_CLAIMS[_kind]
+            register(_id, _eqs, f"{_stmt} ({_law} law)", SECTION_KEY, kind=_rkind)(
+                _run_check(_id, _ex, _law))
 
 for _cid, (_ceqs, _keys, _cst, _) in LAW_CHANGE_CLAIMS.items():
     register(f"simulate.law_change.{_cid}", _ceqs, _cst, SECTION_KEY,
