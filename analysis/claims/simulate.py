@@ -26,6 +26,7 @@ the Section 4 PD gains by ``lyapunov.pd_damping``, the printed (25) by
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -35,47 +36,51 @@ from analysis.config import Config, reproduce_command
 from analysis.control import laws
 from analysis.numerics.highprec import reevaluate
 from analysis.simulation.single import BOUND_KEYS, SimulationResult
+from analysis.studies import simulate as sst
 from analysis.studies.law_changes import IdentityCheck, LawChange, LawTerms, witness_point
-from analysis.studies.simulate import (
-    Assessment,
-    ExperimentResult,
-    ExperimentSettings,
-    PDDamping,
-    RobustRun,
-    config_identity_checks,
-    config_law_changes,
-    energy_monotonicity,
-    experiment_run,
-    pd_damping,
-)
 from models.dynamics import MINIMAL_STATE
 
 SECTION_KEY = "simulate"
-RUN_CLAIMS: dict[str, tuple[tuple[str, ...], str]] = {
+RUN_CLAIMS: dict[str, tuple[tuple[str, ...], str, tuple[str, ...]]] = {
     "swing_up": (("20", "24", "25", "27", "30"),
                  "Section 4: from the Section 4 initial state the swing-up energy converges to "
-                 "E = 0, i.e. the pendulum reaches the homoclinic orbit"),
+                 "E = 0, i.e. the pendulum reaches the homoclinic orbit",
+                 ("energy_initial", "energy_final", "energy_extreme", "t_energy_extreme",
+                  "t_energy_converged", "energy_max_deviation", "energy_escape_bound",
+                  "energy_tol")),
     "upright": (("20", "28", "29"),
-                "Section 3/4: the pendulum is brought to its upright position (at rest)"),
-    "regulation": (("40", "41", "42", "51"), "Section 3/4: the robot is regulated to the origin"),
+                "Section 3/4: the pendulum is brought to its upright position (at rest)",
+                ("final_theta", "final_thetad", "time_near_upright", "upright_tol", "rest_tol",
+                 "energy_max_deviation")),
+    "regulation": (("40", "41", "42", "51"), "Section 3/4: the robot is regulated to the origin",
+                   ("min_distance", "t_min_distance", "final_distance", "final_v",
+                    "origin_tol")),
     "bounded": (("30", "38", "40"),
                 "Section 3/4: the closed loop stays bounded (no state or input reaches its bound "
-                "over the horizon)"),
+                "over the horizon)", ()),
     "avoids_singularity": (("31", "32", "33"),
                            "Section 3/4: the closed loop stays away from the heading "
-                           "singularity at the origin, where psi_d of (31)-(33) is undefined"),
+                           "singularity at the origin, where psi_d of (31)-(33) is undefined",
+                           ("min_distance", "final_distance", "psi_d_dot_final",
+                            "singular_radius", "rate_bound")),
     "heading_converges": (("34", "35", "38", "39"),
                           "Section 3/4: the heading converges to psi_d (psi - psi_d -> 0, "
-                          "psidot - psi_d dot -> 0)"),
+                          "psidot - psi_d dot -> 0)", ("final_heading", "final_heading_error")),
     "energy": (("24", "25", "26", "27", "29"),
                "(24)-(29): with the energy law alone (k_p = k_v = 0) V_E = E^2/2 is "
-               "non-increasing and E converges to 0 from the Section 4 initial state"),
+               "non-increasing and E converges to 0 from the Section 4 initial state",
+               ("energy_initial", "energy_final", "energy_extreme", "energy_final_level",
+                "energy_monotone", "t_energy_converged")),
     "task": (("24", "30", "38", "40", "51"),
              "With PD gains that satisfy the paper's stated condition (critically damped, k_v = "
              "2 sqrt(k_p (M + m))) and otherwise the Section 4 values, the law achieves the "
-             "task: the robot is regulated to the origin and the pendulum is at rest upright"),
+             "task: the robot is regulated to the origin and the pendulum is at rest upright",
+             ("k_v", "final_distance", "final_v", "final_theta", "final_thetad", "energy_final",
+              "energy_final_level", "min_distance", "upright_at_rest", "reached_goal")),
 }
-"""Claim kind -> (equations, statement) of ``simulate.<experiment>.<law>.<kind>``."""
+"""Claim kind -> (equations, statement, numbers) of ``simulate.<experiment>.<law>.<kind>``; the
+numbers its record adds are named: a key of the base run's settings (a tolerance) or gains,
+else an attribute of its :class:`~analysis.studies.simulate.Assessment`."""
 
 RUN_KINDS: tuple[str, ...] = ("swing_up", "upright", "regulation", "bounded",
                               "avoids_singularity", "heading_converges")
@@ -96,41 +101,23 @@ EXPERIMENTS: dict[str, tuple[tuple[str, ...], str, str, str, str]] = {
 """Experiment -> (its claim kinds, their record kind, the comment on their reproduce command,
 the template of their summary, their note); ``{k_v}`` is the run's gain."""
 
-RUN_NUMBERS: dict[str, tuple[str, ...]] = {
-    "swing_up": ("energy_initial", "energy_final", "energy_extreme", "t_energy_extreme",
-                 "t_energy_converged", "energy_max_deviation", "energy_escape_bound",
-                 "energy_tol"),
-    "upright": ("final_theta", "final_thetad", "time_near_upright", "upright_tol", "rest_tol",
-                "energy_max_deviation"),
-    "regulation": ("min_distance", "t_min_distance", "final_distance", "final_v", "origin_tol"),
-    "bounded": (),
-    "avoids_singularity": ("min_distance", "final_distance", "psi_d_dot_final",
-                           "singular_radius", "rate_bound"),
-    "heading_converges": ("final_heading", "final_heading_error"),
-    "energy": ("energy_initial", "energy_final", "energy_extreme", "energy_final_level",
-               "energy_monotone", "t_energy_converged"),
-    "task": ("k_v", "final_distance", "final_v", "final_theta", "final_thetad", "energy_final",
-             "energy_final_level", "min_distance", "upright_at_rest", "reached_goal"),
-}
-"""Claim kind -> the numbers its record adds, by name: a key of the base run's settings (a
-tolerance) or gains, else an :class:`Assessment` attribute of the base run."""
-
 # ---------------------------------------------------------------- decisions of one run
 REASONS: dict[str, str] = {
     "escaped": "the run escapes in finite time: {message}; no solution exists beyond "
                "t = {t_confirm:.6g} s",
     "numerical": "{message}",
-    "energy.holds": "|E - e_ref| <= {tol:g} J from t = {t_converged:.4g} s to the end ({where})",
-    "energy.fails": "{where} |E - e_ref| = {dev:.4g} J > {tol:g} J",
+    "energy.holds": "|E - e_ref| <= {energy_tol:g} J from t = {t_energy_converged:.4g} s to the "
+                    "end ({where})",
+    "energy.fails": "{where} |E - e_ref| = {dev:.4g} J > {energy_tol:g} J",
     "energy.rises": "|E - e_ref| rises by {rise:.4g} J above its running minimum (V_E "
                     "increases)",
     "energy.monotone": "V_E non-increasing (max rise {rise:.3g} J); {then}",
-    "upright.holds": "{where} theta = {theta:.3g} rad, thetadot = {thetad:.3g} rad/s",
-    "upright.fails": "{where} theta = {theta:.3g} rad, thetadot = {thetad:.3g} rad/s "
-                     "(tolerances {upright_tol:g}, {rest_tol:g})",
-    "regulation.holds": "{where} distance {distance:.3g} m, speed {v:.3g} m/s",
-    "regulation.fails": "{where} distance {distance:.4g} m, speed {v:.3g} m/s (tolerances "
-                        "{origin_tol:g} m, {rest_tol:g} m/s)",
+    "upright.holds": "{where} theta = {final_theta:.3g} rad, thetadot = {final_thetad:.3g} rad/s",
+    "upright.fails": "{where} theta = {final_theta:.3g} rad, thetadot = {final_thetad:.3g} "
+                     "rad/s (tolerances {upright_tol:g}, {rest_tol:g})",
+    "regulation.holds": "{where} distance {final_distance:.3g} m, speed {final_v:.3g} m/s",
+    "regulation.fails": "{where} distance {final_distance:.4g} m, speed {final_v:.3g} m/s "
+                        "(tolerances {origin_tol:g} m, {rest_tol:g} m/s)",
     "bounded.holds": "no state or input reached its bound up to the end ({outcome} at t = "
                      "{t_end:.4g} s)",
     "singularity.fails": "{message}; at the stop the distance is {distance:.4g} m, inside "
@@ -138,12 +125,14 @@ REASONS: dict[str, str] = {
                          "(|psi_d dot| = {psi_d_dot:.4g} rad/s); run outcome: {outcome}",
     "singularity.holds": "minimum distance to the origin {min_distance:.4g} m (singular radius "
                          "{singular_radius:g} m)",
-    "heading.holds": "{where} e_psi = {e:.3g} rad",
-    "heading.fails": "{where} e_psi = {e:.3g} rad (tolerance {tol:g})",
+    "heading.holds": "{where} e_psi = {final_heading_error:.3g} rad",
+    "heading.fails": "{where} e_psi = {final_heading_error:.3g} rad (tolerance "
+                     "{upright_tol:g})",
     "task": "{parts}",
     "disagree": "the robustness runs disagree ({verdicts}); base run: {then}",
 }
-"""Reason code -> the template of a run decision's words (the values come with the code)."""
+"""Reason code -> the template of a run decision's words (the values come with the code; an
+end-state claim's are the run's settings and its assessment's fields)."""
 
 
 @dataclass
@@ -164,19 +153,11 @@ class RunDecision:
         return REASONS[self.code].format(**self.values)
 
 
-def _fail(code: str, values: dict[str, Any], quantity: str, value: float,
-          tolerance: float) -> RunDecision:
-    return RunDecision("fails", code, values, {"quantity": quantity, "value": value,
-                                               "tolerance": tolerance,
-                                               "exceeds": value > tolerance})
-
-
-def _early(a: Assessment) -> RunDecision | None:
-    """The decision the run's outcome makes alone (:mod:`analysis.simulation.outcome`): an
-    escape fails every claim about the long-time behaviour, a numerical stop is
-    ``inconclusive``; ``None`` when the claim is decided from the end state (``horizon``,
-    ``reached``)."""
-    o = a.outcome
+def _end_state(kind: str, a: sst.Assessment, res: SimulationResult) -> RunDecision:
+    """Claim ``kind`` decided by the run's outcome (an escape fails it, a numerical stop leaves
+    it ``inconclusive``), else from the end state: ``<stem>.holds`` when it is met there, else
+    ``<stem>.fails`` with its basis (``bounded`` and ``avoids_singularity`` are met there)."""
+    o, st = a.outcome, res.settings
     if o.escaped:
         e = o.escape
         return RunDecision("fails", "escaped", {"message": o.message, "t_confirm": e.t_confirm},
@@ -185,64 +166,37 @@ def _early(a: Assessment) -> RunDecision | None:
                             "t_stop": e.t_stop, "t_confirm": e.t_confirm, "exceeds": True})
     if not o.decided:
         return RunDecision("inconclusive", "numerical", {"message": o.message})
-    return None
-
-
-def _where(a: Assessment) -> str:
-    return "at the horizon" if a.outcome.outcome == "horizon" else \
-        f"at the end state (t = {a.t_end:.4g} s, {a.outcome.outcome})"
-
-
-def _end_state(a: Assessment, kind: str, ok: bool, values: dict[str, Any], quantity: str,
-               value: float, tolerance: float) -> RunDecision:
-    """A claim decided from the run's end state: the outcome's own decision (:func:`_early`)
-    if it makes one, else ``<kind>.holds`` when ``ok`` or ``<kind>.fails`` with its basis."""
-    early = _early(a)
-    if early is not None:
-        return early
-    v = {"where": _where(a), **values}
+    v = {**st, **vars(a), "outcome": o.outcome, "dev": abs(a.energy_final - res.e_ref),
+         "where": "at the horizon" if o.outcome == "horizon" else
+         f"at the end state (t = {a.t_end:.4g} s, {o.outcome})"}
+    if kind == "swing_up":
+        stem, ok = "energy", a.energy_converged
+        basis = ("|E(end) - e_ref| [J]", v["dev"], st["energy_tol"])
+    elif kind == "upright":
+        stem, ok = "upright", a.upright_at_rest
+        basis = ("max(|theta|/upright_tol, |thetad|/rest_tol)", max(
+            abs(a.final_theta) / st["upright_tol"], abs(a.final_thetad) / st["rest_tol"]), 1.0)
+    elif kind == "regulation":
+        stem, ok = "regulation", a.regulated
+        basis = ("max(distance/origin_tol, |v|/rest_tol)", max(
+            a.final_distance / st["origin_tol"], abs(a.final_v) / st["rest_tol"]), 1.0)
+    elif kind == "heading_converges":
+        stem, ok = "heading", a.heading_converged
+        basis = ("|e_psi(end)| [rad]", abs(a.final_heading_error), st["upright_tol"])
+    else:  # bounded, avoids_singularity (no singular approach: decide_run): met at the end
+        stem, ok, basis = "bounded" if kind == "bounded" else "singularity", True, None
     if ok:
-        return RunDecision("holds", f"{kind}.holds", v)
-    return _fail(f"{kind}.fails", v, quantity, value, tolerance)
+        return RunDecision("holds", f"{stem}.holds", v)
+    quantity, value, tol = basis
+    return RunDecision("fails", f"{stem}.fails", v, {"quantity": quantity, "value": value,
+                                                     "tolerance": tol, "exceeds": value > tol})
 
 
-def _energy_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    tol = res.settings["energy_tol"]
-    dev = abs(a.energy_final - res.e_ref)
-    return _end_state(a, "energy", a.energy_converged,
-                      {"tol": tol, "dev": dev, "t_converged": a.t_energy_converged},
-                      "|E(end) - e_ref| [J]", dev, tol)
-
-
-def _upright_decision(a: Assessment, res: SimulationResult) -> RunDecision:
+def decide_run(kind: str, a: sst.Assessment, res: SimulationResult) -> RunDecision:
+    """The verdict of claim ``kind`` (:data:`RUN_CLAIMS`) on one run."""
     st = res.settings
-    ratio = max(abs(a.final_theta) / st["upright_tol"], abs(a.final_thetad) / st["rest_tol"])
-    return _end_state(a, "upright", a.upright_at_rest,
-                      {"theta": a.final_theta, "thetad": a.final_thetad,
-                       "upright_tol": st["upright_tol"], "rest_tol": st["rest_tol"]},
-                      "max(|theta|/upright_tol, |thetad|/rest_tol)", ratio, 1.0)
-
-
-def _regulation_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    st = res.settings
-    ratio = max(a.final_distance / st["origin_tol"], abs(a.final_v) / st["rest_tol"])
-    return _end_state(a, "regulation", a.regulated,
-                      {"distance": a.final_distance, "v": a.final_v,
-                       "origin_tol": st["origin_tol"], "rest_tol": st["rest_tol"]},
-                      "max(distance/origin_tol, |v|/rest_tol)", ratio, 1.0)
-
-
-def _bounded_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    early = _early(a)
-    if early is not None:
-        return early
-    return RunDecision("holds", "bounded.holds", {"outcome": a.outcome.outcome,
-                                                  "t_end": a.t_end})
-
-
-def _singularity_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    st = res.settings
-    if a.singular_approach:  # decided by the approach itself, whatever follows the stop
+    if kind == "avoids_singularity" and a.singular_approach:
+        # decided by the approach itself, whatever follows the stop
         zone = abs(a.final_v) / st["rate_bound"]
         return RunDecision("fails", "singularity.fails", {
             "message": res.message, "distance": a.final_distance, "zone": zone,
@@ -251,53 +205,29 @@ def _singularity_decision(a: Assessment, res: SimulationResult) -> RunDecision:
              "speed": a.final_v, "psi_d_dot": a.psi_d_dot_final, "rate_bound": st["rate_bound"],
              "zone_radius_v_over_rate_bound": zone, "singular_radius": st["singular_radius"],
              "exceeds": a.singular_approach})
-    early = _early(a)
-    if early is not None:
-        return early
-    return RunDecision("holds", "singularity.holds", {"min_distance": a.min_distance,
-                                                      "singular_radius": st["singular_radius"]})
+    if kind == "energy":
+        tol = st["energy_tol"]
+        _, rise = sst.energy_monotonicity(res.E, res.e_ref, tol)
+        if rise > tol:
+            return RunDecision("fails", "energy.rises", {"rise": rise}, {
+                "quantity": "max rise of |E - e_ref| [J]", "value": rise, "tolerance": tol,
+                "exceeds": rise > tol})
+        d = _end_state("swing_up", a, res)
+        return RunDecision(d.verdict, "energy.monotone", {"rise": rise, "then": d.reason},
+                           d.basis)
+    if kind == "task":
+        parts = {k: _end_state(k, a, res) for k in ("regulation", "upright")}
+        verdicts = {d.verdict for d in parts.values()}
+        verdict = ("fails" if "fails" in verdicts else "holds" if verdicts == {"holds"}
+                   else "inconclusive")
+        text = "; ".join(f"{k}: {d.verdict} ({d.reason})" for k, d in parts.items())
+        basis = next((d.basis for d in parts.values() if d.verdict == "fails"), {})
+        return RunDecision(verdict, "task", {"parts": text}, basis,
+                           {k: d.verdict for k, d in parts.items()})
+    return _end_state(kind, a, res)
 
 
-def _heading_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    tol = res.settings["upright_tol"]
-    return _end_state(a, "heading", a.heading_converged,
-                      {"e": a.final_heading_error, "tol": tol}, "|e_psi(end)| [rad]",
-                      abs(a.final_heading_error), tol)
-
-
-def _swing_up_only_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    tol = res.settings["energy_tol"]
-    _, rise = energy_monotonicity(res.E, res.e_ref, tol)
-    if rise > tol:
-        return _fail("energy.rises", {"rise": rise}, "max rise of |E - e_ref| [J]", rise, tol)
-    d = _energy_decision(a, res)
-    return RunDecision(d.verdict, "energy.monotone", {"rise": rise, "then": d.reason}, d.basis)
-
-
-def _task_decision(a: Assessment, res: SimulationResult) -> RunDecision:
-    parts = {"regulation": _regulation_decision(a, res), "upright": _upright_decision(a, res)}
-    verdicts = {d.verdict for d in parts.values()}
-    verdict = ("fails" if "fails" in verdicts else "holds" if verdicts == {"holds"}
-               else "inconclusive")
-    text = "; ".join(f"{k}: {d.verdict} ({d.reason})" for k, d in parts.items())
-    basis = next((d.basis for d in parts.values() if d.verdict == "fails"), {})
-    return RunDecision(verdict, "task", {"parts": text}, basis,
-                       {k: d.verdict for k, d in parts.items()})
-
-
-_DECISIONS = {"swing_up": _energy_decision, "upright": _upright_decision,
-              "regulation": _regulation_decision, "bounded": _bounded_decision,
-              "avoids_singularity": _singularity_decision,
-              "heading_converges": _heading_decision, "energy": _swing_up_only_decision,
-              "task": _task_decision}
-
-
-def decide_run(kind: str, a: Assessment, res: SimulationResult) -> RunDecision:
-    """The verdict of claim ``kind`` (:data:`RUN_KINDS`, ``"energy"``, ``"task"``) on one run."""
-    return _DECISIONS[kind](a, res)
-
-
-def robust_decision(kind: str, rr: RobustRun) -> tuple[RunDecision, dict[str, str]]:
+def robust_decision(kind: str, rr: sst.RobustRun) -> tuple[RunDecision, dict[str, str]]:
     """The base run's decision if every robustness run gives the same verdict, else
     ``inconclusive`` naming the verdicts; and the verdict per run."""
     runs = {"base": rr.base, **rr.variants}
@@ -312,51 +242,19 @@ def robust_decision(kind: str, rr: RobustRun) -> tuple[RunDecision, dict[str, st
 
 
 # ---------------------------------------------------------------- run claims
-def _repro(config: Config, law: str) -> str:
-    return reproduce_command("simulate", config, f"--law {law}", "--json")
-
-
-def _run_claim(config: Config, rr: RobustRun, cid: str, kind: str, extra: dict[str, Any],
-               reproduce: str) -> ClaimResult:
-    """The record of claim ``kind`` on the robust run: the robust decision, the base run's
-    outcome, the robustness runs, its gains and ``extra`` in ``numbers``."""
-    d, per = robust_decision(kind, rr)
-    a, res = rr.assessments["base"], rr.base
-    t = rr.variants["tight"]
-    runs = {"base": rr.base, **rr.variants}
-    robustness = {key: {"form": runs[key].form, "rtol": runs[key].rtol, "atol": runs[key].atol,
-                        "status": b.status, "stop_reason": b.stop_reason, "t_end": b.t_end,
-                        **{k: v for k, v in b.conclusion().items() if k != "status"}}
-                  for key, b in rr.assessments.items()}
-    numbers = {"status": a.status, "stop_reason": a.stop_reason, "t_end": a.t_end,
-               "message": res.message, "run": a.outcome.as_record(),
-               "verdict_per_run": per, "reason": d.reason, "reason_code": d.code,
-               "tolerances": {"method": "DOP853", "rtol": rr.base.rtol, "atol": rr.base.atol,
-                              "tight_rtol": t.rtol, "tight_atol": t.atol,
-                              "forms": ["minimal", "paper"]},
-               "robustness": robustness, **({"parts": d.parts} if d.parts else {}),
-               "gains": res.gains, **extra}
-    severity = None
-    if d.verdict == "fails":
-        numbers["severity_basis"] = d.basis
-        severity = "changes-the-motion" if d.basis.get("exceeds") else "cosmetic"
-    return record(
-        cid, verdict=d.verdict, summary=d.reason, numbers=numbers,
-        witness={"t": res.t_end, "state": res.final_state()["minimal"],
-                 "initial_state": dict(zip(MINIMAL_STATE, res.x0.tolist(), strict=True))},
-        reproduce=reproduce, law=rr.law,
-        evidence=["simulated"] + (["counterexample"] if d.verdict == "fails" else []),
-        severity=severity)
-
-
-def decide_experiment(config: Config, rr: RobustRun, experiment: str = "section4",
-                      damping: PDDamping | None = None) -> list[ClaimResult]:
+def decide_experiment(config: Config, rr: sst.RobustRun, experiment: str = "section4",
+                      damping: sst.PDDamping | None = None) -> list[ClaimResult]:
     """The claims of one law's robust run of ``experiment`` (order of its kinds in
-    :data:`EXPERIMENTS`); ``damping`` (of the Section 4 gains, :func:`pd_damping`) is
-    reported with the ``task`` claim."""
+    :data:`EXPERIMENTS`), each decided by :func:`robust_decision`.
+
+    Each record's numbers carry the base run's outcome, the robustness runs, the gains, the
+    numbers of :data:`RUN_CLAIMS` and, with the ``task`` claim, ``damping`` (of the Section 4
+    gains, :func:`~analysis.studies.simulate.pd_damping`); the witness is the base run's end
+    state."""
     kinds, _, comment, summary, note = EXPERIMENTS[experiment]
-    a, res = rr.assessments["base"], rr.base
+    a, res, t = rr.assessments["base"], rr.base, rr.variants["tight"]
     st, k_v, p = res.settings, res.gains["k_v"], res.params
+    runs = {"base": rr.base, **rr.variants}
     added = {"bounded": {"bounds": {k: st[k] for k in BOUND_KEYS},
                          "events": [asdict(e) for e in res.events if e.name == "diverged"]},
              "energy": {"bottom_energy": -2 * p["m"] * p["g"] * p["l"]},
@@ -365,13 +263,36 @@ def decide_experiment(config: Config, rr: RobustRun, experiment: str = "section4
                  "k_v_for_critical_damping": damping.k_v_critical}}
     out = []
     for kind in kinds:
-        extra = {k: st[k] if k in st else res.gains[k] if k in res.gains else getattr(a, k)
-                 for k in RUN_NUMBERS[kind]}
-        c = _run_claim(config, rr, f"simulate.{experiment}.{rr.law}.{kind}", kind,
-                       extra | added.get(kind, {}), _repro(config, rr.law)
-                       + comment.format(k_v=k_v))
+        d, per = robust_decision(kind, rr)
+        numbers = {"status": a.status, "stop_reason": a.stop_reason, "t_end": a.t_end,
+                   "message": res.message, "run": a.outcome.as_record(),
+                   "verdict_per_run": per, "reason": d.reason, "reason_code": d.code,
+                   "tolerances": {"method": "DOP853", "rtol": res.rtol, "atol": res.atol,
+                                  "tight_rtol": t.rtol, "tight_atol": t.atol,
+                                  "forms": ["minimal", "paper"]},
+                   "robustness": {key: {
+                       "form": runs[key].form, "rtol": runs[key].rtol, "atol": runs[key].atol,
+                       "status": b.status, "stop_reason": b.stop_reason, "t_end": b.t_end,
+                       **{k: v for k, v in b.conclusion().items() if k != "status"}}
+                       for key, b in rr.assessments.items()},
+                   **({"parts": d.parts} if d.parts else {}), "gains": res.gains,
+                   **{k: st[k] if k in st else res.gains[k] if k in res.gains else getattr(a, k)
+                      for k in RUN_CLAIMS[kind][2]}, **added.get(kind, {})}
+        severity = None
+        if d.verdict == "fails":
+            numbers["severity_basis"] = d.basis
+            severity = "changes-the-motion" if d.basis.get("exceeds") else "cosmetic"
+        c = record(
+            f"simulate.{experiment}.{rr.law}.{kind}", verdict=d.verdict, summary=d.reason,
+            numbers=numbers, law=rr.law, severity=severity,
+            witness={"t": res.t_end, "state": res.final_state()["minimal"],
+                     "initial_state": dict(zip(MINIMAL_STATE, res.x0.tolist(), strict=True))},
+            reproduce=reproduce_command("simulate", config, f"--law {rr.law}", "--json")
+            + comment.format(k_v=k_v),
+            evidence=["simulated"] + (["counterexample"] if d.verdict == "fails" else []))
         c.summary = summary.format(summary=c.summary, k_v=k_v)
-        c.notes += [note] if note else []
+        if note:
+            c.notes.append(note)
         out.append(c)
     return out
 
@@ -439,10 +360,9 @@ def decide_law_change(config: Config, cid: str, checks: dict[str, IdentityCheck]
         "seed": laws.CHECK_SEED, "tolerance": tol}
     if change is not None:
         numbers["printed_law_max_residual"] = change.residual_printed
-    failing = [c for c in cs if c.zero is False]
+    c = next((c for c in cs if c.zero is False), None)
     evidence, severity, hp, witness = ["symbolic"], None, None, None
-    if failing:
-        c = failing[0]
+    if c is not None:
         hp = reevaluate(c.expr, witness_point(c), double=c.witness["residual"]).record("==0")
         witness = {"state": c.witness["point"], "identity": c.key, "residual": c.witness[
             "residual"]}
@@ -505,7 +425,7 @@ def runs_differ(a: SimulationResult, b: SimulationResult) -> dict[str, Any]:
             "status": [a.status, b.status], "t_end": [a.t_end, b.t_end]}
 
 
-def decide_all(config: Config, ex: ExperimentResult) -> list[ClaimResult]:
+def decide_all(config: Config, ex: sst.ExperimentResult) -> list[ClaimResult]:
     """Every claim of the section, decided from one experiment study, in the report's order.
 
     On a printed-law ``fails`` of a run claim, the severity basis adds the corrected law's
@@ -528,42 +448,39 @@ def decide_all(config: Config, ex: ExperimentResult) -> list[ClaimResult]:
 
 
 # ---------------------------------------------------------------- registry
-def _run_check(cid: str, experiment: str, law: str):
+def _run_check(cid: str, experiment: str, law: str, session: Session) -> ClaimResult:
     """The check of claim ``cid`` of ``simulate.<experiment>.<law>.*``: the experiment's
     robust run, decided once per session."""
-    def check(session: Session) -> ClaimResult:
-        def run():
-            cfg = session.config
-            rr = experiment_run(cfg, experiment, law,
-                                ExperimentSettings.from_config(cfg, session.quick))
-            damping = pd_damping(cfg) if experiment == "critically_damped" else None
-            return {c.id: c for c in decide_experiment(cfg, rr, experiment, damping)}
-        return session.memoised(("simulate", experiment, law), run)[cid]
-    return check
+    cfg = session.config
+
+    def run():
+        rr = sst.experiment_run(cfg, experiment, law,
+                                sst.ExperimentSettings.from_config(cfg, session.quick))
+        damping = sst.pd_damping(cfg) if experiment == "critically_damped" else None
+        return {c.id: c for c in decide_experiment(cfg, rr, experiment, damping)}
+    return session.memoised(("simulate", experiment, law), run)[cid]
 
 
 def law_change_check(config: Config, cid: str, n_states: int,
                      terms: LawTerms | None = None) -> ClaimResult:
     """One law-change claim for the corrected law, or for ``terms`` (a mutated law)."""
-    changes = {c.id: c for c in config_law_changes(config, n_states)}
-    return decide_law_change(config, cid, config_identity_checks(config, n_states, terms),
+    changes = {c.id: c for c in sst.config_law_changes(config, n_states)}
+    return decide_law_change(config, cid, sst.config_identity_checks(config, n_states, terms),
                              changes.get(cid), n_states)
 
 
-def _change_check(change_id: str):
-    def check(session: Session) -> ClaimResult:
-        n = ExperimentSettings.from_config(session.config, session.quick).law_change_states
-        return law_change_check(session.config, change_id, n)
-    return check
+def _change_check(cid: str, session: Session) -> ClaimResult:
+    n = sst.ExperimentSettings.from_config(session.config, session.quick).law_change_states
+    return law_change_check(session.config, cid, n)
 
 
 for _ex, (_kinds, _rkind, *_) in EXPERIMENTS.items():
     for _law in laws.LAW_NAMES:
         for _kind in _kinds:
-            _id, (_eqs, _stmt) = f"simulate.{_ex}.{_law}.{_kind}", RUN_CLAIMS[_kind]
+            _id, (_eqs, _stmt, _) = f"simulate.{_ex}.{_law}.{_kind}", RUN_CLAIMS[_kind]
             register(_id, _eqs, f"{_stmt} ({_law} law)", SECTION_KEY, kind=_rkind)(
-                _run_check(_id, _ex, _law))
+                partial(_run_check, _id, _ex, _law))
 
 for _cid, (_ceqs, _keys, _cst, _) in LAW_CHANGE_CLAIMS.items():
     register(f"simulate.law_change.{_cid}", _ceqs, _cst, SECTION_KEY,
-             kind="suite-check")(_change_check(_cid))
+             kind="suite-check")(partial(_change_check, _cid))
