@@ -56,8 +56,7 @@ NOTES = ("The Brockett gap is computed by bounded least squares on |f(x,u) - tar
           "desired (upright, at the origin) states, a linear controller takes over and "
           "stabilises the system (Introduction).", SECTION_KEY)
 def check_linear_catch(session: Session) -> ClaimResult:
-    """``lqr.linear_catch`` for the session's config (the study is the same in quick
-    mode)."""
+    """``lqr.linear_catch`` for the session's config (the study is the same in quick mode)."""
     return decide_linear_catch(analyse(session.config), session.config)
 
 
@@ -89,18 +88,6 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
          "eigenvalue": ev[k_bad], "max_re": max_re, "reason": lyap.reason,
          "alignment": unc.lateral_alignment if unc else 0}
     v["scope"] = REASONS["scope" if full else "scope.restricted"].format(**v)
-    if unstable:
-        verdict, code = "fails", "unstable"
-    elif lyap.ok and (full or align_ok):
-        verdict, code = ("holds" if full else "holds-after-correction"), "hurwitz"
-    elif not (full or align_ok):
-        verdict, code = "inconclusive", "not_sideways"
-    else:
-        verdict, code = "inconclusive", "lyapunov"
-    summary = REASONS["summary"].format(
-        **v, why=REASONS[code].format(**v),
-        sideways="" if full else REASONS["sideways"].format(**v),
-        restricted=REASONS["restricted"] if verdict == "holds-after-correction" else "")
     numbers = {"controllability_rank": an.ctrb.rank, "n": n, "fully_controllable": full,
                "fd_error": an.lin.fd_error, "riccati_residual": an.design.riccati_residual,
                "max_real_closed_loop": max_re, "closed_loop_dimension": int(Acl.shape[0]),
@@ -109,18 +96,29 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
                "headings_checked": [h.heading for h in an.headings],
                "heading_ranks": [h.rank for h in an.headings]}
     severity = correction = None
-    if verdict == "fails":
-        severity = "changes-the-motion"
+    evidence = ["certificate"] if lyap.ok else ["sampled"]
+    if unstable:
+        verdict, code, severity = "fails", "unstable", "changes-the-motion"
+        evidence = ["counterexample"]
         numbers["severity_basis"] = {"max_real_closed_loop": max_re, "unstable_eigenvalue": bad,
                                      "effect": "the linear catch diverges from the upright "
                                                "equilibrium along this mode"}
-    if verdict == "holds-after-correction":
+    elif lyap.ok and full:
+        verdict, code = "holds", "hurwitz"
+    elif lyap.ok and align_ok:
+        verdict, code = "holds-after-correction", "hurwitz"
         correction = {"kind": "restricted claim", "record": "roa.catch_region",
                       "text": "restricted to the six controllable coordinates z = (p, e_psi, "
                               "theta, v, psid, thetad); the sideways offset is an "
                               "uncontrollable mode (rank 6 of 7) and stays constant"}
-    evidence = ["certificate"] if lyap.ok and not unstable else (
-        ["counterexample"] if unstable else ["sampled"])
+    elif not (full or align_ok):
+        verdict, code = "inconclusive", "not_sideways"
+    else:
+        verdict, code = "inconclusive", "lyapunov"
+    summary = REASONS["summary"].format(
+        **v, why=REASONS[code].format(**v),
+        sideways="" if full else REASONS["sideways"].format(**v),
+        restricted=REASONS["restricted"] if verdict == "holds-after-correction" else "")
     no_certificate = ["No certificate: the verdict rests on the computed eigenvalues only."]
     return record(
         LINEAR_CATCH_ID, verdict=verdict, summary=summary, numbers=numbers,

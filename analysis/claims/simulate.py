@@ -244,13 +244,9 @@ def robust_decision(kind: str, rr: sst.RobustRun) -> tuple[RunDecision, dict[str
 # ---------------------------------------------------------------- run claims
 def decide_experiment(config: Config, rr: sst.RobustRun, experiment: str = "section4",
                       damping: sst.PDDamping | None = None) -> list[ClaimResult]:
-    """The claims of one law's robust run of ``experiment`` (order of its kinds in
-    :data:`EXPERIMENTS`), each decided by :func:`robust_decision`.
-
-    Each record's numbers carry the base run's outcome, the robustness runs, the gains, the
-    numbers of :data:`RUN_CLAIMS` and, with the ``task`` claim, ``damping`` (of the Section 4
-    gains, :func:`~analysis.studies.simulate.pd_damping`); the witness is the base run's end
-    state."""
+    """The claims of one law's robust run of ``experiment`` (its kinds in :data:`EXPERIMENTS`),
+    each decided by :func:`robust_decision`, with the numbers of its :data:`RUN_CLAIMS` row;
+    the ``task`` claim adds ``damping`` (:func:`~analysis.studies.simulate.pd_damping`)."""
     kinds, _, comment, summary, note = EXPERIMENTS[experiment]
     a, res, t = rr.assessments["base"], rr.base, rr.variants["tight"]
     st, k_v, p = res.settings, res.gains["k_v"], res.params
