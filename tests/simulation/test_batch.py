@@ -236,6 +236,22 @@ def test_bit_identical_across_workers_and_chunks(design):
         assert r.status.tobytes() == runs[0].status.tobytes()
 
 
+def test_grouping_by_mode_does_not_change_a_trajectory(design):
+    """More starts are in flight than there are lanes and each step takes those in one mode
+    (swing-up or catch) first: a hybrid start alone gives the bits it gives among 40."""
+    k = np.array([2.964, 0.2354, 0.8948, 1.509, 1.317])  # gains that swing up and switch
+    X = batch.seeded_starts(41, 3, xy=5.0)
+    cs = batch.CatchSpec(design.K, design.P, 0.25, 0.5, catch_level=0.0)
+    all_ = batch.simulate_batch(X, P, k, controller="hybrid", catch=cs, t_final=8.0,
+                                workers=1, chunk_size=41)
+    sw = np.flatnonzero(all_.n_switches > 0)
+    assert 5 < len(sw) < 36  # the modes really mix in flight
+    for i in (0, sw[0], sw[len(sw) // 2], sw[-1], 40):
+        one = batch.simulate_batch(X[i:i + 1], P, k, controller="hybrid", catch=cs,
+                                   t_final=8.0, workers=1)
+        assert one.raw.tobytes() == all_.raw[i:i + 1].tobytes()
+
+
 def test_per_trajectory_gains_equal_separate_runs():
     X = batch.seeded_starts(4, 9, xy=5.0)
     G = np.array([K_PAPER, K_PAPER * 2, K_PAPER * 0.5, K_PAPER])

@@ -8,9 +8,10 @@
  * literals); the lane functions vec_sw_printed, vec_sw_corrected, vec_lqr_rhs over WMR_W
  * trajectories (type vd) with the offsets VIN_*, VOUT -- and compiles the whole with gcc -O3.
  *
- * wmr_batch_run advances WMR_W trajectories in lockstep (traj_t, a state machine per
- * trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish); their stages go through the
- * lane functions together (lanes_step), everything else is per trajectory.
+ * wmr_batch_run keeps WMR_POOL trajectories in flight (traj_t, a state machine per
+ * trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish) and advances up to WMR_W of
+ * them, preferably in one mode, per step; their stages go through the lane functions
+ * together (lanes_step), everything else is per trajectory.
  * wmr_batch_run_sampled is the same loop that also writes, per trajectory, the state at the
  * grid points of a shared time grid (tr_sample: from the continuous extension of each
  * accepted, possibly event-truncated step) and a log of the switches (tr_log_switch);
@@ -295,7 +296,7 @@ static unsigned ev_mask(const ctx_t* c, int hybrid, int catch_on) {
   return m;
 }
 
-/* ---- one trajectory as a state machine: WMR_W of them advance in lockstep, their stage
+/* ---- one trajectory as a state machine: up to WMR_W of them advance per step, their stage
    evaluations done together by the WMR_W-lane right-hand sides (vec_*) ---- */
 typedef struct {
   ctx_t c;
@@ -797,11 +798,21 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
 }
 
 /* ---- exported entry points ---- */
-/* the batch loop; teval, smp, swl: grid and buffers of a sampled run (smp == 0: none) */
+/* trajectories in flight: more than the lanes, so that each step can fill the lanes with
+   trajectories in one mode (a lane group in mixed modes evaluates both right-hand sides) */
+#ifndef WMR_POOL
+#define WMR_POOL (8 * WMR_W)
+#endif
+
+/* the batch loop; teval, smp, swl: grid and buffers of a sampled run (smp == 0: none).
+   Each step takes up to WMR_W of the WMR_POOL trajectories in flight into the lanes: those
+   in the mode most of them are in first, then the others.  A trajectory's arithmetic does
+   not depend on its lane or on which trajectories share its step, so the results are those
+   of one trajectory at a time, in any grouping. */
 static int batch_run(long long n, const double* x0, const double* prm, const double* opt,
                      double* out, int* status, const double* teval, double* smp,
                      double* swl) {
-  traj_t* T = (traj_t*)malloc(sizeof(traj_t) * WMR_W);
+  traj_t* T = (traj_t*)malloc(sizeof(traj_t) * WMR_POOL);
   lanes_t lanes;  /* on the stack: vector alignment */
   lanes_t* V = &lanes;
   double en[WMR_W], pw[WMR_W], vc[WMR_W], vr[WMR_W];
@@ -809,30 +820,36 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
   if (!T) return -1;
   lanes_init(V);
   traj_t* L[WMR_W];
-  int act[WMR_W];
+  int act[WMR_W], live[WMR_POOL], slot[WMR_W];
   long long next = 0;
   const int method = (int)opt[OPT_method];
   const long long n_smp = (long long)opt[OPT_n_eval] * NSMP;
   const long long n_swl = ((long long)opt[OPT_max_switches] + 1) * NSWL;
-  for (int l = 0; l < WMR_W; l++) { L[l] = T + l; act[l] = 0; }
+  for (int s = 0; s < WMR_POOL; s++) live[s] = 0;
   for (;;) {
-    int n_act = 0;
-    for (int l = 0; l < WMR_W; l++) {
-      while (!act[l] && next < n) {
-        act[l] = tr_init(L[l], x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
-                         status + next, next, teval,
-                         smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
-                 == TR_STEP;
+    int n_mode[2] = {0, 0};
+    for (int s = 0; s < WMR_POOL; s++) {
+      while (!live[s] && next < n) {
+        live[s] = tr_init(T + s, x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
+                          status + next, next, teval,
+                          smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
+                  == TR_STEP;
         next++;
       }
-      n_act += act[l];
+      if (live[s]) n_mode[T[s].c.mode == MODE_LQR]++;
     }
-    if (n_act == 0) break;
+    if (n_mode[0] + n_mode[1] == 0) break;
+    const int want = n_mode[1] > n_mode[0];
+    int k = 0;
+    for (int pass = 0; pass < 2; pass++)
+      for (int s = 0; s < WMR_POOL && k < WMR_W; s++)
+        if (live[s] && ((T[s].c.mode == MODE_LQR) == want) == (pass == 0)) slot[k++] = s;
+    for (int l = 0; l < WMR_W; l++) { act[l] = l < k; L[l] = T + slot[l < k ? l : 0]; }
     lanes_step(L, act, method, V);
     lanes_error(L, act, en, pw);
     lanes_catch_values(L, act, en, V, have, vc, vr);
-    for (int l = 0; l < WMR_W; l++)
-      if (act[l]) act[l] = tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) == TR_STEP;
+    for (int l = 0; l < k; l++)
+      live[slot[l]] = tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) == TR_STEP;
   }
   free(T);
   return 0;
