@@ -664,17 +664,18 @@ static inline __attribute__((always_inline)) void lanes_step_m(
       if (!act[l]) continue;
       traj_t* T = L[l];
       const double h = T->h;
+      /* the stage sums, j outer and the state inner (vectorised over the state; each
+         component still sums its stages in order, so the bits are unchanged) */
+      double acc[NX] = {0.0};
+      const int nj = s < ns ? s : ns;
+      const double* w = s < ns ? A + s * lda : B;
+      for (int j = 0; j < nj; j++)
+        for (int i = 0; i < NX; i++) acc[i] += T->K[j][i] * w[j];
       if (s < ns) {
-        for (int i = 0; i < NX; i++) {
-          double acc = 0.0;
-          for (int j = 0; j < s; j++) acc += T->K[j][i] * A[s * lda + j];
-          ys[l][i] = T->y[i] + acc * h;
-        }
+        for (int i = 0; i < NX; i++) ys[l][i] = T->y[i] + acc[i] * h;
       } else {
         for (int i = 0; i < NX; i++) {
-          double acc = 0.0;
-          for (int j = 0; j < ns; j++) acc += T->K[j][i] * B[j];
-          T->ynew[i] = T->y[i] + h * acc;
+          T->ynew[i] = T->y[i] + h * acc[i];
           ys[l][i] = T->ynew[i];
         }
         ud[l] = T->unew;
