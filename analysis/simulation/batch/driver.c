@@ -8,9 +8,9 @@
  * literals); the lane functions vec_sw_printed, vec_sw_corrected, vec_lqr_rhs over WMR_W
  * trajectories (type vd) with the offsets VIN_*, VOUT -- and compiles the whole with gcc -O3.
  *
- * wmr_batch_run keeps WMR_POOL trajectories in flight (traj_t, a state machine per
- * trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish) and advances up to WMR_W of
- * them, preferably in one mode, per step; their stages go through the lane functions
+ * wmr_batch_run keeps WMR_POOL trajectories in flight in a hybrid batch, else WMR_W
+ * (traj_t, a state machine per trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish),
+ * and advances up to WMR_W of them, preferably in one mode, per step; their stages go through the lane functions
  * together (lanes_step), everything else is per trajectory.
  * wmr_batch_run_sampled is the same loop that also writes, per trajectory, the state at the
  * grid points of a shared time grid (tr_sample: from the continuous extension of each
@@ -799,17 +799,18 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
 }
 
 /* ---- exported entry points ---- */
-/* trajectories in flight: more than the lanes, so that each step can fill the lanes with
-   trajectories in one mode (a lane group in mixed modes evaluates both right-hand sides) */
+/* trajectories in flight in a hybrid batch: more than the lanes, so that each step can fill
+   the lanes with trajectories in one mode (a lane group in mixed modes evaluates both
+   right-hand sides); a batch in one mode keeps WMR_W */
 #ifndef WMR_POOL
 #define WMR_POOL (8 * WMR_W)
 #endif
 
 /* the batch loop; teval, smp, swl: grid and buffers of a sampled run (smp == 0: none).
-   Each step takes up to WMR_W of the WMR_POOL trajectories in flight into the lanes: those
-   in the mode most of them are in first, then the others.  A trajectory's arithmetic does
-   not depend on its lane or on which trajectories share its step, so the results are those
-   of one trajectory at a time, in any grouping. */
+   Each step takes up to WMR_W of the trajectories in flight into the lanes: those in the
+   mode most of them are in first, then the others.  A trajectory's arithmetic does not
+   depend on its lane or on which trajectories share its step, so the results are those of
+   one trajectory at a time, in any grouping. */
 static int batch_run(long long n, const double* x0, const double* prm, const double* opt,
                      double* out, int* status, const double* teval, double* smp,
                      double* swl) {
@@ -826,10 +827,12 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
   const int method = (int)opt[OPT_method];
   const long long n_smp = (long long)opt[OPT_n_eval] * NSMP;
   const long long n_swl = ((long long)opt[OPT_max_switches] + 1) * NSWL;
-  for (int s = 0; s < WMR_POOL; s++) live[s] = 0;
+  /* one mode only without a catch: then the lanes' own trajectories are all there is */
+  const int pool = (int)opt[OPT_hybrid] ? WMR_POOL : WMR_W;
+  for (int s = 0; s < pool; s++) live[s] = 0;
   for (;;) {
-    int n_mode[2] = {0, 0};
-    for (int s = 0; s < WMR_POOL; s++) {
+    int mine[2][WMR_POOL], n_mode[2] = {0, 0};
+    for (int s = 0; s < pool; s++) {
       while (!live[s] && next < n) {
         live[s] = tr_init(T + s, x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
                           status + next, next, teval,
@@ -837,14 +840,16 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
                   == TR_STEP;
         next++;
       }
-      if (live[s]) n_mode[T[s].c.mode == MODE_LQR]++;
+      if (live[s]) {
+        const int m = T[s].c.mode == MODE_LQR;
+        mine[m][n_mode[m]++] = s;
+      }
     }
     if (n_mode[0] + n_mode[1] == 0) break;
     const int want = n_mode[1] > n_mode[0];
     int k = 0;
-    for (int pass = 0; pass < 2; pass++)
-      for (int s = 0; s < WMR_POOL && k < WMR_W; s++)
-        if (live[s] && ((T[s].c.mode == MODE_LQR) == want) == (pass == 0)) slot[k++] = s;
+    for (int i = 0; i < n_mode[want] && k < WMR_W; i++) slot[k++] = mine[want][i];
+    for (int i = 0; i < n_mode[!want] && k < WMR_W; i++) slot[k++] = mine[!want][i];
     for (int l = 0; l < WMR_W; l++) { act[l] = l < k; L[l] = T + slot[l < k ? l : 0]; }
     lanes_step(L, act, method, V);
     lanes_error(L, act, en, pw);

@@ -66,8 +66,9 @@ The *whole* loop (stages, error control, events, metrics) runs in C
 :mod:`analysis.simulation.batch.codegen`, compiled by
 :mod:`analysis.simulation.batch.build`); Python only slices the batch into chunks
 (:mod:`analysis.simulation.batch.backends`).  Inside a chunk,
-8 x :data:`~analysis.simulation.batch.vector.LANES` trajectories are in flight and up to
-``LANES`` of them, in one mode where enough are (swing-up or catch), advance per step: each
+up to :data:`~analysis.simulation.batch.vector.LANES` trajectories advance per step (a
+hybrid batch keeps 8 x ``LANES`` in flight and steps those in one mode, swing-up or catch,
+together where enough are): each
 keeps its own step size, error control and events (a finished one is replaced by the
 next start at once), and their Runge-Kutta
 stages are evaluated together by the lane version of the closed loop
