@@ -1,9 +1,12 @@
-"""Claims of the equation audit (``audit.*``) and of the model self-checks (``model.*``).
+"""Claims of the equation audit (``audit.*``), of Section 2's statements and of the model
+self-checks (``model.*``).
 
-Each ``decide_*`` function turns a study result of :mod:`analysis.studies.audit` or
-:mod:`analysis.studies.model_checks` into a :class:`ClaimResult`; the registered
-checks compute the study (cached) and decide.  The report section and the
-``audit`` command call :func:`audit_claims` on one :class:`AuditStudy`.
+Each ``decide_*`` function turns a study result of :mod:`analysis.studies.audit`,
+:mod:`analysis.studies.section2` or :mod:`analysis.studies.model_checks` into a
+:class:`ClaimResult` (through :func:`_result`, which adds what every ``fails`` carries).
+Every claim is a row of :data:`CLAIMS` (with the study it needs and its decide function),
+registered by one loop; the report section and the ``audit`` command call
+:func:`audit_claims` on one :class:`~analysis.studies.audit.AuditStudy`.
 
 Verdicts of a printed equation: ``holds`` (identical to the derivation, up to what
 cannot matter: an additive constant in an energy or a position; evidence ``symbolic``),
@@ -19,59 +22,20 @@ come from the reason templates :data:`REASONS`.
 from __future__ import annotations
 
 from collections.abc import Callable
-from functools import partial
+from dataclasses import asdict
 from typing import Any
 
 import sympy as sp
 
 from analysis.claims.registry import ClaimResult, record, register
-from analysis.claims.section2 import (  # noqa: F401  (decide_* are part of this module's API)
-    DIMENSIONS,
-    LDA,
-    TOTAL_MASS,
-    decide_dimensions,
-    decide_lagrange_dalembert,
-    decide_total_mass,
-    section2_claims,
-)
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.audit import AuditSettings
-from analysis.studies.audit import (
-    AuditStudy,
-    Eq22Check,
-    EquationAudit,
-    SignConventionCheck,
-    potential_sign_convention,
-    run_audit,
-)
-from analysis.studies.model_checks import (
-    CartpoleCheck,
-    EnergyCheck,
-    ReductionCheck,
-    cartpole_check,
-    energy_conservation_check,
-    reduction_check,
-)
-from analysis.studies.section2 import dimensions_check, lagrange_dalembert_check, total_mass_check
+from analysis.studies import audit as aud
+from analysis.studies import model_checks as mc
+from analysis.studies import section2 as s2
 from models import printed
 
 SECTION = "audit"
-
-REDUCTION = ("model.reduction", ("9", "10", "11", "16", "17", "18", "19"),
-             "Eliminating the wheel angles with (10)-(11) turns the differential-drive "
-             "model into the knife-edge-with-pendulum model (16)-(19)")
-ENERGY = ("model.energy_conservation", ("16", "17", "18", "19"),
-          "With zero inputs the derived model conserves the total energy and the "
-          "nonholonomic constraint (suite self-check)")
-CARTPOLE = ("model.cartpole_limit", ("16", "17", "18"),
-            "With the heading frozen the model is the classical cart-pole (suite self-check)")
-EQ22 = ("audit.eq22_from_16_17", ("16", "17", "22"),
-        "(16) x cos(psi) + (17) x sin(psi) gives (22), as the paper says")
-SIGN = ("audit.eq4_eq13_sign_convention", ("4", "13", "20"),
-        "The potential (13), built on the bob height (4) as V = -m_p g z_bob, is the "
-        "pendulum's potential with theta = 0 upright, the one in the swing-up energy (20) "
-        "(equal up to a constant); so the sign conventions of (4) and (13) do not change "
-        "the motion")
 
 REASONS: dict[str, str] = {
     "eq.holds": "identical to the derivation (exact normal form)",
@@ -103,8 +67,8 @@ REASONS: dict[str, str] = {
                      "substituted into (16)-(17) instead of being solved for",
     "effect.map": "a wrong input map gives wrong F and tau for given wheel torques",
     "eq22.holds": "the printed (22) follows from the printed (16)-(17) exactly",
-    "eq22.vanishes": "symbolically nonzero, but the difference vanishes at the witness in "
-                     "50-digit arithmetic",
+    "eq22.inconclusive": "symbolically nonzero, but the difference vanishes at the witness in "
+                         "50-digit arithmetic",
     "eq22.fails": "the printed (22) does not follow from the printed (16)-(17): (16)cos + "
                   "(17)sin - (22) = {difference}; {effect}",
     "eq22.same_motion": "zero at the paper's parameters, so the motion of its example is the "
@@ -114,8 +78,8 @@ REASONS: dict[str, str] = {
                   "theta); (13) writes V = -m_p g z instead of +m_p g z; the two signs cancel: "
                   "-m_p g z_bob(4) - V_derived = {with_printed_sign} (a constant) and "
                   "-m_p g z_bob(4) - V(20) = {minus_20}, so the motion is unchanged",
-    "sign.vanishes": "the difference is not constant symbolically, but its slope vanishes at "
-                     "the witness",
+    "sign.inconclusive": "the difference is not constant symbolically, but its slope vanishes at "
+                         "the witness",
     "sign.not_20": "the potential built from (4) and (13) is the derived one, but not the "
                    "potential of (20)",
     "sign.not_derived": "the potential built from (4) and (13) is not the derived potential: "
@@ -130,11 +94,24 @@ REASONS: dict[str, str] = {
     "energy": "{runs}; max lateral velocity (paper form) {lateral:.2e} m/s (tolerance {tol:g}, "
               "{method} at rtol {rtol:g})",
     "energy.run": "{form}: max |dE/E0| = {drift:.2e}",
+    "mass.holds": "the derived M is {derived}: the total mass of chassis and wheels",
+    "mass.fails": "the derived reduced model's M is {derived}, not the total mass {printed}: it "
+                  "adds {difference} (the wheels' spin inertia reflected to the base; "
+                  "{value:.4g} kg for the example wheels, {percent:.3g} % of the total mass "
+                  "{total:.4g} kg)",
+    "dimensions.holds": "every dimension agrees ({items})",
+    "dimension": "{name}: printed {printed}, derived {derived}",
+    "lda.holds": "with A(r, s) = {A} from (9)-(11), the printed combination (d/dt dL/dr' - "
+                 "dL/dr - f) - A^T (d/dt dL/ds' - dL/ds) annihilates every constraint force "
+                 "exactly (P A*^T = 0, rank {rank}) and the torques act only on r: it is the "
+                 "projected equations of motion",
+    "lda.fails": "the printed form does not eliminate the constraint forces: P A*^T = "
+                 "{residual} (rank {rank}, forces only in r: {forces_only_in_r})",
 }
 """Reason code -> the template of a summary or of one of its parts (``eq.*``, ``motion.*``:
-a printed equation; ``eq22.*``, ``sign.*``: the pair claims; the self-checks by name) or
-(``effect.*``: per equation kind) of why a difference matters.  The Section 2 statements'
-templates are :data:`analysis.claims.section2.REASONS`."""
+a printed equation; ``eq22.*``, ``sign.*``: the pair claims; ``mass.*``, ``dimension*``,
+``lda.*``: the Section 2 statements; the self-checks by name) or (``effect.*``: per equation
+kind) of why a difference matters."""
 _WITNESS_MEANINGS = {
     "residual": {"printed_value_meaning": "printed residual LHS - RHS at the derived motion",
                  "derived_value_meaning": "derived residual (zero along the motion)"},
@@ -155,14 +132,34 @@ _CROSS_REFERENCES = {
 }
 
 
+
 def _say(code: str, **values: Any) -> str:
-    """The words of :data:`REASONS` for ``code`` with ``values``."""
+    """The words of :data:`REASONS` for ``code`` with ``values`` (it may use only some)."""
     return REASONS[code].format(**values)
 
 
-def _reproduce(config: Config, *equations: str) -> str:
-    return reproduce_command("audit", config, "--json",
-                             *(f"--equation {key}" for key in equations))
+def _hp(hp, quantity: str, **extra: Any) -> dict[str, Any] | None:
+    """The ``high_precision`` field of a 50-digit value (sense ``==0``); None without one."""
+    return None if hp is None else {**hp.record("==0"), "sense": "==0", "quantity": quantity,
+                                    **extra}
+
+
+def _result(cid: str, verdict: str, config: Config, keys: tuple[str, ...] = (), *,
+            numbers: dict[str, Any], evidence: list[str], severity: str,
+            on_fail: dict[str, Any], **fields: Any) -> ClaimResult:
+    """The record of ``cid`` with the ``verdict`` its decide function chose.
+
+    On a ``fails`` the evidence gains ``counterexample``, the numbers ``on_fail`` (the
+    ``severity_basis``...) and the record ``severity``; ``keys``: the ``--equation`` keys
+    of its ``reproduce`` command; ``fields``: the rest of the record.
+    """
+    fails = verdict == "fails"
+    return record(
+        cid, verdict=verdict, numbers={**numbers, **on_fail} if fails else numbers,
+        evidence=[*evidence, "counterexample"] if fails else evidence,
+        severity=severity if fails else None, **fields,
+        reproduce=reproduce_command("audit", config, "--json",
+                                    *(f"--equation {key}" for key in keys)))
 
 
 def claim_id(key: str) -> str:
@@ -170,25 +167,19 @@ def claim_id(key: str) -> str:
     return f"audit.eq{key}"
 
 
-def equation_statement(eq: printed.PrintedEquation) -> str:
-    """The statement of a printed equation's claim."""
-    return f"{eq.title}: {eq.text}"
-
-
 # ------------------------------------------------------------------ one printed equation
-def _effect(a: EquationAudit) -> dict[str, Any]:
-    effect = dict(a.effect)
-    reason = REASONS.get(f"effect.{a.counterpart.mode}")
-    if effect and reason is not None and (a.counterpart.mode != "residual"
-                                          or a.counterpart.pair is None):
-        rest = {k: v for k, v in effect.items() if k != "changes_motion"}
-        effect = {"changes_motion": effect["changes_motion"], "reason": reason, **rest}
-    return effect
+def _effect(a: aud.EquationAudit) -> dict[str, Any]:
+    """The audit's effect on the motion, led by the reason of the equation's kind."""
+    cp = a.counterpart
+    reason = REASONS.get(f"effect.{cp.mode}")
+    if not a.effect or reason is None or (cp.mode == "residual" and cp.pair is not None):
+        return dict(a.effect)
+    return {"changes_motion": a.effect["changes_motion"], "reason": reason, **a.effect}
 
 
-def _notes(a: EquationAudit) -> list[str]:
+def _notes(a: aud.EquationAudit) -> list[str]:
     notes: list[str] = []
-    dim = a.dimensions
+    dim, cp = a.dimensions, a.counterpart
     if not dim["consistent"]:
         notes.append("dimensionally inconsistent: " + "; ".join(
             f"{b['term'] if 'term' in b else 'component ' + str(b['component'])} has "
@@ -196,7 +187,6 @@ def _notes(a: EquationAudit) -> list[str]:
             for b in dim.get("inconsistent_terms", []) or
             dim.get("F", {}).get("inconsistent_terms", []) +
             dim.get("tau", {}).get("inconsistent_terms", [])))
-    cp = a.counterpart
     if a.comparison.zero and cp.mode == "potential":
         notes.append("equal to the derived potential up to an additive constant")
     if a.comparison.zero and cp.mode == "vector" and cp.kind == "position":
@@ -206,31 +196,25 @@ def _notes(a: EquationAudit) -> list[str]:
     return notes
 
 
-def _corrections(a: EquationAudit) -> list[dict[str, Any]]:
-    out = []
-    for c in a.corrections:
-        entry = {"correction": c.description, "makes_it_hold": c.holds,
-                 "max_relative_residual": c.max_rel_residual,
-                 "remaining_difference": c.remaining_difference}
-        if c.changes_motion_after_correction is not None:
-            entry["changes_motion_after_correction"] = c.changes_motion_after_correction
-        out.append(entry)
-    return out
+_CORRECTION_KEYS = {"description": "correction", "holds": "makes_it_hold",
+                    "max_rel_residual": "max_relative_residual"}
+"""Field of a :class:`~analysis.studies.audit.CorrectionCheck` -> its key in the record
+(the other fields keep their names; a ``None``, not evaluated, is left out)."""
 
 
-def _after_correction(a: EquationAudit) -> bool | None:
+def _after_correction(a: aud.EquationAudit) -> bool | None:
     """Whether the difference left by the first listed typo correction changes the motion."""
     return a.corrections[0].changes_motion_after_correction if a.corrections else None
 
 
-def _typo(a: EquationAudit, effect: dict) -> bool:
+def _typo(a: aud.EquationAudit, effect: dict) -> bool:
     """Changes the motion only read literally: dimensionally inconsistent as printed, and
     the difference left by the typo correction does not change the motion."""
     return bool(effect.get("changes_motion")) and not a.dimensions["consistent"] \
         and _after_correction(a) is False
 
 
-def _motion(a: EquationAudit, effect: dict) -> str:
+def _motion(a: aud.EquationAudit, effect: dict) -> str:
     """The ``motion.*`` code of a failing equation's effect on the motion."""
     if _typo(a, effect):
         return "motion.typo"
@@ -244,7 +228,7 @@ def _motion(a: EquationAudit, effect: dict) -> str:
     return "motion.unchanged"
 
 
-def _equation_verdict(a: EquationAudit, effect: dict) -> tuple[str, str]:
+def _equation_verdict(a: aud.EquationAudit, effect: dict) -> tuple[str, str]:
     cmp_ = a.comparison
     numeric_ok = a.numeric_agreement
     if cmp_.zero and numeric_ok:
@@ -268,19 +252,15 @@ def _equation_verdict(a: EquationAudit, effect: dict) -> tuple[str, str]:
                          uncorrected=uncorrected)
 
 
-def equation_severity(a: EquationAudit, effect: dict) -> tuple[str, dict[str, Any]]:
-    """Severity of a failing printed equation, from the audit's computed effect on the motion.
+def equation_severity(a: aud.EquationAudit, effect: dict) -> tuple[str, dict[str, Any]]:
+    """Severity of a failing printed equation, from the audit's computed effect on the motion,
+    and its basis (the computed facts and the rule applied).
 
-    * ``changes-the-motion``: the difference changes the equations of motion
-      (``effect["changes_motion"]``), unless the next rule applies;
-    * ``cosmetic``: the printed form is dimensionally inconsistent (it cannot be read
-      literally) and after its listed typo correction the remaining difference leaves
-      T and V unchanged; or the difference leaves T and V unchanged (a body vector: a
-      labelling or axis convention);
-    * ``changes-a-conclusion``: the motion is unchanged but the quantity the equation
-      states (e.g. the lateral constraint force) is wrong.
-
-    Returns the severity and its basis (the computed facts and the rule applied).
+    ``cosmetic`` if the difference changes the motion only read literally (:func:`_typo`);
+    else ``changes-the-motion`` if it changes the equations of motion
+    (``effect["changes_motion"]``); else ``cosmetic`` for a body vector (T and V unchanged:
+    a labelling or axis convention); else ``changes-a-conclusion`` (the motion is unchanged
+    but the quantity the equation states, e.g. the lateral constraint force, is wrong).
     """
     moves = bool(effect.get("changes_motion"))
     basis: dict[str, Any] = {
@@ -292,75 +272,58 @@ def equation_severity(a: EquationAudit, effect: dict) -> tuple[str, dict[str, An
         # residual forms: the derived motion violates the printed equation by this much
         basis["printed_minus_derived_at_witness_50_digits"] = a.witness_residual.value.value
     if _typo(a, effect):
-        return "cosmetic", {**basis, "rule": "dimensionally inconsistent as printed (a typo); "
-                            "after the typo correction the remaining difference leaves T and V "
-                            "unchanged"}
-    if moves:
-        return "changes-the-motion", {**basis, "rule": "the difference changes the equations "
-                                      "of motion (effect_on_motion)"}
-    if a.counterpart.mode == "vector":
-        return "cosmetic", {**basis, "rule": "T and V are unchanged: a convention with no effect "
-                            "on the motion"}
-    return "changes-a-conclusion", {**basis, "rule": "the motion is unchanged, but the quantity "
-                                    "the equation states is wrong at the witness"}
+        severity, rule = "cosmetic", ("dimensionally inconsistent as printed (a typo); after "
+                                      "the typo correction the remaining difference leaves T "
+                                      "and V unchanged")
+    elif moves:
+        severity, rule = "changes-the-motion", ("the difference changes the equations of "
+                                                "motion (effect_on_motion)")
+    elif a.counterpart.mode == "vector":
+        severity, rule = "cosmetic", "T and V are unchanged: a convention with no effect on " \
+                                     "the motion"
+    else:
+        severity, rule = "changes-a-conclusion", ("the motion is unchanged, but the quantity "
+                                                  "the equation states is wrong at the witness")
+    return severity, {**basis, "rule": rule}
 
 
-def _hp_record(hp, sense: str = "==0", **extra) -> dict[str, Any]:
-    return {**hp.record(sense), "sense": sense, **extra}
+def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
+    """The claim ``audit.eq<key>`` of one audited printed equation
+    (:func:`analysis.studies.audit.audit_equation`; ``config`` only for ``reproduce``).
 
-
-def decide_equation(a: EquationAudit, config: Config) -> ClaimResult:
-    """The claim ``audit.eq<key>`` of one audited printed equation.
-
-    Parameters
-    ----------
-    a : EquationAudit
-        The comparison (:func:`analysis.studies.audit.audit_equation`).
-    config : Config
-        Only for the ``reproduce`` command.
-
-    Returns
-    -------
-    ClaimResult
-        With the symbolic difference, the terms only the printed / only the derived
-        form has, the worst numeric residual and witness (re-evaluated in 50 digits),
-        whether the difference changes the motion and the severity decided from it, the
-        dimension check and the decided typo hypotheses.
+    The record has the symbolic difference, the terms only the printed / only the derived
+    form has, the worst numeric residual and witness (re-evaluated in 50 digits), whether
+    the difference changes the motion and the severity decided from it, the dimension check
+    and the decided typo hypotheses.
     """
-    eq, cmp_ = a.equation, a.comparison
+    cmp_, hp, key = a.comparison, a.witness_residual, a.equation.key
     effect = _effect(a)
-    corrections = _corrections(a)
     verdict, summary = _equation_verdict(a, effect)
-    numbers: dict[str, Any] = {
-        "max_relative_residual": cmp_.max_rel_residual, "tolerance": a.tolerance,
-        "n_samples": a.n_samples, "seed": a.seed, "symbolically_identical": cmp_.zero,
-        "dimensions": a.dimensions, "effect_on_motion": effect, "corrections": corrections}
-    differing = ([{"side": "printed only", "term": t} for t in cmp_.only_printed]
-                 + [{"side": "derived only", "term": t} for t in cmp_.only_derived])
-    witness = {**a.witness, **_WITNESS_MEANINGS.get(a.counterpart.mode, {})}
-    evidence, severity, correction, high = ["symbolic"], None, None, None
-    hp = a.witness_residual
-    if hp is not None:
-        high = _hp_record(hp.value, quantity="printed - derived at the witness",
-                          expression=hp.expression, component=hp.component)
-        witness["high_precision_point"] = hp.point
-    if verdict == "fails":
-        evidence.append("counterexample")
-        severity, numbers["severity_basis"] = equation_severity(a, effect)
-    elif verdict == "holds-after-correction":
-        fix = next(c for c in a.corrections if c.holds)
-        correction = {"kind": "typo", "text": fix.description}
-    elif verdict == "inconclusive" and cmp_.zero != a.numeric_agreement:
-        evidence.append("sampled")
-    return record(
-        claim_id(eq.key), verdict=verdict, summary=summary, numbers=numbers, witness=witness,
-        differing_terms=differing, notes=_notes(a), reproduce=_reproduce(config, eq.key),
-        evidence=evidence, severity=severity, correction=correction,
-        high_precision=high if verdict in ("fails", "inconclusive") else None)
+    severity, basis = equation_severity(a, effect)
+    fix = next((c.description for c in a.corrections if c.holds), None)
+    disagree = verdict == "inconclusive" and cmp_.zero != a.numeric_agreement
+    return _result(
+        claim_id(key), verdict, config, (key,), summary=summary,
+        numbers={"max_relative_residual": cmp_.max_rel_residual, "tolerance": a.tolerance,
+                 "n_samples": a.n_samples, "seed": a.seed, "symbolically_identical": cmp_.zero,
+                 "dimensions": a.dimensions, "effect_on_motion": effect,
+                 "corrections": [{_CORRECTION_KEYS.get(k, k): v for k, v in asdict(c).items()
+                                  if v is not None} for c in a.corrections]},
+        evidence=["symbolic", "sampled"] if disagree else ["symbolic"], severity=severity,
+        on_fail={"severity_basis": basis},
+        witness={**a.witness, **_WITNESS_MEANINGS.get(a.counterpart.mode, {}),
+                 **({} if hp is None else {"high_precision_point": hp.point})},
+        differing_terms=[{"side": "printed only", "term": t} for t in cmp_.only_printed]
+        + [{"side": "derived only", "term": t} for t in cmp_.only_derived],
+        notes=_notes(a),
+        correction={"kind": "typo", "text": fix} if verdict == "holds-after-correction" else None,
+        high_precision=None if hp is None or verdict not in ("fails", "inconclusive") else _hp(
+            hp.value, "printed - derived at the witness", expression=hp.expression,
+            component=hp.component))
 
 
 # ------------------------------------------------------------------ consistency of the paper
-def decide_eq22(r: Eq22Check, config: Config) -> ClaimResult:
+def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
     """``audit.eq22_from_16_17``: does the printed (22) follow from the printed (16)-(17)?
 
     ``holds`` iff the difference is identically zero (exact normal form); ``fails`` when
@@ -370,38 +333,27 @@ def decide_eq22(r: Eq22Check, config: Config) -> ClaimResult:
     else ``changes-the-motion`` (the printed (22) and (16)-(17) disagree on the motion of
     the paper's own example).
     """
-    cid, eqs, statement = EQ22
-    d = r.difference
-    numbers: dict[str, Any] = {
-        "difference": str(d), "max_abs_difference": r.max_abs_difference,
-        "difference_at_paper_parameters": str(r.difference_at_paper_parameters)}
-    high = severity = None
+    d, same = r.difference, r.zero_at_paper_parameters
     survives = r.high_precision is not None and r.high_precision.violates("==0")
     verdict = "holds" if r.zero else ("fails" if survives else "inconclusive")
-    evidence = ["symbolic", "counterexample"] if verdict == "fails" else ["symbolic"]
-    if verdict != "fails":
-        summary = _say("eq22.holds" if verdict == "holds" else "eq22.vanishes")
-    else:
-        summary = _say("eq22.fails", difference=d, effect=_say(
-            "eq22.same_motion" if r.zero_at_paper_parameters else "eq22.other_motion"))
-        severity = ("changes-a-conclusion" if r.zero_at_paper_parameters else
-                    "changes-the-motion")
-        numbers["severity_basis"] = {
-            "zero_at_paper_parameters": r.zero_at_paper_parameters,
+    return _result(
+        "audit.eq22_from_16_17", verdict, config, ("22",),
+        summary=_say(f"eq22.{verdict}", difference=d,
+                     effect=_say("eq22.same_motion" if same else "eq22.other_motion")),
+        numbers={"difference": str(d), "max_abs_difference": r.max_abs_difference,
+                 "difference_at_paper_parameters": str(r.difference_at_paper_parameters)},
+        evidence=["symbolic"], severity="changes-a-conclusion" if same else "changes-the-motion",
+        on_fail={"severity_basis": {
+            "zero_at_paper_parameters": same,
             "rule": "changes-a-conclusion if the difference vanishes at the paper's "
-                    "parameters, else changes-the-motion"}
-    if r.high_precision is not None:
-        high = _hp_record(r.high_precision, quantity="(16)cos + (17)sin - (22) at the witness")
-    return record(
-        cid, verdict=verdict, summary=summary,
-        numbers=numbers, witness=r.witness,
+                    "parameters, else changes-the-motion"}},
+        witness=r.witness,
         differing_terms=[{"side": "(16)cos+(17)sin minus (22)", "term": str(t)}
                          for t in sp.Add.make_args(d) if t != 0],
-        reproduce=_reproduce(config, "22"), evidence=evidence,
-        severity=severity, high_precision=high)
+        high_precision=_hp(r.high_precision, "(16)cos + (17)sin - (22) at the witness"))
 
 
-def decide_sign_convention(r: SignConventionCheck, config: Config) -> ClaimResult:
+def decide_sign_convention(r: aud.SignConventionCheck, config: Config) -> ClaimResult:
     """``audit.eq4_eq13_sign_convention``: computed from the exact differences.
 
     ``holds`` iff (13) is ``-m_p g z_bob(4)`` up to a constant, and that equals both the
@@ -410,38 +362,80 @@ def decide_sign_convention(r: SignConventionCheck, config: Config) -> ClaimResul
     witness in 50 digits; else ``inconclusive``): ``changes-the-motion`` if the
     potential of the model is wrong, ``changes-a-conclusion`` if only (20) disagrees.
     """
-    cid, eqs, statement = SIGN
-    numbers: dict[str, Any] = {
-        "V_minus_derived_with_printed_sign": str(r.with_printed_sign),
-        "V_minus_derived_with_physical_sign": str(r.with_physical_sign),
-        "errors_cancel": r.errors_cancel, "potential_sign_of_13": r.potential_sign_of_13,
-        "minus_m_p_g_z4_minus_potential_of_20": str(r.minus_20),
-        "consistent_with_20": r.consistent_with_20}
-    severity = high = None
-    evidence = ["symbolic"]
-    if r.holds:
-        verdict = "holds"
-        summary = _say("sign.holds", with_printed_sign=r.with_printed_sign,
-                       minus_20=r.minus_20)
-    elif r.high_precision is None or not r.high_precision.violates("==0"):
-        verdict = "inconclusive"
-        summary = _say("sign.vanishes")
-    else:
-        verdict, evidence = "fails", ["symbolic", "counterexample"]
-        model_ok = r.errors_cancel and r.potential_sign_of_13 == -1
-        severity = "changes-a-conclusion" if model_ok else "changes-the-motion"
-        summary = _say("sign.not_20" if model_ok else "sign.not_derived")
-        numbers["severity_basis"] = {
+    survives = r.high_precision is not None and r.high_precision.violates("==0")
+    verdict = "holds" if r.holds else ("fails" if survives else "inconclusive")
+    model_ok = r.errors_cancel and r.potential_sign_of_13 == -1
+    fail_code = "sign.not_20" if model_ok else "sign.not_derived"
+    return _result(
+        "audit.eq4_eq13_sign_convention", verdict, config, ("4", "13"),
+        summary=_say(fail_code if verdict == "fails" else f"sign.{verdict}",
+                     with_printed_sign=r.with_printed_sign, minus_20=r.minus_20),
+        numbers={"V_minus_derived_with_printed_sign": str(r.with_printed_sign),
+                 "V_minus_derived_with_physical_sign": str(r.with_physical_sign),
+                 "errors_cancel": r.errors_cancel,
+                 "potential_sign_of_13": r.potential_sign_of_13,
+                 "minus_m_p_g_z4_minus_potential_of_20": str(r.minus_20),
+                 "consistent_with_20": r.consistent_with_20},
+        evidence=["symbolic"],
+        severity="changes-a-conclusion" if model_ok else "changes-the-motion",
+        on_fail={"severity_basis": {
             "model_potential_right": model_ok, "consistent_with_20": r.consistent_with_20,
             "rule": "changes-the-motion if the model's potential is wrong, else "
-                    "changes-a-conclusion (only the energy (20) disagrees)"}
-    if r.high_precision is not None:
-        high = _hp_record(r.high_precision,
-                          quantity="d/dtheta of the offending potential difference")
-    return record(
-        cid, verdict=verdict, summary=summary,
-        numbers=numbers, witness=r.witness, reproduce=_reproduce(config, "4", "13"),
-        evidence=evidence, severity=severity, high_precision=high)
+                    "changes-a-conclusion (only the energy (20) disagrees)"}},
+        witness=r.witness,
+        high_precision=_hp(r.high_precision, "d/dtheta of the offending potential difference"))
+
+
+# ------------------------------------------------------------------ Section 2 statements
+def decide_total_mass(r: s2.TotalMassCheck, config: Config) -> ClaimResult:
+    """``audit.M_total_mass``: the derived reduced ``M`` equals ``m_c + 2 m_w`` exactly, or
+    not (the difference, exact, and its value at a wheel-level robot)."""
+    verdict = "holds" if r.equal else "fails"
+    return _result(
+        "audit.M_total_mass", verdict, config,
+        summary=_say("mass.holds", derived=r.derived) if r.equal else _say(
+            "mass.fails", derived=r.derived, printed=r.printed, difference=r.difference,
+            value=r.value, percent=100 * r.value / r.printed_value, total=r.printed_value),
+        numbers={"derived_M": r.derived, "printed_M": r.printed, "difference": r.difference,
+                 "difference_at_example": r.value, "example_wheel_params": r.params},
+        evidence=["symbolic"], severity="cosmetic",
+        on_fail={"severity_basis": {"rule": "a parameter reading: the simulated motion with "
+                                            "the paper's M = 1 kg is unchanged"}},
+        witness=None if r.equal else {"wheel_params": r.params, "difference_kg": r.value})
+
+
+def _dimension_words(items: dict[str, dict[str, Any]]) -> str:
+    return "; ".join(_say("dimension", name=k, printed=v["printed"], derived=v["derived"])
+                     for k, v in items.items())
+
+
+def decide_dimensions(r: s2.DimensionsCheck, config: Config) -> ClaimResult:
+    """``audit.dimensions``: every printed dimension equals the derived model's."""
+    bad = {k: v for k, v in r.items.items() if not v["agree"]}
+    shown = {k: v for k, v in r.items.items()
+             if not isinstance(v["printed"], list) or k != "state_vector"}
+    verdict = "fails" if bad else "holds"
+    return _result(
+        "audit.dimensions", verdict, config,
+        summary=_dimension_words(bad) if bad else _say("dimensions.holds",
+                                                       items=_dimension_words(shown)),
+        numbers={"items": r.items}, evidence=["symbolic"], severity="cosmetic",
+        on_fail={"severity_basis": {"rule": "a dimension count"}}, witness=bad or None)
+
+
+def decide_lagrange_dalembert(r: s2.LagrangeDAlembertCheck, config: Config) -> ClaimResult:
+    """``audit.lagrange_dalembert``: the printed form eliminates the constraint forces
+    exactly, has full rank and the forces enter only through r."""
+    verdict = "holds" if r.holds else "fails"
+    return _result(
+        "audit.lagrange_dalembert", verdict, config,
+        summary=_say(f"lda.{verdict}", A=r.A, rank=r.rank, residual=r.residual,
+                     forces_only_in_r=r.forces_only_in_r),
+        numbers={"sign": r.sign, "P_times_A_star_T": r.residual, "rank": r.rank,
+                 "forces_only_in_r": r.forces_only_in_r, "A": r.A},
+        evidence=["symbolic"], severity="changes-the-motion",
+        on_fail={"severity_basis": {"rule": "the printed form keeps constraint forces"}},
+        witness=None if r.holds else {"P_times_A_star_T": r.residual})
 
 
 # ------------------------------------------------------------------ model self-checks
@@ -455,46 +449,37 @@ def _self_check_verdict(symbolic_zero: bool, numeric_ok: bool, hp) -> str:
     return "inconclusive"
 
 
-def decide_reduction(r: ReductionCheck, config: Config) -> ClaimResult:
+def decide_reduction(r: mc.ReductionCheck, config: Config) -> ClaimResult:
     """``model.reduction``: holds if the difference is exactly 0 and numerically small.
 
     ``fails`` if it is symbolically nonzero, the accelerations differ beyond the tolerance
     and the difference survives 50 digits at the witness (severity
     ``changes-the-motion``: the accelerations differ); ``inconclusive`` otherwise.
     """
-    cid, eqs, statement = REDUCTION
-    numeric_ok = r.max_err < r.tolerance
-    verdict = _self_check_verdict(r.symbolic_zero, numeric_ok, r.high_precision)
-    numbers: dict[str, Any] = {
-        "symbolic_zero": r.symbolic_zero, "max_relative_acceleration_error": r.max_err,
-        "max_lateral_acceleration_constraint_error": r.max_lateral_err,
-        "n_states": r.n, "seed": r.seed, "tolerance": r.tolerance,
-        "effective_M": str(r.M), "effective_J": str(r.J),
-        "F_from_wheel_torques": str(r.F), "tau_from_wheel_torques": str(r.tau)}
-    evidence, severity = ["symbolic", "sampled"], None
-    if verdict == "fails":
-        evidence.append("counterexample")
-        severity = "changes-the-motion"
-        numbers["severity_basis"] = {"max_relative_acceleration_error": r.max_err,
-                                     "tolerance": r.tolerance,
-                                     "rule": "the reduced accelerations differ from the full "
-                                             "model's"}
-        numbers["symbolic_difference"] = list(r.difference)
-    high = None if r.high_precision is None else _hp_record(
-        r.high_precision, quantity=f"row {r.high_precision_row} of the symbolic difference at "
-        "the witness, with the full model's accelerations")
-    return record(
-        cid, verdict=verdict,
+    verdict = _self_check_verdict(r.symbolic_zero, r.max_err < r.tolerance, r.high_precision)
+    return _result(
+        "model.reduction", verdict, config,
         summary=_say("reduction", err=r.max_err, n=r.n, tol=r.tolerance, symbolic=_say(
             "reduction.exact" if r.symbolic_zero else "reduction.nonzero")),
-        numbers=numbers, witness=r.witness if verdict != "holds" else None,
+        numbers={"symbolic_zero": r.symbolic_zero, "max_relative_acceleration_error": r.max_err,
+                 "max_lateral_acceleration_constraint_error": r.max_lateral_err,
+                 "n_states": r.n, "seed": r.seed, "tolerance": r.tolerance,
+                 "effective_M": str(r.M), "effective_J": str(r.J),
+                 "F_from_wheel_torques": str(r.F), "tau_from_wheel_torques": str(r.tau)},
+        evidence=["symbolic", "sampled"], severity="changes-the-motion",
+        on_fail={"severity_basis": {"max_relative_acceleration_error": r.max_err,
+                                    "tolerance": r.tolerance,
+                                    "rule": "the reduced accelerations differ from the full "
+                                            "model's"},
+                 "symbolic_difference": list(r.difference)},
+        witness=r.witness if verdict != "holds" else None,
         notes=[f"derived parameter map: M = {r.M}, J = {r.J}, m = m_p",
                f"derived input map: F = {r.F}, tau = {r.tau}"],
-        reproduce=_reproduce(config), evidence=evidence, severity=severity,
-        high_precision=high)
+        high_precision=_hp(r.high_precision, f"row {r.high_precision_row} of the symbolic "
+                           "difference at the witness, with the full model's accelerations"))
 
 
-def decide_energy_conservation(r: EnergyCheck, config: Config) -> ClaimResult:
+def decide_energy_conservation(r: mc.EnergyCheck, config: Config) -> ClaimResult:
     """``model.energy_conservation``: both forms keep energy and (paper form) the constraint.
 
     ``holds`` if every run's relative energy drift and the paper form's lateral velocity
@@ -502,107 +487,124 @@ def decide_energy_conservation(r: EnergyCheck, config: Config) -> ClaimResult:
     counterexample; severity ``changes-the-motion``: the unforced motion is not
     conservative).
     """
-    cid, eqs, statement = ENERGY
-    runs = r.runs
+    runs, tol = r.runs, r.tolerance
     paper = next(d for d in runs if d.form == "paper")
-    ok = all(d.max_rel_drift < r.tolerance for d in runs) and paper.max_lateral < r.tolerance
-    numbers: dict[str, Any] = {
-        "t_final": r.t_final, "rtol": r.rtol, "atol": r.atol, "method": r.method,
-        "tolerance": r.tolerance,
-        **{f"{d.form}_max_rel_energy_drift": d.max_rel_drift for d in runs},
-        **{f"{d.form}_nfev": d.nfev for d in runs},
-        "paper_max_lateral_velocity": paper.max_lateral}
-    severity, evidence, witness = None, ["simulated"], None
-    if not ok:
-        severity, evidence = "changes-the-motion", ["simulated", "counterexample"]
-        bad = [d.form for d in runs if d.max_rel_drift >= r.tolerance]
-        witness = {"drifting_runs": bad, "lateral_drift": paper.max_lateral >= r.tolerance}
-        numbers["severity_basis"] = {"drifting_runs": bad,
-                                     "rule": "the unforced motion does not conserve energy "
-                                             "(or the constraint)"}
-    return record(
-        cid, verdict="holds" if ok else "fails",
+    ok = all(d.max_rel_drift < tol for d in runs) and paper.max_lateral < tol
+    bad = [d.form for d in runs if d.max_rel_drift >= tol]
+    return _result(
+        "model.energy_conservation", "holds" if ok else "fails", config,
         summary=_say("energy", runs=", ".join(_say("energy.run", form=d.form,
                                                    drift=d.max_rel_drift) for d in runs),
-                     lateral=paper.max_lateral, tol=r.tolerance, method=r.method, rtol=r.rtol),
-        numbers=numbers, witness=witness, reproduce=_reproduce(config), evidence=evidence,
-        severity=severity)
+                     lateral=paper.max_lateral, tol=tol, method=r.method, rtol=r.rtol),
+        numbers={"t_final": r.t_final, "rtol": r.rtol, "atol": r.atol, "method": r.method,
+                 "tolerance": tol,
+                 **{f"{d.form}_max_rel_energy_drift": d.max_rel_drift for d in runs},
+                 **{f"{d.form}_nfev": d.nfev for d in runs},
+                 "paper_max_lateral_velocity": paper.max_lateral},
+        evidence=["simulated"], severity="changes-the-motion",
+        on_fail={"severity_basis": {"drifting_runs": bad,
+                                    "rule": "the unforced motion does not conserve energy "
+                                            "(or the constraint)"}},
+        witness=None if ok else {"drifting_runs": bad,
+                                 "lateral_drift": paper.max_lateral >= tol})
 
 
-def decide_cartpole(r: CartpoleCheck, config: Config) -> ClaimResult:
+def decide_cartpole(r: mc.CartpoleCheck, config: Config) -> ClaimResult:
     """``model.cartpole_limit``: exact match, yaw decoupled and numeric agreement.
 
     ``fails`` needs a symbolic difference (or coupling), a numeric disagreement and a
     witness surviving 50 digits (severity ``changes-the-motion``); ``inconclusive`` when
     the symbolic and numeric evidence disagree.
     """
-    cid, eqs, statement = CARTPOLE
-    sym_ok = r.symbolic_zero and r.yaw_decoupled
-    numeric_ok = r.max_err < r.tolerance
-    hp = r.high_precision
-    verdict = _self_check_verdict(sym_ok, numeric_ok, hp)
-    numbers: dict[str, Any] = {
-        "symbolic_zero": r.symbolic_zero, "yaw_decoupled_in_mass_matrix": r.yaw_decoupled,
-        "max_relative_error": r.max_err, "n_states": r.n, "seed": r.seed,
-        "tolerance": r.tolerance}
-    evidence, severity = ["symbolic", "sampled"], None
-    if verdict == "fails":
-        evidence.append("counterexample")
-        severity = "changes-the-motion"
-        numbers["severity_basis"] = {"max_relative_error": r.max_err, "tolerance": r.tolerance,
-                                     "rule": "the accelerations differ from the cart-pole's"}
-    return record(
-        cid, verdict=verdict,
+    verdict = _self_check_verdict(r.symbolic_zero and r.yaw_decoupled, r.max_err < r.tolerance,
+                                  r.high_precision)
+    return _result(
+        "model.cartpole_limit", verdict, config,
         summary=_say("cartpole", symbolic_zero=r.symbolic_zero,
                      yaw_decoupled=r.yaw_decoupled, err=r.max_err, n=r.n, tol=r.tolerance),
-        numbers=numbers, witness=r.witness if verdict != "holds" else None,
-        reproduce=_reproduce(config), evidence=evidence, severity=severity,
-        high_precision=None if hp is None else _hp_record(
-            hp, quantity="largest entry of (cart-pole - model) equations at the witness"))
+        numbers={"symbolic_zero": r.symbolic_zero,
+                 "yaw_decoupled_in_mass_matrix": r.yaw_decoupled,
+                 "max_relative_error": r.max_err, "n_states": r.n, "seed": r.seed,
+                 "tolerance": r.tolerance},
+        evidence=["symbolic", "sampled"], severity="changes-the-motion",
+        on_fail={"severity_basis": {"max_relative_error": r.max_err, "tolerance": r.tolerance,
+                                    "rule": "the accelerations differ from the cart-pole's"}},
+        witness=r.witness if verdict != "holds" else None,
+        high_precision=_hp(r.high_precision,
+                           "largest entry of (cart-pole - model) equations at the witness"))
 
 
-# ------------------------------------------------------------------ the whole audit
-def audit_claims(study: AuditStudy, config: Config) -> list[ClaimResult]:
-    """Every claim of an audit run, in report order (equations, consistency, self-checks)."""
-    out = [decide_equation(a, config) for a in study.equations]
-    if study.eq22 is not None:
-        out.append(decide_eq22(study.eq22, config))
-    if study.sign_convention is not None:
-        out.append(decide_sign_convention(study.sign_convention, config))
-    if study.reduction is not None:
-        out.append(decide_reduction(study.reduction, config))
-    if study.cartpole is not None:
-        out.append(decide_cartpole(study.cartpole, config))
-    if study.energy is not None:
-        out.append(decide_energy_conservation(study.energy, config))
-        out += section2_claims(config)
-    return out
-
-
-# ------------------------------------------------------------------ registry
-def _audit(config: Config, quick: bool, key: str) -> AuditStudy:
+# ------------------------------------------------------------------ the claims
+def _audit(config: Config, quick: bool, key: str) -> aud.AuditStudy:
     """The audit of the printed equation ``key`` alone, at the config's sample points."""
-    return run_audit(AuditSettings.from_config(config, quick), keys=(key,), self_checks=False)
+    return aud.run_audit(AuditSettings.from_config(config, quick), keys=(key,),
+                         self_checks=False)
 
 
-CLAIMS: tuple[tuple[str, tuple[str, ...], str, Callable[..., ClaimResult]], ...] = (
-    *((claim_id(eq.key), eq.equations, equation_statement(eq),
-       partial(lambda key, config, quick: decide_equation(
-           _audit(config, quick, key).equations[0], config), eq.key))
-      for eq in printed.ALL),
-    (*EQ22, lambda config, quick: decide_eq22(_audit(config, quick, "22").eq22, config)),
-    (*SIGN, lambda config, quick: decide_sign_convention(potential_sign_convention(), config)),
-    (*REDUCTION, lambda config, quick: decide_reduction(reduction_check(), config)),
-    (*CARTPOLE, lambda config, quick: decide_cartpole(cartpole_check(), config)),
-    (*ENERGY, lambda config, quick: decide_energy_conservation(energy_conservation_check(),
-                                                               config)),
-    (*TOTAL_MASS, lambda config, quick: decide_total_mass(total_mass_check(), config)),
-    (*DIMENSIONS, lambda config, quick: decide_dimensions(dimensions_check(), config)),
-    (*LDA, lambda config, quick: decide_lagrange_dalembert(lagrange_dalembert_check(), config)),
+Row = tuple[str, tuple[str, ...], str, Callable[[Config, bool], Any],
+            Callable[[Any, Config], ClaimResult]]
+"""Id, equations, statement, study ``(config, quick)`` and decide function of one claim."""
+
+SECTION2: tuple[Row, ...] = (
+    ("audit.M_total_mass", ("16", "17"),
+     "M is the total mass of the WMR (Sec. 2): the M of (16)-(19) is m_c + 2 m_w",
+     lambda *_: s2.total_mass_check(), decide_total_mass),
+    ("audit.dimensions", ("14",),
+     "The configuration space is SE(2) x S^1 x S^1 x S^1 with the 12-entry state vector [x, "
+     "y, psi, phi_r, phi_l, theta, and their rates]; A*(q) of (14) is a 3 x 6 matrix and q a "
+     "6 x 1 vector; the reduced system's manifold is SE(2) x S^1 (Sec. 2)",
+     lambda *_: s2.dimensions_check(), decide_dimensions),
+    ("audit.lagrange_dalembert", ("14",),
+     "The Lagrange-d'Alembert equations as printed: with q = (r, s), delta s + A delta r = 0 "
+     "and the forces only on r, d/dt dL/dr' - dL/dr - f = A(r, s) (d/dt dL/ds' - dL/ds) are "
+     "the equations of motion (Sec. 2)",
+     lambda *_: s2.lagrange_dalembert_check(), decide_lagrange_dalembert),
 )
-"""Id, equations, statement and check ``(config, quick)`` of every audit and model claim."""
+"""The rows of Section 2's statements (listed after the model self-checks)."""
 
-for _row in CLAIMS:
-    register(*_row[:3], SECTION,
-             kind="suite-check" if _row[0].startswith("model.") else "paper-claim")(
-        lambda s, f=_row[3]: f(s.config, s.quick))
+CLAIMS: tuple[Row, ...] = (
+    *((claim_id(eq.key), eq.equations, f"{eq.title}: {eq.text}",
+       lambda config, quick, key=eq.key: _audit(config, quick, key).equations[0],
+       decide_equation) for eq in printed.ALL),
+    ("audit.eq22_from_16_17", ("16", "17", "22"),
+     "(16) x cos(psi) + (17) x sin(psi) gives (22), as the paper says",
+     lambda config, quick: _audit(config, quick, "22").eq22, decide_eq22),
+    ("audit.eq4_eq13_sign_convention", ("4", "13", "20"),
+     "The potential (13), built on the bob height (4) as V = -m_p g z_bob, is the pendulum's "
+     "potential with theta = 0 upright, the one in the swing-up energy (20) (equal up to a "
+     "constant); so the sign conventions of (4) and (13) do not change the motion",
+     lambda *_: aud.potential_sign_convention(), decide_sign_convention),
+    ("model.reduction", ("9", "10", "11", "16", "17", "18", "19"),
+     "Eliminating the wheel angles with (10)-(11) turns the differential-drive model into the "
+     "knife-edge-with-pendulum model (16)-(19)", lambda *_: mc.reduction_check(),
+     decide_reduction),
+    ("model.cartpole_limit", ("16", "17", "18"),
+     "With the heading frozen the model is the classical cart-pole (suite self-check)",
+     lambda *_: mc.cartpole_check(), decide_cartpole),
+    ("model.energy_conservation", ("16", "17", "18", "19"),
+     "With zero inputs the derived model conserves the total energy and the nonholonomic "
+     "constraint (suite self-check)", lambda *_: mc.energy_conservation_check(),
+     decide_energy_conservation),
+    *SECTION2,
+)
+"""Every audit and model claim, in registration order (``model.*``: suite checks)."""
+
+for _id, _equations, _statement, _study, _decide in CLAIMS:
+    register(_id, _equations, _statement, SECTION,
+             kind="suite-check" if _id.startswith("model.") else "paper-claim")(
+        lambda s, study=_study, decide=_decide: decide(study(s.config, s.quick), s.config))
+
+
+def audit_claims(study: aud.AuditStudy, config: Config) -> list[ClaimResult]:
+    """Every claim of an audit run, in report order (equations, consistency, self-checks;
+    with the energy self-check, the Section 2 statements)."""
+    out = [decide_equation(a, config) for a in study.equations]
+    for check, decide in ((study.eq22, decide_eq22),
+                          (study.sign_convention, decide_sign_convention),
+                          (study.reduction, decide_reduction), (study.cartpole, decide_cartpole),
+                          (study.energy, decide_energy_conservation)):
+        if check is not None:
+            out.append(decide(check, config))
+    if study.energy is not None:
+        out += [decide(check(config, False), config) for *_, check, decide in SECTION2]
+    return out

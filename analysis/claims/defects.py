@@ -1,10 +1,7 @@
 """The paper's root defects: each distinct error counted once, whatever records it breaks.
 
-A :class:`Defect` is a row of :data:`DEFECTS`: id, name, the equations, what is wrong, the
-records whose numbers measure its effect on the motion (``motion``) and the id patterns of
-the records that follow from it (:data:`RECORD_DEFECTS`, matched by id with
-``fnmatch.fnmatchcase``, so a record gets its defects whatever its verdict).
-
+A :class:`Defect` is a row of :data:`DEFECTS`; :data:`RECORD_DEFECTS` maps record id
+patterns (``fnmatch.fnmatchcase``) to the defects a record follows from, whatever its verdict.
 Severity belongs to the defect and is decided by one rule (:func:`severity_rule`) from its
 computed effect (:func:`effect`), read from the records the suite produced:
 
@@ -41,19 +38,10 @@ rule is :func:`severity_rule`."""
 
 @dataclass(frozen=True)
 class Defect:
-    """One distinct defect of the paper.
-
-    Attributes
-    ----------
-    id, name : str
-    equations : tuple of str
-        The paper's equation numbers it is in.
-    wrong : str
-        What is wrong, in words.
-    motion : tuple of (str, str)
-        ``(record id, extractor key of MOTION_EFFECTS)``: the records whose numbers say
-        whether correcting this defect alone changes a motion.
-    """
+    """One distinct defect of the paper: id, name, the paper's equation numbers it is in,
+    what is ``wrong`` in words, and the records whose numbers say whether correcting it alone
+    changes a motion (``motion``: ``(record id, or two joined by "|", extractor key of
+    MOTION_EFFECTS)``)."""
 
     id: str
     name: str
@@ -149,16 +137,8 @@ _S4 = ("D-underdamped-gains", "D-heading-singularity-31")
 _PRINTED = ("D-sign-23", "D-bob-centripetal-22", "D-coupling-19")
 
 RECORD_DEFECTS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("audit.eq2", ("D-body-vectors-2-8",)), ("audit.eq3", ("D-body-vectors-2-8",)),
-    ("audit.eq4", ("D-body-vectors-2-8",)), ("audit.eq6", ("D-body-vectors-2-8",)),
-    ("audit.eq7", ("D-body-vectors-2-8",)), ("audit.eq8", ("D-body-vectors-2-8",)),
-    ("audit.eq12", ("D-kinetic-energy-12",)),
-    ("audit.eq16", ("D-l-squared-16-17",)), ("audit.eq17", ("D-l-squared-16-17",)),
-    ("audit.eq19", ("D-coupling-19",)),
-    ("audit.eqlambda", ("D-lambda",)),
-    ("audit.eq22", ("D-bob-centripetal-22",)),
+    *((source, (d.id,)) for d in DEFECTS for source, key in d.motion if key == "audit"),
     ("audit.eq22_from_16_17", ("D-l-squared-16-17", "D-bob-centripetal-22")),
-    ("audit.eqinput_map", ("D-input-map",)),
     ("lyapunov.eq22", ("D-bob-centripetal-22",)),
     ("lyapunov.eq23", ("D-sign-23",)),
     ("lyapunov.printed.eq25", ("D-sign-23",)),
@@ -216,7 +196,8 @@ RECORD_DEFECTS: tuple[tuple[str, tuple[str, ...]], ...] = (
      ("D-heading-feedforward-38", "D-psi-d-ddot-46", "D-reduction-51",
       "D-floquet-homoclinic")),
 )
-"""Record id pattern -> the defects a record of that id follows from (first match wins)."""
+"""Record id pattern -> the defects a record of that id follows from (first match wins);
+a printed equation's audit record follows from the defect whose motion effect it measures."""
 
 
 UNLISTED = "D-unlisted:"
@@ -265,7 +246,7 @@ def motion_sources(defect_ids: Iterable[str]) -> list[str]:
 
 
 # ---------------------------------------------------------------- effects
-def _law_change(r: ClaimResult, _: dict[str, ClaimResult]) -> dict[str, Any] | None:
+def _law_change(r: ClaimResult) -> dict[str, Any] | None:
     res, tol = r.numbers.get("printed_law_max_residual"), r.numbers.get("tolerance")
     if not isinstance(res, (int, float)) or not isinstance(tol, (int, float)):
         return None
@@ -273,7 +254,7 @@ def _law_change(r: ClaimResult, _: dict[str, ClaimResult]) -> dict[str, Any] | N
             "value": float(res), "tolerance": float(tol), "changed": bool(res > tol)}
 
 
-def _audit(r: ClaimResult, _: dict[str, ClaimResult]) -> dict[str, Any] | None:
+def _audit(r: ClaimResult) -> dict[str, Any] | None:
     b = r.numbers.get("severity_basis")
     if not isinstance(b, dict) or "changes_motion_as_printed" not in b:
         return None
@@ -285,12 +266,9 @@ def _audit(r: ClaimResult, _: dict[str, ClaimResult]) -> dict[str, Any] | None:
             "changed": bool(b["changes_motion_as_printed"]) and not typo_only}
 
 
-def _runs_differ(pair: str, by_id: dict[str, ClaimResult]) -> dict[str, Any] | None:
-    a, b = (by_id.get(i) for i in pair.split("|"))
-    if a is None or b is None:
-        return None
-    ka = (a.numbers.get("status"), a.numbers.get("t_end"), a.numbers.get("final_distance"))
-    kb = (b.numbers.get("status"), b.numbers.get("t_end"), b.numbers.get("final_distance"))
+def _runs_differ(a: ClaimResult, b: ClaimResult) -> dict[str, Any] | None:
+    ka, kb = ((r.numbers.get("status"), r.numbers.get("t_end"), r.numbers.get("final_distance"))
+              for r in (a, b))
     if None in ka[:2] or None in kb[:2]:
         return None
     changed = ka[0] != kb[0] or abs(float(ka[1]) - float(kb[1])) > 1e-6
@@ -299,8 +277,9 @@ def _runs_differ(pair: str, by_id: dict[str, ClaimResult]) -> dict[str, Any] | N
 
 
 MOTION_EFFECTS: dict[str, Callable[..., dict[str, Any] | None]] = {
-    "law_change": _law_change, "audit": _audit}
-"""Extractor key -> ``f(record, records by id)``: the motion effect read from its numbers."""
+    "law_change": _law_change, "audit": _audit, "runs_differ": _runs_differ}
+"""Extractor key -> ``f(*records)`` (the records of a motion source): the motion effect read
+from their numbers (None: they do not say)."""
 
 
 @dataclass
@@ -321,15 +300,11 @@ class DefectRow:
 def effect(defect: Defect, records: Iterable[ClaimResult]) -> dict[str, Any]:
     """The computed effect of ``defect``: its motion sources (from the records' numbers)
     and the paper's conclusions that depend on it (:func:`conclusions_of`)."""
-    recs = list(records)
-    by_id = {r.id: r for r in recs}
+    by_id = {r.id: r for r in records}
     motion = []
     for source, key in defect.motion:
-        if key == "runs_differ":
-            m = _runs_differ(source, by_id)
-        else:
-            r = by_id.get(source)
-            m = MOTION_EFFECTS[key](r, by_id) if r is not None else None
+        found = [by_id.get(i) for i in source.split("|")]
+        m = None if any(r is None for r in found) else MOTION_EFFECTS[key](*found)
         if m is not None:
             motion.append({"record": source, **m})
     return {"motion": motion, "conclusions": conclusions_of(defect.id)}
