@@ -35,8 +35,6 @@ from analysis.studies import model_checks as mc
 from analysis.studies import section2 as s2
 from models import printed
 
-SECTION = "audit"
-
 REASONS: dict[str, str] = {
     "eq.holds": "identical to the derivation (exact normal form)",
     "eq.holds_constant": "identical to the derivation (exact normal form) up to an additive "
@@ -132,7 +130,6 @@ _CROSS_REFERENCES = {
 }
 
 
-
 def _say(code: str, **values: Any) -> str:
     """The words of :data:`REASONS` for ``code`` with ``values`` (it may use only some)."""
     return REASONS[code].format(**values)
@@ -147,12 +144,9 @@ def _hp(hp, quantity: str, **extra: Any) -> dict[str, Any] | None:
 def _result(cid: str, verdict: str, config: Config, keys: tuple[str, ...] = (), *,
             numbers: dict[str, Any], evidence: list[str], severity: str,
             on_fail: dict[str, Any], **fields: Any) -> ClaimResult:
-    """The record of ``cid`` with the ``verdict`` its decide function chose.
-
-    On a ``fails`` the evidence gains ``counterexample``, the numbers ``on_fail`` (the
-    ``severity_basis``...) and the record ``severity``; ``keys``: the ``--equation`` keys
-    of its ``reproduce`` command; ``fields``: the rest of the record.
-    """
+    """The record of ``cid`` with the ``verdict`` its decide function chose; on a ``fails``
+    the evidence gains ``counterexample``, the numbers ``on_fail`` (the ``severity_basis``...)
+    and the record ``severity``.  ``keys``: the ``--equation`` keys of ``reproduce``."""
     fails = verdict == "fails"
     return record(
         cid, verdict=verdict, numbers={**numbers, **on_fail} if fails else numbers,
@@ -196,10 +190,10 @@ def _notes(a: aud.EquationAudit) -> list[str]:
     return notes
 
 
+# a CorrectionCheck's fields renamed in the record (the others keep their names; a None,
+# not evaluated, is left out)
 _CORRECTION_KEYS = {"description": "correction", "holds": "makes_it_hold",
                     "max_rel_residual": "max_relative_residual"}
-"""Field of a :class:`~analysis.studies.audit.CorrectionCheck` -> its key in the record
-(the other fields keep their names; a ``None``, not evaluated, is left out)."""
 
 
 def _after_correction(a: aud.EquationAudit) -> bool | None:
@@ -252,16 +246,25 @@ def _equation_verdict(a: aud.EquationAudit, effect: dict) -> tuple[str, str]:
                          uncorrected=uncorrected)
 
 
-def equation_severity(a: aud.EquationAudit, effect: dict) -> tuple[str, dict[str, Any]]:
-    """Severity of a failing printed equation, from the audit's computed effect on the motion,
-    and its basis (the computed facts and the rule applied).
+_SEVERITY_RULES: dict[str, tuple[str, str]] = {
+    "typo": ("cosmetic", "dimensionally inconsistent as printed (a typo); after the typo "
+                         "correction the remaining difference leaves T and V unchanged"),
+    "moves": ("changes-the-motion", "the difference changes the equations of motion "
+                                    "(effect_on_motion)"),
+    "vector": ("cosmetic", "T and V are unchanged: a convention with no effect on the motion"),
+    "other": ("changes-a-conclusion", "the motion is unchanged, but the quantity the equation "
+                                      "states is wrong at the witness"),
+}
+"""Kind of a failing equation's difference -> its severity and the rule in words
+(:func:`equation_severity`)."""
 
-    ``cosmetic`` if the difference changes the motion only read literally (:func:`_typo`);
-    else ``changes-the-motion`` if it changes the equations of motion
-    (``effect["changes_motion"]``); else ``cosmetic`` for a body vector (T and V unchanged:
-    a labelling or axis convention); else ``changes-a-conclusion`` (the motion is unchanged
-    but the quantity the equation states, e.g. the lateral constraint force, is wrong).
-    """
+
+def equation_severity(a: aud.EquationAudit, effect: dict) -> tuple[str, dict[str, Any]]:
+    """Severity of a failing printed equation and its basis (the computed facts and the rule
+    applied), by the first kind of :data:`_SEVERITY_RULES` that fits its difference: it
+    changes the motion only read literally (:func:`_typo`); it changes the equations of
+    motion (``effect["changes_motion"]``); a body vector (a labelling or axis convention);
+    other (the quantity the equation states, e.g. the lateral constraint force, is wrong)."""
     moves = bool(effect.get("changes_motion"))
     basis: dict[str, Any] = {
         "changes_motion_as_printed": moves,
@@ -271,31 +274,18 @@ def equation_severity(a: aud.EquationAudit, effect: dict) -> tuple[str, dict[str
     if a.witness_residual is not None:
         # residual forms: the derived motion violates the printed equation by this much
         basis["printed_minus_derived_at_witness_50_digits"] = a.witness_residual.value.value
-    if _typo(a, effect):
-        severity, rule = "cosmetic", ("dimensionally inconsistent as printed (a typo); after "
-                                      "the typo correction the remaining difference leaves T "
-                                      "and V unchanged")
-    elif moves:
-        severity, rule = "changes-the-motion", ("the difference changes the equations of "
-                                                "motion (effect_on_motion)")
-    elif a.counterpart.mode == "vector":
-        severity, rule = "cosmetic", "T and V are unchanged: a convention with no effect on " \
-                                     "the motion"
-    else:
-        severity, rule = "changes-a-conclusion", ("the motion is unchanged, but the quantity "
-                                                  "the equation states is wrong at the witness")
+    kind = ("typo" if _typo(a, effect) else "moves" if moves else
+            "vector" if a.counterpart.mode == "vector" else "other")
+    severity, rule = _SEVERITY_RULES[kind]
     return severity, {**basis, "rule": rule}
 
 
 def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
     """The claim ``audit.eq<key>`` of one audited printed equation
-    (:func:`analysis.studies.audit.audit_equation`; ``config`` only for ``reproduce``).
-
-    The record has the symbolic difference, the terms only the printed / only the derived
-    form has, the worst numeric residual and witness (re-evaluated in 50 digits), whether
-    the difference changes the motion and the severity decided from it, the dimension check
-    and the decided typo hypotheses.
-    """
+    (:func:`analysis.studies.audit.audit_equation`; ``config`` only for ``reproduce``): the
+    symbolic difference, the terms only one form has, the worst numeric residual and witness
+    (re-evaluated in 50 digits), the effect on the motion and the severity decided from it,
+    the dimension check and the decided typo hypotheses."""
     cmp_, hp, key = a.comparison, a.witness_residual, a.equation.key
     effect = _effect(a)
     verdict, summary = _equation_verdict(a, effect)
@@ -326,12 +316,10 @@ def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
 def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
     """``audit.eq22_from_16_17``: does the printed (22) follow from the printed (16)-(17)?
 
-    ``holds`` iff the difference is identically zero (exact normal form); ``fails`` when
-    it is not and its value at the worst sample survives 50-digit re-evaluation
-    (otherwise ``inconclusive``).  Severity: ``changes-a-conclusion`` if the difference
-    vanishes at the paper's parameters (same motion there, wrong derivation step),
-    else ``changes-the-motion`` (the printed (22) and (16)-(17) disagree on the motion of
-    the paper's own example).
+    ``holds`` iff the difference is identically zero (exact normal form); ``fails`` when its
+    value at the worst sample survives 50-digit re-evaluation (else ``inconclusive``), the
+    severity by whether it vanishes at the paper's parameters (the same motion there, but a
+    wrong derivation step) or not (the motion of the paper's own example differs).
     """
     d, same = r.difference, r.zero_at_paper_parameters
     survives = r.high_precision is not None and r.high_precision.violates("==0")
@@ -354,14 +342,10 @@ def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
 
 
 def decide_sign_convention(r: aud.SignConventionCheck, config: Config) -> ClaimResult:
-    """``audit.eq4_eq13_sign_convention``: computed from the exact differences.
-
-    ``holds`` iff (13) is ``-m_p g z_bob(4)`` up to a constant, and that equals both the
-    derived potential and the potential part of (20) up to constants.  Otherwise
-    ``fails`` (the theta-derivative of the offending difference is nonzero at the
-    witness in 50 digits; else ``inconclusive``): ``changes-the-motion`` if the
-    potential of the model is wrong, ``changes-a-conclusion`` if only (20) disagrees.
-    """
+    """``audit.eq4_eq13_sign_convention``: ``holds`` iff (13) is ``-m_p g z_bob(4)`` up to a
+    constant, and that equals both the derived potential and the potential part of (20) up to
+    constants (exact differences); else ``fails`` if the theta-derivative of the offending
+    difference is nonzero at the witness in 50 digits, else ``inconclusive``."""
     survives = r.high_precision is not None and r.high_precision.violates("==0")
     verdict = "holds" if r.holds else ("fails" if survives else "inconclusive")
     model_ok = r.errors_cancel and r.potential_sign_of_13 == -1
@@ -450,12 +434,8 @@ def _self_check_verdict(symbolic_zero: bool, numeric_ok: bool, hp) -> str:
 
 
 def decide_reduction(r: mc.ReductionCheck, config: Config) -> ClaimResult:
-    """``model.reduction``: holds if the difference is exactly 0 and numerically small.
-
-    ``fails`` if it is symbolically nonzero, the accelerations differ beyond the tolerance
-    and the difference survives 50 digits at the witness (severity
-    ``changes-the-motion``: the accelerations differ); ``inconclusive`` otherwise.
-    """
+    """``model.reduction``: the reduced model's accelerations against the full model's (exact
+    difference, random states, the witness in 50 digits: :func:`_self_check_verdict`)."""
     verdict = _self_check_verdict(r.symbolic_zero, r.max_err < r.tolerance, r.high_precision)
     return _result(
         "model.reduction", verdict, config,
@@ -480,13 +460,9 @@ def decide_reduction(r: mc.ReductionCheck, config: Config) -> ClaimResult:
 
 
 def decide_energy_conservation(r: mc.EnergyCheck, config: Config) -> ClaimResult:
-    """``model.energy_conservation``: both forms keep energy and (paper form) the constraint.
-
-    ``holds`` if every run's relative energy drift and the paper form's lateral velocity
-    stay below the tolerance; otherwise ``fails`` (the drifting run is the
-    counterexample; severity ``changes-the-motion``: the unforced motion is not
-    conservative).
-    """
+    """``model.energy_conservation``: ``holds`` if every run's relative energy drift and the
+    paper form's lateral velocity stay below the tolerance, else ``fails`` (the drifting runs
+    are the counterexample)."""
     runs, tol = r.runs, r.tolerance
     paper = next(d for d in runs if d.form == "paper")
     ok = all(d.max_rel_drift < tol for d in runs) and paper.max_lateral < tol
@@ -510,12 +486,8 @@ def decide_energy_conservation(r: mc.EnergyCheck, config: Config) -> ClaimResult
 
 
 def decide_cartpole(r: mc.CartpoleCheck, config: Config) -> ClaimResult:
-    """``model.cartpole_limit``: exact match, yaw decoupled and numeric agreement.
-
-    ``fails`` needs a symbolic difference (or coupling), a numeric disagreement and a
-    witness surviving 50 digits (severity ``changes-the-motion``); ``inconclusive`` when
-    the symbolic and numeric evidence disagree.
-    """
+    """``model.cartpole_limit``: exact match with the yaw decoupled, and numeric agreement
+    (:func:`_self_check_verdict`)."""
     verdict = _self_check_verdict(r.symbolic_zero and r.yaw_decoupled, r.max_err < r.tolerance,
                                   r.high_precision)
     return _result(
@@ -543,7 +515,6 @@ def _audit(config: Config, quick: bool, key: str) -> aud.AuditStudy:
 
 Row = tuple[str, tuple[str, ...], str, Callable[[Config, bool], Any],
             Callable[[Any, Config], ClaimResult]]
-"""Id, equations, statement, study ``(config, quick)`` and decide function of one claim."""
 
 SECTION2: tuple[Row, ...] = (
     ("audit.M_total_mass", ("16", "17"),
@@ -587,10 +558,11 @@ CLAIMS: tuple[Row, ...] = (
      decide_energy_conservation),
     *SECTION2,
 )
-"""Every audit and model claim, in registration order (``model.*``: suite checks)."""
+"""Every audit and model claim as a row (id, equations, statement, study ``(config, quick)``,
+decide function), in registration order (``model.*``: suite checks)."""
 
 for _id, _equations, _statement, _study, _decide in CLAIMS:
-    register(_id, _equations, _statement, SECTION,
+    register(_id, _equations, _statement, "audit",
              kind="suite-check" if _id.startswith("model.") else "paper-claim")(
         lambda s, study=_study, decide=_decide: decide(study(s.config, s.quick), s.config))
 

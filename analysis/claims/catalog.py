@@ -6,16 +6,8 @@ registry (the report's overview, the coverage test) imports this module.
 
 from __future__ import annotations
 
-from analysis.claims import (  # noqa: F401  (imported for their @register side effect)
-    audit,
-    floquet,
-    lqr,
-    lyapunov,
-    roa,
-    simulate,
-    sweep,
-)
-from analysis.claims.prose import abstract as prose  # noqa: F401
+from analysis.claims import audit, floquet, lqr, lyapunov, roa, simulate, sweep  # noqa: F401
+from analysis.claims.prose import abstract as prose  # noqa: F401  (they register their claims)
 from analysis.claims.registry import REGISTRY, Claim
 
 TOPIC_MODULES = (audit, simulate, lyapunov, lqr, roa, floquet, sweep, prose)

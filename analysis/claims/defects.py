@@ -3,22 +3,11 @@
 A :class:`Defect` is a row of :data:`DEFECTS`; :data:`RECORD_DEFECTS` maps record id
 patterns (``fnmatch.fnmatchcase``) to the defects a record follows from, whatever its verdict.
 Severity belongs to the defect and is decided by one rule (:func:`severity_rule`) from its
-computed effect (:func:`effect`), read from the records the suite produced:
-
-* ``changes-the-motion`` -- correcting that defect alone changes a simulated or derived
-  motion: a motion source among the records says so (the printed law's residual in the
-  corrected law's identity exceeds its tolerance; the audit's effect on the equations of
-  motion; the run with the corrected gains ends otherwise than the run with the paper's);
-* ``changes-a-conclusion`` -- otherwise, if a conclusion the paper draws (a ``prose.*``
-  paper claim) depends on it: the registry maps that conclusion to the defect
-  (:func:`conclusions_of`, the same data whatever ran);
-* ``cosmetic`` -- otherwise.
-
-A record's severity is the strongest severity among its defects (:func:`record_severity`);
-:func:`assess` applies both rules to a list of records and returns the defect rows.  The
-inputs of the rule are the records :func:`motion_sources` names, so a section command run
-alone computes those few records and gets the report's severities
-(:func:`analysis.claims.severity.settle`).
+computed effect (:func:`effect`), read from the records the suite produced; a record's
+severity is the strongest among its defects' (:func:`record_severity`).  :func:`assess`
+applies both rules to a list of records and returns the defect rows.  The inputs of the
+rule are the records :func:`motion_sources` names, so a section command run alone computes
+those few records and gets the report's severities (:func:`analysis.claims.severity.settle`).
 """
 
 from __future__ import annotations
@@ -311,7 +300,15 @@ def effect(defect: Defect, records: Iterable[ClaimResult]) -> dict[str, Any]:
 
 
 def severity_rule(eff: dict[str, Any]) -> str:
-    """The severity of a defect from its computed effect (:func:`effect`): the one rule."""
+    """The severity of a defect from its computed effect (:func:`effect`): the one rule.
+
+    ``changes-the-motion`` if correcting that defect alone changes a simulated or derived
+    motion: a motion source says so (the printed law's residual in the corrected law's
+    identity exceeds its tolerance; the audit's effect on the equations of motion; the run
+    with the corrected gains ends otherwise than the run with the paper's); otherwise
+    ``changes-a-conclusion`` if a conclusion the paper draws (a ``prose.*`` paper claim)
+    depends on it (:func:`conclusions_of`, the same data whatever ran); else ``cosmetic``.
+    """
     if any(m.get("changed") for m in eff.get("motion", ())):
         return "changes-the-motion"
     if eff.get("conclusions"):
@@ -343,15 +340,12 @@ def assess(records: list[ClaimResult], *, apply: bool = True) -> list[DefectRow]
         rows.append(DefectRow(d, eff, severity_rule(eff), named))
     sev = {row.defect.id: row.severity for row in rows}
     for r in records if apply else ():
-        if r.verdict == "fails" and r.defects:
-            s = record_severity(r.defects, sev)
-            if s is not None:
-                if s != r.severity:
-                    r.numbers["severity_from_defects"] = {
-                        "check_estimate": r.severity, "defects": {d: sev.get(d)
-                                                                  for d in r.defects},
-                        "rule": "the strongest severity among the record's defects"}
-                r.severity = s
+        s = record_severity(r.defects, sev) if r.verdict == "fails" else None
+        if s is not None and s != r.severity:
+            r.numbers["severity_from_defects"] = {
+                "check_estimate": r.severity, "defects": {d: sev.get(d) for d in r.defects},
+                "rule": "the strongest severity among the record's defects"}
+            r.severity = s
     return sorted(rows, key=lambda row: SEVERITIES.index(row.severity))
 
 

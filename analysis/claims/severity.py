@@ -1,11 +1,9 @@
 """The severities of a section's records when the section runs alone, by the report's rule.
 
-A ``fails`` takes the strongest severity of its root defects (:mod:`analysis.claims.defects`),
-and a defect's severity is read from the few records that measure its effect on the motion
-(:func:`~analysis.claims.defects.motion_sources`) plus the static map of the conclusions that
-depend on it.  A section command (``python -m analysis lyapunov --json``...) computes the
-source records it does not have, in one :class:`~analysis.claims.registry.Session`, and
-applies the same rule, so its records carry the severities the report gives them.
+A section command (``python -m analysis lyapunov --json``...) computes the records that
+measure its defects' effects on the motion (:func:`~analysis.claims.defects.motion_sources`)
+and it does not have, in one :class:`~analysis.claims.registry.Session`, and applies the
+rule of :mod:`analysis.claims.defects`, so its records carry the severities the report gives.
 """
 
 from __future__ import annotations
