@@ -285,7 +285,7 @@ def tagged(r: ClaimResult) -> str:
 
 
 def listing(rests: Iterable[ClaimResult], name: Callable[[ClaimResult], str] = ref) -> str:
-    """``name: verdict`` of each record of ``rests``, joined by ``; ``."""
+    """``name: verdict`` of each record of ``rests``, joined by semicolons."""
     return "; ".join(f"{name(r)}: {r.verdict}" for r in rests)
 
 
