@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -318,7 +318,14 @@ def _fails(o: dict) -> bool:
         _outcome_of(o) in ("horizon", "reached") and not o["ends_upright_at_origin"])
 
 
-def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
+class RunVerdict(NamedTuple):
+    """The verdict of hybrid runs (:func:`_run_verdict`) and its words."""
+
+    verdict: str
+    why: str
+
+
+def _run_verdict(outcomes: list[dict]) -> RunVerdict:
     """The verdict of hybrid runs and its words (:data:`REASONS` ``run.*``) by the outcomes of
     :mod:`analysis.simulation.outcome`: ``fails`` if a run escapes in finite time (a bound or
     the heading singularity at speed, confirmed past the stop) or a run decided at its end
@@ -327,19 +334,20 @@ def _run_verdict(outcomes: list[dict]) -> tuple[str, str]:
     cap, an unconfirmed escape candidate); else ``holds``."""
     escaped = [o for o in outcomes if _outcome_of(o) == "escaped"]
     if escaped:
-        return "fails", _say("run.escaped", message=escaped[0]["run"]["message"])
+        return RunVerdict("fails", _say("run.escaped", message=escaped[0]["run"]["message"]))
     if any(_fails(o) for o in outcomes):
-        return "fails", _say("run.off_goal")
+        return RunVerdict("fails", _say("run.off_goal"))
     stopped = [o for o in outcomes if _outcome_of(o) == "numerical"]
     if stopped:
         o = stopped[0]
-        return "inconclusive", _say("run.stopped", status=o["status"], message=o["message"],
-                                    t_end=o["t_end"],
-                                    why=o["run"]["message"] if o.get("run") else "no outcome")
-    return "holds", _say("run.holds")
+        return RunVerdict("inconclusive", _say(
+            "run.stopped", status=o["status"], message=o["message"], t_end=o["t_end"],
+            why=o["run"]["message"] if o.get("run") else "no outcome"))
+    return RunVerdict("holds", _say("run.holds"))
 
 
-def _hybrid_record(cid: str, verdict: str, outcomes: list[dict], **fields: Any) -> ClaimResult:
+def _hybrid_record(cid: str, outcomes: list[dict], *, verdict: str, **fields: Any
+                   ) -> ClaimResult:
     """The record of a ``roa.hybrid.*`` claim whose runs' ``outcomes`` gave ``verdict``
     (:func:`_run_verdict`): a ``fails`` is ``changes-the-motion`` with the first failing run as
     its basis and ``counterexample`` evidence."""
@@ -362,12 +370,15 @@ def decide_hybrid_section4(runs: list[HybridRun] | BaseException, config: Config
     computing them (``inconclusive``)."""
     repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, BaseException):
-        return record(SECTION4_ID, verdict="inconclusive", **_failed(runs, repro, "simulated"))
+        verdict = "inconclusive"
+        return record(SECTION4_ID, verdict=verdict, **_failed(runs, repro, "simulated"))
     paper = [r for r in runs if r.gains_label == "paper"]
     main = paper[0]
     lv = main.result.levels
     outcomes = [r.outcome for r in paper]
-    verdict, why = _run_verdict(outcomes)
+    decided = _run_verdict(outcomes)
+    verdict = decided.verdict
+    why = decided.why
     numbers = {"rho_in": lv.rho_in, "rho_out": lv.rho_out, "levels_source": lv.source,
                "runs": {r.label: {k: r.outcome[k] for k in (
                    "status", "t_end", "switch_time", "n_switches", "sideways_offset",
@@ -376,7 +387,7 @@ def decide_hybrid_section4(runs: list[HybridRun] | BaseException, config: Config
                    "peak_tau_r": r.outcome["peak_tau_r"]["abs"]} for r in paper},
                "run": [o["run"] for o in outcomes]}
     return _hybrid_record(
-        SECTION4_ID, verdict, outcomes, numbers=numbers, reproduce=repro,
+        SECTION4_ID, outcomes, verdict=verdict, numbers=numbers, reproduce=repro,
         summary=_say("section4", why=why[0].upper() + why[1:], runs="; ".join(
             _say("section4.run", label=r.label, caught=_caught(r.outcome),
                  ends=_say("ends" if r.outcome["ends_upright_at_origin"] else "ends.not"),
@@ -393,16 +404,19 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | BaseException, confi
     (``inconclusive``)."""
     repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, BaseException):
-        return record(DAMPED_ID, verdict="inconclusive", **_failed(runs, repro, "simulated"))
+        verdict = "inconclusive"
+        return record(DAMPED_ID, verdict=verdict, **_failed(runs, repro, "simulated"))
     damped = [r for r in runs if r.gains_label != "paper"]
     dm = damped[0]
-    verdict, why = _run_verdict([dm.outcome])
+    decided = _run_verdict([dm.outcome])
+    verdict = decided.verdict
+    why = decided.why
     numbers = {r.label: {k: r.outcome[k] for k in (
         "status", "switch_time", "final_distance_to_origin", "sideways_offset",
         "final_heading", "ends_upright_at_origin")} for r in damped}
     numbers["run"] = [r.outcome["run"] for r in damped]
     return _hybrid_record(
-        DAMPED_ID, verdict, [dm.outcome], numbers=numbers,
+        DAMPED_ID, [dm.outcome], verdict=verdict, numbers=numbers,
         summary=_say("damped", label=dm.label, why=why, runs="; ".join(
             _say("damped.run", label=r.label, caught=_caught(r.outcome), **r.outcome)
             for r in damped)),
