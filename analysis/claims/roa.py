@@ -282,12 +282,15 @@ def decide_catch_robustness(rob: dict[str, Robustness] | BaseException, config: 
         first="" if ffv is None else _say("robust.forward.first", label=ffv.label))
     sets = 1 + 24 * sum(1 for s in co.scalings if s <= box)
     if co.clean_up_to(box):
-        verdict, severity, witness = "holds", None, None
+        verdict = "holds"
+        severity = witness = None
         evidence = ["sampled"]
         why = _say("robust.holds", rho=co.rho, sets=sets, box=100 * box, n_samples=co.n_samples)
     else:
         fv = co.first_violation()
-        verdict, severity, witness = "fails", "changes-a-conclusion", fv.witness
+        verdict = "fails"
+        severity = "changes-a-conclusion"
+        witness = fv.witness
         evidence = ["counterexample", "sampled"]
         why = _say("robust.fails", label=fv.label, factors=fv.factors, witness=fv.witness,
                    Vdot=fv.witness["Vdot"], V=fv.witness["V"], rho=co.rho,
