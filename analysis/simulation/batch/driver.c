@@ -11,7 +11,8 @@
  * wmr_batch_run keeps WMR_POOL trajectories in flight in a hybrid batch, else WMR_W
  * (traj_t, a state machine per trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish),
  * and advances up to WMR_W of them, preferably in one mode, per step; their stages go through the lane functions
- * together (lanes_step), everything else is per trajectory.
+ * together (lanes_step, the step attempt held in lane form: a row per state component, gathered
+ * once per step and given back to the trajectories after it), everything else is per trajectory.
  * wmr_batch_run_sampled is the same loop that also writes, per trajectory, the state at the
  * grid points of a shared time grid (tr_sample: from the continuous extension of each
  * accepted, possibly event-truncated step) and a log of the switches (tr_log_switch);
@@ -574,6 +575,10 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
 typedef struct {
   vd in_sw[VIN_SW], in_lqr[VIN_LQR], out[VOUT];
   vd in_cvc[VIN_CVC], in_cv[VIN_CV], out_v[1];
+  /* the step attempt in lane form (row i: component i of each lane): y, h and K[0] gathered
+     from the trajectories, the stages K[1..ns], ynew and unew computed here and given back
+     to the trajectories at the end of the step (lanes_give) */
+  vd y[NX], ynew[NX], unew[2], h, K[13][NX];
   long long cvc_id[WMR_W], cv_id[WMR_W];
   double cv_psi[WMR_W];
   /* whose parameters each lane's input rows hold (serial; -1 none) and, for the LQR, the
@@ -589,19 +594,23 @@ static void lanes_init(lanes_t* V) {
   }
 }
 
-/* the closed-loop RHS at the states ys[l] of the active lanes; K-row pointers kd[l], u[l] */
-static void lanes_rhs(traj_t* const* L, const int* act, const double (*ys)[NX], double** kd,
-                      double** ud, lanes_t* V) {
-  int any_sw = 0, any_lqr = 0, first = -1;
-  for (int l = 0; l < WMR_W; l++) if (act[l]) { if (first < 0) first = l; break; }
+static int lanes_first(const int* act) {
+  for (int l = 0; l < WMR_W; l++) if (act[l]) return l;
+  return -1;
+}
+
+/* the closed-loop RHS at the lane states ys (idle lanes: the values of an active one) of
+   the active lanes: the derivatives into kd, the inputs into ud (0: not wanted) */
+static void lanes_rhs(traj_t* const* L, const int* act, const vd* ys, vd* kd, vd* ud,
+                      lanes_t* V) {
+  int any_sw = 0, any_lqr = 0;
+  const int first = lanes_first(act);
   for (int l = 0; l < WMR_W; l++) {
     int src = act[l] ? l : first;  /* idle lanes repeat an active one (results dropped) */
     const traj_t* T = L[src];
     const double* prm = T->c.prm;
-    const double* y = ys[src];
     if (T->c.mode == MODE_LQR) {
       if (act[l]) any_lqr = 1;
-      for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i][l] = y[i];
       if (V->lqr_id[l] != T->serial || !(V->lqr_psi[l] == T->c.psi_ref)) {
         V->in_lqr[VIN_LQR_psi_ref][l] = T->c.psi_ref;
         for (int i = 0; i < 12; i++) V->in_lqr[VIN_LQR_K + i][l] = prm[PRM_K + i];
@@ -610,7 +619,6 @@ static void lanes_rhs(traj_t* const* L, const int* act, const double (*ys)[NX], 
       }
     } else {
       if (act[l]) any_sw = 1;
-      for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i][l] = y[i];
       if (V->sw_id[l] != T->serial) {
         for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_p + i][l] = prm[PRM_p + i];
         for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_k + i][l] = prm[PRM_k + i];
@@ -619,11 +627,16 @@ static void lanes_rhs(traj_t* const* L, const int* act, const double (*ys)[NX], 
       }
     }
   }
+  /* the states, whole rows: in one mode only that function's inputs, mixed both (then the
+     lanes of the other mode get a valid row below) */
+  if (any_sw) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i] = ys[i];
+  if (any_lqr) for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i] = ys[i];
+  const int mixed = any_sw && any_lqr;
   for (int pass = 0; pass < 2; pass++) {
     int mode = pass == 0 ? MODE_SWING : MODE_LQR;
     if (mode == MODE_SWING && !any_sw) continue;
     if (mode == MODE_LQR && !any_lqr) continue;
-    if (any_sw && any_lqr) {  /* mixed: the other function's inputs of each lane = a valid row */
+    if (mixed) {  /* mixed: the other function's inputs of each lane = a valid row */
       for (int l = 0; l < WMR_W; l++) {
         int m = act[l] ? L[l]->c.mode : L[first]->c.mode;
         if (m == mode) continue;
@@ -641,48 +654,49 @@ static void lanes_rhs(traj_t* const* L, const int* act, const double (*ys)[NX], 
     if (mode == MODE_LQR) vec_lqr_rhs(V->in_lqr, V->out);
     else if (L[first]->c.swing == 0) vec_sw_printed(V->in_sw, V->out);
     else vec_sw_corrected(V->in_sw, V->out);
-    for (int l = 0; l < WMR_W; l++) {
-      if (!act[l] || L[l]->c.mode != mode) continue;
-      for (int i = 0; i < NX; i++) kd[l][i] = V->out[i][l];
-      if (ud[l]) { ud[l][0] = V->out[NX][l]; ud[l][1] = V->out[NX + 1][l]; }
-      L[l]->c.nfev++;
+    if (!mixed) {  /* every lane in this mode: whole rows */
+      for (int i = 0; i < NX; i++) kd[i] = V->out[i];
+      if (ud) { ud[0] = V->out[NX]; ud[1] = V->out[NX + 1]; }
+    } else {
+      for (int l = 0; l < WMR_W; l++) {
+        if (!act[l] || L[l]->c.mode != mode) continue;
+        for (int i = 0; i < NX; i++) kd[i][l] = V->out[i][l];
+        if (ud) { ud[0][l] = V->out[NX][l]; ud[1][l] = V->out[NX + 1][l]; }
+      }
     }
   }
+  for (int l = 0; l < WMR_W; l++) if (act[l]) L[l]->c.nfev++;
 }
 
-/* one step attempt of every active lane (SciPy's rk_step, stages across lanes); inlined
-   with constant ns, lda (the stage sums unroll) */
+/* one step attempt of every active lane (SciPy's rk_step, stages across lanes, in lane
+   form: V->y, V->h, V->K[0] in, V->K[1..ns], V->ynew, V->unew out); inlined with constant
+   ns, lda (the stage sums unroll) */
 static inline __attribute__((always_inline)) void lanes_step_m(
     traj_t* const* L, const int* act, const int ns, const int lda, const double* A,
     const double* B, lanes_t* V) {
-  double ys[WMR_W][NX];
-  double* kd[WMR_W];
-  double* ud[WMR_W];
+  const int first = lanes_first(act);
+  for (int l = 0; l < WMR_W; l++) {  /* idle lanes repeat an active one (results dropped) */
+    const traj_t* T = L[act[l] ? l : first];
+    V->h[l] = T->h;
+    for (int i = 0; i < NX; i++) { V->y[i][l] = T->y[i]; V->K[0][i][l] = T->K[0][i]; }
+  }
+  vd ys[NX];
   for (int s = 1; s <= ns; s++) {
-    for (int l = 0; l < WMR_W; l++) {
-      ud[l] = 0;
-      if (!act[l]) continue;
-      traj_t* T = L[l];
-      const double h = T->h;
-      /* the stage sums, j outer and the state inner (vectorised over the state; each
-         component still sums its stages in order, so the bits are unchanged) */
-      double acc[NX] = {0.0};
-      const int nj = s < ns ? s : ns;
-      const double* w = s < ns ? A + s * lda : B;
-      for (int j = 0; j < nj; j++)
-        for (int i = 0; i < NX; i++) acc[i] += T->K[j][i] * w[j];
-      if (s < ns) {
-        for (int i = 0; i < NX; i++) ys[l][i] = T->y[i] + acc[i] * h;
-      } else {
-        for (int i = 0; i < NX; i++) {
-          T->ynew[i] = T->y[i] + h * acc[i];
-          ys[l][i] = T->ynew[i];
-        }
-        ud[l] = T->unew;
-      }
-      kd[l] = T->K[s];
+    /* the stage sums, j outer and the state inner, each lane and component summing its
+       stages in order (the bits of one trajectory at a time) */
+    vd acc[NX];
+    for (int i = 0; i < NX; i++) acc[i] = vbcast(0.0);
+    const int nj = s < ns ? s : ns;
+    const double* w = s < ns ? A + s * lda : B;
+    for (int j = 0; j < nj; j++)
+      for (int i = 0; i < NX; i++) acc[i] += V->K[j][i] * w[j];
+    if (s < ns) {
+      for (int i = 0; i < NX; i++) ys[i] = V->y[i] + acc[i] * V->h;
+      lanes_rhs(L, act, ys, V->K[s], 0, V);
+    } else {
+      for (int i = 0; i < NX; i++) V->ynew[i] = V->y[i] + V->h * acc[i];
+      lanes_rhs(L, act, V->ynew, V->K[s], V->unew, V);
     }
-    lanes_rhs(L, act, (const double (*)[NX])ys, kd, ud, V);
   }
 }
 
@@ -691,8 +705,21 @@ static void lanes_step(traj_t* const* L, const int* act, int method, lanes_t* V)
   else lanes_step_m(L, act, 12, 16, D8_A, D8_B, V);
 }
 
-/* the catch values the events need at ynew of the lanes that accepted their step, by the
-   lane functions: have[l] bit 0 V_c -> vc[l], bit 1 V(x; psi_ref) -> vr[l] */
+/* the step attempt back to the active lanes' trajectories: T->K[1..ns], T->ynew, T->unew
+   (what tr_post and the continuous extension read) */
+static void lanes_give(traj_t* const* L, const int* act, int ns, const lanes_t* V) {
+  for (int l = 0; l < WMR_W; l++) {
+    if (!act[l]) continue;
+    traj_t* T = L[l];
+    for (int s = 1; s <= ns; s++)
+      for (int i = 0; i < NX; i++) T->K[s][i] = V->K[s][i][l];
+    for (int i = 0; i < NX; i++) T->ynew[i] = V->ynew[i][l];
+    T->unew[0] = V->unew[0][l]; T->unew[1] = V->unew[1][l];
+  }
+}
+
+/* the catch values the events need at ynew (V->ynew) of the lanes that accepted their
+   step, by the lane functions: have[l] bit 0 V_c -> vc[l], bit 1 V(x; psi_ref) -> vr[l] */
 static void lanes_catch_values(traj_t* const* L, const int* act, const double* en,
                                lanes_t* V, unsigned* have, double* vc, double* vr) {
   unsigned any = 0;
@@ -705,16 +732,17 @@ static void lanes_catch_values(traj_t* const* L, const int* act, const double* e
     int first = -1;
     for (int l = 0; l < WMR_W; l++) if (have[l] & bit) { first = l; break; }
     for (int l = 0; l < WMR_W; l++) {
-      const traj_t* T = L[(have[l] & bit) ? l : first];
+      const int src = (have[l] & bit) ? l : first;
+      const traj_t* T = L[src];
       const double* P = T->c.prm + PRM_P;
       if (bit == 1) {
-        for (int i = 0; i < NX; i++) V->in_cvc[VIN_CVC_x + i][l] = T->ynew[i];
+        for (int i = 0; i < NX; i++) V->in_cvc[VIN_CVC_x + i][l] = V->ynew[i][src];
         if (V->cvc_id[l] != T->serial) {
           for (int i = 0; i < 36; i++) V->in_cvc[VIN_CVC_P + i][l] = P[i];
           V->cvc_id[l] = T->serial;
         }
       } else {
-        for (int i = 0; i < NX; i++) V->in_cv[VIN_CV_x + i][l] = T->ynew[i];
+        for (int i = 0; i < NX; i++) V->in_cv[VIN_CV_x + i][l] = V->ynew[i][src];
         if (V->cv_id[l] != T->serial || !(V->cv_psi[l] == T->c.psi_ref)) {
           V->in_cv[VIN_CV_psi_ref][l] = T->c.psi_ref;
           for (int i = 0; i < 36; i++) V->in_cv[VIN_CV_P + i][l] = P[i];
@@ -737,20 +765,21 @@ static void lanes_catch_values(traj_t* const* L, const int* act, const double* e
    computed across the lanes, each lane in SciPy's order of operations (so bit for bit what
    one trajectory at a time gives), and their step-factor powers (one vector pow); idle
    lanes repeat an active one (results dropped) */
-static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw) {
-  int first = -1;
-  for (int l = 0; l < WMR_W; l++) if (act[l]) { first = l; break; }
+static void lanes_error(traj_t* const* L, const int* act, const lanes_t* V, double* en,
+                        double* pw) {
+  const int first = lanes_first(act);
   const traj_t* S[WMR_W];
-  vd hv, at, rt;
+  const vd hv = V->h;
+  vd at, rt;
   for (int l = 0; l < WMR_W; l++) {
     S[l] = L[act[l] ? l : first];
-    hv[l] = S[l]->h; at[l] = S[l]->atol; rt[l] = S[l]->rtol;
+    at[l] = S[l]->atol; rt[l] = S[l]->rtol;
   }
   vd sc[NX];
   for (int i = 0; i < NX; i++) {
     vd m;
     for (int l = 0; l < WMR_W; l++) {
-      double a = fabs(S[l]->y[i]), b = fabs(S[l]->ynew[i]);
+      double a = fabs(V->y[i][l]), b = fabs(V->ynew[i][l]);
       m[l] = a > b ? a : b;
     }
     sc[i] = at + m * rt;
@@ -759,11 +788,7 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
     vd s2 = vbcast(0.0);
     for (int i = 0; i < NX; i++) {
       vd acc = vbcast(0.0);
-      for (int j = 0; j < 7; j++) {
-        vd k;
-        for (int l = 0; l < WMR_W; l++) k[l] = S[l]->K[j][i];
-        acc += k * RK5_E[j];
-      }
+      for (int j = 0; j < 7; j++) acc += V->K[j][i] * RK5_E[j];
       vd e = acc * hv / sc[i];
       s2 += e * e;
     }
@@ -772,11 +797,7 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
     vd e5 = vbcast(0.0), e3 = vbcast(0.0);
     for (int i = 0; i < NX; i++) {
       vd a5 = vbcast(0.0), a3 = vbcast(0.0);
-      for (int j = 0; j < 13; j++) {
-        vd k;
-        for (int l = 0; l < WMR_W; l++) k[l] = S[l]->K[j][i];
-        a5 += k * D8_E5[j]; a3 += k * D8_E3[j];
-      }
+      for (int j = 0; j < 13; j++) { a5 += V->K[j][i] * D8_E5[j]; a3 += V->K[j][i] * D8_E3[j]; }
       a5 = a5 / sc[i]; a3 = a3 / sc[i];
       e5 += a5 * a5; e3 += a3 * a3;
     }
@@ -852,8 +873,9 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
     for (int i = 0; i < n_mode[!want] && k < WMR_W; i++) slot[k++] = mine[!want][i];
     for (int l = 0; l < WMR_W; l++) { act[l] = l < k; L[l] = T + slot[l < k ? l : 0]; }
     lanes_step(L, act, method, V);
-    lanes_error(L, act, en, pw);
+    lanes_error(L, act, V, en, pw);
     lanes_catch_values(L, act, en, V, have, vc, vr);
+    lanes_give(L, act, method == 0 ? 6 : 12, V);
     for (int l = 0; l < k; l++)
       live[slot[l]] = tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) == TR_STEP;
   }
@@ -952,8 +974,7 @@ int wmr_rhs_lanes(const double* x, const double* prm, const double* opt, int mod
   lanes_t V;
   traj_t* L[WMR_W];
   int act[WMR_W];
-  double* kd[WMR_W];
-  double* ud[WMR_W];
+  vd ys[NX], kd[NX], ud[2];
   if (!T) return -1;
   lanes_init(&V);
   for (int l = 0; l < WMR_W; l++) {
@@ -961,9 +982,14 @@ int wmr_rhs_lanes(const double* x, const double* prm, const double* opt, int mod
     T[l].c.prm = prm; T[l].c.opt = opt; T[l].c.swing = (int)opt[OPT_swing];
     T[l].c.mode = mode; T[l].c.psi_ref = psi_ref;
     T[l].serial = l;
-    L[l] = T + l; act[l] = 1; kd[l] = xd + l * NX; ud[l] = u + 2 * l;
+    L[l] = T + l; act[l] = 1;
+    for (int i = 0; i < NX; i++) ys[i][l] = x[l * NX + i];
   }
-  lanes_rhs(L, act, (const double (*)[NX])x, kd, ud, &V);
+  lanes_rhs(L, act, ys, kd, ud, &V);
+  for (int l = 0; l < WMR_W; l++) {
+    for (int i = 0; i < NX; i++) xd[l * NX + i] = kd[i][l];
+    u[2 * l] = ud[0][l]; u[2 * l + 1] = ud[1][l];
+  }
   free(T);
   return 0;
 }
