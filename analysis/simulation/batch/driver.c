@@ -827,6 +827,28 @@ static void lanes_error(traj_t* const* L, const int* act, const lanes_t* V, doub
 #define WMR_POOL (8 * WMR_W)
 #endif
 
+/* the trajectories of the next step: up to WMR_W of the live ones (live[s]; in the LQR:
+   is_lqr[s]), those in the mode most of them are in first, then the others; returns how
+   many (slot[0..k)).  Not inlined: in batch_run the counts went to the stack, each
+   increment waiting on the last store (with is_lqr, ~3 % of the W3 run) */
+static __attribute__((noinline)) int pick_lanes(int pool, const int* live, const int* is_lqr,
+                                                int* slot) {
+  int mine[2][WMR_POOL];
+  int n_sw = 0, n_lqr = 0;
+  for (int s = 0; s < pool; s++) {
+    if (!live[s]) continue;
+    const int m = is_lqr[s];
+    mine[0][n_sw] = s; mine[1][n_lqr] = s;  /* the one of the other mode is overwritten */
+    n_sw += !m; n_lqr += m;
+  }
+  const int n_mode[2] = {n_sw, n_lqr};
+  const int want = n_lqr > n_sw;
+  int k = 0;
+  for (int i = 0; i < n_mode[want] && k < WMR_W; i++) slot[k++] = mine[want][i];
+  for (int i = 0; i < n_mode[!want] && k < WMR_W; i++) slot[k++] = mine[!want][i];
+  return k;
+}
+
 /* the batch loop; teval, smp, swl: grid and buffers of a sampled run (smp == 0: none).
    Each step takes up to WMR_W of the trajectories in flight into the lanes: those in the
    mode most of them are in first, then the others.  A trajectory's arithmetic does not
@@ -844,6 +866,9 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
   lanes_init(V);
   traj_t* L[WMR_W];
   int act[WMR_W], live[WMR_POOL], slot[WMR_W];
+  /* the mode of each trajectory in flight, beside them (not a cache line of each 2 kB
+     traj_t read per step) */
+  int is_lqr[WMR_POOL];
   long long next = 0;
   const int method = (int)opt[OPT_method];
   const long long n_smp = (long long)opt[OPT_n_eval] * NSMP;
@@ -852,32 +877,26 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
   const int pool = (int)opt[OPT_hybrid] ? WMR_POOL : WMR_W;
   for (int s = 0; s < pool; s++) live[s] = 0;
   for (;;) {
-    int mine[2][WMR_POOL], n_mode[2] = {0, 0};
-    for (int s = 0; s < pool; s++) {
+    for (int s = 0; s < pool; s++)
       while (!live[s] && next < n) {
         live[s] = tr_init(T + s, x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
                           status + next, next, teval,
                           smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
                   == TR_STEP;
+        is_lqr[s] = T[s].c.mode == MODE_LQR;
         next++;
       }
-      if (live[s]) {
-        const int m = T[s].c.mode == MODE_LQR;
-        mine[m][n_mode[m]++] = s;
-      }
-    }
-    if (n_mode[0] + n_mode[1] == 0) break;
-    const int want = n_mode[1] > n_mode[0];
-    int k = 0;
-    for (int i = 0; i < n_mode[want] && k < WMR_W; i++) slot[k++] = mine[want][i];
-    for (int i = 0; i < n_mode[!want] && k < WMR_W; i++) slot[k++] = mine[!want][i];
+    const int k = pick_lanes(pool, live, is_lqr, slot);
+    if (k == 0) break;
     for (int l = 0; l < WMR_W; l++) { act[l] = l < k; L[l] = T + slot[l < k ? l : 0]; }
     lanes_step(L, act, method, V);
     lanes_error(L, act, V, en, pw);
     lanes_catch_values(L, act, en, V, have, vc, vr);
     lanes_give(L, act, method == 0 ? 6 : 12, V);
-    for (int l = 0; l < k; l++)
+    for (int l = 0; l < k; l++) {
       live[slot[l]] = tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) == TR_STEP;
+      is_lqr[slot[l]] = L[l]->c.mode == MODE_LQR;
+    }
   }
   free(T);
   return 0;
