@@ -585,6 +585,9 @@ typedef struct {
      psi_ref packed: they are written again only when these change */
   long long sw_id[WMR_W], lqr_id[WMR_W];
   double lqr_psi[WMR_W];
+  /* the step's lanes (lanes_pack): in the LQR, any in swing-up / in the LQR, the swing-up
+     law; in mixed modes the lane whose row of the other function each lane repeats */
+  int lqr[WMR_W], any_sw, any_lqr, swing, donor[WMR_W];
 } lanes_t;
 
 static void lanes_init(lanes_t* V) {
@@ -599,16 +602,18 @@ static int lanes_first(const int* act) {
   return -1;
 }
 
-/* the closed-loop RHS at the lane states ys (idle lanes: the values of an active one) of
-   the active lanes: the derivatives into kd, the inputs into ud (0: not wanted) */
-static void lanes_rhs(traj_t* const* L, const int* act, const vd* ys, vd* kd, vd* ud,
-                      lanes_t* V) {
+/* before the stages of a step: each lane's parameter rows of the function of its mode
+   (idle lanes: those of an active one); in mixed modes also the other function's rows of
+   each lane, a valid row of a lane in that mode (its donor; results dropped) */
+static void lanes_pack(traj_t* const* L, const int* act, lanes_t* V) {
   int any_sw = 0, any_lqr = 0;
   const int first = lanes_first(act);
+  V->swing = L[first]->c.swing;
   for (int l = 0; l < WMR_W; l++) {
     int src = act[l] ? l : first;  /* idle lanes repeat an active one (results dropped) */
     const traj_t* T = L[src];
     const double* prm = T->c.prm;
+    V->lqr[l] = T->c.mode == MODE_LQR;
     if (T->c.mode == MODE_LQR) {
       if (act[l]) any_lqr = 1;
       if (V->lqr_id[l] != T->serial || !(V->lqr_psi[l] == T->c.psi_ref)) {
@@ -627,45 +632,57 @@ static void lanes_rhs(traj_t* const* L, const int* act, const vd* ys, vd* kd, vd
       }
     }
   }
-  /* the states, whole rows: in one mode only that function's inputs, mixed both (then the
-     lanes of the other mode get a valid row below) */
-  if (any_sw) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i] = ys[i];
-  if (any_lqr) for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i] = ys[i];
-  const int mixed = any_sw && any_lqr;
+  V->any_sw = any_sw; V->any_lqr = any_lqr;
+  if (!(any_sw && any_lqr)) return;
+  int d_sw = -1, d_lqr = -1;
+  for (int q = WMR_W - 1; q >= 0; q--)
+    if (act[q]) { if (V->lqr[q]) d_lqr = q; else d_sw = q; }
+  for (int l = 0; l < WMR_W; l++) {
+    const int d = V->lqr[l] ? d_sw : d_lqr;
+    V->donor[l] = d;
+    if (V->lqr[l]) {
+      for (int i = 0; i < VIN_SW; i++) V->in_sw[i][l] = V->in_sw[i][d];
+      V->sw_id[l] = V->sw_id[d];
+    } else {
+      for (int i = 0; i < VIN_LQR; i++) V->in_lqr[i][l] = V->in_lqr[i][d];
+      V->lqr_id[l] = V->lqr_id[d]; V->lqr_psi[l] = V->lqr_psi[d];
+    }
+  }
+}
+
+/* the closed-loop RHS at the lane states ys (idle lanes: the values of an active one) of
+   the active lanes, parameters packed by lanes_pack: the derivatives into kd, the inputs
+   into ud (0: not wanted) */
+static void lanes_rhs(const int* act, const vd* ys, vd* kd, vd* ud, lanes_t* V) {
+  /* the states, whole rows: in one mode only that function's inputs, mixed both, then the
+     other function's state of each lane that of its donor */
+  const int mixed = V->any_sw && V->any_lqr;
+  if (V->any_sw) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i] = ys[i];
+  if (V->any_lqr) for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i] = ys[i];
+  if (mixed)
+    for (int l = 0; l < WMR_W; l++) {
+      const int d = V->donor[l];
+      if (V->lqr[l]) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i][l] = ys[i][d];
+      else for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i][l] = ys[i][d];
+    }
   for (int pass = 0; pass < 2; pass++) {
     int mode = pass == 0 ? MODE_SWING : MODE_LQR;
-    if (mode == MODE_SWING && !any_sw) continue;
-    if (mode == MODE_LQR && !any_lqr) continue;
-    if (mixed) {  /* mixed: the other function's inputs of each lane = a valid row */
-      for (int l = 0; l < WMR_W; l++) {
-        int m = act[l] ? L[l]->c.mode : L[first]->c.mode;
-        if (m == mode) continue;
-        int d = -1;
-        for (int q = 0; q < WMR_W; q++) if (act[q] && L[q]->c.mode == mode) { d = q; break; }
-        if (mode == MODE_SWING) {
-          for (int i = 0; i < VIN_SW; i++) V->in_sw[i][l] = V->in_sw[i][d];
-          V->sw_id[l] = V->sw_id[d];
-        } else {
-          for (int i = 0; i < VIN_LQR; i++) V->in_lqr[i][l] = V->in_lqr[i][d];
-          V->lqr_id[l] = V->lqr_id[d]; V->lqr_psi[l] = V->lqr_psi[d];
-        }
-      }
-    }
+    if (mode == MODE_SWING && !V->any_sw) continue;
+    if (mode == MODE_LQR && !V->any_lqr) continue;
     if (mode == MODE_LQR) vec_lqr_rhs(V->in_lqr, V->out);
-    else if (L[first]->c.swing == 0) vec_sw_printed(V->in_sw, V->out);
+    else if (V->swing == 0) vec_sw_printed(V->in_sw, V->out);
     else vec_sw_corrected(V->in_sw, V->out);
     if (!mixed) {  /* every lane in this mode: whole rows */
       for (int i = 0; i < NX; i++) kd[i] = V->out[i];
       if (ud) { ud[0] = V->out[NX]; ud[1] = V->out[NX + 1]; }
     } else {
       for (int l = 0; l < WMR_W; l++) {
-        if (!act[l] || L[l]->c.mode != mode) continue;
+        if (!act[l] || V->lqr[l] != (mode == MODE_LQR)) continue;
         for (int i = 0; i < NX; i++) kd[i][l] = V->out[i][l];
         if (ud) { ud[0][l] = V->out[NX][l]; ud[1][l] = V->out[NX + 1][l]; }
       }
     }
   }
-  for (int l = 0; l < WMR_W; l++) if (act[l]) L[l]->c.nfev++;
 }
 
 /* one step attempt of every active lane (SciPy's rk_step, stages across lanes, in lane
@@ -680,6 +697,7 @@ static inline __attribute__((always_inline)) void lanes_step_m(
     V->h[l] = T->h;
     for (int i = 0; i < NX; i++) { V->y[i][l] = T->y[i]; V->K[0][i][l] = T->K[0][i]; }
   }
+  lanes_pack(L, act, V);
   vd ys[NX];
   for (int s = 1; s <= ns; s++) {
     /* the stage sums, j outer and the state inner, each lane and component summing its
@@ -692,12 +710,13 @@ static inline __attribute__((always_inline)) void lanes_step_m(
       for (int i = 0; i < NX; i++) acc[i] += V->K[j][i] * w[j];
     if (s < ns) {
       for (int i = 0; i < NX; i++) ys[i] = V->y[i] + acc[i] * V->h;
-      lanes_rhs(L, act, ys, V->K[s], 0, V);
+      lanes_rhs(act, ys, V->K[s], 0, V);
     } else {
       for (int i = 0; i < NX; i++) V->ynew[i] = V->y[i] + V->h * acc[i];
-      lanes_rhs(L, act, V->ynew, V->K[s], V->unew, V);
+      lanes_rhs(act, V->ynew, V->K[s], V->unew, V);
     }
   }
+  for (int l = 0; l < WMR_W; l++) if (act[l]) L[l]->c.nfev += ns;
 }
 
 static void lanes_step(traj_t* const* L, const int* act, int method, lanes_t* V) {
@@ -962,7 +981,7 @@ double wmr_rhs_bench_states(long long reps, long long m, const double* X, const 
 }
 
 /* cost of the lane RHS (swing-up law of opt) over m states X (m x NX, m a multiple of
-   WMR_W), packing included as in lanes_rhs; returns a checksum */
+   WMR_W), packing of the states and parameters included; returns a checksum */
 double wmr_rhs_bench_lanes(long long reps, long long m, const double* X, const double* prm,
                            const double* opt) {
   lanes_t V;
@@ -1004,7 +1023,8 @@ int wmr_rhs_lanes(const double* x, const double* prm, const double* opt, int mod
     L[l] = T + l; act[l] = 1;
     for (int i = 0; i < NX; i++) ys[i][l] = x[l * NX + i];
   }
-  lanes_rhs(L, act, ys, kd, ud, &V);
+  lanes_pack(L, act, &V);
+  lanes_rhs(act, ys, kd, ud, &V);
   for (int l = 0; l < WMR_W; l++) {
     for (int i = 0; i < NX; i++) xd[l * NX + i] = kd[i][l];
     u[2 * l] = ud[0][l]; u[2 * l + 1] = ud[1][l];
