@@ -845,26 +845,20 @@ static void lanes_error(traj_t* const* L, const int* act, const lanes_t* V, doub
 #ifndef WMR_POOL
 #define WMR_POOL (8 * WMR_W)
 #endif
+#if WMR_POOL > 64
+#error "WMR_POOL: at most 64 trajectories in flight (bit masks of 64 bits)"
+#endif
 
-/* the trajectories of the next step: up to WMR_W of the live ones (live[s]; in the LQR:
-   is_lqr[s]), those in the mode most of them are in first, then the others; returns how
-   many (slot[0..k)).  Not inlined: in batch_run the counts went to the stack, each
-   increment waiting on the last store (with is_lqr, ~3 % of the W3 run) */
-static __attribute__((noinline)) int pick_lanes(int pool, const int* live, const int* is_lqr,
-                                                int* slot) {
-  int mine[2][WMR_POOL];
-  int n_sw = 0, n_lqr = 0;
-  for (int s = 0; s < pool; s++) {
-    if (!live[s]) continue;
-    const int m = is_lqr[s];
-    mine[0][n_sw] = s; mine[1][n_lqr] = s;  /* the one of the other mode is overwritten */
-    n_sw += !m; n_lqr += m;
-  }
-  const int n_mode[2] = {n_sw, n_lqr};
-  const int want = n_lqr > n_sw;
+/* the trajectories of the next step: up to WMR_W of the live ones (bit s of live; of
+   those in the LQR: lqr), those in the mode most of them are in first, then the others,
+   each in the order of s; returns how many (slot[0..k)) */
+static inline int pick_lanes(unsigned long long live, unsigned long long lqr, int* slot) {
+  const unsigned long long in_lqr = live & lqr, in_sw = live & ~lqr;
+  const int want_lqr = __builtin_popcountll(in_lqr) > __builtin_popcountll(in_sw);
+  unsigned long long f = want_lqr ? in_lqr : in_sw, g = want_lqr ? in_sw : in_lqr;
   int k = 0;
-  for (int i = 0; i < n_mode[want] && k < WMR_W; i++) slot[k++] = mine[want][i];
-  for (int i = 0; i < n_mode[!want] && k < WMR_W; i++) slot[k++] = mine[!want][i];
+  for (; f && k < WMR_W; f &= f - 1) slot[k++] = __builtin_ctzll(f);
+  for (; g && k < WMR_W; g &= g - 1) slot[k++] = __builtin_ctzll(g);
   return k;
 }
 
@@ -884,28 +878,34 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
   if (!T) return -1;
   lanes_init(V);
   traj_t* L[WMR_W];
-  int act[WMR_W], live[WMR_POOL], slot[WMR_W];
-  /* the mode of each trajectory in flight, beside them (not a cache line of each 2 kB
-     traj_t read per step) */
-  int is_lqr[WMR_POOL];
+  int act[WMR_W], slot[WMR_W];
+  /* the trajectories in flight and those of them in the LQR, as bit masks over the pool
+     (beside them: not a cache line of each 2 kB traj_t read per step) */
+  unsigned long long live = 0, lqr = 0;
   long long next = 0;
   const int method = (int)opt[OPT_method];
   const long long n_smp = (long long)opt[OPT_n_eval] * NSMP;
   const long long n_swl = ((long long)opt[OPT_max_switches] + 1) * NSWL;
   /* one mode only without a catch: then the lanes' own trajectories are all there is */
   const int pool = (int)opt[OPT_hybrid] ? WMR_POOL : WMR_W;
-  for (int s = 0; s < pool; s++) live[s] = 0;
+  const unsigned long long all = pool == 64 ? ~0ull : (1ull << pool) - 1;
   for (;;) {
-    for (int s = 0; s < pool; s++)
-      while (!live[s] && next < n) {
-        live[s] = tr_init(T + s, x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
-                          status + next, next, teval,
-                          smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
-                  == TR_STEP;
-        is_lqr[s] = T[s].c.mode == MODE_LQR;
+    for (unsigned long long f = all & ~live; f && next < n; f &= f - 1) {
+      const int s = __builtin_ctzll(f);
+      while (next < n) {
+        const int ok = tr_init(T + s, x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
+                               status + next, next, teval,
+                               smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
+                       == TR_STEP;
         next++;
+        if (ok) {
+          live |= 1ull << s;
+          if (T[s].c.mode == MODE_LQR) lqr |= 1ull << s; else lqr &= ~(1ull << s);
+          break;
+        }
       }
-    const int k = pick_lanes(pool, live, is_lqr, slot);
+    }
+    const int k = pick_lanes(live, lqr, slot);
     if (k == 0) break;
     for (int l = 0; l < WMR_W; l++) { act[l] = l < k; L[l] = T + slot[l < k ? l : 0]; }
     lanes_step(L, act, method, V);
@@ -913,8 +913,9 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
     lanes_catch_values(L, act, en, V, have, vc, vr);
     lanes_give(L, act, method == 0 ? 6 : 12, V);
     for (int l = 0; l < k; l++) {
-      live[slot[l]] = tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) == TR_STEP;
-      is_lqr[slot[l]] = L[l]->c.mode == MODE_LQR;
+      const unsigned long long b = 1ull << slot[l];
+      if (tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) != TR_STEP) live &= ~b;
+      if (L[l]->c.mode == MODE_LQR) lqr |= b; else lqr &= ~b;
     }
   }
   free(T);
