@@ -308,6 +308,10 @@ typedef struct {
   double tf, rtol, atol, dwell, err_exp, beta, pi_exp, en_old;
   long long max_steps;
   double K[16][NX], y[NX], ynew[NX], u[2], unew[2], t, h_abs, h, t_new, min_step;
+  /* the stages of the step attempt in lane form (lanes_give) and this trajectory's lane:
+     K[1..ns-1] are copied from there only for the continuous extension (tr_dense) */
+  const vd (*lk)[NX];
+  int lane;
   double gcur[N_EV], gnew[N_EV];
   unsigned mask;
   dense_t dn;
@@ -382,6 +386,13 @@ static int tr_finish(traj_t* T) {
   out[OUT_n_samples] = T->i_eval;
   *T->status_out = T->status;
   return TR_DONE;
+}
+
+/* the continuous extension of the step attempt (its inner stages from the lanes first) */
+static void tr_dense(traj_t* T) {
+  for (int s = 1; s < T->ns; s++)
+    for (int i = 0; i < NX; i++) T->K[s][i] = T->lk[s][i][T->lane];
+  dense_build(&T->c, &T->dn, T->method, T->t, T->h, T->y, T->ynew, T->K);
 }
 
 /* before a step attempt: the step budget and size; TR_STEP with T->h set, or finished */
@@ -496,7 +507,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
     if (!active[e]) continue;
     if (T->gnew[e] >= 0.0) {
       if (!dense_ready) {
-        dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+        tr_dense(T); dense_ready = 1;
       }
       tev[e] = locate(e, &T->dn, c, t, t_new, T->gcur[e], T->gnew[e]);
       have[e] = 1;
@@ -522,7 +533,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
   if (t_conf < INFINITY && t_conf <= t_tr) {
     if (t_conf < t) t_conf = t;
     if (!dense_ready) {
-      dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+      tr_dense(T); dense_ready = 1;
     }
     T->t_catch = T->t_enter; T->t = t_conf; dense_eval(&T->dn, T->t, T->y);
     if (T->smp) tr_sample(T, T->t, T->y);
@@ -559,7 +570,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
   }
   if (T->smp) {
     if (!dense_ready && tr_needs_dense(T, t_new)) {
-      dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+      tr_dense(T); dense_ready = 1;
     }
     tr_sample(T, t_new, T->ynew);
   }
@@ -724,14 +735,15 @@ static void lanes_step(traj_t* const* L, const int* act, int method, lanes_t* V)
   else lanes_step_m(L, act, 12, 16, D8_A, D8_B, V);
 }
 
-/* the step attempt back to the active lanes' trajectories: T->K[1..ns], T->ynew, T->unew
-   (what tr_post and the continuous extension read) */
+/* the step attempt back to the active lanes' trajectories: T->K[ns], T->ynew, T->unew (what
+   tr_post reads), the inner stages by reference (T->lk, T->lane: for tr_dense, while V holds
+   this step) */
 static void lanes_give(traj_t* const* L, const int* act, int ns, const lanes_t* V) {
   for (int l = 0; l < WMR_W; l++) {
     if (!act[l]) continue;
     traj_t* T = L[l];
-    for (int s = 1; s <= ns; s++)
-      for (int i = 0; i < NX; i++) T->K[s][i] = V->K[s][i][l];
+    for (int i = 0; i < NX; i++) T->K[ns][i] = V->K[ns][i][l];
+    T->lk = (const vd (*)[NX])V->K; T->lane = l;
     for (int i = 0; i < NX; i++) T->ynew[i] = V->ynew[i][l];
     T->unew[0] = V->unew[0][l]; T->unew[1] = V->unew[1][l];
   }
