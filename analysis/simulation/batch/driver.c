@@ -762,19 +762,24 @@ static void lanes_catch_values(traj_t* const* L, const int* act, const double* e
     if (!(any & bit)) continue;
     int first = -1;
     for (int l = 0; l < WMR_W; l++) if (have[l] & bit) { first = l; break; }
+    /* a lane whose value is not wanted (idle, rejected, or not needing it) takes the state
+       of one that is and keeps the parameters it holds, if any (its result is dropped):
+       not the 36 entries of P packed out and back in around each rejected step */
     for (int l = 0; l < WMR_W; l++) {
-      const int src = (have[l] & bit) ? l : first;
+      const int own = (have[l] & bit) != 0;
+      const int src = own ? l : first;
       const traj_t* T = L[src];
       const double* P = T->c.prm + PRM_P;
       if (bit == 1) {
         for (int i = 0; i < NX; i++) V->in_cvc[VIN_CVC_x + i][l] = V->ynew[i][src];
-        if (V->cvc_id[l] != T->serial) {
+        if (own ? V->cvc_id[l] != T->serial : V->cvc_id[l] < 0) {
           for (int i = 0; i < 36; i++) V->in_cvc[VIN_CVC_P + i][l] = P[i];
           V->cvc_id[l] = T->serial;
         }
       } else {
         for (int i = 0; i < NX; i++) V->in_cv[VIN_CV_x + i][l] = V->ynew[i][src];
-        if (V->cv_id[l] != T->serial || !(V->cv_psi[l] == T->c.psi_ref)) {
+        if (own ? V->cv_id[l] != T->serial || !(V->cv_psi[l] == T->c.psi_ref)
+                : V->cv_id[l] < 0) {
           V->in_cv[VIN_CV_psi_ref][l] = T->c.psi_ref;
           for (int i = 0; i < 36; i++) V->in_cv[VIN_CV_P + i][l] = P[i];
           V->cv_id[l] = T->serial; V->cv_psi[l] = T->c.psi_ref;
