@@ -66,27 +66,60 @@ def casadi_functions() -> dict[str, Any]:
         before code generation, so that CasADi folds ``wrap(psi - psi)`` away);
         ``wheel_tq``: ``(u, d, R) -> (tau_l, tau_r)``.
     """
+    return _functions()[0]
+
+
+@lru_cache(maxsize=1)
+def last_stage_functions() -> dict[str, Any]:
+    """The closed loops with the catch values at the same state, for the last stage of a
+    step (its state is the step's ``ynew``, where the events need them): the expressions
+    of :func:`casadi_functions` (the same graph nodes), so the shared terms (``sin``/``cos``
+    of ``psi`` and ``theta``, ...) are computed once and each output has the bits of its
+    own function.
+
+    Returns
+    -------
+    dict
+        ``sw_printed``, ``sw_corrected``: ``(x, p, k, e_ref, P) -> (xdot, u, V_c)``;
+        ``lqr_rhs``: ``(x, psi_ref, K, p, P) -> (xdot, u, V_c, V)``.
+    """
+    return _functions()[1]
+
+
+@lru_cache(maxsize=1)
+def _functions() -> tuple[dict[str, Any], dict[str, Any]]:
     mf = functions()
     X = ca.SX.sym("x", NX)
     P = ca.SX.sym("p", 5)
     K = ca.SX.sym("k", 5)
     EREF = ca.SX.sym("e_ref")
     out: dict[str, Any] = {}
-    for law in SWING_LAWS:
-        u = laws.law_function(law)(X, P, K, EREF)
-        out[f"sw_{law}"] = ca.Function(f"wmr_sw_{law}", [X, P, K, EREF], [mf.f_min(X, u, P), u],
-                                       ["x", "p", "k", "e_ref"], ["xdot", "u"], {"cse": True})
+    last: dict[str, Any] = {}
     PSI = ca.SX.sym("psi_ref")
     KM = ca.SX.sym("K", 2, 6)
-    u = lqr_mod.law_function()(X, PSI, KM, P)
-    out["lqr_rhs"] = ca.Function("wmr_lqr_rhs", [X, PSI, KM, P], [mf.f_min(X, u, P), u],
-                                 ["x", "psi_ref", "K", "p"], ["xdot", "u"], {"cse": True})
     PM = ca.SX.sym("P", 6, 6)
     z = lqr_mod.physical_state(X, PSI)
-    out["catch_v"] = ca.Function("wmr_catch_v", [X, PSI, PM], [ca.dot(z, PM @ z)],
-                                 ["x", "psi_ref", "P"], ["V"], {"cse": True})
+    v_ref = ca.dot(z, PM @ z)
     zc = lqr_mod.physical_state(X, X[2])
-    out["catch_vc"] = ca.Function("wmr_catch_vc", [X, PM], [ca.dot(zc, PM @ zc)],
+    v_c = ca.dot(zc, PM @ zc)
+    for law in SWING_LAWS:
+        u = laws.law_function(law)(X, P, K, EREF)
+        xd = mf.f_min(X, u, P)
+        out[f"sw_{law}"] = ca.Function(f"wmr_sw_{law}", [X, P, K, EREF], [xd, u],
+                                       ["x", "p", "k", "e_ref"], ["xdot", "u"], {"cse": True})
+        last[f"sw_{law}"] = ca.Function(f"wmr_sw_{law}_c", [X, P, K, EREF, PM], [xd, u, v_c],
+                                        ["x", "p", "k", "e_ref", "P"], ["xdot", "u", "V_c"],
+                                        {"cse": True})
+    u = lqr_mod.law_function()(X, PSI, KM, P)
+    xd = mf.f_min(X, u, P)
+    out["lqr_rhs"] = ca.Function("wmr_lqr_rhs", [X, PSI, KM, P], [xd, u],
+                                 ["x", "psi_ref", "K", "p"], ["xdot", "u"], {"cse": True})
+    last["lqr_rhs"] = ca.Function("wmr_lqr_rhs_c", [X, PSI, KM, P, PM], [xd, u, v_c, v_ref],
+                                  ["x", "psi_ref", "K", "p", "P"], ["xdot", "u", "V_c", "V"],
+                                  {"cse": True})
+    out["catch_v"] = ca.Function("wmr_catch_v", [X, PSI, PM], [v_ref],
+                                 ["x", "psi_ref", "P"], ["V"], {"cse": True})
+    out["catch_vc"] = ca.Function("wmr_catch_vc", [X, PM], [v_c],
                                   ["x", "P"], ["V"], {"cse": True})
     U = ca.SX.sym("u", 2)
     D = ca.SX.sym("d")
@@ -94,7 +127,7 @@ def casadi_functions() -> dict[str, Any]:
     tl, tr = derivation.wheel_torques_from_inputs()
     wt = sympy_to_casadi([tl, tr], [s.F, s.tau, s.d, s.R], [U[0], U[1], D, RW])
     out["wheel_tq"] = ca.Function("wmr_wheel_tq", [U, D, RW], [wt], ["u", "d", "R"], ["tau_lr"])
-    return out
+    return out, last
 
 
 def _c_array(name: str, a) -> str:
@@ -163,24 +196,33 @@ def inline_helpers(code: str) -> str:
 
 
 VECTOR_FUNCTIONS = {"sw_printed": "vec_sw_printed", "sw_corrected": "vec_sw_corrected",
-                    "lqr_rhs": "vec_lqr_rhs", "catch_vc": "vec_catch_vc",
-                    "catch_v": "vec_catch_v"}
-"""The closed loops and the catch values also compiled over the lanes
-(:mod:`analysis.simulation.batch.vector`)."""
+                    "lqr_rhs": "vec_lqr_rhs"}
+"""The closed loops also compiled over the lanes (:mod:`analysis.simulation.batch.vector`;
+with the catch values: :func:`last_stage_functions`)."""
 
 
-def vector_source(fns: dict[str, Any]) -> str:
-    """The lane versions of :data:`VECTOR_FUNCTIONS` and the ``VIN_*``/``VOUT`` offsets of
-    their inputs and outputs (the driver packs the lanes with them)."""
+def vector_source(fns: dict[str, Any], last: dict[str, Any]) -> str:
+    """The lane versions of :data:`VECTOR_FUNCTIONS` and of the last-stage functions
+    ``last`` (:func:`last_stage_functions`, named ``vec_<key>_c``), the ``VIN_*``/``VOUT``
+    offsets of their inputs and outputs (the driver packs the lanes with them)."""
     parts = [vector_prelude()]
     offs = {}
     for key, name in VECTOR_FUNCTIONS.items():
         src, off_in, off_out = vector_function(fns[key], name)
         parts.append(src)
         offs[key] = (fns[key], off_in, off_out)
+    for key, f in last.items():
+        src, off_in, off_out = vector_function(f, f"vec_{key}_c")
+        parts.append(src)
+        plain = offs[key]
+        if off_in[:len(plain[1])] != plain[1] or off_out[:len(plain[2])] != plain[2]:
+            raise RuntimeError(f"the last-stage {key} must extend the inputs and outputs of "
+                               "the plain one")
+        offs[key + "_c"] = (f, off_in, off_out)
+    if offs["sw_printed_c"][1] != offs["sw_corrected_c"][1]:
+        raise RuntimeError("the last-stage swing-up laws must have the same inputs")
     defs = []
-    for tag, key in (("SW", "sw_corrected"), ("LQR", "lqr_rhs"), ("CVC", "catch_vc"),
-                     ("CV", "catch_v")):
+    for tag, key in (("SW", "sw_corrected"), ("LQR", "lqr_rhs")):
         f, off_in, off_out = offs[key]
         defs.append(f"#define VIN_{tag} {off_in[-1]}")
         defs += [f"#define VIN_{tag}_{f.name_in(i)} {off_in[i]}" for i in range(f.n_in())]
@@ -190,6 +232,16 @@ def vector_source(fns: dict[str, Any]) -> str:
     if len(n_out) != 1:
         raise RuntimeError(f"the lane functions must have the same outputs, got {n_out}")
     defs.append(f"#define VOUT {n_out.pop()}")
+    for tag, key in (("SWC", "sw_corrected_c"), ("LQRC", "lqr_rhs_c")):
+        f, off_in, off_out = offs[key]
+        defs.append(f"#define VIN_{tag} {off_in[-1]}")
+        defs.append(f"#define VIN_{tag}_P {off_in[f.index_in('P')]}")
+        defs.append(f"#define VOUT_{tag} {off_out[-1]}")
+    f, _, off_out = offs["lqr_rhs_c"]
+    defs += [f"#define VOUT_{n} {off_out[f.index_out(n)]}" for n in ("V_c", "V")]
+    if offs["sw_corrected_c"][2][offs["sw_corrected_c"][0].index_out("V_c")] != \
+            off_out[f.index_out("V_c")]:
+        raise RuntimeError("the last-stage functions must give V_c in the same row")
     return ("\n/* ---- lane versions of the closed loops (generated) ---- */\n"
             + "\n".join(defs) + "\n" + "".join(parts))
 
@@ -205,4 +257,4 @@ def generate_source() -> str:
         cg.add(f)
     return ("/* generated by analysis.simulation.batch.codegen from the CasADi functions of the "
             "derivation and driver.c; do not edit */\n" + inline_helpers(cg.dump())
-            + prelude(fns) + vector_source(fns) + driver_source())
+            + prelude(fns) + vector_source(fns, last_stage_functions()) + driver_source())

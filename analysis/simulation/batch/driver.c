@@ -6,13 +6,15 @@
  * OUT_*, NSMP, SMP_*, NSWL, SWL_*, SWITCH_* and the work-array sizes SZ_ARG, SZ_RES, SZ_IW,
  * SZ_W; the Butcher tables RK5_* and D8_* (SciPy's coefficients as exact hexadecimal
  * literals); the lane functions vec_sw_printed, vec_sw_corrected, vec_lqr_rhs over WMR_W
- * trajectories (type vd) with the offsets VIN_*, VOUT -- and compiles the whole with gcc -O3.
+ * trajectories (type vd) and their last-stage versions vec_*_c (the catch values at the same
+ * state too) with the offsets VIN_*, VOUT* -- and compiles the whole with gcc -O3.
  *
  * wmr_batch_run keeps WMR_POOL trajectories in flight in a hybrid batch, else WMR_W
  * (traj_t, a state machine per trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish),
- * and advances up to WMR_W of them, preferably in one mode, per step; their stages go through the lane functions
- * together (lanes_step, the step attempt held in lane form: a row per state component, gathered
- * once per step and given back to the trajectories after it), everything else is per trajectory.
+ * and advances up to WMR_W of them, preferably in one mode, per step; their stages go through
+ * the lane functions together (lanes_step, the step attempt held in lane form: a row per state
+ * component, gathered once per step, what tr_post reads given back after it), and so do the
+ * error norms and the catch values at ynew; everything else is per trajectory.
  * wmr_batch_run_sampled is the same loop that also writes, per trajectory, the state at the
  * grid points of a shared time grid (tr_sample: from the continuous extension of each
  * accepted, possibly event-truncated step) and a log of the switches (tr_log_switch);
@@ -584,14 +586,17 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
 
 /* ---- the lanes: stage evaluations of up to WMR_W trajectories at once ---- */
 typedef struct {
-  vd in_sw[VIN_SW], in_lqr[VIN_LQR], out[VOUT];
-  vd in_cvc[VIN_CVC], in_cv[VIN_CV], out_v[1];
+  /* the inputs of the closed loops, with P after them for the last-stage functions
+     (vec_*_c: the catch values at the same state); their outputs */
+  vd in_sw[VIN_SWC], in_lqr[VIN_LQRC], out[VOUT_LQRC];
   /* the step attempt in lane form (row i: component i of each lane): y, h and K[0] gathered
      from the trajectories, the stages K[1..ns], ynew and unew computed here and given back
      to the trajectories at the end of the step (lanes_give) */
   vd y[NX], ynew[NX], unew[2], h, K[13][NX];
-  long long cvc_id[WMR_W], cv_id[WMR_W];
-  double cv_psi[WMR_W];
+  /* catch_vals: the batch's events need catch values (hybrid, a catch set or the LQR), then
+     the last stage gives V_c (cv[0]) and, in the LQR, V(x; psi_ref) (cv[1]) at ynew */
+  int catch_vals;
+  vd cv[2];
   /* whose parameters each lane's input rows hold (serial; -1 none) and, for the LQR, the
      psi_ref packed: they are written again only when these change */
   long long sw_id[WMR_W], lqr_id[WMR_W];
@@ -604,7 +609,7 @@ typedef struct {
 static void lanes_init(lanes_t* V) {
   memset(V, 0, sizeof(*V));
   for (int l = 0; l < WMR_W; l++) {
-    V->sw_id[l] = -1; V->lqr_id[l] = -1; V->cvc_id[l] = -1; V->cv_id[l] = -1;
+    V->sw_id[l] = -1; V->lqr_id[l] = -1;
   }
 }
 
@@ -631,6 +636,8 @@ static void lanes_pack(traj_t* const* L, const int* act, lanes_t* V) {
         V->in_lqr[VIN_LQR_psi_ref][l] = T->c.psi_ref;
         for (int i = 0; i < 12; i++) V->in_lqr[VIN_LQR_K + i][l] = prm[PRM_K + i];
         for (int i = 0; i < 5; i++) V->in_lqr[VIN_LQR_p + i][l] = prm[PRM_p + i];
+        if (V->catch_vals)
+          for (int i = 0; i < 36; i++) V->in_lqr[VIN_LQRC_P + i][l] = prm[PRM_P + i];
         V->lqr_id[l] = T->serial; V->lqr_psi[l] = T->c.psi_ref;
       }
     } else {
@@ -639,6 +646,8 @@ static void lanes_pack(traj_t* const* L, const int* act, lanes_t* V) {
         for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_p + i][l] = prm[PRM_p + i];
         for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_k + i][l] = prm[PRM_k + i];
         V->in_sw[VIN_SW_e_ref][l] = prm[PRM_e_ref];
+        if (V->catch_vals)
+          for (int i = 0; i < 36; i++) V->in_sw[VIN_SWC_P + i][l] = prm[PRM_P + i];
         V->sw_id[l] = T->serial;
       }
     }
@@ -652,10 +661,10 @@ static void lanes_pack(traj_t* const* L, const int* act, lanes_t* V) {
     const int d = V->lqr[l] ? d_sw : d_lqr;
     V->donor[l] = d;
     if (V->lqr[l]) {
-      for (int i = 0; i < VIN_SW; i++) V->in_sw[i][l] = V->in_sw[i][d];
+      for (int i = 0; i < VIN_SWC; i++) V->in_sw[i][l] = V->in_sw[i][d];
       V->sw_id[l] = V->sw_id[d];
     } else {
-      for (int i = 0; i < VIN_LQR; i++) V->in_lqr[i][l] = V->in_lqr[i][d];
+      for (int i = 0; i < VIN_LQRC; i++) V->in_lqr[i][l] = V->in_lqr[i][d];
       V->lqr_id[l] = V->lqr_id[d]; V->lqr_psi[l] = V->lqr_psi[d];
     }
   }
@@ -663,8 +672,9 @@ static void lanes_pack(traj_t* const* L, const int* act, lanes_t* V) {
 
 /* the closed-loop RHS at the lane states ys (idle lanes: the values of an active one) of
    the active lanes, parameters packed by lanes_pack: the derivatives into kd, the inputs
-   into ud (0: not wanted) */
-static void lanes_rhs(const int* act, const vd* ys, vd* kd, vd* ud, lanes_t* V) {
+   into ud (0: not wanted), the catch values into cv as V->cv (0: not wanted; else by the
+   last-stage functions, P packed) */
+static void lanes_rhs(const int* act, const vd* ys, vd* kd, vd* ud, vd* cv, lanes_t* V) {
   /* the states, whole rows: in one mode only that function's inputs, mixed both, then the
      other function's state of each lane that of its donor */
   const int mixed = V->any_sw && V->any_lqr;
@@ -680,17 +690,20 @@ static void lanes_rhs(const int* act, const vd* ys, vd* kd, vd* ud, lanes_t* V) 
     int mode = pass == 0 ? MODE_SWING : MODE_LQR;
     if (mode == MODE_SWING && !V->any_sw) continue;
     if (mode == MODE_LQR && !V->any_lqr) continue;
-    if (mode == MODE_LQR) vec_lqr_rhs(V->in_lqr, V->out);
-    else if (V->swing == 0) vec_sw_printed(V->in_sw, V->out);
-    else vec_sw_corrected(V->in_sw, V->out);
+    if (mode == MODE_LQR) (cv ? vec_lqr_rhs_c : vec_lqr_rhs)(V->in_lqr, V->out);
+    else if (V->swing == 0) (cv ? vec_sw_printed_c : vec_sw_printed)(V->in_sw, V->out);
+    else (cv ? vec_sw_corrected_c : vec_sw_corrected)(V->in_sw, V->out);
+    const int nv = !cv ? 0 : mode == MODE_LQR ? 2 : 1;  /* V_c; in the LQR also V */
     if (!mixed) {  /* every lane in this mode: whole rows */
       for (int i = 0; i < NX; i++) kd[i] = V->out[i];
       if (ud) { ud[0] = V->out[NX]; ud[1] = V->out[NX + 1]; }
+      for (int j = 0; j < nv; j++) cv[j] = V->out[VOUT_V_c + j];
     } else {
       for (int l = 0; l < WMR_W; l++) {
         if (!act[l] || V->lqr[l] != (mode == MODE_LQR)) continue;
         for (int i = 0; i < NX; i++) kd[i][l] = V->out[i][l];
         if (ud) { ud[0][l] = V->out[NX][l]; ud[1][l] = V->out[NX + 1][l]; }
+        for (int j = 0; j < nv; j++) cv[j][l] = V->out[VOUT_V_c + j][l];
       }
     }
   }
@@ -721,10 +734,10 @@ static inline __attribute__((always_inline)) void lanes_step_m(
       for (int i = 0; i < NX; i++) acc[i] += V->K[j][i] * w[j];
     if (s < ns) {
       for (int i = 0; i < NX; i++) ys[i] = V->y[i] + acc[i] * V->h;
-      lanes_rhs(act, ys, V->K[s], 0, V);
+      lanes_rhs(act, ys, V->K[s], 0, 0, V);
     } else {
       for (int i = 0; i < NX; i++) V->ynew[i] = V->y[i] + V->h * acc[i];
-      lanes_rhs(act, V->ynew, V->K[s], V->unew, V);
+      lanes_rhs(act, V->ynew, V->K[s], V->unew, V->catch_vals ? V->cv : 0, V);
     }
   }
   for (int l = 0; l < WMR_W; l++) if (act[l]) L[l]->c.nfev += ns;
@@ -749,50 +762,15 @@ static void lanes_give(traj_t* const* L, const int* act, int ns, const lanes_t* 
   }
 }
 
-/* the catch values the events need at ynew (V->ynew) of the lanes that accepted their
-   step, by the lane functions: have[l] bit 0 V_c -> vc[l], bit 1 V(x; psi_ref) -> vr[l] */
+/* the catch values the events need at ynew of the lanes that accepted their step (given
+   by the last stage, V->cv): have[l] bit 0 V_c -> vc[l], bit 1 V(x; psi_ref) -> vr[l]
+   (none without V->catch_vals: then no event needs them) */
 static void lanes_catch_values(traj_t* const* L, const int* act, const double* en,
-                               lanes_t* V, unsigned* have, double* vc, double* vr) {
-  unsigned any = 0;
+                               const lanes_t* V, unsigned* have, double* vc, double* vr) {
   for (int l = 0; l < WMR_W; l++) {
-    have[l] = act[l] && en[l] < 1.0 ? ev_needs(L[l]->mask, &L[l]->c) : 0u;
-    any |= have[l];
-  }
-  for (int bit = 1; bit <= 2; bit <<= 1) {
-    if (!(any & bit)) continue;
-    int first = -1;
-    for (int l = 0; l < WMR_W; l++) if (have[l] & bit) { first = l; break; }
-    /* a lane whose value is not wanted (idle, rejected, or not needing it) takes the state
-       of one that is and keeps the parameters it holds, if any (its result is dropped):
-       not the 36 entries of P packed out and back in around each rejected step */
-    for (int l = 0; l < WMR_W; l++) {
-      const int own = (have[l] & bit) != 0;
-      const int src = own ? l : first;
-      const traj_t* T = L[src];
-      const double* P = T->c.prm + PRM_P;
-      if (bit == 1) {
-        for (int i = 0; i < NX; i++) V->in_cvc[VIN_CVC_x + i][l] = V->ynew[i][src];
-        if (own ? V->cvc_id[l] != T->serial : V->cvc_id[l] < 0) {
-          for (int i = 0; i < 36; i++) V->in_cvc[VIN_CVC_P + i][l] = P[i];
-          V->cvc_id[l] = T->serial;
-        }
-      } else {
-        for (int i = 0; i < NX; i++) V->in_cv[VIN_CV_x + i][l] = V->ynew[i][src];
-        if (own ? V->cv_id[l] != T->serial || !(V->cv_psi[l] == T->c.psi_ref)
-                : V->cv_id[l] < 0) {
-          V->in_cv[VIN_CV_psi_ref][l] = T->c.psi_ref;
-          for (int i = 0; i < 36; i++) V->in_cv[VIN_CV_P + i][l] = P[i];
-          V->cv_id[l] = T->serial; V->cv_psi[l] = T->c.psi_ref;
-        }
-      }
-    }
-    if (bit == 1) vec_catch_vc(V->in_cvc, V->out_v);
-    else vec_catch_v(V->in_cv, V->out_v);
-    for (int l = 0; l < WMR_W; l++) {
-      if (!(have[l] & bit)) continue;
-      if (bit == 1) vc[l] = V->out_v[0][l];
-      else vr[l] = V->out_v[0][l];
-    }
+    have[l] = V->catch_vals && act[l] && en[l] < 1.0 ? ev_needs(L[l]->mask, &L[l]->c) : 0u;
+    if (have[l] & 1u) vc[l] = V->cv[0][l];
+    if (have[l] & 2u) vr[l] = V->cv[1][l];
   }
 }
 
@@ -894,6 +872,7 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
   unsigned have[WMR_W];
   if (!T) return -1;
   lanes_init(V);
+  V->catch_vals = (int)opt[OPT_hybrid] || opt[OPT_catch_level] > 0.0 || (int)opt[OPT_lqr_only];
   traj_t* L[WMR_W];
   int act[WMR_W], slot[WMR_W];
   /* the trajectories in flight and those of them in the LQR, as bit masks over the pool
@@ -1042,7 +1021,7 @@ int wmr_rhs_lanes(const double* x, const double* prm, const double* opt, int mod
     for (int i = 0; i < NX; i++) ys[i][l] = x[l * NX + i];
   }
   lanes_pack(L, act, &V);
-  lanes_rhs(act, ys, kd, ud, &V);
+  lanes_rhs(act, ys, kd, ud, 0, &V);
   for (int l = 0; l < WMR_W; l++) {
     for (int i = 0; i < NX; i++) xd[l * NX + i] = kd[i][l];
     u[2 * l] = ud[0][l]; u[2 * l + 1] = ud[1][l];
