@@ -85,3 +85,32 @@ def test_pi_controller_fewer_rejections_same_accuracy():
         assert e_pi.max() <= 3 * e_i.max() + 10 * rtol, (method, e_pi.max(), e_i.max())
     with pytest.raises(batch.BatchError, match="step_beta"):
         batch.simulate_batch(X, P, K_PAPER, step_beta=0.5)
+
+
+def test_last_stage_functions_give_the_plain_bits():
+    """The last-stage functions (closed loop and catch values at one state, terms shared)
+    give bit for bit what the closed loop and the catch-value functions give apart, at
+    seeded states, and share work (fewer instructions than the parts)."""
+    from analysis.simulation.batch import codegen
+
+    fns, last = codegen.casadi_functions(), codegen.last_stage_functions()
+    X = batch.seeded_starts(32, 23, rate=3.0)
+    rng = np.random.default_rng(5)
+    Pm = rng.normal(size=(6, 6))
+    Pm = Pm @ Pm.T
+    KM = rng.normal(size=(2, 6))
+    for x in X:
+        for law in ("printed", "corrected"):
+            xd, u, vc = (np.asarray(o).ravel() for o in last[f"sw_{law}"](x, P, K_PAPER, 0.0, Pm))
+            xd0, u0 = (np.asarray(o).ravel() for o in fns[f"sw_{law}"](x, P, K_PAPER, 0.0))
+            assert xd.tobytes() == xd0.tobytes() and u.tobytes() == u0.tobytes()
+            assert vc.tobytes() == np.asarray(fns["catch_vc"](x, Pm)).ravel().tobytes()
+        psi = x[2] + 0.4
+        xd, u, vc, v = (np.asarray(o).ravel() for o in last["lqr_rhs"](x, psi, KM, P, Pm))
+        xd0, u0 = (np.asarray(o).ravel() for o in fns["lqr_rhs"](x, psi, KM, P))
+        assert xd.tobytes() == xd0.tobytes() and u.tobytes() == u0.tobytes()
+        assert vc.tobytes() == np.asarray(fns["catch_vc"](x, Pm)).ravel().tobytes()
+        assert v.tobytes() == np.asarray(fns["catch_v"](x, psi, Pm)).ravel().tobytes()
+    for key, parts in (("sw_corrected", ("sw_corrected", "catch_vc")),
+                       ("lqr_rhs", ("lqr_rhs", "catch_vc", "catch_v"))):
+        assert last[key].n_instructions() < sum(fns[p].n_instructions() for p in parts)
