@@ -590,8 +590,9 @@ typedef struct {
      (vec_*_c: the catch values at the same state); their outputs */
   vd in_sw[VIN_SWC], in_lqr[VIN_LQRC], out[VOUT_LQRC];
   /* the step attempt in lane form (row i: component i of each lane): y, h and K[0] gathered
-     from the trajectories, the stages K[1..ns], ynew and unew computed here and given back
-     to the trajectories at the end of the step (lanes_give) */
+     from the trajectories, the stages K[1..ns], ynew and unew computed here; K[ns], ynew and
+     unew given back to the trajectories at the end of the step, the inner stages read from
+     here for a continuous extension (lanes_give, tr_dense) */
   vd y[NX], ynew[NX], unew[2], h, K[13][NX];
   /* catch_vals: the batch's events need catch values (hybrid, a catch set or the LQR), then
      the last stage gives V_c (cv[0]) and, in the LQR, V(x; psi_ref) (cv[1]) at ynew */
@@ -710,8 +711,8 @@ static void lanes_rhs(const int* act, const vd* ys, vd* kd, vd* ud, vd* cv, lane
 }
 
 /* one step attempt of every active lane (SciPy's rk_step, stages across lanes, in lane
-   form: V->y, V->h, V->K[0] in, V->K[1..ns], V->ynew, V->unew out); inlined with constant
-   ns, lda (the stage sums unroll) */
+   form: V->y, V->h, V->K[0] in, V->K[1..ns], V->ynew, V->unew and, with V->catch_vals, the
+   catch values at ynew V->cv out); inlined with constant ns, lda (the stage sums unroll) */
 static inline __attribute__((always_inline)) void lanes_step_m(
     traj_t* const* L, const int* act, const int ns, const int lda, const double* A,
     const double* B, lanes_t* V) {
