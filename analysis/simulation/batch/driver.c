@@ -6,12 +6,15 @@
  * OUT_*, NSMP, SMP_*, NSWL, SWL_*, SWITCH_* and the work-array sizes SZ_ARG, SZ_RES, SZ_IW,
  * SZ_W; the Butcher tables RK5_* and D8_* (SciPy's coefficients as exact hexadecimal
  * literals); the lane functions vec_sw_printed, vec_sw_corrected, vec_lqr_rhs over WMR_W
- * trajectories (type vd) with the offsets VIN_*, VOUT -- and compiles the whole with gcc -O3.
+ * trajectories (type vd) and their last-stage versions vec_*_c (the catch values at the same
+ * state too) with the offsets VIN_*, VOUT* -- and compiles the whole with gcc -O3.
  *
  * wmr_batch_run keeps WMR_POOL trajectories in flight in a hybrid batch, else WMR_W
  * (traj_t, a state machine per trajectory: tr_init, tr_top, tr_prep, tr_post, tr_finish),
- * and advances up to WMR_W of them, preferably in one mode, per step; their stages go through the lane functions
- * together (lanes_step), everything else is per trajectory.
+ * and advances up to WMR_W of them, preferably in one mode, per step; their stages go through
+ * the lane functions together (lanes_step, the step attempt held in lane form: a row per state
+ * component, gathered once per step, what tr_post reads given back after it), and so do the
+ * error norms and the catch values at ynew; everything else is per trajectory.
  * wmr_batch_run_sampled is the same loop that also writes, per trajectory, the state at the
  * grid points of a shared time grid (tr_sample: from the continuous extension of each
  * accepted, possibly event-truncated step) and a log of the switches (tr_log_switch);
@@ -307,6 +310,10 @@ typedef struct {
   double tf, rtol, atol, dwell, err_exp, beta, pi_exp, en_old;
   long long max_steps;
   double K[16][NX], y[NX], ynew[NX], u[2], unew[2], t, h_abs, h, t_new, min_step;
+  /* the stages of the step attempt in lane form (lanes_give) and this trajectory's lane:
+     K[1..ns-1] are copied from there only for the continuous extension (tr_dense) */
+  const vd (*lk)[NX];
+  int lane;
   double gcur[N_EV], gnew[N_EV];
   unsigned mask;
   dense_t dn;
@@ -381,6 +388,13 @@ static int tr_finish(traj_t* T) {
   out[OUT_n_samples] = T->i_eval;
   *T->status_out = T->status;
   return TR_DONE;
+}
+
+/* the continuous extension of the step attempt (its inner stages from the lanes first) */
+static void tr_dense(traj_t* T) {
+  for (int s = 1; s < T->ns; s++)
+    for (int i = 0; i < NX; i++) T->K[s][i] = T->lk[s][i][T->lane];
+  dense_build(&T->c, &T->dn, T->method, T->t, T->h, T->y, T->ynew, T->K);
 }
 
 /* before a step attempt: the step budget and size; TR_STEP with T->h set, or finished */
@@ -495,7 +509,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
     if (!active[e]) continue;
     if (T->gnew[e] >= 0.0) {
       if (!dense_ready) {
-        dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+        tr_dense(T); dense_ready = 1;
       }
       tev[e] = locate(e, &T->dn, c, t, t_new, T->gcur[e], T->gnew[e]);
       have[e] = 1;
@@ -521,7 +535,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
   if (t_conf < INFINITY && t_conf <= t_tr) {
     if (t_conf < t) t_conf = t;
     if (!dense_ready) {
-      dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+      tr_dense(T); dense_ready = 1;
     }
     T->t_catch = T->t_enter; T->t = t_conf; dense_eval(&T->dn, T->t, T->y);
     if (T->smp) tr_sample(T, T->t, T->y);
@@ -558,7 +572,7 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
   }
   if (T->smp) {
     if (!dense_ready && tr_needs_dense(T, t_new)) {
-      dense_build(c, &T->dn, T->method, t, h, T->y, T->ynew, T->K); dense_ready = 1;
+      tr_dense(T); dense_ready = 1;
     }
     tr_sample(T, t_new, T->ynew);
   }
@@ -572,118 +586,162 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
 
 /* ---- the lanes: stage evaluations of up to WMR_W trajectories at once ---- */
 typedef struct {
-  vd in_sw[VIN_SW], in_lqr[VIN_LQR], out[VOUT];
-  vd in_cvc[VIN_CVC], in_cv[VIN_CV], out_v[1];
-  long long cvc_id[WMR_W], cv_id[WMR_W];
-  double cv_psi[WMR_W];
+  /* the inputs of the closed loops, with P after them for the last-stage functions
+     (vec_*_c: the catch values at the same state); their outputs */
+  vd in_sw[VIN_SWC], in_lqr[VIN_LQRC], out[VOUT_LQRC];
+  /* the step attempt in lane form (row i: component i of each lane): y, h and K[0] gathered
+     from the trajectories, the stages K[1..ns], ynew and unew computed here; K[ns], ynew and
+     unew given back to the trajectories at the end of the step, the inner stages read from
+     here for a continuous extension (lanes_give, tr_dense) */
+  vd y[NX], ynew[NX], unew[2], h, K[13][NX];
+  /* catch_vals: the batch's events need catch values (hybrid, a catch set or the LQR), then
+     the last stage gives V_c (cv[0]) and, in the LQR, V(x; psi_ref) (cv[1]) at ynew */
+  int catch_vals;
+  vd cv[2];
   /* whose parameters each lane's input rows hold (serial; -1 none) and, for the LQR, the
      psi_ref packed: they are written again only when these change */
   long long sw_id[WMR_W], lqr_id[WMR_W];
   double lqr_psi[WMR_W];
+  /* the step's lanes (lanes_pack): in the LQR, any in swing-up / in the LQR, the swing-up
+     law; in mixed modes the lane whose row of the other function each lane repeats */
+  int lqr[WMR_W], any_sw, any_lqr, swing, donor[WMR_W];
 } lanes_t;
 
 static void lanes_init(lanes_t* V) {
   memset(V, 0, sizeof(*V));
   for (int l = 0; l < WMR_W; l++) {
-    V->sw_id[l] = -1; V->lqr_id[l] = -1; V->cvc_id[l] = -1; V->cv_id[l] = -1;
+    V->sw_id[l] = -1; V->lqr_id[l] = -1;
   }
 }
 
-/* the closed-loop RHS at the states ys[l] of the active lanes; K-row pointers kd[l], u[l] */
-static void lanes_rhs(traj_t* const* L, const int* act, const double (*ys)[NX], double** kd,
-                      double** ud, lanes_t* V) {
-  int any_sw = 0, any_lqr = 0, first = -1;
-  for (int l = 0; l < WMR_W; l++) if (act[l]) { if (first < 0) first = l; break; }
+static int lanes_first(const int* act) {
+  for (int l = 0; l < WMR_W; l++) if (act[l]) return l;
+  return -1;
+}
+
+/* before the stages of a step: each lane's parameter rows of the function of its mode
+   (idle lanes: those of an active one); in mixed modes also the other function's rows of
+   each lane, a valid row of a lane in that mode (its donor; results dropped) */
+static void lanes_pack(traj_t* const* L, const int* act, lanes_t* V) {
+  int any_sw = 0, any_lqr = 0;
+  const int first = lanes_first(act);
+  V->swing = L[first]->c.swing;
   for (int l = 0; l < WMR_W; l++) {
     int src = act[l] ? l : first;  /* idle lanes repeat an active one (results dropped) */
     const traj_t* T = L[src];
     const double* prm = T->c.prm;
-    const double* y = ys[src];
+    V->lqr[l] = T->c.mode == MODE_LQR;
     if (T->c.mode == MODE_LQR) {
       if (act[l]) any_lqr = 1;
-      for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i][l] = y[i];
       if (V->lqr_id[l] != T->serial || !(V->lqr_psi[l] == T->c.psi_ref)) {
         V->in_lqr[VIN_LQR_psi_ref][l] = T->c.psi_ref;
         for (int i = 0; i < 12; i++) V->in_lqr[VIN_LQR_K + i][l] = prm[PRM_K + i];
         for (int i = 0; i < 5; i++) V->in_lqr[VIN_LQR_p + i][l] = prm[PRM_p + i];
+        if (V->catch_vals)
+          for (int i = 0; i < 36; i++) V->in_lqr[VIN_LQRC_P + i][l] = prm[PRM_P + i];
         V->lqr_id[l] = T->serial; V->lqr_psi[l] = T->c.psi_ref;
       }
     } else {
       if (act[l]) any_sw = 1;
-      for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i][l] = y[i];
       if (V->sw_id[l] != T->serial) {
         for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_p + i][l] = prm[PRM_p + i];
         for (int i = 0; i < 5; i++) V->in_sw[VIN_SW_k + i][l] = prm[PRM_k + i];
         V->in_sw[VIN_SW_e_ref][l] = prm[PRM_e_ref];
+        if (V->catch_vals)
+          for (int i = 0; i < 36; i++) V->in_sw[VIN_SWC_P + i][l] = prm[PRM_P + i];
         V->sw_id[l] = T->serial;
       }
     }
   }
-  for (int pass = 0; pass < 2; pass++) {
-    int mode = pass == 0 ? MODE_SWING : MODE_LQR;
-    if (mode == MODE_SWING && !any_sw) continue;
-    if (mode == MODE_LQR && !any_lqr) continue;
-    if (any_sw && any_lqr) {  /* mixed: the other function's inputs of each lane = a valid row */
-      for (int l = 0; l < WMR_W; l++) {
-        int m = act[l] ? L[l]->c.mode : L[first]->c.mode;
-        if (m == mode) continue;
-        int d = -1;
-        for (int q = 0; q < WMR_W; q++) if (act[q] && L[q]->c.mode == mode) { d = q; break; }
-        if (mode == MODE_SWING) {
-          for (int i = 0; i < VIN_SW; i++) V->in_sw[i][l] = V->in_sw[i][d];
-          V->sw_id[l] = V->sw_id[d];
-        } else {
-          for (int i = 0; i < VIN_LQR; i++) V->in_lqr[i][l] = V->in_lqr[i][d];
-          V->lqr_id[l] = V->lqr_id[d]; V->lqr_psi[l] = V->lqr_psi[d];
-        }
-      }
-    }
-    if (mode == MODE_LQR) vec_lqr_rhs(V->in_lqr, V->out);
-    else if (L[first]->c.swing == 0) vec_sw_printed(V->in_sw, V->out);
-    else vec_sw_corrected(V->in_sw, V->out);
-    for (int l = 0; l < WMR_W; l++) {
-      if (!act[l] || L[l]->c.mode != mode) continue;
-      for (int i = 0; i < NX; i++) kd[l][i] = V->out[i][l];
-      if (ud[l]) { ud[l][0] = V->out[NX][l]; ud[l][1] = V->out[NX + 1][l]; }
-      L[l]->c.nfev++;
+  V->any_sw = any_sw; V->any_lqr = any_lqr;
+  if (!(any_sw && any_lqr)) return;
+  int d_sw = -1, d_lqr = -1;
+  for (int q = WMR_W - 1; q >= 0; q--)
+    if (act[q]) { if (V->lqr[q]) d_lqr = q; else d_sw = q; }
+  for (int l = 0; l < WMR_W; l++) {
+    const int d = V->lqr[l] ? d_sw : d_lqr;
+    V->donor[l] = d;
+    if (V->lqr[l]) {
+      for (int i = 0; i < VIN_SWC; i++) V->in_sw[i][l] = V->in_sw[i][d];
+      V->sw_id[l] = V->sw_id[d];
+    } else {
+      for (int i = 0; i < VIN_LQRC; i++) V->in_lqr[i][l] = V->in_lqr[i][d];
+      V->lqr_id[l] = V->lqr_id[d]; V->lqr_psi[l] = V->lqr_psi[d];
     }
   }
 }
 
-/* one step attempt of every active lane (SciPy's rk_step, stages across lanes); inlined
-   with constant ns, lda (the stage sums unroll) */
+/* the closed-loop RHS at the lane states ys (idle lanes: the values of an active one) of
+   the active lanes, parameters packed by lanes_pack: the derivatives into kd, the inputs
+   into ud (0: not wanted), the catch values into cv as V->cv (0: not wanted; else by the
+   last-stage functions, P packed) */
+static void lanes_rhs(const int* act, const vd* ys, vd* kd, vd* ud, vd* cv, lanes_t* V) {
+  /* the states, whole rows: in one mode only that function's inputs, mixed both, then the
+     other function's state of each lane that of its donor */
+  const int mixed = V->any_sw && V->any_lqr;
+  if (V->any_sw) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i] = ys[i];
+  if (V->any_lqr) for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i] = ys[i];
+  if (mixed)
+    for (int l = 0; l < WMR_W; l++) {
+      const int d = V->donor[l];
+      if (V->lqr[l]) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i][l] = ys[i][d];
+      else for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i][l] = ys[i][d];
+    }
+  for (int pass = 0; pass < 2; pass++) {
+    int mode = pass == 0 ? MODE_SWING : MODE_LQR;
+    if (mode == MODE_SWING && !V->any_sw) continue;
+    if (mode == MODE_LQR && !V->any_lqr) continue;
+    if (mode == MODE_LQR) (cv ? vec_lqr_rhs_c : vec_lqr_rhs)(V->in_lqr, V->out);
+    else if (V->swing == 0) (cv ? vec_sw_printed_c : vec_sw_printed)(V->in_sw, V->out);
+    else (cv ? vec_sw_corrected_c : vec_sw_corrected)(V->in_sw, V->out);
+    const int nv = !cv ? 0 : mode == MODE_LQR ? 2 : 1;  /* V_c; in the LQR also V */
+    if (!mixed) {  /* every lane in this mode: whole rows */
+      for (int i = 0; i < NX; i++) kd[i] = V->out[i];
+      if (ud) { ud[0] = V->out[NX]; ud[1] = V->out[NX + 1]; }
+      for (int j = 0; j < nv; j++) cv[j] = V->out[VOUT_V_c + j];
+    } else {
+      for (int l = 0; l < WMR_W; l++) {
+        if (!act[l] || V->lqr[l] != (mode == MODE_LQR)) continue;
+        for (int i = 0; i < NX; i++) kd[i][l] = V->out[i][l];
+        if (ud) { ud[0][l] = V->out[NX][l]; ud[1][l] = V->out[NX + 1][l]; }
+        for (int j = 0; j < nv; j++) cv[j][l] = V->out[VOUT_V_c + j][l];
+      }
+    }
+  }
+}
+
+/* one step attempt of every active lane (SciPy's rk_step, stages across lanes, in lane
+   form: V->y, V->h, V->K[0] in, V->K[1..ns], V->ynew, V->unew and, with V->catch_vals, the
+   catch values at ynew V->cv out); inlined with constant ns, lda (the stage sums unroll) */
 static inline __attribute__((always_inline)) void lanes_step_m(
     traj_t* const* L, const int* act, const int ns, const int lda, const double* A,
     const double* B, lanes_t* V) {
-  double ys[WMR_W][NX];
-  double* kd[WMR_W];
-  double* ud[WMR_W];
-  for (int s = 1; s <= ns; s++) {
-    for (int l = 0; l < WMR_W; l++) {
-      ud[l] = 0;
-      if (!act[l]) continue;
-      traj_t* T = L[l];
-      const double h = T->h;
-      /* the stage sums, j outer and the state inner (vectorised over the state; each
-         component still sums its stages in order, so the bits are unchanged) */
-      double acc[NX] = {0.0};
-      const int nj = s < ns ? s : ns;
-      const double* w = s < ns ? A + s * lda : B;
-      for (int j = 0; j < nj; j++)
-        for (int i = 0; i < NX; i++) acc[i] += T->K[j][i] * w[j];
-      if (s < ns) {
-        for (int i = 0; i < NX; i++) ys[l][i] = T->y[i] + acc[i] * h;
-      } else {
-        for (int i = 0; i < NX; i++) {
-          T->ynew[i] = T->y[i] + h * acc[i];
-          ys[l][i] = T->ynew[i];
-        }
-        ud[l] = T->unew;
-      }
-      kd[l] = T->K[s];
-    }
-    lanes_rhs(L, act, (const double (*)[NX])ys, kd, ud, V);
+  const int first = lanes_first(act);
+  for (int l = 0; l < WMR_W; l++) {  /* idle lanes repeat an active one (results dropped) */
+    const traj_t* T = L[act[l] ? l : first];
+    V->h[l] = T->h;
+    for (int i = 0; i < NX; i++) { V->y[i][l] = T->y[i]; V->K[0][i][l] = T->K[0][i]; }
   }
+  lanes_pack(L, act, V);
+  vd ys[NX];
+  for (int s = 1; s <= ns; s++) {
+    /* the stage sums, j outer and the state inner, each lane and component summing its
+       stages in order (the bits of one trajectory at a time) */
+    vd acc[NX];
+    for (int i = 0; i < NX; i++) acc[i] = vbcast(0.0);
+    const int nj = s < ns ? s : ns;
+    const double* w = s < ns ? A + s * lda : B;
+    for (int j = 0; j < nj; j++)
+      for (int i = 0; i < NX; i++) acc[i] += V->K[j][i] * w[j];
+    if (s < ns) {
+      for (int i = 0; i < NX; i++) ys[i] = V->y[i] + acc[i] * V->h;
+      lanes_rhs(act, ys, V->K[s], 0, 0, V);
+    } else {
+      for (int i = 0; i < NX; i++) V->ynew[i] = V->y[i] + V->h * acc[i];
+      lanes_rhs(act, V->ynew, V->K[s], V->unew, V->catch_vals ? V->cv : 0, V);
+    }
+  }
+  for (int l = 0; l < WMR_W; l++) if (act[l]) L[l]->c.nfev += ns;
 }
 
 static void lanes_step(traj_t* const* L, const int* act, int method, lanes_t* V) {
@@ -691,44 +749,29 @@ static void lanes_step(traj_t* const* L, const int* act, int method, lanes_t* V)
   else lanes_step_m(L, act, 12, 16, D8_A, D8_B, V);
 }
 
-/* the catch values the events need at ynew of the lanes that accepted their step, by the
-   lane functions: have[l] bit 0 V_c -> vc[l], bit 1 V(x; psi_ref) -> vr[l] */
-static void lanes_catch_values(traj_t* const* L, const int* act, const double* en,
-                               lanes_t* V, unsigned* have, double* vc, double* vr) {
-  unsigned any = 0;
+/* the step attempt back to the active lanes' trajectories: T->K[ns], T->ynew, T->unew (what
+   tr_post reads), the inner stages by reference (T->lk, T->lane: for tr_dense, while V holds
+   this step) */
+static void lanes_give(traj_t* const* L, const int* act, int ns, const lanes_t* V) {
   for (int l = 0; l < WMR_W; l++) {
-    have[l] = act[l] && en[l] < 1.0 ? ev_needs(L[l]->mask, &L[l]->c) : 0u;
-    any |= have[l];
+    if (!act[l]) continue;
+    traj_t* T = L[l];
+    for (int i = 0; i < NX; i++) T->K[ns][i] = V->K[ns][i][l];
+    T->lk = (const vd (*)[NX])V->K; T->lane = l;
+    for (int i = 0; i < NX; i++) T->ynew[i] = V->ynew[i][l];
+    T->unew[0] = V->unew[0][l]; T->unew[1] = V->unew[1][l];
   }
-  for (int bit = 1; bit <= 2; bit <<= 1) {
-    if (!(any & bit)) continue;
-    int first = -1;
-    for (int l = 0; l < WMR_W; l++) if (have[l] & bit) { first = l; break; }
-    for (int l = 0; l < WMR_W; l++) {
-      const traj_t* T = L[(have[l] & bit) ? l : first];
-      const double* P = T->c.prm + PRM_P;
-      if (bit == 1) {
-        for (int i = 0; i < NX; i++) V->in_cvc[VIN_CVC_x + i][l] = T->ynew[i];
-        if (V->cvc_id[l] != T->serial) {
-          for (int i = 0; i < 36; i++) V->in_cvc[VIN_CVC_P + i][l] = P[i];
-          V->cvc_id[l] = T->serial;
-        }
-      } else {
-        for (int i = 0; i < NX; i++) V->in_cv[VIN_CV_x + i][l] = T->ynew[i];
-        if (V->cv_id[l] != T->serial || !(V->cv_psi[l] == T->c.psi_ref)) {
-          V->in_cv[VIN_CV_psi_ref][l] = T->c.psi_ref;
-          for (int i = 0; i < 36; i++) V->in_cv[VIN_CV_P + i][l] = P[i];
-          V->cv_id[l] = T->serial; V->cv_psi[l] = T->c.psi_ref;
-        }
-      }
-    }
-    if (bit == 1) vec_catch_vc(V->in_cvc, V->out_v);
-    else vec_catch_v(V->in_cv, V->out_v);
-    for (int l = 0; l < WMR_W; l++) {
-      if (!(have[l] & bit)) continue;
-      if (bit == 1) vc[l] = V->out_v[0][l];
-      else vr[l] = V->out_v[0][l];
-    }
+}
+
+/* the catch values the events need at ynew of the lanes that accepted their step (given
+   by the last stage, V->cv): have[l] bit 0 V_c -> vc[l], bit 1 V(x; psi_ref) -> vr[l]
+   (none without V->catch_vals: then no event needs them) */
+static void lanes_catch_values(traj_t* const* L, const int* act, const double* en,
+                               const lanes_t* V, unsigned* have, double* vc, double* vr) {
+  for (int l = 0; l < WMR_W; l++) {
+    have[l] = V->catch_vals && act[l] && en[l] < 1.0 ? ev_needs(L[l]->mask, &L[l]->c) : 0u;
+    if (have[l] & 1u) vc[l] = V->cv[0][l];
+    if (have[l] & 2u) vr[l] = V->cv[1][l];
   }
 }
 
@@ -737,20 +780,21 @@ static void lanes_catch_values(traj_t* const* L, const int* act, const double* e
    computed across the lanes, each lane in SciPy's order of operations (so bit for bit what
    one trajectory at a time gives), and their step-factor powers (one vector pow); idle
    lanes repeat an active one (results dropped) */
-static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw) {
-  int first = -1;
-  for (int l = 0; l < WMR_W; l++) if (act[l]) { first = l; break; }
+static void lanes_error(traj_t* const* L, const int* act, const lanes_t* V, double* en,
+                        double* pw) {
+  const int first = lanes_first(act);
   const traj_t* S[WMR_W];
-  vd hv, at, rt;
+  const vd hv = V->h;
+  vd at, rt;
   for (int l = 0; l < WMR_W; l++) {
     S[l] = L[act[l] ? l : first];
-    hv[l] = S[l]->h; at[l] = S[l]->atol; rt[l] = S[l]->rtol;
+    at[l] = S[l]->atol; rt[l] = S[l]->rtol;
   }
   vd sc[NX];
   for (int i = 0; i < NX; i++) {
     vd m;
     for (int l = 0; l < WMR_W; l++) {
-      double a = fabs(S[l]->y[i]), b = fabs(S[l]->ynew[i]);
+      double a = fabs(V->y[i][l]), b = fabs(V->ynew[i][l]);
       m[l] = a > b ? a : b;
     }
     sc[i] = at + m * rt;
@@ -759,11 +803,7 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
     vd s2 = vbcast(0.0);
     for (int i = 0; i < NX; i++) {
       vd acc = vbcast(0.0);
-      for (int j = 0; j < 7; j++) {
-        vd k;
-        for (int l = 0; l < WMR_W; l++) k[l] = S[l]->K[j][i];
-        acc += k * RK5_E[j];
-      }
+      for (int j = 0; j < 7; j++) acc += V->K[j][i] * RK5_E[j];
       vd e = acc * hv / sc[i];
       s2 += e * e;
     }
@@ -772,11 +812,7 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
     vd e5 = vbcast(0.0), e3 = vbcast(0.0);
     for (int i = 0; i < NX; i++) {
       vd a5 = vbcast(0.0), a3 = vbcast(0.0);
-      for (int j = 0; j < 13; j++) {
-        vd k;
-        for (int l = 0; l < WMR_W; l++) k[l] = S[l]->K[j][i];
-        a5 += k * D8_E5[j]; a3 += k * D8_E3[j];
-      }
+      for (int j = 0; j < 13; j++) { a5 += V->K[j][i] * D8_E5[j]; a3 += V->K[j][i] * D8_E3[j]; }
       a5 = a5 / sc[i]; a3 = a3 / sc[i];
       e5 += a5 * a5; e3 += a3 * a3;
     }
@@ -805,6 +841,22 @@ static void lanes_error(traj_t* const* L, const int* act, double* en, double* pw
 #ifndef WMR_POOL
 #define WMR_POOL (8 * WMR_W)
 #endif
+#if WMR_POOL > 64
+#error "WMR_POOL: at most 64 trajectories in flight (bit masks of 64 bits)"
+#endif
+
+/* the trajectories of the next step: up to WMR_W of the live ones (bit s of live; of
+   those in the LQR: lqr), those in the mode most of them are in first, then the others,
+   each in the order of s; returns how many (slot[0..k)) */
+static inline int pick_lanes(unsigned long long live, unsigned long long lqr, int* slot) {
+  const unsigned long long in_lqr = live & lqr, in_sw = live & ~lqr;
+  const int want_lqr = __builtin_popcountll(in_lqr) > __builtin_popcountll(in_sw);
+  unsigned long long f = want_lqr ? in_lqr : in_sw, g = want_lqr ? in_sw : in_lqr;
+  int k = 0;
+  for (; f && k < WMR_W; f &= f - 1) slot[k++] = __builtin_ctzll(f);
+  for (; g && k < WMR_W; g &= g - 1) slot[k++] = __builtin_ctzll(g);
+  return k;
+}
 
 /* the batch loop; teval, smp, swl: grid and buffers of a sampled run (smp == 0: none).
    Each step takes up to WMR_W of the trajectories in flight into the lanes: those in the
@@ -821,41 +873,47 @@ static int batch_run(long long n, const double* x0, const double* prm, const dou
   unsigned have[WMR_W];
   if (!T) return -1;
   lanes_init(V);
+  V->catch_vals = (int)opt[OPT_hybrid] || opt[OPT_catch_level] > 0.0 || (int)opt[OPT_lqr_only];
   traj_t* L[WMR_W];
-  int act[WMR_W], live[WMR_POOL], slot[WMR_W];
+  int act[WMR_W], slot[WMR_W];
+  /* the trajectories in flight and those of them in the LQR, as bit masks over the pool
+     (beside them: not a cache line of each 2 kB traj_t read per step) */
+  unsigned long long live = 0, lqr = 0;
   long long next = 0;
   const int method = (int)opt[OPT_method];
   const long long n_smp = (long long)opt[OPT_n_eval] * NSMP;
   const long long n_swl = ((long long)opt[OPT_max_switches] + 1) * NSWL;
   /* one mode only without a catch: then the lanes' own trajectories are all there is */
   const int pool = (int)opt[OPT_hybrid] ? WMR_POOL : WMR_W;
-  for (int s = 0; s < pool; s++) live[s] = 0;
+  const unsigned long long all = pool == 64 ? ~0ull : (1ull << pool) - 1;
   for (;;) {
-    int mine[2][WMR_POOL], n_mode[2] = {0, 0};
-    for (int s = 0; s < pool; s++) {
-      while (!live[s] && next < n) {
-        live[s] = tr_init(T + s, x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
-                          status + next, next, teval,
-                          smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
-                  == TR_STEP;
+    for (unsigned long long f = all & ~live; f && next < n; f &= f - 1) {
+      const int s = __builtin_ctzll(f);
+      while (next < n) {
+        const int ok = tr_init(T + s, x0 + next * NX, prm + next * NPAR, opt, out + next * NOUT,
+                               status + next, next, teval,
+                               smp ? smp + next * n_smp : 0, smp ? swl + next * n_swl : 0)
+                       == TR_STEP;
         next++;
-      }
-      if (live[s]) {
-        const int m = T[s].c.mode == MODE_LQR;
-        mine[m][n_mode[m]++] = s;
+        if (ok) {
+          live |= 1ull << s;
+          if (T[s].c.mode == MODE_LQR) lqr |= 1ull << s; else lqr &= ~(1ull << s);
+          break;
+        }
       }
     }
-    if (n_mode[0] + n_mode[1] == 0) break;
-    const int want = n_mode[1] > n_mode[0];
-    int k = 0;
-    for (int i = 0; i < n_mode[want] && k < WMR_W; i++) slot[k++] = mine[want][i];
-    for (int i = 0; i < n_mode[!want] && k < WMR_W; i++) slot[k++] = mine[!want][i];
+    const int k = pick_lanes(live, lqr, slot);
+    if (k == 0) break;
     for (int l = 0; l < WMR_W; l++) { act[l] = l < k; L[l] = T + slot[l < k ? l : 0]; }
     lanes_step(L, act, method, V);
-    lanes_error(L, act, en, pw);
+    lanes_error(L, act, V, en, pw);
     lanes_catch_values(L, act, en, V, have, vc, vr);
-    for (int l = 0; l < k; l++)
-      live[slot[l]] = tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) == TR_STEP;
+    lanes_give(L, act, method == 0 ? 6 : 12, V);
+    for (int l = 0; l < k; l++) {
+      const unsigned long long b = 1ull << slot[l];
+      if (tr_post(L[l], en[l], pw[l], have[l], vc[l], vr[l]) != TR_STEP) live &= ~b;
+      if (L[l]->c.mode == MODE_LQR) lqr |= b; else lqr &= ~b;
+    }
   }
   free(T);
   return 0;
@@ -921,7 +979,7 @@ double wmr_rhs_bench_states(long long reps, long long m, const double* X, const 
 }
 
 /* cost of the lane RHS (swing-up law of opt) over m states X (m x NX, m a multiple of
-   WMR_W), packing included as in lanes_rhs; returns a checksum */
+   WMR_W), packing of the states and parameters included; returns a checksum */
 double wmr_rhs_bench_lanes(long long reps, long long m, const double* X, const double* prm,
                            const double* opt) {
   lanes_t V;
@@ -952,8 +1010,7 @@ int wmr_rhs_lanes(const double* x, const double* prm, const double* opt, int mod
   lanes_t V;
   traj_t* L[WMR_W];
   int act[WMR_W];
-  double* kd[WMR_W];
-  double* ud[WMR_W];
+  vd ys[NX], kd[NX], ud[2];
   if (!T) return -1;
   lanes_init(&V);
   for (int l = 0; l < WMR_W; l++) {
@@ -961,9 +1018,15 @@ int wmr_rhs_lanes(const double* x, const double* prm, const double* opt, int mod
     T[l].c.prm = prm; T[l].c.opt = opt; T[l].c.swing = (int)opt[OPT_swing];
     T[l].c.mode = mode; T[l].c.psi_ref = psi_ref;
     T[l].serial = l;
-    L[l] = T + l; act[l] = 1; kd[l] = xd + l * NX; ud[l] = u + 2 * l;
+    L[l] = T + l; act[l] = 1;
+    for (int i = 0; i < NX; i++) ys[i][l] = x[l * NX + i];
   }
-  lanes_rhs(L, act, (const double (*)[NX])x, kd, ud, &V);
+  lanes_pack(L, act, &V);
+  lanes_rhs(act, ys, kd, ud, 0, &V);
+  for (int l = 0; l < WMR_W; l++) {
+    for (int i = 0; i < NX; i++) xd[l * NX + i] = kd[i][l];
+    u[2 * l] = ud[0][l]; u[2 * l + 1] = ud[1][l];
+  }
   free(T);
   return 0;
 }
