@@ -1,17 +1,13 @@
 """The paper's stability claims (Sections 3 and 5): every ``lyapunov.*`` claim is registered here.
 
-One record per statement: a statement that does not depend on the control law (an
-identity of the model, a set, the gains) is one claim ``lyapunov.<key>``; a statement
-about the closed loop is judged once per law, ``lyapunov.printed.<key>`` and
-``lyapunov.corrected.<key>`` (its statement names the law).  Each check,
-``check(key, config, law, *, quick=False)``, resolves the ``[lyapunov]`` settings once
-(:class:`~analysis.config.sections.lyapunov.LyapunovSettings`), takes the cached
-study result (:mod:`analysis.studies.lyapunov.energy`, :mod:`analysis.studies.lyapunov.heading`)
-and decides the verdict with the claim's ``decide_*`` function
-(:mod:`analysis.claims.lyapunov.energy`, :mod:`analysis.claims.lyapunov.heading`).
-The report section and the CLI call :func:`run_claims`, so both see the same results.
-Identities are proved exactly (:mod:`analysis.studies.lyapunov.symbolic`); a sign
-claim that is no identity "holds on the sampled box" -- never as a proof.
+A statement that does not depend on the control law (an identity of the model, a set, the
+gains) is one claim ``lyapunov.<key>``; one about the closed loop is judged once per law,
+``lyapunov.printed.<key>`` and ``lyapunov.corrected.<key>`` (its statement names the law).
+:func:`check` decides the cached study result (:mod:`analysis.studies.lyapunov.energy`,
+:mod:`analysis.studies.lyapunov.heading`) with the claim's ``decide_*`` function
+(:mod:`analysis.claims.lyapunov.energy`, :mod:`analysis.claims.lyapunov.heading`); the report
+section and the CLI both call :func:`run_claims`.  Identities are proved exactly; a sign claim
+that is no identity "holds on the sampled box" -- never as a proof.
 """
 
 from __future__ import annotations
@@ -35,9 +31,8 @@ SECTION = ecl.SECTION
 
 def check(key: str, config: Config, law: str = "printed", *,
           quick: bool = False) -> ClaimResult:
-    """The record of claim ``key`` (``"eq27"``) under ``law``: the ``[lyapunov]`` settings
-    resolved once (the study context), the study, the decide function of :data:`CLAIMS`.
-    A law-independent claim ignores ``law`` (its study runs under the printed law)."""
+    """The record of claim ``key`` (``"eq27"``) under ``law`` (a law-independent claim's study
+    runs under the printed law), decided by its row of :data:`CLAIMS`."""
     ctx = ecl.study_context(config, law if key in ecl.LAW_DEPENDENT else "printed", quick)
     return DECIDE[key](ctx)
 
@@ -104,14 +99,12 @@ CLAIMS: tuple[tuple[str, tuple[str, ...], Callable[[Any], ClaimResult], str], ..
      "Consistency (suite): along the Section 4 trajectory the AD derivatives of V_E and V_psi "
      "agree with finite differences of V(x(t))."),
 )
-"""Key, equations, decide function (of the study context) and statement of every
-stability claim, in report order: one row per claim."""
+"""One row per claim, in report order: key, equations, decide function (of the study
+context), statement."""
 DECIDE: dict[str, Callable[[Any], ClaimResult]] = {k: d for k, _, d, _ in CLAIMS}
 
 LAW_OF: dict[str, str | None] = {}
 """Claim id -> the law it is judged under (None: a law-independent statement)."""
-KEY_OF: dict[str, str] = {}
-"""Claim id -> its key (``"eq27"``)."""
 
 for _key, _eqs, _, _stmt in CLAIMS:
     for _law in LAW_NAMES if _key in ecl.LAW_DEPENDENT else (None,):
@@ -119,7 +112,7 @@ for _key, _eqs, _, _stmt in CLAIMS:
         register(_id, _eqs, f"{_stmt} ({_law} law)" if _law else _stmt, SECTION,
                  kind="suite-check" if _key == "trajectory" else "paper-claim")(
             lambda s, k=_key, law=_law or "printed": check(k, s.config, law, quick=s.quick))
-        LAW_OF[_id], KEY_OF[_id] = _law, _key
+        LAW_OF[_id] = _law
 
 
 # --------------------------------------------------------------------------- running
@@ -129,19 +122,14 @@ def claim_ids() -> list[str]:
 
 
 def resolve_ids(only: list[str] | None) -> list[str] | None:
-    """Full claim ids of ``only``; ``None`` for all.
-
-    ``eq27`` and ``lyapunov.eq27`` name the claim under every law, ``printed.eq27`` and
-    ``lyapunov.printed.eq27`` one law's.  Raises :class:`~analysis.config.ConfigError` naming
-    ``--claim`` for an unknown id.
-    """
+    """Full claim ids of ``only`` (``None`` for all): ``eq27`` and ``lyapunov.eq27`` name the
+    claim under every law, ``printed.eq27`` one law's; an unknown id raises
+    :class:`~analysis.config.ConfigError` naming ``--claim``."""
     if not only:
         return None
     known = claim_ids()
-    hits = []
-    for c in only:
-        name = c.removeprefix("lyapunov.")
-        hits.append((c, [i for i in known if i == f"lyapunov.{name}" or KEY_OF[i] == name]))
+    hits = [(c, [i for i in known if i.endswith("." + c.removeprefix("lyapunov."))])
+            for c in only]
     bad = [c for c, h in hits if not h]
     if bad:
         raise ConfigError(f"--claim: unknown claim(s) {bad}; allowed {sorted(known)} (or a key "
@@ -151,10 +139,9 @@ def resolve_ids(only: list[str] | None) -> list[str] | None:
 
 def run_claims(config: Config, laws: tuple[str, ...], quick: bool = False,
                only: list[str] | None = None) -> list[ClaimResult]:
-    """Check every registered stability claim (or ``only`` those ids or keys, see
-    :func:`resolve_ids`), the law-dependent ones under each of ``laws`` (law-independent
-    claims run once), with the quick ``[lyapunov]`` presets if ``quick``.  The results are in
-    registration order; progress lines go to stderr."""
+    """Check every registered stability claim (or ``only`` those of :func:`resolve_ids`), the
+    law-dependent ones under each of ``laws``, in registration order (quick ``[lyapunov]``
+    presets if ``quick``; progress lines to stderr)."""
     ids = resolve_ids(only)
     out = []
     for c in claims(SECTION):

@@ -1,16 +1,13 @@
 """Verdicts of the Section 3 stability claims (energy (21)-(27), D (28), S (29)), and helpers.
 
 Each ``decide_*`` function turns a study result of :mod:`analysis.studies.lyapunov.energy`
-(exact identities of :mod:`analysis.studies.lyapunov.symbolic`, sampled sign checks,
-LaSalle runs) into the claim's :class:`~analysis.claims.registry.ClaimResult`: the
-verdict is an expression of the computed values, every record names its evidence, every
-``fails`` its severity (with the computed ``severity_basis`` in ``numbers``), every
-``holds-after-correction`` its correction, and every counterexample *state* of a failing
-sign or identity check is re-evaluated in 50 digits from the exact sympy expression
-(``high_precision``): the fail stands only if the sign survives, else ``inconclusive``.
-The words of the summaries are the templates of :data:`REASONS`.  The claims are registered
-in :mod:`analysis.claims.lyapunov`; the helpers here are shared with
-:mod:`analysis.claims.lyapunov.heading`.
+(exact identities of :mod:`analysis.studies.lyapunov.symbolic`, sampled sign checks, LaSalle
+runs) into the claim's :class:`~analysis.claims.registry.ClaimResult`: every record names its
+evidence, every ``fails`` its computed severity, every ``holds-after-correction`` its
+correction, and every counterexample *state* of a failing sign or identity check is
+re-evaluated in 50 digits from the exact sympy expression (``high_precision``): the fail
+stands only if the sign survives, else ``inconclusive``.  The summaries are the templates of
+:data:`REASONS`; the helpers are shared with :mod:`analysis.claims.lyapunov.heading`.
 """
 
 from __future__ import annotations
@@ -22,9 +19,8 @@ import sympy as sp
 from analysis.claims.registry import ClaimResult, record
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.lyapunov import LyapunovSettings
-from analysis.numerics import signcheck as sc
 from analysis.numerics.lasalle import LaSalleResult
-from analysis.numerics.signcheck import SignCheckResult
+from analysis.numerics.signcheck import FAILS, SignCheckResult
 from analysis.studies.lyapunov import energy as est
 from analysis.studies.lyapunov import symbolic as sym
 from analysis.studies.lyapunov.context import Context, context
@@ -117,13 +113,14 @@ def claim_id(key: str, law: str | None) -> str:
 
 
 def study_context(config: Config, law: str, quick: bool = False) -> Context:
-    """The study context of ``law`` (``"printed"`` or ``"corrected"``), the ``[lyapunov]``
-    settings resolved once (the quick presets of
-    :class:`~analysis.config.sections.lyapunov.LyapunovSettings` if ``quick``)."""
+    """The study context of ``law``, the ``[lyapunov]`` settings resolved once (quick presets
+    if ``quick``)."""
     return context(config, law, LyapunovSettings.from_config(config, quick))
 
 
 # --------------------------------------------------------------------------- helpers
+Pair = tuple[sym.Identity, sym.Identity]
+"""A claim's exact identity and its variant's (the correction, or the other equation)."""
 CHECK_FIELDS = ("claim", "sense", "verdict", "max_vdot", "sampled_max", "min_vdot",
                 "violation_fraction", "n_violations", "n_nonfinite", "n_samples", "seed",
                 "tolerance", "counterexample", "V", "vdot", "terms", "positive_terms", "box",
@@ -173,6 +170,13 @@ def hp(ctx: Context, expr: sp.Expr, r: SignCheckResult, k=None) -> dict[str, Any
                               r.sense, double=r.vdot)
 
 
+def loop_hp(ctx: Context, ident: sym.Identity, r: SignCheckResult) -> dict[str, Any] | None:
+    """:func:`hp` of an unproved ``ident``'s residual on the closed loop (None if proved)."""
+    if ident.proved:
+        return None
+    return hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), r)
+
+
 def survives(h: dict[str, Any] | None) -> bool:
     """Whether a high-precision record confirms the violation (False without a record)."""
     return bool(h and h.get("sign_survives"))
@@ -184,17 +188,17 @@ def fail_or_inconclusive(h: dict[str, Any] | None) -> str:
 
 
 def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
-           evidence: list[str], witness: dict | None = None, notes: list[str] | None = None,
-           primary: SignCheckResult | None = None, differing_terms: list[dict] | None = None,
+           witness: dict | None = None, primary: SignCheckResult | None = None,
            severity: tuple[str, Any] | None = None, correction: tuple[str, str] | None = None,
-           high_precision: dict | None = None) -> ClaimResult:
-    """The :class:`ClaimResult` of claim ``key`` (``"eq27"``) for the context's law.
+           **fields: Any) -> ClaimResult:
+    """The :class:`ClaimResult` of claim ``key`` (``"eq27"``) for the context's law, with the
+    record ``fields`` (evidence, notes...) as given.
 
-    ``primary`` (the check the verdict rests on) fills the top-level ``max_vdot``,
-    ``violation_fraction`` and ``counterexample`` numbers unless given, and the witness
-    when it failed.  ``severity = (kind, basis)`` is kept only on a ``fails`` (basis into
-    ``numbers["severity_basis"]``); ``correction = (kind, text)`` only on a
-    ``holds-after-correction``.  ``reproduce`` is the ``lyapunov --claim --json`` command.
+    ``primary``, the check the verdict rests on, fills the top-level ``max_vdot``,
+    ``violation_fraction`` and ``counterexample`` numbers unless given, and the witness when
+    it failed.  ``severity = (kind, basis)`` is kept only on a ``fails`` (the basis as
+    ``numbers["severity_basis"]``), ``correction = (kind, text)`` only on a
+    ``holds-after-correction``.
     """
     law = ctx.law if key in LAW_DEPENDENT else None
     cid = claim_id(key, law)
@@ -202,7 +206,7 @@ def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
     if primary is not None:
         for f in ("max_vdot", "violation_fraction", "counterexample"):
             nums.setdefault(f, getattr(primary, f))
-        if witness is None and primary.verdict == sc.FAILS:
+        if witness is None and primary.verdict == FAILS:
             witness = witness_of(primary)
     sev = corr = None
     if verdict == "fails":
@@ -214,16 +218,10 @@ def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
             raise ValueError(f"{cid}: a holds-after-correction needs its correction")
         corr = {"kind": correction[0], "text": correction[1]}
     opts = [f"--law {law}"] if law else []
-    return record(cid, verdict=verdict, summary=summary, numbers=nums, witness=witness,
-                  differing_terms=differing_terms or [], notes=notes or [], law=law,
+    return record(cid, verdict=verdict, summary=summary, numbers=nums, witness=witness, law=law,
                   reproduce=reproduce_command("lyapunov", ctx.config, *opts, f"--claim {cid}",
                                               "--json"),
-                  evidence=evidence, severity=sev, correction=corr, high_precision=high_precision)
-
-
-def passed(r: SignCheckResult) -> bool:
-    """The check did not fail (holds on the sampled box, or to rounding)."""
-    return r.verdict != sc.FAILS
+                  severity=sev, correction=corr, **fields)
 
 
 def proof_text(i: sym.Identity) -> str:
@@ -231,9 +229,9 @@ def proof_text(i: sym.Identity) -> str:
     return _say("proved" if i.proved else "not_identity")
 
 
-def _rate(ctx: Context) -> sp.Expr:
-    """Edot along the closed loop of the context's law under F of (30) (k_p = k_v = 0)."""
-    return sym.no_pd(sym.energy_rate(sym.closed_loop(ctx.law)))
+def _swing_hp(ctx: Context, r: SignCheckResult, factor: sp.Expr = 1) -> dict[str, Any] | None:
+    """:func:`hp` of ``factor`` Edot along the closed loop under F of (30) (k_p = k_v = 0)."""
+    return hp(ctx, factor * sym.no_pd(sym.energy_rate(sym.closed_loop(ctx.law))), r, ctx.k_swing)
 
 
 LAW_CHANGE = ("law change", "the corrected law (analysis/control/corrected.py): a_d, nu_1 and "
@@ -241,8 +239,7 @@ LAW_CHANGE = ("law change", "the corrected law (analysis/control/corrected.py): 
 
 
 def energy_severity(ctx: Context) -> tuple[str, dict[str, Any]]:
-    """Severity of an error in the energy rate: does the printed law's swing-up run move E
-    away from 0 (the motion changes), or only the argument?"""
+    """Severity of an error in the energy rate, from the printed law's swing-up run."""
     pctx = study_context(ctx.config, "printed", ctx.st.quick)
     run = est.swing_simulation(pctx, pctx.st.swing_t_final)
     away = abs(run["E_end"]) > abs(run["E0"])
@@ -253,22 +250,22 @@ def energy_severity(ctx: Context) -> tuple[str, dict[str, Any]]:
 
 
 # --------------------------------------------------------------------------- energy
-def _identity_claim(ctx: Context, key: str, ident: sym.Identity, h: dict | None, summary: str,
-                    numbers: dict, **kw: Any) -> ClaimResult:
-    """The record of an identity of the energy rate: ``holds`` if ``ident`` is proved, else
-    as its 50-digit residual ``h`` decides; a fail's severity is :func:`energy_severity`."""
+def identity_claim(ctx: Context, key: str, ident: sym.Identity, h: dict | None, summary: str,
+                   numbers: dict, severity: tuple | None = None, **kw: Any) -> ClaimResult:
+    """The record of an identity: ``holds`` if ``ident`` is proved, else as its 50-digit
+    residual ``h`` decides; a fail's severity defaults to :func:`energy_severity`."""
     verdict = "holds" if ident.proved else fail_or_inconclusive(h)
     return result(ctx, key, verdict, summary, numbers, high_precision=h,
                   evidence=["symbolic"] + ([] if ident.proved else ["counterexample"]),
-                  severity=energy_severity(ctx) if verdict == "fails" else None, **kw)
+                  severity=(severity or energy_severity(ctx)) if verdict == "fails" else None,
+                  **kw)
 
 
 def decide_eq21(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> ClaimResult:
     """(21) is the chain rule of (20): proved exactly, or a counterexample state."""
     r = res.residual
-    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
-                                     r)
-    return _identity_claim(ctx, "eq21", ident, h, _say("eq21", proof=proof_text(ident), r=r),
+    return identity_claim(ctx, "eq21", ident, loop_hp(ctx, ident, r),
+                           _say("eq21", proof=proof_text(ident), r=r),
                            {"identity": identity_json(ident), "residual_check": check_json(r)},
                            primary=r)
 
@@ -276,10 +273,8 @@ def decide_eq21(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> Cl
 def decide_eq22(ctx: Context, res: est.ResidualStudy,
                 step: tuple[sym.Identity, sym.Identity, bool],
                 at: SignCheckResult | None = None) -> ClaimResult:
-    """The derivation step (21) -> (23) from (18) and (22): exact.
-
-    ``at``: the check whose worst state is the counterexample state (default: (22)'s).
-    """
+    """The step (21) -> (23) from (18) and (22): exact, or not at ``at``'s worst state
+    (default (22)'s)."""
     ident, flipped, uses_F = step
     r = res.residual
     h = None
@@ -288,7 +283,7 @@ def decide_eq22(ctx: Context, res: est.ResidualStudy,
                                (at or r).counterexample, ctx.p, ctx.k, "==0")
         h = h if h is None else {**h, "quantity": "(21)|(18) - (23) at the state, accelerations "
                                  "of the closed loop"}
-    return _identity_claim(
+    return identity_claim(
         ctx, "eq22", ident, h,
         _say("eq22", proof=proof_text(ident), r=r, alt=res.alternative,
              flipped=_say("exact" if flipped.proved else "eq22.not_flipped"),
@@ -300,15 +295,12 @@ def decide_eq22(ctx: Context, res: est.ResidualStudy,
                "model equation (22) is judged once, by audit.eq22."])
 
 
-def decide_eq23(ctx: Context, res: est.ResidualStudy,
-                ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
+def decide_eq23(ctx: Context, res: est.ResidualStudy, ids: Pair) -> ClaimResult:
     """(23) along the derived model (any input): exact, with the sign-flipped form."""
     ident, flipped = ids
     r = res.residual
-    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
-                                     r)
-    return _identity_claim(
-        ctx, "eq23", ident, h,
+    return identity_claim(
+        ctx, "eq23", ident, loop_hp(ctx, ident, r),
         _say("eq23", proof=proof_text(ident), r=r,
              flipped=_say("exact" if flipped.proved else "eq23.not_flipped")),
         {"identity": identity_json(ident), "sign_flipped": identity_json(flipped),
@@ -320,8 +312,7 @@ def decide_eq23(ctx: Context, res: est.ResidualStudy,
                "derivation step and simulate.law_change.a_d.energy_sign for (24)."])
 
 
-def decide_eq25(ctx: Context, res: est.Eq25Study,
-                ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
+def decide_eq25(ctx: Context, res: est.Eq25Study, ids: Pair) -> ClaimResult:
     """(25) under F of (30): exact as printed, exact with the factor E, or a counterexample."""
     printed, factor_E = ids
     r, rc, rs = res.residual, res.with_factor_E, res.sign_Edot
@@ -344,8 +335,7 @@ def decide_eq25(ctx: Context, res: est.Eq25Study,
         {"identity_25": identity_json(printed), "identity_with_factor_E": identity_json(factor_E),
          "residual_check": check_json(r), "with_factor_E": check_json(rc),
          "sign_Edot_nonpositive": check_json(rs),
-         "sign_Edot_high_precision": hp(ctx, _rate(ctx), rs, ctx.k_swing)
-         if rs.verdict == sc.FAILS else None,
+         "sign_Edot_high_precision": _swing_hp(ctx, rs) if rs.verdict == FAILS else None,
          "E_initial": res.E_initial, "gains": dict(res.gains)},
         evidence=["symbolic"] + ([] if printed.proved or factor_E.proved else ["counterexample"]),
         primary=rc if verdict == "holds-after-correction" else r,
@@ -404,20 +394,19 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
     c_val = sym.coefficient_value(sym.eq27_sign_factor()[0], ctx.p, ctx.k)
     h = None
     h_pd = hp(ctx, pr.LAW20.expr * sym.energy_rate(sym.closed_loop(ctx.law)), rpd) \
-        if rpd.verdict == sc.FAILS else None
+        if rpd.verdict == FAILS else None
     if ident.proved:
         verdict = "holds" if c_val >= 0 else "fails"
         sign = _say("eq27.proved", c=c_val, rel=">= 0" if c_val >= 0 else "< 0")
     else:
-        h = hp(ctx, pr.LAW20.expr * _rate(ctx), r, ctx.k_swing) if r.verdict == sc.FAILS else None
-        verdict = fail_or_inconclusive(h) if r.verdict == sc.FAILS else "fails"
+        h = _swing_hp(ctx, r, pr.LAW20.expr) if r.verdict == FAILS else None
+        verdict = fail_or_inconclusive(h) if r.verdict == FAILS else "fails"
         sign = _say("eq27.sampled", r=r, pct=100 * r.violation_fraction)
     if verdict == "holds" and ctx.law == "corrected":
         verdict = "holds-after-correction"
     worst = _say("eq27.worst", state=format_state(r.counterexample),
                  terms=", ".join(r.positive_terms)) \
-        if r.verdict == sc.FAILS and not ident.proved else ""
-    sign_failed = (ident.proved and c_val < 0) or (not ident.proved and r.verdict == sc.FAILS)
+        if r.verdict == FAILS and not ident.proved else ""
     return result(
         ctx, "eq27", verdict,
         _say("eq27", law=ctx.law, proof=proof_text(ident), sign=sign, pd=rpd,
@@ -427,7 +416,7 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
          "with_pd_terms": check_json(rpd), "with_pd_terms_high_precision": h_pd},
         evidence=["symbolic", "sampled"] if ident.proved else ["sampled", "counterexample"],
         primary=r,
-        severity=("changes-a-conclusion" if sign_failed else "cosmetic",
+        severity=("changes-a-conclusion" if ident.proved or r.verdict == FAILS else "cosmetic",
                   {"V_E_dot_violation_fraction": r.violation_fraction,
                    "max_V_E_dot": r.max_vdot, "closed_form_proved": ident.proved,
                    "rule": "V_E dot <= 0 is the premise of the LaSalle argument (29): "
@@ -499,16 +488,18 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
     proved = ident27.proved and c_val >= 0
     h = None
     why = ""
-    if proved or passed(sign):
+    if proved or sign.verdict != FAILS:
         prereq = _say("premise.proved" if proved else "premise.sampled")
         if not lres.decided:
-            verdict, why = "inconclusive", _say("why.undecided")
+            verdict = "inconclusive"
+            why = _say("why.undecided")
         elif not E_st:
-            verdict, why = "inconclusive", _say("why.not_observed")
+            verdict = "inconclusive"
+            why = _say("why.not_observed")
         else:
             verdict = "holds" if max(E_st) < 1e-3 else "fails"
     else:
-        h = hp(ctx, pr.LAW20.expr * _rate(ctx), sign, ctx.k_swing)
+        h = _swing_hp(ctx, sign, pr.LAW20.expr)
         prereq = _say("premise.fails", r=sign)
         verdict = fail_or_inconclusive(h)
         why = "" if verdict == "fails" else _say("why.not_survived")
@@ -523,7 +514,7 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
          "prerequisite_VE_dot_nonpositive": prereq, "n_left": res.n_left,
          "equilibrium_theta_abs": res.equilibrium_theta_abs, "max_vdot": sign.max_vdot,
          "violation_fraction": sign.violation_fraction,
-         "counterexample": sign.counterexample if sign.verdict == sc.FAILS else None},
+         "counterexample": sign.counterexample if sign.verdict == FAILS else None},
         evidence=(["symbolic", "simulated"] if proved else
                   ["sampled", "simulated"] + (["counterexample"] if h else [])),
         witness=({"stayed_state": lres.stayed[0]} if lres.stayed else None) if h is None

@@ -1,12 +1,9 @@
 """Verdicts of the Section 5 stability claims: heading (31)-(39), PD (40), (43)-(51), the run.
 
-Each ``decide_*`` function turns a study result of :mod:`analysis.studies.lyapunov.heading` (with
-the exact identities of :mod:`analysis.studies.lyapunov.symbolic`, or the trajectory of
-:mod:`analysis.studies.lyapunov.energy`) into the claim's
-:class:`~analysis.claims.registry.ClaimResult`, with the conventions and helpers of
-:mod:`analysis.claims.lyapunov.energy` (evidence, computed severity, correction, 50-digit
-re-evaluation of every counterexample state).  The words of the summaries are the templates of
-:data:`REASONS`.  The claims are registered in :mod:`analysis.claims.lyapunov`.
+Each ``decide_*`` function turns a study result of :mod:`analysis.studies.lyapunov.heading`
+(or the trajectory of :mod:`analysis.studies.lyapunov.energy`) into the claim's record, with
+the conventions and helpers of :mod:`analysis.claims.lyapunov.energy`.  The summaries are the
+templates of :data:`REASONS`.
 """
 
 from __future__ import annotations
@@ -107,28 +104,17 @@ def _identity_severity(r: sc.SignCheckResult, what: str) -> tuple[str, dict]:
                      f"({what} uses it), else cosmetic"})
 
 
-def _loop_hp(ctx: Context, ident: sym.Identity, r: sc.SignCheckResult) -> dict | None:
-    """The 50-digit residual of unproved ``ident`` on the closed loop at ``r``'s worst state."""
-    if ident.proved:
-        return None
-    return ecl.hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), r)
-
-
-def decide_eq32_33(ctx: Context, res: ResidualStudy,
-                   ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
+def decide_eq32_33(ctx: Context, res: ResidualStudy, ids: ecl.Pair) -> ClaimResult:
     """(32) and (33) are the derivatives of atan2(y, x): exact, or a counterexample."""
     (i32, i33), r1, r2 = ids, res.residual, res.alternative
     bad, worst = (i32, r1) if not i32.proved else (i33, r2)
-    h = _loop_hp(ctx, bad, worst)
-    verdict = "holds" if bad.proved else ecl.fail_or_inconclusive(h)
-    return ecl.result(
-        ctx, "eq32_33", verdict, _say("eq32_33", p32=ecl.proof_text(i32), p33=ecl.proof_text(i33),
-                                      r32=r1, r33=r2, min_radius=ctx.st.min_radius),
+    return ecl.identity_claim(
+        ctx, "eq32_33", bad, ecl.loop_hp(ctx, bad, worst),
+        _say("eq32_33", p32=ecl.proof_text(i32), p33=ecl.proof_text(i33), r32=r1, r33=r2,
+             min_radius=ctx.st.min_radius),
         {"identity_32": ecl.identity_json(i32), "identity_33": ecl.identity_json(i33),
          "eq32": ecl.check_json(r1), "eq33": ecl.check_json(r2)},
-        evidence=["symbolic"] + ([] if verdict == "holds" else ["counterexample"]),
-        primary=worst, severity=_identity_severity(worst, "the heading law "
-                                                          "(38)"), high_precision=h,
+        primary=worst, severity=_identity_severity(worst, "the heading law (38)"),
         notes=["Both are singular at the origin, the regulation target: |psi_d ddot| grows like "
                "v^2 / r."])
 
@@ -136,7 +122,7 @@ def decide_eq32_33(ctx: Context, res: ResidualStudy,
 def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> ClaimResult:
     """(35) is the rate of (34) (exact); (31) read as atan2 points away from the origin."""
     r, frac = res.rate, res.fraction_towards_origin
-    h = _loop_hp(ctx, ident, r)
+    h = ecl.loop_hp(ctx, ident, r)
     if not ident.proved:
         verdict = ecl.fail_or_inconclusive(h)
     elif not math.isfinite(frac):
@@ -158,8 +144,7 @@ def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> Cla
                "not differentiable."])
 
 
-def decide_eq36_37(ctx: Context, res: hst.Eq37Study,
-                   ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
+def decide_eq36_37(ctx: Context, res: hst.Eq37Study, ids: ecl.Pair) -> ClaimResult:
     """(37) is d/dt (36) exactly, or of the unit-weight V (a different V), or neither."""
     (i36, iu), r, ru = ids, res.vs_36, res.vs_unit_weight
     h = None
@@ -194,7 +179,7 @@ def _heading_premise(ctx: Context, iu: sym.Identity, ru: sc.SignCheckResult
     kd = float(ctx.k[4])
     if iu.proved and kd >= 0:
         return True, None, _say("premise.proved", kd=kd)
-    if ecl.passed(ru):
+    if ru.verdict != sc.FAILS:
         return True, None, _say("premise.sampled", r=ru)
     h = ecl.hp(ctx, sym.unit_heading_rate(sym.closed_loop(ctx.law)), ru)
     return False, h, _say("premise.fails", r=ru, pct=100 * ru.violation_fraction)
@@ -204,10 +189,11 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
     """(38): V_psi dot <= 0 for (36), or for the unit-weight V (proved), or a counterexample."""
     r36, ru = res.V36, res.V_unit_weight
     ok_u, h_u, utext = _heading_premise(ctx, iu, ru)
-    h36 = None if ecl.passed(r36) else ecl.hp(ctx, sym.v36_rate(sym.closed_loop(ctx.law)), r36)
-    if ecl.passed(r36) and ctx.law != "corrected":
+    ok36 = r36.verdict != sc.FAILS
+    h36 = None if ok36 else ecl.hp(ctx, sym.v36_rate(sym.closed_loop(ctx.law)), r36)
+    if ok36 and ctx.law != "corrected":
         verdict = "holds"
-    elif ecl.passed(r36) or ok_u:
+    elif ok36 or ok_u:
         verdict = "holds-after-correction"
     else:
         verdict = ecl.fail_or_inconclusive(h_u)
@@ -221,8 +207,7 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
         evidence=(["symbolic", "sampled"] if iu.proved else ["sampled"])
         + (["counterexample"] if (h_u or h36) else []),
         primary=ru if verdict != "holds" else r36,
-        witness=ecl.witness_of(ru) if not ok_u else (
-            ecl.witness_of(r36) if not ecl.passed(r36) else None),
+        witness=ecl.witness_of(ru) if not ok_u else (ecl.witness_of(r36) if not ok36 else None),
         severity=("changes-a-conclusion", {
             "unit_weight_violation_fraction": ru.violation_fraction,
             "high_precision_survives": ecl.survives(h_u),
@@ -250,7 +235,8 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
     if not ok_u:
         verdict = ecl.fail_or_inconclusive(h)
     elif r_vdot.n_on_set == 0 or r_set.n_left + r_set.n_stayed == 0 or res.n_aligned == 0:
-        verdict, why = "inconclusive", _say("eq39.empty")
+        verdict = "inconclusive"
+        why = _say("eq39.empty")
     elif extra or stayed_misaligned:
         verdict = "fails"
     else:
@@ -263,9 +249,6 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
                    exits=_say("eq39.exits", first=min(exits), last=max(exits)) if exits else "",
                    n_extra=len(extra), n_on_set=r_vdot.n_on_set,
                    disc=0.5 * ctx.st.min_radius, why=why)
-    wit = ecl.witness_of(ru) if not ok_u else None
-    if extra:
-        wit = {"zero_of_Vdot_outside_S1": extra[0], "e_psidot": res.first_outside_e_psidot}
     return ecl.result(
         ctx, "eq39", verdict, summary,
         {"lasalle_S1": ecl.lasalle_json(r_set), "lasalle_Vdot_zero": ecl.lasalle_json(r_vdot),
@@ -276,7 +259,8 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
          "counterexample": ru.counterexample if not ok_u else None},
         evidence=(["symbolic", "simulated"] if iu.proved else ["sampled", "simulated"])
         + (["counterexample"] if h else []),
-        witness=wit, high_precision=h,
+        witness={"zero_of_Vdot_outside_S1": extra[0], "e_psidot": res.first_outside_e_psidot}
+        if extra else (None if ok_u else ecl.witness_of(ru)), high_precision=h,
         severity=("changes-a-conclusion", {
             "premise": utext, "zeros_outside_S1": len(extra),
             "misaligned_starts_that_stayed": len(stayed_misaligned),
@@ -318,11 +302,6 @@ def decide_pd_damping(ctx: Context, res: hst.PDStudy) -> ClaimResult:
                f"{res.k_v / (2 * math.sqrt(res.k_p)) if res.k_p > 0 else float('inf'):.4f}."])
 
 
-EQ43_NUMBERS = ("residual_43", "residual_44", "residual_46", "max_psi_d_dot", "max_psi_d_ddot",
-                "max_psiddot_on_ray", "max_psi_d_ddot_off_ray", "n_states", "tolerance")
-"""The fields of the (43)-(46) study copied into the claim's ``numbers``, in order."""
-
-
 def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
     """(43)-(46) on the ray: the algebra exactly, the invariance of the ray sampled."""
     traj = res.trajectory
@@ -352,7 +331,9 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
         _say("eq43_46", proofs=", ".join(_say("eq43_46.proof", key=k, proof=ecl.proof_text(i))
                                          for k, i in ids.items()), r=res, rates=rates, run=run),
         {"identities": {k: ecl.identity_json(i) for k, i in ids.items()},
-         **{f: getattr(res, f) for f in EQ43_NUMBERS},
+         **{f: getattr(res, f) for f in ("residual_43", "residual_44", "residual_46",
+                                          "max_psi_d_dot", "max_psi_d_ddot", "max_psiddot_on_ray",
+                                          "max_psi_d_ddot_off_ray", "n_states", "tolerance")},
          "section4_final": dict(traj.final) if traj is not None else None},
         evidence=["symbolic", "sampled"] + (["counterexample"] if h else []), high_precision=h,
         severity=("changes-a-conclusion", {
