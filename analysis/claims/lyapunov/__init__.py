@@ -99,8 +99,7 @@ CLAIMS: tuple[tuple[str, tuple[str, ...], Callable[[Any], ClaimResult], str], ..
      "Consistency (suite): along the Section 4 trajectory the AD derivatives of V_E and V_psi "
      "agree with finite differences of V(x(t))."),
 )
-"""One row per claim, in report order: key, equations, decide function (of the study
-context), statement."""
+"""Rows in report order: key, equations, decide function (of the study context), statement."""
 DECIDE: dict[str, Callable[[Any], ClaimResult]] = {k: d for k, _, d, _ in CLAIMS}
 
 LAW_OF: dict[str, str | None] = {}

@@ -29,8 +29,7 @@ from models import printed as pr
 SECTION = "lyapunov"
 LAW_DEPENDENT = ("eq25", "eq30", "eq27", "eq29_lasalle", "eq38", "eq39", "eq43_46",
                  "trajectory")
-"""Claim keys judged once per control law (ids ``lyapunov.<law>.<key>``); every other key
-is one law-independent statement (id ``lyapunov.<key>``)."""
+"""Keys judged once per control law (``lyapunov.<law>.<key>``); others: ``lyapunov.<key>``."""
 
 REASONS: dict[str, str] = {
     "proved": "proved (exact)",
@@ -113,8 +112,7 @@ def claim_id(key: str, law: str | None) -> str:
 
 
 def study_context(config: Config, law: str, quick: bool = False) -> Context:
-    """The study context of ``law``, the ``[lyapunov]`` settings resolved once (quick presets
-    if ``quick``)."""
+    """The study context of ``law`` (``[lyapunov]`` settings; the quick presets if ``quick``)."""
     return context(config, law, LyapunovSettings.from_config(config, quick))
 
 
@@ -191,15 +189,12 @@ def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
            witness: dict | None = None, primary: SignCheckResult | None = None,
            severity: tuple[str, Any] | None = None, correction: tuple[str, str] | None = None,
            **fields: Any) -> ClaimResult:
-    """The :class:`ClaimResult` of claim ``key`` (``"eq27"``) for the context's law, with the
-    record ``fields`` (evidence, notes...) as given.
-
-    ``primary``, the check the verdict rests on, fills the top-level ``max_vdot``,
-    ``violation_fraction`` and ``counterexample`` numbers unless given, and the witness when
-    it failed.  ``severity = (kind, basis)`` is kept only on a ``fails`` (the basis as
+    """The :class:`ClaimResult` of claim ``key`` for the context's law (other record ``fields``
+    as given).  ``primary``, the check the verdict rests on, fills the top-level ``max_vdot``,
+    ``violation_fraction`` and ``counterexample`` numbers unless given, and the witness when it
+    failed; ``severity = (kind, basis)`` is kept only on a ``fails`` (the basis as
     ``numbers["severity_basis"]``), ``correction = (kind, text)`` only on a
-    ``holds-after-correction``.
-    """
+    ``holds-after-correction``."""
     law = ctx.law if key in LAW_DEPENDENT else None
     cid = claim_id(key, law)
     nums = dict(numbers)

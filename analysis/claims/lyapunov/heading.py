@@ -173,8 +173,7 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study, ids: ecl.Pair) -> ClaimResu
         notes=["simulate.law_change.V_psi.weight is the correction record of this claim (D6)."])
 
 
-def _heading_premise(ctx: Context, iu: sym.Identity, ru: sc.SignCheckResult
-                     ) -> tuple[bool, dict | None, str]:
+def _heading_premise(ctx: Context, iu: sym.Identity, ru: sc.SignCheckResult) -> tuple:
     """V_psi dot <= 0 (unit weight): proved, sampled, or failed (with its 50-digit value)."""
     kd = float(ctx.k[4])
     if iu.proved and kd >= 0:
