@@ -312,13 +312,12 @@ def decide_eq25(ctx: Context, res: est.Eq25Study, ids: Pair) -> ClaimResult:
     printed, factor_E = ids
     r, rc, rs = res.residual, res.with_factor_E, res.sign_Edot
     corrected = ctx.law == "corrected"
-    h = None
+    h = None if printed.proved or factor_E.proved else hp(ctx, printed.residual, r, ctx.k_swing)
     if printed.proved:
         verdict = "holds-after-correction" if corrected else "holds"
     elif factor_E.proved:
         verdict = "holds-after-correction"
     else:
-        h = hp(ctx, printed.residual, r, ctx.k_swing)
         verdict = fail_or_inconclusive(h)
     corr = LAW_CHANGE if printed.proved else (
         "typo", pr.STABILITY_CORRECTIONS["25"][0].description
@@ -345,9 +344,8 @@ def decide_eq30(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> Cl
     """(30) gives ``a_l = a_d`` exactly, or a counterexample state."""
     r, rc = res.residual, res.alternative
     h = None if ident.proved else hp(ctx, ident.residual, r, ctx.k_swing)
-    verdict = "holds" if ident.proved else fail_or_inconclusive(h)
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
+    verdict = fail_or_inconclusive(h) if not ident.proved else (
+        "holds-after-correction" if ctx.law == "corrected" else "holds")
     return result(
         ctx, "eq30", verdict,
         _say("eq30", proof=proof_text(ident), r=r,
@@ -387,21 +385,19 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
     """(27): the closed form exactly and its sign by factorisation, else the sampled sign."""
     r, rpd = res.sign, res.with_pd
     c_val = sym.coefficient_value(sym.eq27_sign_factor()[0], ctx.p, ctx.k)
-    h = None
+    sampled_fail = r.verdict == FAILS and not ident.proved
+    h = _swing_hp(ctx, r, pr.LAW20.expr) if sampled_fail else None
     h_pd = hp(ctx, pr.LAW20.expr * sym.energy_rate(sym.closed_loop(ctx.law)), rpd) \
         if rpd.verdict == FAILS else None
     if ident.proved:
-        verdict = "holds" if c_val >= 0 else "fails"
+        verdict = ("holds-after-correction" if ctx.law == "corrected" else "holds") \
+            if c_val >= 0 else "fails"
         sign = _say("eq27.proved", c=c_val, rel=">= 0" if c_val >= 0 else "< 0")
     else:
-        h = _swing_hp(ctx, r, pr.LAW20.expr) if r.verdict == FAILS else None
         verdict = fail_or_inconclusive(h) if r.verdict == FAILS else "fails"
         sign = _say("eq27.sampled", r=r, pct=100 * r.violation_fraction)
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
     worst = _say("eq27.worst", state=format_state(r.counterexample),
-                 terms=", ".join(r.positive_terms)) \
-        if r.verdict == FAILS and not ident.proved else ""
+                 terms=", ".join(r.positive_terms)) if sampled_fail else ""
     return result(
         ctx, "eq27", verdict,
         _say("eq27", law=ctx.law, proof=proof_text(ident), sign=sign, pd=rpd,
@@ -481,25 +477,23 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
     lres, sign, E_st = res.lasalle, res.sign, res.stayed_abs_E
     c_val = sym.coefficient_value(sym.eq27_sign_factor()[0], ctx.p, ctx.k)
     proved = ident27.proved and c_val >= 0
-    h = None
+    failed = not proved and sign.verdict == FAILS
+    h = _swing_hp(ctx, sign, pr.LAW20.expr) if failed else None
+    prereq = _say("premise.fails" if failed else "premise.proved" if proved else "premise.sampled",
+                  r=sign)
     why = ""
-    if proved or sign.verdict != FAILS:
-        prereq = _say("premise.proved" if proved else "premise.sampled")
-        if not lres.decided:
-            verdict = "inconclusive"
-            why = _say("why.undecided")
-        elif not E_st:
-            verdict = "inconclusive"
-            why = _say("why.not_observed")
-        else:
-            verdict = "holds" if max(E_st) < 1e-3 else "fails"
-    else:
-        h = _swing_hp(ctx, sign, pr.LAW20.expr)
-        prereq = _say("premise.fails", r=sign)
+    if failed:
         verdict = fail_or_inconclusive(h)
         why = "" if verdict == "fails" else _say("why.not_survived")
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
+    elif not lres.decided:
+        verdict = "inconclusive"
+        why = _say("why.undecided")
+    elif not E_st:
+        verdict = "inconclusive"
+        why = _say("why.not_observed")
+    else:
+        verdict = ("holds-after-correction" if ctx.law == "corrected" else "holds") \
+            if max(E_st) < 1e-3 else "fails"
     return result(
         ctx, "eq29_lasalle", verdict,
         _say("eq29_lasalle", premise=prereq, law=ctx.law, L=lres,

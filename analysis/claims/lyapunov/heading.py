@@ -308,13 +308,12 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
            for k, e in res.expressions.items()}
     ids["32"] = sym.ray_identity("psi_d dot (32) on the ray", pr.LAW32.expr)
     rates = max(res.max_psi_d_dot, res.max_psi_d_ddot, res.max_psiddot_on_ray)
-    h = None
     bad = [k for k, i in ids.items() if not i.proved and k in res.worst_states]
+    h = sym.high_precision(res.expressions[bad[0]], res.worst_states[bad[0]], ctx.p, ctx.k,
+                           "==0") if bad and res.n_states else None
     if res.n_states == 0:
         verdict = "inconclusive"
     elif bad:
-        h = sym.high_precision(res.expressions[bad[0]], res.worst_states[bad[0]], ctx.p, ctx.k,
-                               "==0")
         verdict = ecl.fail_or_inconclusive(h)
     elif (rates >= res.tolerance or not ids["32"].proved
           # the statement's "psi_d ddot -> 0" from (46): the same witness as
