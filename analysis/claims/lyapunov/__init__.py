@@ -29,8 +29,7 @@ from analysis.studies.lyapunov import symbolic as sym
 SECTION = ecl.SECTION
 
 
-def check(key: str, config: Config, law: str = "printed", *,
-          quick: bool = False) -> ClaimResult:
+def check(key: str, config: Config, law: str = "printed", *, quick: bool = False) -> ClaimResult:
     """The record of claim ``key`` (``"eq27"``) under ``law`` (a law-independent claim's study
     runs under the printed law), decided by its row of :data:`CLAIMS`."""
     ctx = ecl.study_context(config, law if key in ecl.LAW_DEPENDENT else "printed", quick)

@@ -260,9 +260,9 @@ def decide_eq21(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> Cl
     """(21) is the chain rule of (20): proved exactly, or a counterexample state."""
     r = res.residual
     return identity_claim(ctx, "eq21", ident, loop_hp(ctx, ident, r),
-                           _say("eq21", proof=proof_text(ident), r=r),
-                           {"identity": identity_json(ident), "residual_check": check_json(r)},
-                           primary=r)
+                          _say("eq21", proof=proof_text(ident), r=r),
+                          {"identity": identity_json(ident), "residual_check": check_json(r)},
+                          primary=r)
 
 
 def decide_eq22(ctx: Context, res: est.ResidualStudy,
@@ -272,12 +272,10 @@ def decide_eq22(ctx: Context, res: est.ResidualStudy,
     (default (22)'s)."""
     ident, flipped, uses_F = step
     r = res.residual
-    h = None
-    if not ident.proved:
-        h = sym.high_precision(sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
-                               (at or r).counterexample, ctx.p, ctx.k, "==0")
-        h = h if h is None else {**h, "quantity": "(21)|(18) - (23) at the state, accelerations "
-                                 "of the closed loop"}
+    h = None if ident.proved else sym.high_precision(
+        sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), (at or r).counterexample, ctx.p,
+        ctx.k, "==0")
+    h = h and {**h, "quantity": "(21)|(18) - (23) at the state, accelerations of the closed loop"}
     return identity_claim(
         ctx, "eq22", ident, h,
         _say("eq22", proof=proof_text(ident), r=r, alt=res.alternative,
@@ -332,9 +330,8 @@ def decide_eq25(ctx: Context, res: est.Eq25Study, ids: Pair) -> ClaimResult:
          "sign_Edot_high_precision": _swing_hp(ctx, rs) if rs.verdict == FAILS else None,
          "E_initial": res.E_initial, "gains": dict(res.gains)},
         evidence=["symbolic"] + ([] if printed.proved or factor_E.proved else ["counterexample"]),
-        primary=rc if verdict == "holds-after-correction" else r,
+        primary=rc if verdict == "holds-after-correction" else r, high_precision=h,
         severity=energy_severity(ctx) if verdict == "fails" else None, correction=corr,
-        high_precision=h,
         notes=["Checked with k_p = k_v = 0 (the law (30), before the PD terms of (40)). "
                "Whether E converges is judged by lyapunov.<law>.eq27 and .eq29_lasalle.",
                "simulate.law_change.Edot.factor_E is the correction record of this claim."])
@@ -406,7 +403,7 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
          "sign_check": check_json(r), "closed_form_check": check_json(res.closed_form),
          "with_pd_terms": check_json(rpd), "with_pd_terms_high_precision": h_pd},
         evidence=["symbolic", "sampled"] if ident.proved else ["sampled", "counterexample"],
-        primary=r,
+        primary=r, high_precision=h,
         severity=("changes-a-conclusion" if ident.proved or r.verdict == FAILS else "cosmetic",
                   {"V_E_dot_violation_fraction": r.violation_fraction,
                    "max_V_E_dot": r.max_vdot, "closed_form_proved": ident.proved,
@@ -417,7 +414,6 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
                     f"corrected law; (27) is stated for F of (30), i.e. k_p = k_v = 0 (with the "
                     f"PD terms of (40) V_E dot > 0 on {100 * rpd.violation_fraction:.0f} % of the "
                     f"samples (max {rpd.max_vdot:.3g})"),
-        high_precision=h,
         notes=["V_E dot is affine in (k_E, k_p, k_v); the terms are k_E dVdot/dk_E, "
                "k_p dVdot/dk_p + k_v dVdot/dk_v (AD) and the gain-free rest.",
                "Section 5 concedes that the PD terms of (40) change Edot; the PD check "
@@ -479,8 +475,7 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
     proved = ident27.proved and c_val >= 0
     failed = not proved and sign.verdict == FAILS
     h = _swing_hp(ctx, sign, pr.LAW20.expr) if failed else None
-    prereq = _say("premise.fails" if failed else "premise.proved" if proved else "premise.sampled",
-                  r=sign)
+    prereq = _say(f"premise.{'fails' if failed else 'proved' if proved else 'sampled'}", r=sign)
     why = ""
     if failed:
         verdict = fail_or_inconclusive(h)
@@ -507,14 +502,13 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
         evidence=(["symbolic", "simulated"] if proved else
                   ["sampled", "simulated"] + (["counterexample"] if h else [])),
         witness=({"stayed_state": lres.stayed[0]} if lres.stayed else None) if h is None
-        else witness_of(sign),
+        else witness_of(sign), high_precision=h,
         severity=("changes-a-conclusion",
                   {"premise": prereq, "premise_high_precision_survives": survives(h),
                    "stayed_max_abs_E": max(E_st) if E_st else None,
                    "rule": "the LaSalle conclusion E -> 0 does not follow"}),
         correction=("law change", "corrected law; the invariant part of {V_E dot = 0} in D is "
                                   "the level E = 0, which the printed S (29) omits"),
-        high_precision=h,
         notes=["LaSalle needs V_E dot <= 0 and bounded trajectories; V_E bounds only (theta, "
                "thetadot), and with the corrected law that pair is an autonomous subsystem "
                "(the psidot terms cancel), so the principle applies to it.",

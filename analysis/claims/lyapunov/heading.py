@@ -133,11 +133,10 @@ def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> Cla
         ctx, "eq34_35", verdict, _say("eq34_35", proof=ecl.proof_text(ident), r=r, pct=100 * frac),
         {"identity": ecl.identity_json(ident), "rate_check": ecl.check_json(r),
          "fraction_towards_origin_with_arctan": frac},
-        evidence=["symbolic", "sampled" if ident.proved else "counterexample"],
+        evidence=["symbolic", "sampled" if ident.proved else "counterexample"], high_precision=h,
         primary=r, severity=_identity_severity(r, "the heading Lyapunov function (36)"),
         correction=("typo", "(31) read as psi_d = atan2(y, x) (the heading away from the origin, "
                             "as the text says), e_psi wrapped to (-pi, pi]"),
-        high_precision=h,
         notes=["Without wrapping, e_psi = psi - psi_d counts whole turns of psi (an angle on S^1) "
                "and the torque would unwind them.",
                "e_psi jumps by 2 pi where psi - psi_d crosses pi; V_psi is continuous there but "
@@ -205,7 +204,7 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
          "V_unit_weight": ecl.check_json(ru), "V36_high_precision": h36},
         evidence=(["symbolic", "sampled"] if iu.proved else ["sampled"])
         + (["counterexample"] if (h_u or h36) else []),
-        primary=ru if verdict != "holds" else r36,
+        primary=ru if verdict != "holds" else r36, high_precision=h_u,
         witness=ecl.witness_of(ru) if not ok_u else (ecl.witness_of(r36) if not ok36 else None),
         severity=("changes-a-conclusion", {
             "unit_weight_violation_fraction": ru.violation_fraction,
@@ -213,7 +212,6 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
             "rule": "V_psi dot <= 0 is the premise of the LaSalle argument (39)"}),
         correction=("typo", _say("eq38.correction", torque=_say(
             "eq38.torque", law_change=ecl.LAW_CHANGE[1]) if ctx.law == "corrected" else "")),
-        high_precision=h_u if not ok_u else None,
         notes=["The terms are exact: k_psi e e' + w e' (psidd - psi_d ddot) split into the "
                "commanded feedback, the plant-mismatch part (the same law on the printed plant "
                "(16)-(19)) and the missing/incorrect psi_d ddot feedforward; w = k_psidot for "
