@@ -173,7 +173,7 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study, ids: ecl.Pair) -> ClaimResu
 
 
 def _heading_premise(ctx: Context, iu: sym.Identity, ru: sc.SignCheckResult) -> tuple:
-    """V_psi dot <= 0 (unit weight): proved, sampled, or failed (with its 50-digit value)."""
+    """V_psi dot <= 0 (unit weight): proved, sampled or failed as ``(holds, 50-digit h, words)``."""
     kd = float(ctx.k[4])
     if iu.proved and kd >= 0:
         return True, None, _say("premise.proved", kd=kd)
@@ -238,9 +238,8 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
         verdict = "fails"
     else:
         verdict = "holds-after-correction" if ctx.law == "corrected" else "holds"
-    stayed = "" if not stayed_e else _say(
-        "eq39.stayed", max=max(stayed_e),
-        misaligned=_say("eq39.misaligned") if stayed_misaligned else "")
+    stayed = _say("eq39.stayed", max=max(stayed_e), misaligned=_say("eq39.misaligned")
+                  if stayed_misaligned else "") if stayed_e else ""
     summary = _say("eq39", premise=utext, S1=r_set, stayed=stayed, n_aligned=res.n_aligned,
                    n_left=res.n_aligned_left, n_stay=res.n_aligned - res.n_aligned_left,
                    exits=_say("eq39.exits", first=min(exits), last=max(exits)) if exits else "",
