@@ -250,10 +250,9 @@ def identity_claim(ctx: Context, key: str, ident: sym.Identity, h: dict | None, 
     """The record of an identity: ``holds`` if ``ident`` is proved, else as its 50-digit
     residual ``h`` decides; a fail's severity defaults to :func:`energy_severity`."""
     verdict = "holds" if ident.proved else fail_or_inconclusive(h)
-    return result(ctx, key, verdict, summary, numbers, high_precision=h,
+    return result(ctx, key, verdict, summary, numbers, high_precision=h, **kw,
                   evidence=["symbolic"] + ([] if ident.proved else ["counterexample"]),
-                  severity=(severity or energy_severity(ctx)) if verdict == "fails" else None,
-                  **kw)
+                  severity=(severity or energy_severity(ctx)) if verdict == "fails" else None)
 
 
 def decide_eq21(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> ClaimResult:
