@@ -1,16 +1,13 @@
 """Verdicts of the Section 3 stability claims (energy (21)-(27), D (28), S (29)), and helpers.
 
 Each ``decide_*`` function turns a study result of :mod:`analysis.studies.lyapunov.energy`
-(exact identities of :mod:`analysis.studies.lyapunov.symbolic`, sampled sign checks,
-LaSalle runs) into the claim's :class:`~analysis.claims.registry.ClaimResult`: the
-verdict is an expression of the computed values, every record names its evidence, every
-``fails`` its severity (with the computed ``severity_basis`` in ``numbers``), every
-``holds-after-correction`` its correction, and every counterexample *state* of a failing
-sign or identity check is re-evaluated in 50 digits from the exact sympy expression
-(``high_precision``): the fail stands only if the sign survives, else ``inconclusive``.
-The words of the summaries are the templates of :data:`REASONS`.  The claims are registered
-in :mod:`analysis.claims.lyapunov`; the helpers here are shared with
-:mod:`analysis.claims.lyapunov.heading`.
+(exact identities of :mod:`analysis.studies.lyapunov.symbolic`, sampled sign checks, LaSalle
+runs) into the claim's :class:`~analysis.claims.registry.ClaimResult`: every record names its
+evidence, every ``fails`` its computed severity, every ``holds-after-correction`` its
+correction, and every counterexample *state* of a failing sign or identity check is
+re-evaluated in 50 digits from the exact sympy expression (``high_precision``): the fail
+stands only if the sign survives, else ``inconclusive``.  The summaries are the templates of
+:data:`REASONS`; the helpers are shared with :mod:`analysis.claims.lyapunov.heading`.
 """
 
 from __future__ import annotations
@@ -22,9 +19,8 @@ import sympy as sp
 from analysis.claims.registry import ClaimResult, record
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.lyapunov import LyapunovSettings
-from analysis.numerics import signcheck as sc
 from analysis.numerics.lasalle import LaSalleResult
-from analysis.numerics.signcheck import SignCheckResult
+from analysis.numerics.signcheck import FAILS, SignCheckResult
 from analysis.studies.lyapunov import energy as est
 from analysis.studies.lyapunov import symbolic as sym
 from analysis.studies.lyapunov.context import Context, context
@@ -33,8 +29,7 @@ from models import printed as pr
 SECTION = "lyapunov"
 LAW_DEPENDENT = ("eq25", "eq30", "eq27", "eq29_lasalle", "eq38", "eq39", "eq43_46",
                  "trajectory")
-"""Claim keys judged once per control law (ids ``lyapunov.<law>.<key>``); every other key
-is one law-independent statement (id ``lyapunov.<key>``)."""
+"""Keys judged once per control law (``lyapunov.<law>.<key>``); others: ``lyapunov.<key>``."""
 
 REASONS: dict[str, str] = {
     "proved": "proved (exact)",
@@ -117,13 +112,13 @@ def claim_id(key: str, law: str | None) -> str:
 
 
 def study_context(config: Config, law: str, quick: bool = False) -> Context:
-    """The study context of ``law`` (``"printed"`` or ``"corrected"``), the ``[lyapunov]``
-    settings resolved once (the quick presets of
-    :class:`~analysis.config.sections.lyapunov.LyapunovSettings` if ``quick``)."""
+    """The study context of ``law`` (``[lyapunov]`` settings; the quick presets if ``quick``)."""
     return context(config, law, LyapunovSettings.from_config(config, quick))
 
 
 # --------------------------------------------------------------------------- helpers
+Pair = tuple[sym.Identity, sym.Identity]
+"""A claim's exact identity and its variant's (the correction, or the other equation)."""
 CHECK_FIELDS = ("claim", "sense", "verdict", "max_vdot", "sampled_max", "min_vdot",
                 "violation_fraction", "n_violations", "n_nonfinite", "n_samples", "seed",
                 "tolerance", "counterexample", "V", "vdot", "terms", "positive_terms", "box",
@@ -173,6 +168,13 @@ def hp(ctx: Context, expr: sp.Expr, r: SignCheckResult, k=None) -> dict[str, Any
                               r.sense, double=r.vdot)
 
 
+def loop_hp(ctx: Context, ident: sym.Identity, r: SignCheckResult) -> dict[str, Any] | None:
+    """:func:`hp` of an unproved ``ident``'s residual on the closed loop (None if proved)."""
+    if ident.proved:
+        return None
+    return hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), r)
+
+
 def survives(h: dict[str, Any] | None) -> bool:
     """Whether a high-precision record confirms the violation (False without a record)."""
     return bool(h and h.get("sign_survives"))
@@ -184,25 +186,22 @@ def fail_or_inconclusive(h: dict[str, Any] | None) -> str:
 
 
 def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
-           evidence: list[str], witness: dict | None = None, notes: list[str] | None = None,
-           primary: SignCheckResult | None = None, differing_terms: list[dict] | None = None,
+           witness: dict | None = None, primary: SignCheckResult | None = None,
            severity: tuple[str, Any] | None = None, correction: tuple[str, str] | None = None,
-           high_precision: dict | None = None) -> ClaimResult:
-    """The :class:`ClaimResult` of claim ``key`` (``"eq27"``) for the context's law.
-
-    ``primary`` (the check the verdict rests on) fills the top-level ``max_vdot``,
-    ``violation_fraction`` and ``counterexample`` numbers unless given, and the witness
-    when it failed.  ``severity = (kind, basis)`` is kept only on a ``fails`` (basis into
-    ``numbers["severity_basis"]``); ``correction = (kind, text)`` only on a
-    ``holds-after-correction``.  ``reproduce`` is the ``lyapunov --claim --json`` command.
-    """
+           **fields: Any) -> ClaimResult:
+    """The :class:`ClaimResult` of claim ``key`` for the context's law (other record ``fields``
+    as given).  ``primary``, the check the verdict rests on, fills the top-level ``max_vdot``,
+    ``violation_fraction`` and ``counterexample`` numbers unless given, and the witness when it
+    failed; ``severity = (kind, basis)`` is kept only on a ``fails`` (the basis as
+    ``numbers["severity_basis"]``), ``correction = (kind, text)`` only on a
+    ``holds-after-correction``."""
     law = ctx.law if key in LAW_DEPENDENT else None
     cid = claim_id(key, law)
     nums = dict(numbers)
     if primary is not None:
         for f in ("max_vdot", "violation_fraction", "counterexample"):
             nums.setdefault(f, getattr(primary, f))
-        if witness is None and primary.verdict == sc.FAILS:
+        if witness is None and primary.verdict == FAILS:
             witness = witness_of(primary)
     sev = corr = None
     if verdict == "fails":
@@ -214,16 +213,10 @@ def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
             raise ValueError(f"{cid}: a holds-after-correction needs its correction")
         corr = {"kind": correction[0], "text": correction[1]}
     opts = [f"--law {law}"] if law else []
-    return record(cid, verdict=verdict, summary=summary, numbers=nums, witness=witness,
-                  differing_terms=differing_terms or [], notes=notes or [], law=law,
+    return record(cid, verdict=verdict, summary=summary, numbers=nums, witness=witness, law=law,
                   reproduce=reproduce_command("lyapunov", ctx.config, *opts, f"--claim {cid}",
                                               "--json"),
-                  evidence=evidence, severity=sev, correction=corr, high_precision=high_precision)
-
-
-def passed(r: SignCheckResult) -> bool:
-    """The check did not fail (holds on the sampled box, or to rounding)."""
-    return r.verdict != sc.FAILS
+                  severity=sev, correction=corr, **fields)
 
 
 def proof_text(i: sym.Identity) -> str:
@@ -231,9 +224,9 @@ def proof_text(i: sym.Identity) -> str:
     return _say("proved" if i.proved else "not_identity")
 
 
-def _rate(ctx: Context) -> sp.Expr:
-    """Edot along the closed loop of the context's law under F of (30) (k_p = k_v = 0)."""
-    return sym.no_pd(sym.energy_rate(sym.closed_loop(ctx.law)))
+def _swing_hp(ctx: Context, r: SignCheckResult, factor: sp.Expr = 1) -> dict[str, Any] | None:
+    """:func:`hp` of ``factor`` Edot along the closed loop under F of (30) (k_p = k_v = 0)."""
+    return hp(ctx, factor * sym.no_pd(sym.energy_rate(sym.closed_loop(ctx.law))), r, ctx.k_swing)
 
 
 LAW_CHANGE = ("law change", "the corrected law (analysis/control/corrected.py): a_d, nu_1 and "
@@ -241,8 +234,7 @@ LAW_CHANGE = ("law change", "the corrected law (analysis/control/corrected.py): 
 
 
 def energy_severity(ctx: Context) -> tuple[str, dict[str, Any]]:
-    """Severity of an error in the energy rate: does the printed law's swing-up run move E
-    away from 0 (the motion changes), or only the argument?"""
+    """Severity of an error in the energy rate, from the printed law's swing-up run."""
     pctx = study_context(ctx.config, "printed", ctx.st.quick)
     run = est.swing_simulation(pctx, pctx.st.swing_t_final)
     away = abs(run["E_end"]) > abs(run["E0"])
@@ -253,42 +245,37 @@ def energy_severity(ctx: Context) -> tuple[str, dict[str, Any]]:
 
 
 # --------------------------------------------------------------------------- energy
-def _identity_claim(ctx: Context, key: str, ident: sym.Identity, h: dict | None, summary: str,
-                    numbers: dict, **kw: Any) -> ClaimResult:
-    """The record of an identity of the energy rate: ``holds`` if ``ident`` is proved, else
-    as its 50-digit residual ``h`` decides; a fail's severity is :func:`energy_severity`."""
+def identity_claim(ctx: Context, key: str, ident: sym.Identity, h: dict | None, summary: str,
+                   numbers: dict, severity: tuple | None = None, **kw: Any) -> ClaimResult:
+    """The record of an identity: ``holds`` if ``ident`` is proved, else as its 50-digit
+    residual ``h`` decides; a fail's severity defaults to :func:`energy_severity`."""
     verdict = "holds" if ident.proved else fail_or_inconclusive(h)
-    return result(ctx, key, verdict, summary, numbers, high_precision=h,
+    return result(ctx, key, verdict, summary, numbers, high_precision=h, **kw,
                   evidence=["symbolic"] + ([] if ident.proved else ["counterexample"]),
-                  severity=energy_severity(ctx) if verdict == "fails" else None, **kw)
+                  severity=(severity or energy_severity(ctx)) if verdict == "fails" else None)
 
 
 def decide_eq21(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> ClaimResult:
     """(21) is the chain rule of (20): proved exactly, or a counterexample state."""
     r = res.residual
-    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
-                                     r)
-    return _identity_claim(ctx, "eq21", ident, h, _say("eq21", proof=proof_text(ident), r=r),
-                           {"identity": identity_json(ident), "residual_check": check_json(r)},
-                           primary=r)
+    return identity_claim(ctx, "eq21", ident, loop_hp(ctx, ident, r),
+                          _say("eq21", proof=proof_text(ident), r=r),
+                          {"identity": identity_json(ident), "residual_check": check_json(r)},
+                          primary=r)
 
 
 def decide_eq22(ctx: Context, res: est.ResidualStudy,
                 step: tuple[sym.Identity, sym.Identity, bool],
                 at: SignCheckResult | None = None) -> ClaimResult:
-    """The derivation step (21) -> (23) from (18) and (22): exact.
-
-    ``at``: the check whose worst state is the counterexample state (default: (22)'s).
-    """
+    """The step (21) -> (23) from (18) and (22): exact, or not at ``at``'s worst state
+    (default (22)'s)."""
     ident, flipped, uses_F = step
     r = res.residual
-    h = None
-    if not ident.proved:
-        h = sym.high_precision(sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
-                               (at or r).counterexample, ctx.p, ctx.k, "==0")
-        h = h if h is None else {**h, "quantity": "(21)|(18) - (23) at the state, accelerations "
-                                 "of the closed loop"}
-    return _identity_claim(
+    h = None if ident.proved else sym.high_precision(
+        sym.with_loop(ident.residual, sym.closed_loop(ctx.law)), (at or r).counterexample, ctx.p,
+        ctx.k, "==0")
+    h = h and {**h, "quantity": "(21)|(18) - (23) at the state, accelerations of the closed loop"}
+    return identity_claim(
         ctx, "eq22", ident, h,
         _say("eq22", proof=proof_text(ident), r=r, alt=res.alternative,
              flipped=_say("exact" if flipped.proved else "eq22.not_flipped"),
@@ -300,15 +287,12 @@ def decide_eq22(ctx: Context, res: est.ResidualStudy,
                "model equation (22) is judged once, by audit.eq22."])
 
 
-def decide_eq23(ctx: Context, res: est.ResidualStudy,
-                ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
+def decide_eq23(ctx: Context, res: est.ResidualStudy, ids: Pair) -> ClaimResult:
     """(23) along the derived model (any input): exact, with the sign-flipped form."""
     ident, flipped = ids
     r = res.residual
-    h = None if ident.proved else hp(ctx, sym.with_loop(ident.residual, sym.closed_loop(ctx.law)),
-                                     r)
-    return _identity_claim(
-        ctx, "eq23", ident, h,
+    return identity_claim(
+        ctx, "eq23", ident, loop_hp(ctx, ident, r),
         _say("eq23", proof=proof_text(ident), r=r,
              flipped=_say("exact" if flipped.proved else "eq23.not_flipped")),
         {"identity": identity_json(ident), "sign_flipped": identity_json(flipped),
@@ -320,19 +304,17 @@ def decide_eq23(ctx: Context, res: est.ResidualStudy,
                "derivation step and simulate.law_change.a_d.energy_sign for (24)."])
 
 
-def decide_eq25(ctx: Context, res: est.Eq25Study,
-                ids: tuple[sym.Identity, sym.Identity]) -> ClaimResult:
+def decide_eq25(ctx: Context, res: est.Eq25Study, ids: Pair) -> ClaimResult:
     """(25) under F of (30): exact as printed, exact with the factor E, or a counterexample."""
     printed, factor_E = ids
     r, rc, rs = res.residual, res.with_factor_E, res.sign_Edot
     corrected = ctx.law == "corrected"
-    h = None
+    h = None if printed.proved or factor_E.proved else hp(ctx, printed.residual, r, ctx.k_swing)
     if printed.proved:
         verdict = "holds-after-correction" if corrected else "holds"
     elif factor_E.proved:
         verdict = "holds-after-correction"
     else:
-        h = hp(ctx, printed.residual, r, ctx.k_swing)
         verdict = fail_or_inconclusive(h)
     corr = LAW_CHANGE if printed.proved else (
         "typo", pr.STABILITY_CORRECTIONS["25"][0].description
@@ -344,13 +326,11 @@ def decide_eq25(ctx: Context, res: est.Eq25Study,
         {"identity_25": identity_json(printed), "identity_with_factor_E": identity_json(factor_E),
          "residual_check": check_json(r), "with_factor_E": check_json(rc),
          "sign_Edot_nonpositive": check_json(rs),
-         "sign_Edot_high_precision": hp(ctx, _rate(ctx), rs, ctx.k_swing)
-         if rs.verdict == sc.FAILS else None,
+         "sign_Edot_high_precision": _swing_hp(ctx, rs) if rs.verdict == FAILS else None,
          "E_initial": res.E_initial, "gains": dict(res.gains)},
         evidence=["symbolic"] + ([] if printed.proved or factor_E.proved else ["counterexample"]),
-        primary=rc if verdict == "holds-after-correction" else r,
+        primary=rc if verdict == "holds-after-correction" else r, high_precision=h,
         severity=energy_severity(ctx) if verdict == "fails" else None, correction=corr,
-        high_precision=h,
         notes=["Checked with k_p = k_v = 0 (the law (30), before the PD terms of (40)). "
                "Whether E converges is judged by lyapunov.<law>.eq27 and .eq29_lasalle.",
                "simulate.law_change.Edot.factor_E is the correction record of this claim."])
@@ -360,9 +340,8 @@ def decide_eq30(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> Cl
     """(30) gives ``a_l = a_d`` exactly, or a counterexample state."""
     r, rc = res.residual, res.alternative
     h = None if ident.proved else hp(ctx, ident.residual, r, ctx.k_swing)
-    verdict = "holds" if ident.proved else fail_or_inconclusive(h)
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
+    verdict = fail_or_inconclusive(h) if not ident.proved else (
+        "holds-after-correction" if ctx.law == "corrected" else "holds")
     return result(
         ctx, "eq30", verdict,
         _say("eq30", proof=proof_text(ident), r=r,
@@ -402,22 +381,19 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
     """(27): the closed form exactly and its sign by factorisation, else the sampled sign."""
     r, rpd = res.sign, res.with_pd
     c_val = sym.coefficient_value(sym.eq27_sign_factor()[0], ctx.p, ctx.k)
-    h = None
+    sampled_fail = r.verdict == FAILS and not ident.proved
+    h = _swing_hp(ctx, r, pr.LAW20.expr) if sampled_fail else None
     h_pd = hp(ctx, pr.LAW20.expr * sym.energy_rate(sym.closed_loop(ctx.law)), rpd) \
-        if rpd.verdict == sc.FAILS else None
+        if rpd.verdict == FAILS else None
     if ident.proved:
-        verdict = "holds" if c_val >= 0 else "fails"
+        verdict = ("holds-after-correction" if ctx.law == "corrected" else "holds") \
+            if c_val >= 0 else "fails"
         sign = _say("eq27.proved", c=c_val, rel=">= 0" if c_val >= 0 else "< 0")
     else:
-        h = hp(ctx, pr.LAW20.expr * _rate(ctx), r, ctx.k_swing) if r.verdict == sc.FAILS else None
-        verdict = fail_or_inconclusive(h) if r.verdict == sc.FAILS else "fails"
+        verdict = fail_or_inconclusive(h) if r.verdict == FAILS else "fails"
         sign = _say("eq27.sampled", r=r, pct=100 * r.violation_fraction)
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
     worst = _say("eq27.worst", state=format_state(r.counterexample),
-                 terms=", ".join(r.positive_terms)) \
-        if r.verdict == sc.FAILS and not ident.proved else ""
-    sign_failed = (ident.proved and c_val < 0) or (not ident.proved and r.verdict == sc.FAILS)
+                 terms=", ".join(r.positive_terms)) if sampled_fail else ""
     return result(
         ctx, "eq27", verdict,
         _say("eq27", law=ctx.law, proof=proof_text(ident), sign=sign, pd=rpd,
@@ -426,8 +402,8 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
          "sign_check": check_json(r), "closed_form_check": check_json(res.closed_form),
          "with_pd_terms": check_json(rpd), "with_pd_terms_high_precision": h_pd},
         evidence=["symbolic", "sampled"] if ident.proved else ["sampled", "counterexample"],
-        primary=r,
-        severity=("changes-a-conclusion" if sign_failed else "cosmetic",
+        primary=r, high_precision=h,
+        severity=("changes-a-conclusion" if ident.proved or r.verdict == FAILS else "cosmetic",
                   {"V_E_dot_violation_fraction": r.violation_fraction,
                    "max_V_E_dot": r.max_vdot, "closed_form_proved": ident.proved,
                    "rule": "V_E dot <= 0 is the premise of the LaSalle argument (29): "
@@ -437,7 +413,6 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
                     f"corrected law; (27) is stated for F of (30), i.e. k_p = k_v = 0 (with the "
                     f"PD terms of (40) V_E dot > 0 on {100 * rpd.violation_fraction:.0f} % of the "
                     f"samples (max {rpd.max_vdot:.3g})"),
-        high_precision=h,
         notes=["V_E dot is affine in (k_E, k_p, k_v); the terms are k_E dVdot/dk_E, "
                "k_p dVdot/dk_p + k_v dVdot/dk_v (AD) and the gain-free rest.",
                "Section 5 concedes that the PD terms of (40) change Edot; the PD check "
@@ -497,23 +472,22 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
     lres, sign, E_st = res.lasalle, res.sign, res.stayed_abs_E
     c_val = sym.coefficient_value(sym.eq27_sign_factor()[0], ctx.p, ctx.k)
     proved = ident27.proved and c_val >= 0
-    h = None
+    failed = not proved and sign.verdict == FAILS
+    h = _swing_hp(ctx, sign, pr.LAW20.expr) if failed else None
+    prereq = _say(f"premise.{'fails' if failed else 'proved' if proved else 'sampled'}", r=sign)
     why = ""
-    if proved or passed(sign):
-        prereq = _say("premise.proved" if proved else "premise.sampled")
-        if not lres.decided:
-            verdict, why = "inconclusive", _say("why.undecided")
-        elif not E_st:
-            verdict, why = "inconclusive", _say("why.not_observed")
-        else:
-            verdict = "holds" if max(E_st) < 1e-3 else "fails"
-    else:
-        h = hp(ctx, pr.LAW20.expr * _rate(ctx), sign, ctx.k_swing)
-        prereq = _say("premise.fails", r=sign)
+    if failed:
         verdict = fail_or_inconclusive(h)
         why = "" if verdict == "fails" else _say("why.not_survived")
-    if verdict == "holds" and ctx.law == "corrected":
-        verdict = "holds-after-correction"
+    elif not lres.decided:
+        verdict = "inconclusive"
+        why = _say("why.undecided")
+    elif not E_st:
+        verdict = "inconclusive"
+        why = _say("why.not_observed")
+    else:
+        verdict = ("holds-after-correction" if ctx.law == "corrected" else "holds") \
+            if max(E_st) < 1e-3 else "fails"
     return result(
         ctx, "eq29_lasalle", verdict,
         _say("eq29_lasalle", premise=prereq, law=ctx.law, L=lres,
@@ -523,18 +497,17 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
          "prerequisite_VE_dot_nonpositive": prereq, "n_left": res.n_left,
          "equilibrium_theta_abs": res.equilibrium_theta_abs, "max_vdot": sign.max_vdot,
          "violation_fraction": sign.violation_fraction,
-         "counterexample": sign.counterexample if sign.verdict == sc.FAILS else None},
+         "counterexample": sign.counterexample if sign.verdict == FAILS else None},
         evidence=(["symbolic", "simulated"] if proved else
                   ["sampled", "simulated"] + (["counterexample"] if h else [])),
         witness=({"stayed_state": lres.stayed[0]} if lres.stayed else None) if h is None
-        else witness_of(sign),
+        else witness_of(sign), high_precision=h,
         severity=("changes-a-conclusion",
                   {"premise": prereq, "premise_high_precision_survives": survives(h),
                    "stayed_max_abs_E": max(E_st) if E_st else None,
                    "rule": "the LaSalle conclusion E -> 0 does not follow"}),
         correction=("law change", "corrected law; the invariant part of {V_E dot = 0} in D is "
                                   "the level E = 0, which the printed S (29) omits"),
-        high_precision=h,
         notes=["LaSalle needs V_E dot <= 0 and bounded trajectories; V_E bounds only (theta, "
                "thetadot), and with the corrected law that pair is an autonomous subsystem "
                "(the psidot terms cancel), so the principle applies to it.",
