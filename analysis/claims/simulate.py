@@ -1,6 +1,5 @@
-"""Claims of the "Controller and the paper's experiment" section (report key ``simulate``).
-
-Every verdict is decided from a study result of :mod:`analysis.studies.simulate`:
+"""Claims of the "Controller and the paper's experiment" section (report key ``simulate``),
+each decided from a study result of :mod:`analysis.studies.simulate`:
 
 * ``simulate.<experiment>.<law>.<kind>`` for :data:`EXPERIMENTS` -- the claims of one law's
   robust run (:func:`decide_experiment`): the Section 4 run (:data:`RUN_KINDS`), the energy
@@ -17,11 +16,10 @@ of the run (with ``counterexample`` evidence), a numerical stop is ``inconclusiv
 reason, and a run that ran to the horizon or ended early in its end state (the goal at rest)
 is decided from the end state.  Every record carries the outcome as ``numbers["run"]``.
 
-The printed statements these checks touch are judged elsewhere, once: the damping of
-the Section 4 PD gains by ``lyapunov.pd_damping``, the printed (25) by
-``lyapunov.printed.eq25``, F of (30) by ``lyapunov.printed.eq30``, (36)/(37) by
-``lyapunov.eq36_37`` and ``lyapunov.printed.eq38``.
-"""
+The printed statements these checks touch are judged elsewhere, once: the damping of the
+Section 4 PD gains by ``lyapunov.pd_damping``, the printed (25) by ``lyapunov.printed.eq25``,
+F of (30) by ``lyapunov.printed.eq30``, (36)/(37) by ``lyapunov.eq36_37`` and
+``lyapunov.printed.eq38``."""
 
 from __future__ import annotations
 
@@ -84,7 +82,6 @@ else an attribute of its :class:`~analysis.studies.simulate.Assessment`."""
 
 RUN_KINDS: tuple[str, ...] = ("swing_up", "upright", "regulation", "bounded",
                               "avoids_singularity", "heading_converges")
-"""The claims of one law's Section 4 run, in order."""
 
 EXPERIMENTS: dict[str, tuple[tuple[str, ...], str, str, str, str]] = {
     "section4": (RUN_KINDS, "paper-claim", "", "{summary}",
@@ -137,9 +134,8 @@ end-state claim's are the run's settings and its assessment's fields)."""
 
 @dataclass
 class RunDecision:
-    """A verdict on one run: ``verdict``, a reason ``code`` of :data:`REASONS` with its
-    ``values``, and, on a ``fails``, the computed basis of the severity (``exceeds``: the
-    deviation passes its tolerance)."""
+    """A verdict on one run, a reason ``code`` of :data:`REASONS` with its ``values`` and, on a
+    ``fails``, the basis of the severity (``exceeds``: the deviation passes its tolerance)."""
 
     verdict: str
     code: str
@@ -154,9 +150,8 @@ class RunDecision:
 
 
 def _end_state(kind: str, a: sst.Assessment, res: SimulationResult) -> RunDecision:
-    """Claim ``kind`` decided by the run's outcome (an escape fails it, a numerical stop leaves
-    it ``inconclusive``), else from the end state: ``<stem>.holds`` when it is met there, else
-    ``<stem>.fails`` with its basis (``bounded`` and ``avoids_singularity`` are met there)."""
+    """Claim ``kind`` by the outcome rule of the module docstring; from the end state
+    ``<stem>.holds`` or ``<stem>.fails`` with its basis."""
     o, st = a.outcome, res.settings
     if o.escaped:
         e = o.escape
@@ -233,12 +228,11 @@ def robust_decision(kind: str, rr: sst.RobustRun) -> tuple[RunDecision, dict[str
     runs = {"base": rr.base, **rr.variants}
     per = {key: decide_run(kind, rr.assessments[key], runs[key]) for key in runs}
     verdicts = {key: d.verdict for key, d in per.items()}
-    base = per["base"]
     if len(set(verdicts.values())) > 1:
         return RunDecision("inconclusive", "disagree", {
             "verdicts": ", ".join(f"{k}: {v}" for k, v in verdicts.items()),
-            "then": base.reason}), verdicts
-    return base, verdicts
+            "then": per["base"].reason}), verdicts
+    return per["base"], verdicts
 
 
 # ---------------------------------------------------------------- run claims
@@ -337,14 +331,12 @@ The changes ``V_psi.weight`` and ``Edot.factor_E`` of the list restate printed a
 
 def decide_law_change(config: Config, cid: str, checks: dict[str, IdentityCheck],
                       change: LawChange | None, n_states: int) -> ClaimResult:
-    """One law-change claim from the identity checks of a law (corrected or mutated).
-
-    ``holds``: every identity is exactly 0 (symbolic) and the implemented corrected law's
-    residual at the sample states is within ``1e3 * CHECK_TOL``; ``fails``: an identity is
+    """One law-change claim from the identity checks of a law (corrected or mutated):
+    ``holds`` if every identity is exactly 0 (symbolic) and the implemented corrected law's
+    residual at the sample states is within ``1e3 * CHECK_TOL``; ``fails`` if an identity is
     not 0, with a witness state whose residual survives 50-digit re-evaluation (else
-    ``inconclusive``); severity ``changes-the-motion`` if the residual at the samples
-    exceeds the tolerance, else ``cosmetic``.
-    """
+    ``inconclusive``), ``changes-the-motion`` if the residual at the samples exceeds the
+    tolerance, else ``cosmetic``."""
     _, keys, _, elsewhere = LAW_CHANGE_CLAIMS[cid]
     tol = laws.CHECK_TOL * 1e3
     cs = [checks[k] for k in keys]
@@ -353,9 +345,8 @@ def decide_law_change(config: Config, cid: str, checks: dict[str, IdentityCheck]
         "identities": {c.key: {"law": c.law, "exact_zero": c.zero, "reduced_numerator": c.reduced,
                                "max_abs_at_samples": c.max_abs} for c in cs},
         "implemented_corrected_max_residual": impl, "n_states": n_states,
-        "seed": laws.CHECK_SEED, "tolerance": tol}
-    if change is not None:
-        numbers["printed_law_max_residual"] = change.residual_printed
+        "seed": laws.CHECK_SEED, "tolerance": tol,
+        **({} if change is None else {"printed_law_max_residual": change.residual_printed})}
     c = next((c for c in cs if c.zero is False), None)
     evidence, severity, hp, witness = ["symbolic"], None, None, None
     if c is not None:
@@ -422,11 +413,9 @@ def runs_differ(a: SimulationResult, b: SimulationResult) -> dict[str, Any]:
 
 
 def decide_all(config: Config, ex: sst.ExperimentResult) -> list[ClaimResult]:
-    """Every claim of the section, decided from one experiment study, in the report's order.
-
-    On a printed-law ``fails`` of a run claim, the severity basis adds the corrected law's
-    verdict on the same claim and how the two runs differ (the printed law's effect on the
-    motion)."""
+    """Every claim of the section from one experiment study, in the report's order; on a
+    printed-law ``fails`` of a run claim the severity basis adds the corrected law's verdict on
+    the same claim and how the two runs differ (the printed law's effect on the motion)."""
     groups = {"section4": ex.paper, "swing_up_only": ex.swing_up_only,
               "critically_damped": ex.damped}
     out = [c for name, group in groups.items() for law in laws.LAW_NAMES
@@ -445,8 +434,7 @@ def decide_all(config: Config, ex: sst.ExperimentResult) -> list[ClaimResult]:
 
 # ---------------------------------------------------------------- registry
 def _run_check(cid: str, experiment: str, law: str, session: Session) -> ClaimResult:
-    """The check of claim ``cid`` of ``simulate.<experiment>.<law>.*``: the experiment's
-    robust run, decided once per session."""
+    """The check of claim ``cid``: the experiment's robust run, decided once per session."""
     cfg = session.config
 
     def run():
@@ -465,11 +453,6 @@ def law_change_check(config: Config, cid: str, n_states: int,
                              changes.get(cid), n_states)
 
 
-def _change_check(cid: str, session: Session) -> ClaimResult:
-    n = sst.ExperimentSettings.from_config(session.config, session.quick).law_change_states
-    return law_change_check(session.config, cid, n)
-
-
 for _ex, (_kinds, _rkind, *_) in EXPERIMENTS.items():
     for _law in laws.LAW_NAMES:
         for _kind in _kinds:
@@ -478,5 +461,6 @@ for _ex, (_kinds, _rkind, *_) in EXPERIMENTS.items():
                 partial(_run_check, _id, _ex, _law))
 
 for _cid, (_ceqs, _keys, _cst, _) in LAW_CHANGE_CLAIMS.items():
-    register(f"simulate.law_change.{_cid}", _ceqs, _cst, SECTION_KEY,
-             kind="suite-check")(partial(_change_check, _cid))
+    register(f"simulate.law_change.{_cid}", _ceqs, _cst, SECTION_KEY, kind="suite-check")(
+        lambda s, cid=_cid: law_change_check(s.config, cid, sst.ExperimentSettings.from_config(
+            s.config, s.quick).law_change_states))
