@@ -6,8 +6,7 @@ and ``floquet.homoclinic_limit``.  Each verdict is decided from a study result o
 :mod:`analysis.studies.eq51` / :mod:`analysis.studies.floquet` by a ``decide_*`` function, as an
 expression of the computed numbers; the report section and the ``floquet`` command call the same
 functions on the results they computed, and the registered ``check`` runs the smallest study
-that decides the claim.
-"""
+that decides the claim."""
 
 from __future__ import annotations
 
@@ -24,7 +23,6 @@ from analysis.studies.eq51 import CHECK_TOL, ReductionStudy, reduction_study
 from analysis.studies.reduced_loop import STATE, target_level
 
 SECTION = "floquet"
-"""Report section key of these claims."""
 WITNESS_STATE: tuple[str, ...] = ("s", "s_dot", "theta", "theta_dot")
 """Field names of the orbit point in the ``floquet.chung_hauser`` witness (the record's published
 names), in the order of :data:`~analysis.studies.reduced_loop.STATE`."""
@@ -113,10 +111,9 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     """Decide the ray reduction from :func:`~analysis.studies.eq51.reduction_study`: ``holds``
     if, for both laws, the full loop on the ray (s > 0) has ``psi_ddot = 0`` and equals the 1-D
     field under test at every sampled state (relative :data:`~analysis.studies.eq51.CHECK_TOL`),
-    ``fails`` at a state where it does not (the witness), ``inconclusive`` without states.
-    Evidence ``symbolic`` where :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved
-    ``tau = 0`` and ``psi_ddot = 0`` on the ray for both laws (then the full loop is the plant
-    with ``tau = 0``, which is how the 1-D field is built)."""
+    ``fails`` at a state where it does not (the witness), ``inconclusive`` without states;
+    evidence ``symbolic`` where :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved
+    ``tau = 0`` and ``psi_ddot = 0`` on the ray for both laws."""
     red, n, sym = study.check, int(study.check["n_states"]), study.symbolic
 
     def per_law(key):
@@ -183,15 +180,13 @@ def _fields(r: fq.OrbitResult, names: str, **given: Any) -> dict[str, Any]:
 
 def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "printed",
                         e_target: float = 0.0) -> ClaimResult:
-    """Decide the appeal to Chung & Hauser from the orbits' multipliers and the target level.
-
-    The orbits of ``law`` (both reduced models) decide: ``fails`` if any is unstable (a
-    nontrivial multiplier outside the unit circle beyond the error margin), ``inconclusive`` if
-    none is stable or some are undecided (accuracy checks failed, no orbit found, margin below
-    the error); all stable: ``holds`` if the target level ``E = e_target`` (the paper's: 0) is
-    a periodic orbit, ``holds-after-correction`` (restricted to the periodic orbits) if it is
-    homoclinic (:func:`target_level`: it contains the upright saddle, infinite period).
-    """
+    """Decide the appeal to Chung & Hauser from the multipliers of the orbits of ``law`` (both
+    reduced models) and the target level: ``fails`` if any is unstable (a nontrivial multiplier
+    outside the unit circle beyond the error margin), ``inconclusive`` if none is stable or some
+    are undecided (accuracy checks failed, no orbit found, margin below the error); all stable:
+    ``holds`` if the target level ``E = e_target`` (the paper's: 0) is a periodic orbit,
+    ``holds-after-correction`` (restricted to the periodic orbits) if it is homoclinic
+    (:func:`target_level`: it contains the upright saddle, infinite period)."""
     laws.check_law(law)
     st = FloquetSettings.from_config(config)
     orbits = study.table + study.sweep
