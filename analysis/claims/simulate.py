@@ -164,25 +164,22 @@ def _end_state(kind: str, a: sst.Assessment, res: SimulationResult) -> RunDecisi
     v = {**st, **vars(a), "outcome": o.outcome, "dev": abs(a.energy_final - res.e_ref),
          "where": "at the horizon" if o.outcome == "horizon" else
          f"at the end state (t = {a.t_end:.4g} s, {o.outcome})"}
-    if kind == "swing_up":
-        stem, ok = "energy", a.energy_converged
-        basis = ("|E(end) - e_ref| [J]", v["dev"], st["energy_tol"])
-    elif kind == "upright":
-        stem, ok = "upright", a.upright_at_rest
-        basis = ("max(|theta|/upright_tol, |thetad|/rest_tol)", max(
-            abs(a.final_theta) / st["upright_tol"], abs(a.final_thetad) / st["rest_tol"]), 1.0)
-    elif kind == "regulation":
-        stem, ok = "regulation", a.regulated
-        basis = ("max(distance/origin_tol, |v|/rest_tol)", max(
-            a.final_distance / st["origin_tol"], abs(a.final_v) / st["rest_tol"]), 1.0)
-    elif kind == "heading_converges":
-        stem, ok = "heading", a.heading_converged
-        basis = ("|e_psi(end)| [rad]", abs(a.final_heading_error), st["upright_tol"])
-    else:  # bounded, avoids_singularity (no singular approach: decide_run): met at the end
-        stem, ok, basis = "bounded" if kind == "bounded" else "singularity", True, None
+    if kind in ("bounded", "avoids_singularity"):  # (no singular approach: decide_run)
+        return RunDecision("holds", "bounded.holds" if kind == "bounded" else
+                           "singularity.holds", v)
+    stem, ok, quantity, value, tol = {  # reason stem, met, severity basis
+        "swing_up": ("energy", a.energy_converged, "|E(end) - e_ref| [J]", v["dev"],
+                     st["energy_tol"]),
+        "upright": ("upright", a.upright_at_rest, "max(|theta|/upright_tol, |thetad|/rest_tol)",
+                    max(abs(a.final_theta) / st["upright_tol"],
+                        abs(a.final_thetad) / st["rest_tol"]), 1.0),
+        "regulation": ("regulation", a.regulated, "max(distance/origin_tol, |v|/rest_tol)",
+                       max(a.final_distance / st["origin_tol"], abs(a.final_v) / st["rest_tol"]),
+                       1.0),
+        "heading_converges": ("heading", a.heading_converged, "|e_psi(end)| [rad]",
+                              abs(a.final_heading_error), st["upright_tol"])}[kind]
     if ok:
         return RunDecision("holds", f"{stem}.holds", v)
-    quantity, value, tol = basis
     return RunDecision("fails", f"{stem}.fails", v, {"quantity": quantity, "value": value,
                                                      "tolerance": tol, "exceeds": value > tol})
 
