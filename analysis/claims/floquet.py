@@ -127,7 +127,6 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     neg = max(v["max_abs_psi_ddot"] for v in negative.values())
     proved = bool(sym) and all(sym[law]["s_pos"]["holds"] for law in laws.LAW_NAMES)
     turns = bool(sym) and all(sym[law]["s_neg"]["turns_round"] for law in laws.LAW_NAMES)
-    eqp = {e["form"]: e for e in red["printed"]["eq51"]}
     if n == 0:
         verdict = "inconclusive"
     elif bad:
@@ -137,7 +136,7 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     summary = _say("eq51.empty") if n == 0 else _say(
         "eq51", n=n, worst_pdd=worst_pdd, worst_rel=worst_rel, tol=CHECK_TOL, neg=neg,
         fields=", ".join(sorted({v.get("reduced_function", "") for v in inv.values()})),
-        printed=eqp["printed"]["max_rel_residual"],
+        printed={e["form"]: e for e in red["printed"]["eq51"]}["printed"]["max_rel_residual"],
         reduction=_say("eq51.not_reduction" if bad else "eq51.reduction", bad=", ".join(bad)),
         symbolic=_say("eq51.proved" if proved else "eq51.unproved"),
         turns=_say("eq51.turns") if turns else "")
@@ -195,15 +194,13 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
     counts = {f"{lw}/{md}": {v: tally[lw, md, v] for v in ("stable", "unstable", "inconclusive")}
               for lw, md in sorted({(r.law, r.model) for r in orbits})}
     judged = [r for r in orbits if r.law == law]
-    n_s = sum(r.verdict == "stable" for r in judged)
-    n_u = sum(r.verdict == "unstable" for r in judged)
+    unstable = [r for r in judged if r.verdict == "unstable"]
+    n_s, n_u = sum(r.verdict == "stable" for r in judged), len(unstable)
     n_i = len(judged) - n_s - n_u
     found = [r for r in judged if r.period is not None]
-    worst = max(found, key=lambda r: r.max_nontrivial_modulus, default=None)
+    worst = max(unstable or found, key=lambda r: r.max_nontrivial_modulus, default=None)
     basis = None
     if n_u:
-        worst = max((r for r in judged if r.verdict == "unstable"),
-                    key=lambda r: r.max_nontrivial_modulus)
         verdict = "fails"
         basis = {"unstable_orbits": n_u, "max_nontrivial_modulus": worst.max_nontrivial_modulus,
                  "rule": "the paper concludes stability from Floquet theory; a computed "
