@@ -26,30 +26,12 @@ SECTION = "floquet"
 WITNESS_STATE: tuple[str, ...] = ("s", "s_dot", "theta", "theta_dot")
 """Field names of the orbit point in the ``floquet.chung_hauser`` witness (the record's published
 names), in the order of :data:`~analysis.studies.reduced_loop.STATE`."""
-ORBIT_FIELDS = ("e_ref_mgl law model gains period max_nontrivial_modulus trivial_defect "
-                "liouville_residual fd_error deflation_discrepancy intended_orbit verdict "
-                "reasons error")
-"""The fields of each orbit in ``numbers.orbits`` of ``floquet.chung_hauser``, in order."""
-WITNESS_FIELDS = ("e_ref e_ref_mgl law model period multipliers orbit_point trivial_defect "
-                  "liouville_residual fd_error verdict")
-"""The fields of the worst orbit, the ``floquet.chung_hauser`` witness, in order."""
 SLOPE_TOL = 0.01
 """Largest relative error of the fitted period slopes for ``floquet.homoclinic_limit`` (the
 neglected terms of ``K(m) ~ ln(4/sqrt(1-m))`` are ``O((1-m) ln(1-m))``: below 1 % in the fit
 window ``|E_ref| <= 0.02 m g l``)."""
 RESIDUAL_TOL = 0.01
 """Largest relative residual ``|T - a ln(m g l/|E_ref|) - b| / T`` of the fitted law."""
-
-STMT_51 = ("On every ray y = x tan psi with s > 0 (s the distance along the heading psi) and "
-           "the heading converged (psi = psi_d, psidot = 0), the full closed loop (40) keeps the "
-           "ray invariant (psi_ddot = 0), and its s_ddot and theta_ddot are those of the "
-           "suite's 1-D reduced system, the one the Floquet study integrates (a prerequisite "
-           "derived by the suite, not (51) as printed: that is judged in lyapunov.eq51).")
-STMT_CH = ("The stability of the 1-D system (51) follows by Floquet theory, as in Chung & "
-           "Hauser (1995) [7].")
-STMT_HOM = ("The paper's target E = 0 is a homoclinic orbit: the periods of the E_ref orbits "
-            "diverge like ln(1/|E_ref|) as E_ref -> 0 (suite check; Floquet theory needs a "
-            "finite period).")
 
 REASONS: dict[str, str] = {
     "eq51.empty": "No sampled states: nothing checked.",
@@ -230,11 +212,15 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
         {"judged_law": law, "counts": counts,
          "judged": {"stable": n_s, "unstable": n_u, "inconclusive": n_i},
          "target": target, "settings": st.numerics(),
-         "orbits": [_fields(r, ORBIT_FIELDS, intended_orbit=r.orbit_check.get("intended"))
-                    for r in orbits]},
+         "orbits": [_fields(r, "e_ref_mgl law model gains period max_nontrivial_modulus "
+                            "trivial_defect liouville_residual fd_error deflation_discrepancy "
+                            "intended_orbit verdict reasons error",
+                            intended_orbit=r.orbit_check.get("intended")) for r in orbits]},
         ("changes-a-conclusion", basis), summary=summary,
-        witness=None if worst is None else _fields(worst, WITNESS_FIELDS, orbit_point={
-            w: worst.x0[k] for w, k in zip(WITNESS_STATE, STATE, strict=True)}),
+        witness=None if worst is None else _fields(
+            worst, "e_ref e_ref_mgl law model period multipliers orbit_point trivial_defect "
+            "liouville_residual fd_error verdict", orbit_point={
+                w: worst.x0[k] for w, k in zip(WITNESS_STATE, STATE, strict=True)}),
         notes=["Evidence: simulated (multipliers from the monodromy of the variational "
                "equations at the stated CVODES tolerances, with the trivial-multiplier, "
                "Liouville and FD-vs-AD checks of each orbit in numbers.orbits); symbolic (E = 0 "
@@ -297,11 +283,20 @@ def decide_homoclinic(study: fq.HomoclinicStudy, config: Config) -> ClaimResult:
 
 # ------------------------------------------------------------------ registered checks
 CLAIMS = (
-    ("floquet.eq51_reduction", ("40", "47", "48", "49", "50"), STMT_51,
+    ("floquet.eq51_reduction", ("40", "47", "48", "49", "50"),
+     "On every ray y = x tan psi with s > 0 (s the distance along the heading psi) and the "
+     "heading converged (psi = psi_d, psidot = 0), the full closed loop (40) keeps the ray "
+     "invariant (psi_ddot = 0), and its s_ddot and theta_ddot are those of the suite's 1-D "
+     "reduced system, the one the Floquet study integrates (a prerequisite derived by the suite, "
+     "not (51) as printed: that is judged in lyapunov.eq51).",
      lambda c, st: decide_eq51(reduction_study(c, st), c)),  # at n_check seeded ray states
-    ("floquet.chung_hauser", ("51",), STMT_CH,  # decided from the multiplier table alone
+    ("floquet.chung_hauser", ("51",),  # decided from the multiplier table alone
+     "The stability of the 1-D system (51) follows by Floquet theory, as in Chung & Hauser (1995) "
+     "[7].",
      lambda c, st: decide_chung_hauser(fq.OrbitStudy(fq.multiplier_table(c, st)), c)),
-    ("floquet.homoclinic_limit", ("20", "51"), STMT_HOM,  # the corrected law's E_ref sweep
+    ("floquet.homoclinic_limit", ("20", "51"),  # the corrected law's E_ref sweep
+     "The paper's target E = 0 is a homoclinic orbit: the periods of the E_ref orbits diverge "
+     "like ln(1/|E_ref|) as E_ref -> 0 (suite check; Floquet theory needs a finite period).",
      lambda c, st: decide_homoclinic(fq.homoclinic_study(c, st), c)),
 )
 """Id, equations, statement and decide ``(config, [floquet] settings)`` of every claim."""
