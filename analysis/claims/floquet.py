@@ -6,8 +6,7 @@ and ``floquet.homoclinic_limit``.  Each verdict is decided from a study result o
 :mod:`analysis.studies.eq51` / :mod:`analysis.studies.floquet` by a ``decide_*`` function, as an
 expression of the computed numbers; the report section and the ``floquet`` command call the same
 functions on the results they computed, and the registered ``check`` runs the smallest study
-that decides the claim.
-"""
+that decides the claim."""
 
 from __future__ import annotations
 
@@ -24,34 +23,15 @@ from analysis.studies.eq51 import CHECK_TOL, ReductionStudy, reduction_study
 from analysis.studies.reduced_loop import STATE, target_level
 
 SECTION = "floquet"
-"""Report section key of these claims."""
 WITNESS_STATE: tuple[str, ...] = ("s", "s_dot", "theta", "theta_dot")
 """Field names of the orbit point in the ``floquet.chung_hauser`` witness (the record's published
 names), in the order of :data:`~analysis.studies.reduced_loop.STATE`."""
-ORBIT_FIELDS = ("e_ref_mgl law model gains period max_nontrivial_modulus trivial_defect "
-                "liouville_residual fd_error deflation_discrepancy intended_orbit verdict "
-                "reasons error")
-"""The fields of each orbit in ``numbers.orbits`` of ``floquet.chung_hauser``, in order."""
-WITNESS_FIELDS = ("e_ref e_ref_mgl law model period multipliers orbit_point trivial_defect "
-                  "liouville_residual fd_error verdict")
-"""The fields of the worst orbit, the ``floquet.chung_hauser`` witness, in order."""
 SLOPE_TOL = 0.01
 """Largest relative error of the fitted period slopes for ``floquet.homoclinic_limit`` (the
 neglected terms of ``K(m) ~ ln(4/sqrt(1-m))`` are ``O((1-m) ln(1-m))``: below 1 % in the fit
 window ``|E_ref| <= 0.02 m g l``)."""
 RESIDUAL_TOL = 0.01
 """Largest relative residual ``|T - a ln(m g l/|E_ref|) - b| / T`` of the fitted law."""
-
-STMT_51 = ("On every ray y = x tan psi with s > 0 (s the distance along the heading psi) and "
-           "the heading converged (psi = psi_d, psidot = 0), the full closed loop (40) keeps the "
-           "ray invariant (psi_ddot = 0), and its s_ddot and theta_ddot are those of the "
-           "suite's 1-D reduced system, the one the Floquet study integrates (a prerequisite "
-           "derived by the suite, not (51) as printed: that is judged in lyapunov.eq51).")
-STMT_CH = ("The stability of the 1-D system (51) follows by Floquet theory, as in Chung & "
-           "Hauser (1995) [7].")
-STMT_HOM = ("The paper's target E = 0 is a homoclinic orbit: the periods of the E_ref orbits "
-            "diverge like ln(1/|E_ref|) as E_ref -> 0 (suite check; Floquet theory needs a "
-            "finite period).")
 
 REASONS: dict[str, str] = {
     "eq51.empty": "No sampled states: nothing checked.",
@@ -113,10 +93,9 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     """Decide the ray reduction from :func:`~analysis.studies.eq51.reduction_study`: ``holds``
     if, for both laws, the full loop on the ray (s > 0) has ``psi_ddot = 0`` and equals the 1-D
     field under test at every sampled state (relative :data:`~analysis.studies.eq51.CHECK_TOL`),
-    ``fails`` at a state where it does not (the witness), ``inconclusive`` without states.
-    Evidence ``symbolic`` where :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved
-    ``tau = 0`` and ``psi_ddot = 0`` on the ray for both laws (then the full loop is the plant
-    with ``tau = 0``, which is how the 1-D field is built)."""
+    ``fails`` at a state where it does not (the witness), ``inconclusive`` without states;
+    evidence ``symbolic`` where :func:`~analysis.studies.eq51.ray_invariance_symbolic` proved
+    ``tau = 0`` and ``psi_ddot = 0`` on the ray for both laws."""
     red, n, sym = study.check, int(study.check["n_states"]), study.symbolic
 
     def per_law(key):
@@ -130,7 +109,6 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     neg = max(v["max_abs_psi_ddot"] for v in negative.values())
     proved = bool(sym) and all(sym[law]["s_pos"]["holds"] for law in laws.LAW_NAMES)
     turns = bool(sym) and all(sym[law]["s_neg"]["turns_round"] for law in laws.LAW_NAMES)
-    eqp = {e["form"]: e for e in red["printed"]["eq51"]}
     if n == 0:
         verdict = "inconclusive"
     elif bad:
@@ -140,7 +118,7 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
     summary = _say("eq51.empty") if n == 0 else _say(
         "eq51", n=n, worst_pdd=worst_pdd, worst_rel=worst_rel, tol=CHECK_TOL, neg=neg,
         fields=", ".join(sorted({v.get("reduced_function", "") for v in inv.values()})),
-        printed=eqp["printed"]["max_rel_residual"],
+        printed={e["form"]: e for e in red["printed"]["eq51"]}["printed"]["max_rel_residual"],
         reduction=_say("eq51.not_reduction" if bad else "eq51.reduction", bad=", ".join(bad)),
         symbolic=_say("eq51.proved" if proved else "eq51.unproved"),
         turns=_say("eq51.turns") if turns else "")
@@ -183,15 +161,13 @@ def _fields(r: fq.OrbitResult, names: str, **given: Any) -> dict[str, Any]:
 
 def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "printed",
                         e_target: float = 0.0) -> ClaimResult:
-    """Decide the appeal to Chung & Hauser from the orbits' multipliers and the target level.
-
-    The orbits of ``law`` (both reduced models) decide: ``fails`` if any is unstable (a
-    nontrivial multiplier outside the unit circle beyond the error margin), ``inconclusive`` if
-    none is stable or some are undecided (accuracy checks failed, no orbit found, margin below
-    the error); all stable: ``holds`` if the target level ``E = e_target`` (the paper's: 0) is
-    a periodic orbit, ``holds-after-correction`` (restricted to the periodic orbits) if it is
-    homoclinic (:func:`target_level`: it contains the upright saddle, infinite period).
-    """
+    """Decide the appeal to Chung & Hauser from the multipliers of the orbits of ``law`` (both
+    reduced models) and the target level: ``fails`` if any is unstable (a nontrivial multiplier
+    outside the unit circle beyond the error margin), ``inconclusive`` if none is stable or some
+    are undecided (accuracy checks failed, no orbit found, margin below the error); all stable:
+    ``holds`` if the target level ``E = e_target`` (the paper's: 0) is a periodic orbit,
+    ``holds-after-correction`` (restricted to the periodic orbits) if it is homoclinic
+    (:func:`target_level`: it contains the upright saddle, infinite period)."""
     laws.check_law(law)
     st = FloquetSettings.from_config(config)
     orbits = study.table + study.sweep
@@ -200,15 +176,13 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
     counts = {f"{lw}/{md}": {v: tally[lw, md, v] for v in ("stable", "unstable", "inconclusive")}
               for lw, md in sorted({(r.law, r.model) for r in orbits})}
     judged = [r for r in orbits if r.law == law]
-    n_s = sum(r.verdict == "stable" for r in judged)
-    n_u = sum(r.verdict == "unstable" for r in judged)
+    unstable = [r for r in judged if r.verdict == "unstable"]
+    n_s, n_u = sum(r.verdict == "stable" for r in judged), len(unstable)
     n_i = len(judged) - n_s - n_u
     found = [r for r in judged if r.period is not None]
-    worst = max(found, key=lambda r: r.max_nontrivial_modulus, default=None)
+    worst = max(unstable or found, key=lambda r: r.max_nontrivial_modulus, default=None)
     basis = None
     if n_u:
-        worst = max((r for r in judged if r.verdict == "unstable"),
-                    key=lambda r: r.max_nontrivial_modulus)
         verdict = "fails"
         basis = {"unstable_orbits": n_u, "max_nontrivial_modulus": worst.max_nontrivial_modulus,
                  "rule": "the paper concludes stability from Floquet theory; a computed "
@@ -238,11 +212,15 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
         {"judged_law": law, "counts": counts,
          "judged": {"stable": n_s, "unstable": n_u, "inconclusive": n_i},
          "target": target, "settings": st.numerics(),
-         "orbits": [_fields(r, ORBIT_FIELDS, intended_orbit=r.orbit_check.get("intended"))
-                    for r in orbits]},
+         "orbits": [_fields(r, "e_ref_mgl law model gains period max_nontrivial_modulus "
+                            "trivial_defect liouville_residual fd_error deflation_discrepancy "
+                            "intended_orbit verdict reasons error",
+                            intended_orbit=r.orbit_check.get("intended")) for r in orbits]},
         ("changes-a-conclusion", basis), summary=summary,
-        witness=None if worst is None else _fields(worst, WITNESS_FIELDS, orbit_point={
-            w: worst.x0[k] for w, k in zip(WITNESS_STATE, STATE, strict=True)}),
+        witness=None if worst is None else _fields(
+            worst, "e_ref e_ref_mgl law model period multipliers orbit_point trivial_defect "
+            "liouville_residual fd_error verdict", orbit_point={
+                w: worst.x0[k] for w, k in zip(WITNESS_STATE, STATE, strict=True)}),
         notes=["Evidence: simulated (multipliers from the monodromy of the variational "
                "equations at the stated CVODES tolerances, with the trivial-multiplier, "
                "Liouville and FD-vs-AD checks of each orbit in numbers.orbits); symbolic (E = 0 "
@@ -305,11 +283,20 @@ def decide_homoclinic(study: fq.HomoclinicStudy, config: Config) -> ClaimResult:
 
 # ------------------------------------------------------------------ registered checks
 CLAIMS = (
-    ("floquet.eq51_reduction", ("40", "47", "48", "49", "50"), STMT_51,
+    ("floquet.eq51_reduction", ("40", "47", "48", "49", "50"),
+     "On every ray y = x tan psi with s > 0 (s the distance along the heading psi) and the "
+     "heading converged (psi = psi_d, psidot = 0), the full closed loop (40) keeps the ray "
+     "invariant (psi_ddot = 0), and its s_ddot and theta_ddot are those of the suite's 1-D "
+     "reduced system, the one the Floquet study integrates (a prerequisite derived by the suite, "
+     "not (51) as printed: that is judged in lyapunov.eq51).",
      lambda c, st: decide_eq51(reduction_study(c, st), c)),  # at n_check seeded ray states
-    ("floquet.chung_hauser", ("51",), STMT_CH,  # decided from the multiplier table alone
+    ("floquet.chung_hauser", ("51",),  # decided from the multiplier table alone
+     "The stability of the 1-D system (51) follows by Floquet theory, as in Chung & Hauser (1995) "
+     "[7].",
      lambda c, st: decide_chung_hauser(fq.OrbitStudy(fq.multiplier_table(c, st)), c)),
-    ("floquet.homoclinic_limit", ("20", "51"), STMT_HOM,  # the corrected law's E_ref sweep
+    ("floquet.homoclinic_limit", ("20", "51"),  # the corrected law's E_ref sweep
+     "The paper's target E = 0 is a homoclinic orbit: the periods of the E_ref orbits diverge "
+     "like ln(1/|E_ref|) as E_ref -> 0 (suite check; Floquet theory needs a finite period).",
      lambda c, st: decide_homoclinic(fq.homoclinic_study(c, st), c)),
 )
 """Id, equations, statement and decide ``(config, [floquet] settings)`` of every claim."""
