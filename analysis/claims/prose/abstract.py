@@ -56,14 +56,14 @@ def run_claims(session: Session) -> list[ClaimResult]:
        lambda session: ({f"{law}.{k}": rest(session, f"simulate.section4.{law}.{k}")
                          for law in ("printed", "corrected") for k in ("upright", "regulation")},
                         rest(session, "roa.hybrid.critically_damped")))
-def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
-                                 hybrid_damped: ClaimResult) -> ClaimResult:
-    """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims."""
-    txt, h = pc.listing(s4.values(), lambda r: r.id), hybrid_damped
+def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult], h: ClaimResult
+                                 ) -> ClaimResult:
+    """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims; ``h``: the
+    critically damped hybrid."""
+    txt = pc.listing(s4.values(), lambda r: r.id)
     return restate(
-        cid, (*s4.values(), h),
-        s4["printed.upright"].verdict == "holds" and s4["printed.regulation"].verdict == "holds",
-        h.verdict == "holds",
+        cid, (*s4.values(), h), pc.hold(s4["printed.upright"], s4["printed.regulation"]),
+        pc.hold(h),
         {"holds": "the printed law from the Section 4 start ends upright at the origin",
          HAC: f"{txt}; with the corrected law, critically damped PD gains and a linear catch: "
               f"{h.id} holds ({h.summary[:200]})",
@@ -84,14 +84,12 @@ def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
        lambda session: (rest(session, "audit.eq9"),
                         rest(session, "model.energy_conservation")))
 def decide_planar_base(cid: str, eq9: ClaimResult, conservation: ClaimResult) -> ClaimResult:
-    rests = (eq9, conservation)
     lat = conservation.numbers.get("paper_max_lateral_velocity")
     txt = (f"{eq9.id}: {eq9.verdict} (the constraint (9) is the derived one); {conservation.id}: "
            f"{conservation.verdict}, max lateral velocity along the 8-state run {lat} m/s")
-    return restate(cid, rests, eq9.verdict == "holds" and conservation.verdict == "holds", False,
+    return restate(cid, (eq9, conservation), pc.hold(eq9, conservation), False,
                    {"holds": txt, "fails": txt}, evidence=["symbolic", "simulated"], terse=True,
-                   numbers={"max_lateral_velocity": lat},
-                   fallback="changes-the-motion")
+                   numbers={"max_lateral_velocity": lat}, fallback="changes-the-motion")
 
 
 @claim("prose.abstract_time_invariant_law",
@@ -237,13 +235,12 @@ def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
 @claim("prose.intro_energy_square_lyapunov",
        lambda session: (pc.per_law(session, "lyapunov.eq27"),
                         pc.per_law(session, "simulate.swing_up_only.{law}.energy")))
-def decide_energy_square(cid: str, eq27: tuple[ClaimResult, ClaimResult],
-                         runs_: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
-    """Pairs (printed, corrected): ``lyapunov.eq27`` and ``simulate.swing_up_only.*``."""
+def decide_energy_square(cid: str, eq27: pc.Pair, runs_: pc.Pair) -> ClaimResult:
+    """``lyapunov.eq27`` and ``simulate.swing_up_only.*`` per law."""
     txt = pc.listing((*eq27, *runs_), pc.tagged)
     return restate(
-        cid, (*eq27, *runs_), eq27[0].verdict == "holds" and runs_[0].verdict == "holds",
-        eq27[1].verdict in OK and runs_[1].verdict == "holds",
+        cid, (*eq27, *runs_), pc.hold(eq27[0], runs_[0]),
+        eq27[1].verdict in OK and pc.hold(runs_[1]),
         {"holds": txt, HAC: f"printed law fails, corrected holds: {txt}", "fails": txt},
         evidence=["sampled", "simulated"],
         more={HAC: ["counterexample"], "fails": ["counterexample"]},

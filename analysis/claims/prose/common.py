@@ -12,16 +12,8 @@ import functools
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from analysis.claims import (  # noqa: F401  (their @register side effects fill REGISTRY)
-    audit,
-    floquet,
-    lqr,
-    lyapunov,
-    registry,
-    roa,
-    simulate,
-    sweep,
-)
+# the other topics' modules, imported (unused: noqa) for their @register side effects
+from analysis.claims import audit, floquet, lqr, lyapunov, registry, roa, simulate, sweep  # noqa
 from analysis.claims.registry import EVIDENCE_KINDS, REGISTRY, ClaimResult, Session, register
 
 SECTION = "prose"
@@ -31,6 +23,8 @@ S4_SINGULAR = ("simulate.section4.corrected.avoids_singularity|"
 HAC = "holds-after-correction"
 OK = ("holds", HAC)
 """Verdicts that count as "the statement is right (possibly after its correction)"."""
+Pair = tuple[ClaimResult, ClaimResult]
+"""A claim's (printed, corrected) records (:func:`per_law`)."""
 
 # id -> (the paper's words, where, its equations separated by spaces)
 PROSE: dict[str, tuple[str, str, str]] = {
@@ -185,9 +179,8 @@ RESTATES: dict[str, tuple[str, ...]] = {
     "prose.s5_reduction_to_1d_cart_pole": ("lyapunov.eq51",),
     "prose.intro_linear_catch": ("lqr.linear_catch",),
 }
-"""Prose claims that state what other records decide (the same equation and quantity): the
-record carries them as ``numbers["restates"]``, and
-:func:`analysis.claims.registry.contradictions` requires one verdict among them."""
+"""Prose claims that state what other records decide (the same equation and quantity), in
+``numbers["restates"]``: :func:`analysis.claims.registry.contradictions` wants one verdict."""
 
 NOT_REGISTERED: tuple[tuple[str, str, str], ...] = (
     ("prose.intro_prior_work_time_dependent_or_kinematic", "Introduction, l.31",
@@ -211,13 +204,9 @@ NOT_REGISTERED: tuple[tuple[str, str, str], ...] = (
 
 
 def claim(cid: str, inputs: Callable[[Session], tuple]):
-    """Register the prose claim ``cid`` (equations and statement from :data:`PROSE`), decided
-    by the decorated ``decide(cid, *args)`` from ``inputs(session)`` (the studies and the
-    records it rests on, gathered from the :class:`~analysis.claims.registry.Session`).
-
-    Returns ``decide`` with ``cid`` bound (its name and docstring kept), so it is called with
-    the inputs only; a decide function shared by several claims is registered once per id.
-    """
+    """Register the prose claim ``cid`` (statement from :data:`PROSE`), decided by the decorated
+    ``decide(cid, *inputs(session))`` (the studies and records it rests on); returns ``decide``
+    with ``cid`` bound (name and docstring kept)."""
     def deco(decide: Callable[..., ClaimResult]) -> Callable[..., ClaimResult]:
         quote, where, equations = PROSE[cid]
         register(cid, tuple(equations.split()), f'"{quote}" ({where})', SECTION)(
@@ -228,12 +217,8 @@ def claim(cid: str, inputs: Callable[[Session], tuple]):
 
 
 def resolve(cid: str, law: str | None = None) -> str:
-    """The registered id that judges ``cid`` (for ``law``).
-
-    The other topics register law-specific claims as ``lyapunov.<law>.<eq>`` (or, formerly,
-    one id checked per law); either form is found.  ``cid`` may also be a list of
-    alternatives ``"a|b"`` (a renamed claim): the first registered one is used.
-    """
+    """The registered id that judges ``cid`` for ``law``: ``head.<law>.tail`` or ``cid`` itself
+    (one id checked per law); of alternatives ``"a|b"`` (a renamed claim), the first registered."""
     for alt in cid.split("|"):
         if law is not None and "." in alt:
             head, tail = alt.split(".", 1)
@@ -245,9 +230,7 @@ def resolve(cid: str, law: str | None = None) -> str:
 
 
 def rest(session: Session, cid: str, law: str | None = None) -> ClaimResult:
-    """The result of registered claim ``cid`` (for ``law``, :func:`resolve`): the session's
-    record if it has one (computed before or shared by the report), else the claim's check,
-    kept in the session."""
+    """The session's record of claim ``cid`` for ``law`` (:func:`resolve`), checked if missing."""
     real = resolve(cid, law)
     if real not in session.results:
         session.results[real] = REGISTRY[real].check(session.config, quick=session.quick,
@@ -255,7 +238,7 @@ def rest(session: Session, cid: str, law: str | None = None) -> ClaimResult:
     return session.results[real]
 
 
-def per_law(session: Session, cid: str) -> tuple[ClaimResult, ...]:
+def per_law(session: Session, cid: str) -> Pair:
     """The (printed, corrected) records of ``cid`` (:func:`rest`): ``cid`` with its ``{law}``
     field filled in if it has one, else ``cid`` judged per law."""
     return tuple(rest(session, cid.format(law=law)) if "{law}" in cid
@@ -264,12 +247,9 @@ def per_law(session: Session, cid: str) -> tuple[ClaimResult, ...]:
 
 def section4(session: Session, kinds: tuple[str, ...]) -> dict[str, list[ClaimResult]]:
     """Law -> the Section 4 claims of ``kinds`` (``"a|b"``: the first registered of them)."""
-    out: dict[str, list[ClaimResult]] = {}
-    for law in ("printed", "corrected"):
-        rs = [rest(session, "|".join(f"simulate.section4.{law}.{a}" for a in k.split("|")))
-              for k in kinds]
-        out[law] = list({r.id: r for r in rs}.values())
-    return out
+    return {law: list({r.id: r for r in (
+        rest(session, "|".join(f"simulate.section4.{law}.{a}" for a in k.split("|")))
+        for k in kinds)}.values()) for law in ("printed", "corrected")}
 
 
 def ref(r: ClaimResult) -> str:
@@ -294,14 +274,10 @@ def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
            severity: str | None = None, severity_basis: str | None = None,
            correction: dict[str, str] | None = None, notes: list[str] | None = None,
            **fields: Any) -> ClaimResult:
-    """A prose claim's record: the paper's words, the verdict and what it rests on
-    (``fields``: ``witness``, ``high_precision``).
-
-    ``severity`` (and ``severity_basis``) and ``correction`` are kept only with the verdict
-    they belong to.  A record resting on others inherits their evidence kinds
-    (``numbers["rests_on_evidence"]``, and in ``evidence``) and its summary cites the weakest
-    link (:func:`weakest_link`).
-    """
+    """A prose claim's record (``fields``: ``witness``, ``high_precision``); ``severity`` (with
+    ``severity_basis``) and ``correction`` are kept only with the verdict they belong to.  A
+    record resting on others names them, inherits their evidence kinds and its summary cites
+    the weakest link (:func:`weakest_link`)."""
     nums = dict(numbers or {})
     rests = tuple({(r.id, r.law if ref(r) != r.id else None): r for r in rests}.values())
     runs = run_records(nums.get("run"), *(r.numbers.get("run") for r in rests))
@@ -336,17 +312,12 @@ def restate(cid: str, rests: tuple[ClaimResult, ...], as_printed: bool, correcte
             severity: str | None = None, fallback: str = "changes-a-conclusion",
             severity_basis: str = "the severity of the claims it rests on",
             **kw: Any) -> ClaimResult:
-    """The record of a claim decided from ``rests``: ``holds`` if the paper's design shows
-    it (``as_printed``), else ``holds-after-correction`` if the corrected one does
-    (``corrected``), else ``inconclusive`` if ``open_`` (by default :func:`undecided`), else
-    ``fails`` (``severity``, by default the worst of ``rests`` or ``fallback``,
-    :func:`worst_severity`).
-
-    ``words``: verdict -> summary (an inconclusive one by default lists the rested verdicts);
-    ``more``: verdict -> the evidence kinds it adds to ``evidence``; ``kw``: as
-    :func:`record`, with ``only``: verdict -> the fields of that verdict's record only;
-    ``terse``: an inconclusive record has none of ``kw``.
-    """
+    """The record of a claim decided from ``rests``: ``holds`` if ``as_printed``, else
+    ``holds-after-correction`` if ``corrected``, else ``inconclusive`` if ``open_`` (by default
+    :func:`undecided`), else ``fails`` (``severity`` by default the worst of ``rests``, else
+    ``fallback``).  ``words``, ``more`` (evidence kinds added) and ``only`` (fields of
+    :func:`record`) are keyed by verdict; an inconclusive summary by default lists the rested
+    verdicts; ``terse``: an inconclusive record has none of ``kw``."""
     if open_ is None:
         open_ = undecided(rests)
     if as_printed:
@@ -372,8 +343,7 @@ def attrs(obj: Any, names: str) -> dict[str, Any]:
 
 
 def run_records(*items) -> list[dict[str, Any]]:
-    """The run outcomes (``numbers["run"]``, a record or a list of them) of ``items``, each
-    run once (:mod:`analysis.simulation.outcome`): a record built on runs carries them."""
+    """The run outcomes (``numbers["run"]``: one or a list) of ``items``, each run once."""
     out: dict[tuple, dict[str, Any]] = {}
     for it in items:
         for r in ([it] if isinstance(it, dict) else list(it or [])):
@@ -389,6 +359,11 @@ def weakest_link(rests) -> ClaimResult:
     :data:`EVIDENCE_KINDS` is strongest first)."""
     return max(rests, key=lambda r: min((EVIDENCE_KINDS.index(k) for k in r.evidence),
                                         default=len(EVIDENCE_KINDS)))
+
+
+def hold(*rs: ClaimResult) -> bool:
+    """Every one of ``rs`` holds (as the paper states it)."""
+    return all(r.verdict == "holds" for r in rs)
 
 
 def undecided(rests) -> bool:

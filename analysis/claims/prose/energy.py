@@ -1,14 +1,14 @@
-"""Prose claims of Section 3 (control design), part 1: energy shaping (l.126-l.175).
-
-Each ``decide_*`` takes the computed results (studies of :mod:`analysis.studies.prose` /
-:mod:`analysis.studies.prose_runs`, and the records it rests on) and returns the record; its
-``@claim(cid, inputs)`` (:func:`analysis.claims.prose.common.claim`) registers it.
-"""
+"""Prose claims of Section 3 (control design), part 1: energy shaping (l.126-l.175), each
+decided from studies of :mod:`analysis.studies.prose` / :mod:`analysis.studies.prose_runs`
+and the records it rests on."""
 
 from __future__ import annotations
 
+import math
+
 import sympy as sp
 
+from analysis.claims.prose import common as pc
 from analysis.claims.prose.common import HAC, OK, attrs, claim, per_law, record, rest, restate
 from analysis.claims.registry import ClaimResult, Session
 from analysis.studies import prose as pst
@@ -142,16 +142,14 @@ def _exponential_inputs(session: Session) -> tuple:
 
 
 @claim("prose.s3_energy_converges_exponentially", _exponential_inputs)
-def decide_exponential(cid: str, printed_run: ClaimResult, decay: runs.EnergyDecay,
+def decide_exponential(cid: str, pr_run: ClaimResult, decay: runs.EnergyDecay,
                        printed_decay: runs.EnergyDecay | None = None) -> ClaimResult:
     """Printed law: E must converge at all (``simulate.swing_up_only.printed.energy``); then
     the window rates of ``ln|E|`` must not fall below :data:`RATE_RATIO` of the first."""
-    num = {"law_fitted": decay.law, **attrs(decay, "windows rate_ratio"),
-           "rate_ratio_required": RATE_RATIO,
+    num = {**attrs(decay, "law_fitted=law windows rate_ratio"), "rate_ratio_required": RATE_RATIO,
            **attrs(decay, "fit_linear_in_t=fit_t fit_linear_in_sqrt_t=fit_sqrt_t floor_J=floor"),
            "tolerances": {"rtol": decay.rtol, "atol": decay.atol},
            **attrs(decay, "e_ref energy_final run")}
-    pr_run = printed_run
     if decay.rate_ratio is None:
         return record(cid, "inconclusive", f"fewer than two windows of {decay.window:g} s above "
                       f"the floor {decay.floor:.2g} J (run {decay.status})",
@@ -189,10 +187,9 @@ def _almost_all_inputs(session: Session) -> tuple:
 
 
 @claim("prose.s3_energy_converges_almost_all_ic", _almost_all_inputs)
-def decide_almost_all(cid: str, bottom_printed: pst.EquilibriumSpectrum,
-                      bottom_corrected: pst.EquilibriumSpectrum,
+def decide_almost_all(cid: str, bp: pst.EquilibriumSpectrum, bc: pst.EquilibriumSpectrum,
                       basin: runs.PendulumBasin) -> ClaimResult:
-    bp, bc = bottom_printed, bottom_corrected
+    """``bp``, ``bc``: the bottom equilibrium under the printed, the corrected law."""
     corr_ok = bc.kind == "repelling" and basin.share >= BASIN_SHARE and basin.failures_near_bottom
     grid = f"{100 * basin.share:.1f} %"
     return restate(
@@ -219,8 +216,7 @@ def decide_almost_all(cid: str, bottom_printed: pst.EquilibriumSpectrum,
                            "grid": [basin.n_theta, basin.n_thetad],
                            **attrs(basin, "thetad_range t_final energy_tol"),
                            "tolerances": [basin.rtol, basin.atol],
-                           "failures": basin.failures[:10],
-                           "failures_near_bottom": basin.failures_near_bottom},
+                           "failures": basin.failures[:10], **attrs(basin, "failures_near_bottom")},
                  "share_required": BASIN_SHARE},
         correction={"kind": "law change", "text": "the corrected swing-up law (sign of the "
                     "energy term of (24)); the exception set is the bottom equilibrium only"},
@@ -232,13 +228,10 @@ def decide_almost_all(cid: str, bottom_printed: pst.EquilibriumSpectrum,
 @claim("prose.s3_VE_proves_energy_convergence",
        lambda session: (per_law(session, "lyapunov.eq26"), per_law(session, "lyapunov.eq27"),
                         per_law(session, "lyapunov.eq29_lasalle")))
-def decide_VE_proof(cid: str, eq26: tuple[ClaimResult, ClaimResult],
-                    eq27: tuple[ClaimResult, ClaimResult],
-                    lasalle: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
-    """Each pair is (printed, corrected)."""
+def decide_VE_proof(cid: str, eq26: pc.Pair, eq27: pc.Pair, lasalle: pc.Pair) -> ClaimResult:
+    """From ``lyapunov.eq26``, ``lyapunov.eq27`` and ``lyapunov.eq29_lasalle`` per law."""
     return restate(
-        cid, (*eq26, *eq27, *lasalle),
-        all(r.verdict == "holds" for r in (eq26[0], eq27[0], lasalle[0])),
+        cid, (*eq26, *eq27, *lasalle), pc.hold(eq26[0], eq27[0], lasalle[0]),
         eq27[1].verdict in OK and lasalle[1].verdict in OK,
         {"holds": "V_E is positive definite, non-increasing, and LaSalle gives E -> 0 for the "
                   "printed law",
@@ -253,13 +246,14 @@ def decide_VE_proof(cid: str, eq26: tuple[ClaimResult, ClaimResult],
                     "only"})
 
 
-def _D_inputs(session: Session) -> tuple:
-    x8 = session.config.initial_state
-    start_in_D = bool(x8[7] != 0 and abs(float(sp.cos(x8[6])) + 1) > 1e-12)
-    return rest(session, "lyapunov.eq28", "corrected"), _basin(session), start_in_D
+def in_D(x8: dict[str, float]) -> bool:
+    """Is the start in the paper's feasible set D (28): thetadot != 0, not at the bottom?"""
+    return bool(x8["thetadot"] != 0 and abs(math.cos(x8["theta"]) + 1) > 1e-12)
 
 
-@claim("prose.s3_feasible_set_D_matches_exceptions", _D_inputs)
+@claim("prose.s3_feasible_set_D_matches_exceptions",
+       lambda session: (rest(session, "lyapunov.eq28", "corrected"), _basin(session),
+                        in_D(session.config.initial_state_dict())))
 def decide_D(cid: str, eq28: ClaimResult, basin: runs.PendulumBasin,
              start_in_D: bool) -> ClaimResult:
     out_n = basin.n - basin.in_D["n"]

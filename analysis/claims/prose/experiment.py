@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.claims.prose import common as pc
-from analysis.claims.prose.common import HAC, OK, claim, record, rest, restate
+from analysis.claims.prose.common import HAC, OK, Pair, claim, hold, record, rest, restate
+from analysis.claims.prose.energy import in_D
 from analysis.claims.prose.heading import energy_at, start_lateral_velocity
 from analysis.claims.registry import ClaimResult, Session
 from analysis.config import CONSTRAINT_TOL
@@ -20,27 +21,17 @@ PSI_D_DDOT_TOL = 1e-6
 
 # ---------------------------------------------------------------- Section 4
 ENERGY_BALANCE_TOL = 0.1
-"""Largest ``|Delta(T + V) - W| / max(1 J, max |Delta(T + V)|)`` along a run for which the
-plotted total energy is the model's (W: the inputs' work, trapezoid on the output grid; a
-stopped run over its first :data:`BALANCE_WINDOW` of time, before the escape's last
-steps that the output grid resolves only coarsely).  Loose on purpose: it tells the
-model's T + V from another quantity (off by O(1)); the trapezoid on the report's output grid
-is accurate to a few per cent there."""
+"""Largest ``|Delta(T + V) - W| / max(1 J, max |Delta(T + V)|)`` (W: the inputs' work, trapezoid
+on the output grid, accurate to a few per cent) along a run, a stopped one over its first
+:data:`BALANCE_WINDOW` of time, for which the plotted total energy is the model's.  Loose on
+purpose: it tells the model's T + V from another quantity (off by O(1))."""
 BALANCE_WINDOW = 0.9
 
 
 @dataclass(frozen=True)
 class EnergyTrace:
-    """T + V along one run, with the inputs' work.
-
-    Attributes
-    ----------
-    law, status : str
-    t, E_total, power : ndarray
-        Output grid, total energy [J], input power ``F v + tau psidot`` [W].
-    t_final : float
-        The experiment's horizon [s].
-    """
+    """Total energy ``E_total`` = T + V [J] and input power ``F v + tau psidot`` [W] on one
+    run's output grid ``t``, with the experiment's horizon ``t_final`` [s]."""
 
     law: str
     status: str
@@ -76,19 +67,15 @@ class EnergyTrace:
 
 
 def _fig3_total_energy_inputs(session: Session) -> tuple:
-    config = session.config
-    settings = ExperimentSettings.from_config(config, session.quick)
-    return ({law: EnergyTrace.of(experiment_run(config, "section4", law, settings).base)
+    settings = ExperimentSettings.from_config(session.config, session.quick)
+    return ({law: EnergyTrace.of(experiment_run(session.config, "section4", law, settings).base)
              for law in ("printed", "corrected")},)
 
 
 @claim("prose.s4_fig3_total_energy", _fig3_total_energy_inputs)
 def decide_fig3_total_energy(cid: str, traces: dict[str, EnergyTrace]) -> ClaimResult:
-    """``traces``: law -> its Section 4 run's energy trace; the paper's (printed) decides.
-
-    ``inconclusive`` if the energy balance does not close (the plotted quantity would not
-    be the model's total energy); ``holds`` if the printed run covers the horizon;
-    ``fails`` if it ends early (the figure cannot show the energy over the experiment)."""
+    """``traces``: law -> its Section 4 run's energy trace; the printed run decides (it must
+    cover the horizon), unless its energy balance does not close (then ``inconclusive``)."""
     num = {law: tr.numbers() for law, tr in traces.items()}
     num["tolerance"] = ENERGY_BALANCE_TOL
     p = num["printed"]
@@ -119,15 +106,15 @@ def decide_initial_state(cid: str, x8: dict[str, float], params) -> ClaimResult:
     lat = float(hp.value)
     e0 = energy_at(x8["theta"], x8["thetadot"], params)
     well = 2 * params.m * params.g * params.l
-    in_D = x8["thetadot"] != 0 and abs(math.cos(x8["theta"]) + 1) > 1e-12
+    inside = in_D(x8)
     e_psi0 = math.remainder(x8["psi"] - math.atan2(x8["y"], x8["x"]), 2 * math.pi)
     e_p0 = x8["x"] * math.cos(x8["psi"]) + x8["y"] * math.sin(x8["psi"])
     num = {"lateral_velocity": lat, "lateral_velocity_50_digits": hp.value,
            "constraint_tol": CONSTRAINT_TOL, "E0": e0, "share_of_well": -e0 / well,
-           "in_D": in_D, "e_psi0": e_psi0, "e_p0": e_p0}
+           "in_D": inside, "e_psi0": e_psi0, "e_p0": e_p0}
     ok = abs(lat) <= CONSTRAINT_TOL
     caveats = (f"E(0) = {e0:.4g} J ({100 * -e0 / well:.0f} % of the 2 m g l well: a short "
-               f"swing-up); the start is {'inside' if in_D else 'outside'} the paper's D (28); "
+               f"swing-up); the start is {'inside' if inside else 'outside'} the paper's D (28); "
                f"e_psi(0) = {e_psi0:.4g} rad and e_p(0) = {e_p0:.4g} m (heading not aimed away)")
     return record(
         cid, "holds" if ok else "fails",
@@ -140,15 +127,14 @@ def decide_initial_state(cid: str, x8: dict[str, float], params) -> ClaimResult:
 
 def from_section4(cid: str, s4: dict[str, list[ClaimResult]], holds: str | None, fails: str,
                   basis: str, note: str, tail: str = "", **kw) -> ClaimResult:
-    """A claim on what the Section 4 runs show, from their claims (law -> records):
-    ``holds`` if the printed law's all hold, else ``holds-after-correction`` if the corrected
-    law's do, else ``inconclusive`` if none fails.  ``holds``: that summary (default: the
-    rested verdicts); ``fails`` + the verdicts + ``tail``: a failure's, with ``note``."""
+    """A claim on what the Section 4 runs show, from their claims (law -> records): ``holds``
+    if the printed law's all hold, ``holds-after-correction`` if the corrected law's do, else
+    ``inconclusive`` if none fails.  Summaries: ``holds`` (default: the rested verdicts);
+    ``fails`` + the verdicts + ``tail``, with ``note``."""
     rests = tuple(r for rs in s4.values() for r in rs)
     txt = pc.listing(rests, lambda r: r.id)
     return restate(
-        cid, rests, all(r.verdict == "holds" for r in s4["printed"]),
-        all(r.verdict == "holds" for r in s4["corrected"]),
+        cid, rests, hold(*s4["printed"]), hold(*s4["corrected"]),
         {"holds": holds or txt, HAC: txt, "fails": f"{fails}: {txt}{tail}",
          "inconclusive": f"no claim fails, not all hold: {txt}"},
         open_=not any(r.verdict == "fails" for r in rests), evidence=["simulated"],
@@ -166,21 +152,18 @@ def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
         "possible. The suite's reproduction is in the simulate section.")
 
 
-decide_fig2 = claim(
-    "prose.s4_fig2_state_evolution",
-    lambda session: (pc.section4(session, ("bounded|well_posed", "avoids_singularity|well_posed",
-                                        "upright", "regulation")),))(decide_figure)
-"""Fig. 2's claim: :func:`decide_figure` with its id bound."""
-decide_fig3 = claim(
-    "prose.s4_fig3_path_phase_energy",
-    lambda session: (pc.section4(session, ("swing_up", "regulation")),))(decide_figure)
-"""Fig. 3's claim: :func:`decide_figure` with its id bound."""
+FIGURES = {"prose.s4_fig2_state_evolution": ("bounded|well_posed", "avoids_singularity|well_posed",
+                                             "upright", "regulation"),
+           "prose.s4_fig3_path_phase_energy": ("swing_up", "regulation")}
+"""Figure claim -> the kinds of Section 4 claims its figure shows (:func:`decide_figure`)."""
+for _cid, _kinds in FIGURES.items():
+    claim(_cid, lambda session, kinds=_kinds: (pc.section4(session, kinds),))(decide_figure)
 
 
 # ---------------------------------------------------------------- Section 5
 @claim("prose.s5_pd_terms_break_energy_lyapunov",
        lambda session: (pc.per_law(session, "lyapunov.eq27"),))
-def decide_pd_break(cid: str, eq27: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
+def decide_pd_break(cid: str, eq27: Pair) -> ClaimResult:
     pd = {r.law: r.numbers.get("with_pd_terms") or {} for r in eq27}
     num = {law: {k: v.get(k) for k in ("verdict", "max_vdot", "violation_fraction",
                                        "n_samples", "terms")} for law, v in pd.items()}
@@ -228,12 +211,11 @@ def decide_heading_constant(cid: str, eq43: ClaimResult, hybrid: ClaimResult) ->
        lambda session: (pc.per_law(session, "lyapunov.eq51"),
                         rest(session, "floquet.eq51_reduction"),
                         rest(session, "model.cartpole_limit")))
-def decide_reduction(cid: str, eq51: tuple[ClaimResult, ClaimResult], ray: ClaimResult,
-                     cartpole: ClaimResult) -> ClaimResult:
+def decide_reduction(cid: str, eq51: Pair, ray: ClaimResult, cartpole: ClaimResult
+                     ) -> ClaimResult:
     txt, corr = pc.listing((*eq51, ray, cartpole), pc.tagged), ray.correction or {}
     return restate(
-        cid, (*eq51, ray, cartpole), eq51[0].verdict == "holds",
-        ray.verdict in OK and cartpole.verdict == "holds",
+        cid, (*eq51, ray, cartpole), hold(eq51[0]), ray.verdict in OK and hold(cartpole),
         {"holds": txt, "fails": txt,
          HAC: f"(51) as printed does not follow; the corrected reduction on the ray (s > 0) "
               f"does, and it is a cart-pole: {txt}"},
@@ -251,11 +233,10 @@ def decide_reduction(cid: str, eq51: tuple[ClaimResult, ClaimResult], ray: Claim
        lambda session: (rest(session, "floquet.chung_hauser"),
                         rest(session, "floquet.homoclinic_limit")))
 def decide_floquet(cid: str, ch: ClaimResult, hom: ClaimResult) -> ClaimResult:
-    rests = (ch, hom)
-    v = ch.verdict
     return record(
-        cid, v, f"{ch.id}: {v} ({ch.summary[:260]}); {hom.id}: {hom.verdict}",
-        evidence=["simulated", "fit"], rests=rests,
+        cid, verdict=ch.verdict,
+        summary=f"{ch.id}: {ch.verdict} ({ch.summary[:260]}); {hom.id}: {hom.verdict}",
+        evidence=["simulated", "fit"], rests=(ch, hom),
         severity=pc.worst_severity((ch,)), severity_basis="the severity of floquet.chung_hauser",
         correction=ch.correction or {"kind": "restricted claim", "text": ch.summary[:200]})
 
@@ -269,7 +250,7 @@ def decide_argument(cid: str, links: tuple[ClaimResult, ...]) -> ClaimResult:
     txt = pc.listing(links, pc.tagged)
     failing = [r.id for r in links if r.verdict == "fails"]
     return restate(
-        cid, links, all(r.verdict == "holds" for r in links), False,
+        cid, links, hold(*links), False,
         {"holds": txt, "inconclusive": f"no link fails, not all hold: {txt}",
          "fails": f"{len(failing)} of {len(links)} links fail: {txt}"},
         open_=not failing, evidence=["sampled", "simulated"], severity="changes-a-conclusion",

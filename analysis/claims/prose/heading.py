@@ -25,8 +25,7 @@ def _track(session: Session, law: str) -> runs.HeadingTrack:
 @claim("prose.s3_pd_terms_regulate_to_origin",
        lambda session: (per_law(session, "simulate.section4.{law}.regulation"),
                         per_law(session, "simulate.critically_damped.{law}.task")))
-def decide_pd_regulate(cid: str, s4: tuple[ClaimResult, ClaimResult],
-                       damped: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
+def decide_pd_regulate(cid: str, s4: pc.Pair, damped: pc.Pair) -> ClaimResult:
     """``s4`` = Section 4 regulation (printed, corrected); ``damped`` = critically damped."""
     rests = (*s4, *damped)
     if s4[0].verdict == "holds":
@@ -75,13 +74,10 @@ AIM_EXPR = sp.cos(s.psi - sp.atan2(s.y, s.x))
 """``cos(psi - atan2(y, x))``: positive when the robot is aimed away from the origin."""
 
 
-def _aims_away_inputs(session: Session) -> tuple:
-    x8 = session.config.initial_state_dict()
-    return (_track(session, "corrected"), {k: x8[k] for k in ("x", "y", "psi")},
-            rest(session, "lyapunov.eq34_35", "corrected"))
-
-
-@claim("prose.s3_heading_aims_away_from_origin", _aims_away_inputs)
+@claim("prose.s3_heading_aims_away_from_origin",
+       lambda session: (_track(session, "corrected"), {k: session.config.initial_state_dict()[k]
+                                                        for k in ("x", "y", "psi")},
+                        rest(session, "lyapunov.eq34_35", "corrected")))
 def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
                      eq35: ClaimResult) -> ClaimResult:
     hp = reevaluate(AIM_EXPR, {s.psi: x0["psi"], s.x: x0["x"], s.y: x0["y"]},
@@ -114,13 +110,10 @@ def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
 @claim("prose.s3_heading_converges_asymptotically",
        lambda session: (per_law(session, "lyapunov.eq39"), per_law(session, "lyapunov.eq38"),
                         _track(session, "corrected")))
-def decide_heading(cid: str, eq39: tuple[ClaimResult, ClaimResult],
-                   eq38: tuple[ClaimResult, ClaimResult],
-                   track: runs.HeadingTrack) -> ClaimResult:
+def decide_heading(cid: str, eq39: pc.Pair, eq38: pc.Pair, track: runs.HeadingTrack) -> ClaimResult:
     rests, exact = (*eq39, *eq38), track.closed_form_max_dev <= HEADING_TOL
     return restate(
-        cid, rests, eq39[0].verdict == "holds" and eq38[0].verdict == "holds",
-        eq39[1].verdict in OK and exact,
+        cid, rests, pc.hold(eq39[0], eq38[0]), eq39[1].verdict in OK and exact,
         {"holds": "V_psi dot <= 0 and LaSalle hold for the printed law",
          HAC: f"printed law: {eq38[0].id} {eq38[0].verdict}, {eq39[0].id} {eq39[0].verdict}; "
               f"corrected law: the heading error follows e'' + k_psidot e' + k_psi e = 0 "
@@ -144,14 +137,11 @@ def decide_heading(cid: str, eq39: tuple[ClaimResult, ClaimResult],
                "orientation asymptotically converges'); it is judged here once."])
 
 
-def _vpsi_inputs(session: Session) -> tuple:
-    rests = (rest(session, "lyapunov.eq36_37", "corrected"),
-             rest(session, "lyapunov.eq38", "corrected"))
-    return (pst.heading_lyapunov_rate(session.config.gains, "k_psidot"),
-            pst.heading_lyapunov_rate(session.config.gains, "1"), rests)
-
-
-@claim("prose.s3_Vpsi_for_positive_gains", _vpsi_inputs)
+@claim("prose.s3_Vpsi_for_positive_gains",
+       lambda session: (pst.heading_lyapunov_rate(session.config.gains, "k_psidot"),
+                        pst.heading_lyapunov_rate(session.config.gains, "1"),
+                        (rest(session, "lyapunov.eq36_37", "corrected"),
+                         rest(session, "lyapunov.eq38", "corrected"))))
 def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
                 rests: tuple[ClaimResult, ...]) -> ClaimResult:
     num = {"vdot_with_36": printed_w.vdot, "vdot_unit_weight": unit_w.vdot,
