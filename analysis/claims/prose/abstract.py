@@ -2,14 +2,12 @@
 
 Every statement the paper makes in words (abstract, introduction, Sections 3-5; the paper
 has no conclusion section) that the suite can decide is a registered claim ``prose.*``
-whose statement is the paper's own words (quote, section, line).  A prose claim that
-restates claims of other topics decides from their results (called through the
-registry, named in ``numbers["rests_on"]``); the computations no study had are in
-:mod:`analysis.studies.prose` and :mod:`analysis.studies.prose_runs`.  The claims are
-defined here (abstract, introduction), in :mod:`analysis.claims.prose.energy`,
+whose statement is the paper's own words (quote, section, line), decided from the records
+it rests on (:mod:`analysis.claims.prose.common`) and the computations of
+:mod:`analysis.studies.prose` / :mod:`analysis.studies.prose_runs`.  The claims are defined
+here (abstract, introduction), in :mod:`analysis.claims.prose.energy`,
 :mod:`analysis.claims.prose.heading` (Section 3) and :mod:`analysis.claims.prose.experiment`
-(Sections 4-5).  Statements that are literature, opinion or an alias are listed in
-:data:`NOT_REGISTERED`.
+(Sections 4-5); literature, opinion and aliases are listed in :data:`NOT_REGISTERED`.
 """
 
 from __future__ import annotations
@@ -176,13 +174,10 @@ def decide_almost_all_ic(cid: str, basins: tuple[ClaimResult, ...],
         severity_basis="the basin of the paper's design is (nearly) empty on the sweep maps")
 
 
-def _linear_catch_inputs(session: Session) -> tuple:
-    has = paper_has_catch()
-    hybrid = "roa.hybrid.section4" if has else "roa.hybrid.critically_damped"
-    return has, rest(session, "lqr.linear_catch"), rest(session, hybrid)
-
-
-@claim("prose.intro_linear_catch", _linear_catch_inputs)
+@claim("prose.intro_linear_catch",
+       lambda session: (paper_has_catch(), rest(session, "lqr.linear_catch"),
+                        rest(session, "roa.hybrid.section4" if paper_has_catch()
+                             else "roa.hybrid.critically_damped")))
 def decide_linear_catch(cid: str, has_catch: bool, linear: ClaimResult, hybrid: ClaimResult
                         ) -> ClaimResult:
     """``hybrid``: the hybrid run of the paper's design if it has a catch
@@ -248,13 +243,10 @@ def decide_energy_square(cid: str, eq27: pc.Pair, runs_: pc.Pair) -> ClaimResult
         only={HAC: {"notes": ["As a statement about [4] it is literature, not decided here."]}})
 
 
-def _not_stabilising_inputs(session: Session) -> tuple:
-    g = dict(session.config.gains, k_p=0.0, k_v=0.0)
-    return (pst.equilibrium_spectrum("corrected", session.config.params, g, "upright"),
-            runs.upright_escape(session.config, "corrected"))
-
-
-@claim("prose.intro_homoclinic_orbit_not_stabilising", _not_stabilising_inputs)
+@claim("prose.intro_homoclinic_orbit_not_stabilising",
+       lambda session: (pst.equilibrium_spectrum("corrected", session.config.params, dict(
+           session.config.gains, k_p=0.0, k_v=0.0), "upright"),
+                        runs.upright_escape(session.config, "corrected")))
 def decide_not_stabilising(cid: str, spec: pst.EquilibriumSpectrum, esc: runs.UprightEscape
                            ) -> ClaimResult:
     ok = spec.max_real > 0

@@ -253,10 +253,8 @@ def section4(session: Session, kinds: tuple[str, ...]) -> dict[str, list[ClaimRe
 
 
 def ref(r: ClaimResult) -> str:
-    """``id``, or ``id [law]`` where one id is judged once per law."""
-    lawful = r.law and r.law in r.id.split(".")
-    return f"{r.id} [{r.law}]" if r.id.startswith("lyapunov.") and r.law and not lawful \
-        else r.id
+    """``id``, or ``id [law]`` (:func:`tagged`) where one lyapunov id is judged once per law."""
+    return r.id if not r.id.startswith("lyapunov.") or r.law in r.id.split(".") else tagged(r)
 
 
 def tagged(r: ClaimResult) -> str:

@@ -52,17 +52,16 @@ class EnergyTrace:
         dE = self.E_total - self.E_total[0]
         work = np.concatenate(([0.0], np.cumsum(0.5 * (self.power[1:] + self.power[:-1])
                                                 * np.diff(self.t))))
-        if self.status != "completed":  # the escape's last steps are coarse on the grid
-            keep = self.t <= BALANCE_WINDOW * self.t[-1]
-            dE, work = dE[keep], work[keep]
+        # a stopped run: the escape's last steps are coarse on the grid
+        end = float(self.t[-1] if self.status == "completed" else BALANCE_WINDOW * self.t[-1])
+        dE, work = dE[self.t <= end], work[self.t <= end]
         scale = max(1.0, float(np.max(np.abs(dE))))
         return {"status": self.status, "t_end": float(self.t[-1]), "t_final": self.t_final,
                 "E_total_start": float(self.E_total[0]), "E_total_end": float(self.E_total[-1]),
                 "E_total_max": float(np.max(self.E_total)),
                 "E_total_min": float(np.min(self.E_total)),
                 "balance_residual": float(np.max(np.abs(dE - work))) / scale,
-                "balance_window_s": float(self.t[-1] if self.status == "completed"
-                                          else BALANCE_WINDOW * self.t[-1]),
+                "balance_window_s": end,
                 "n_samples": int(self.t.size)}
 
 
@@ -76,8 +75,7 @@ def _fig3_total_energy_inputs(session: Session) -> tuple:
 def decide_fig3_total_energy(cid: str, traces: dict[str, EnergyTrace]) -> ClaimResult:
     """``traces``: law -> its Section 4 run's energy trace; the printed run decides (it must
     cover the horizon), unless its energy balance does not close (then ``inconclusive``)."""
-    num = {law: tr.numbers() for law, tr in traces.items()}
-    num["tolerance"] = ENERGY_BALANCE_TOL
+    num = {law: tr.numbers() for law, tr in traces.items()} | {"tolerance": ENERGY_BALANCE_TOL}
     p = num["printed"]
     txt = "; ".join(f"{law}: T + V from {n['E_total_start']:.4g} J to {n['E_total_end']:.4g} "
                     f"J (max {n['E_total_max']:.4g} J), {n['status']} at t = {n['t_end']:.4g} "

@@ -70,19 +70,15 @@ def decide_F_alone(cid: str, chk: pst.SymbolicCheck, catch: ClaimResult) -> Clai
         "motivated by this statement")
 
 
-AIM_EXPR = sp.cos(s.psi - sp.atan2(s.y, s.x))
-"""``cos(psi - atan2(y, x))``: positive when the robot is aimed away from the origin."""
-
-
 @claim("prose.s3_heading_aims_away_from_origin",
        lambda session: (_track(session, "corrected"), {k: session.config.initial_state_dict()[k]
                                                         for k in ("x", "y", "psi")},
                         rest(session, "lyapunov.eq34_35", "corrected")))
 def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
                      eq35: ClaimResult) -> ClaimResult:
-    hp = reevaluate(AIM_EXPR, {s.psi: x0["psi"], s.x: x0["x"], s.y: x0["y"]},
-                    double=track.aimed_away_t0)
-    rec = hp.record(">=0")  # "always aiming away": cos(psi - atan2) >= 0
+    # "always aiming away": cos(psi - atan2(y, x)) >= 0 (50 digits)
+    rec = reevaluate(sp.cos(s.psi - sp.atan2(s.y, s.x)), {s.psi: x0["psi"], s.x: x0["x"],
+                     s.y: x0["y"]}, double=track.aimed_away_t0).record(">=0")
     return restate(
         cid, (eq35,), track.aimed_away_t0 >= 0 and track.aimed_away_share == 1.0, False,
         {"holds": "the robot is aimed away from the origin at every sample",
@@ -149,10 +145,9 @@ def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
     if printed_w.nsd and printed_w.positive_definite_V:
         return record(cid, "holds", f"with (36) V dot = {printed_w.vdot} <= 0",
                       evidence=["symbolic"], numbers=num, rests=rests)
-    hp, w = None, printed_w.witness
-    if w:
-        e, ed = pst.HEADING_SYMBOLS
-        hp = reevaluate(printed_w.expr, {e: w["e"], ed: 1.0}, double=w["vdot"]).record("<=0")
+    w = printed_w.witness
+    hp = reevaluate(printed_w.expr, dict(zip(pst.HEADING_SYMBOLS, (w["e"], 1.0), strict=True)),
+                    double=w["vdot"]).record("<=0") if w else None
     return restate(
         cid, rests, False, unit_w.nsd,
         {HAC: f"V_psi > 0 for positive gains, but with (36) as printed and the closed heading "
@@ -181,9 +176,8 @@ def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
     if crossing is None:
         return record(cid, "holds", "no critically damped start crosses the origin",
                       evidence=["symbolic"], numbers=num, rests=(damped, s4))
-    t, lam, s0, s0d = pst.CROSS_SYMBOLS
-    hp = reevaluate(cc.speed_expr, {t: crossing["t_cross"], lam: cc.lam, s0: crossing["s0"],
-                                    s0d: crossing["s0_dot"]},
+    at = (crossing["t_cross"], cc.lam, crossing["s0"], crossing["s0_dot"])  # (t, lam, s0, s0')
+    hp = reevaluate(cc.speed_expr, dict(zip(pst.CROSS_SYMBOLS, at, strict=True)),
                     double=crossing["speed_at_cross"]).record("==0")
     return restate(
         cid, (damped, s4), False, False,
