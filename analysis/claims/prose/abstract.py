@@ -79,8 +79,7 @@ def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult], h: ClaimR
 
 
 @claim("prose.abstract_nonholonomic_planar_base",
-       lambda session: (rest(session, "audit.eq9"),
-                        rest(session, "model.energy_conservation")))
+       lambda session: (rest(session, "audit.eq9"), rest(session, "model.energy_conservation")))
 def decide_planar_base(cid: str, eq9: ClaimResult, conservation: ClaimResult) -> ClaimResult:
     lat = conservation.numbers.get("paper_max_lateral_velocity")
     txt = (f"{eq9.id}: {eq9.verdict} (the constraint (9) is the derived one); {conservation.id}: "
@@ -90,8 +89,7 @@ def decide_planar_base(cid: str, eq9: ClaimResult, conservation: ClaimResult) ->
                    numbers={"max_lateral_velocity": lat}, fallback="changes-the-motion")
 
 
-@claim("prose.abstract_time_invariant_law",
-       lambda session: (pst.law_time_invariance("printed"),))
+@claim("prose.abstract_time_invariant_law", lambda session: (pst.law_time_invariance("printed"),))
 def decide_time_invariant(cid: str, ti: pst.TimeInvariance) -> ClaimResult:
     return record(
         cid, "holds" if ti.time_free else "fails",
@@ -131,9 +129,8 @@ def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
 
 
 @claim("prose.abstract_effectiveness_demonstrated",
-       lambda session: (pc.section4(session, (
-           "bounded|well_posed", "avoids_singularity|well_posed",
-           "heading_converges|well_posed", "swing_up", "upright", "regulation")),))
+       lambda session: (pc.section4(session, ("bounded", "avoids_singularity", "heading_converges",
+                                              "swing_up", "upright", "regulation")),))
 def decide_effectiveness(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
     """``s4``: law -> that law's Section 4 claims (the ones the statement needs)."""
     ends = {law: (rs[0].numbers.get("status"), rs[0].numbers.get("t_end"))

@@ -17,9 +17,8 @@ from analysis.claims import audit, floquet, lqr, lyapunov, registry, roa, simula
 from analysis.claims.registry import EVIDENCE_KINDS, REGISTRY, ClaimResult, Session, register
 
 SECTION = "prose"
-S4_SINGULAR = ("simulate.section4.corrected.avoids_singularity|"
-               "simulate.section4.corrected.well_posed")
-"""The corrected Section 4 run's well-posedness claim (split or not by the simulate topic)."""
+S4_SINGULAR = "simulate.section4.corrected.avoids_singularity"
+"""The corrected Section 4 run's well-posedness claim."""
 HAC = "holds-after-correction"
 OK = ("holds", HAC)
 """Verdicts that count as "the statement is right (possibly after its correction)"."""
@@ -217,15 +216,13 @@ def claim(cid: str, inputs: Callable[[Session], tuple]):
 
 
 def resolve(cid: str, law: str | None = None) -> str:
-    """The registered id that judges ``cid`` for ``law``: ``head.<law>.tail`` or ``cid`` itself
-    (one id checked per law); of alternatives ``"a|b"`` (a renamed claim), the first registered."""
-    for alt in cid.split("|"):
-        if law is not None and "." in alt:
-            head, tail = alt.split(".", 1)
-            if f"{head}.{law}.{tail}" in REGISTRY:
-                return f"{head}.{law}.{tail}"
-        if alt in REGISTRY:
-            return alt
+    """The registered id that judges ``cid`` for ``law``: ``head.<law>.tail``, else ``cid``
+    itself (one id checked per law)."""
+    head, _, tail = cid.partition(".")
+    if law is not None and tail and f"{head}.{law}.{tail}" in REGISTRY:
+        return f"{head}.{law}.{tail}"
+    if cid in REGISTRY:
+        return cid
     raise KeyError(f"no registered claim for {cid!r} (law {law})")
 
 
@@ -246,10 +243,9 @@ def per_law(session: Session, cid: str) -> Pair:
 
 
 def section4(session: Session, kinds: tuple[str, ...]) -> dict[str, list[ClaimResult]]:
-    """Law -> the Section 4 claims of ``kinds`` (``"a|b"``: the first registered of them)."""
-    return {law: list({r.id: r for r in (
-        rest(session, "|".join(f"simulate.section4.{law}.{a}" for a in k.split("|")))
-        for k in kinds)}.values()) for law in ("printed", "corrected")}
+    """Law -> the Section 4 claims of ``kinds``."""
+    return {law: [rest(session, f"simulate.section4.{law}.{k}") for k in kinds]
+            for law in ("printed", "corrected")}
 
 
 def ref(r: ClaimResult) -> str:

@@ -113,8 +113,7 @@ def decide_al(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
         severity_basis="(23)-(30) identify a_l with the forward acceleration")
 
 
-@claim("prose.s3_F_can_realise_al_for_any_kE",
-       lambda session: per_law(session, "lyapunov.eq30"))
+@claim("prose.s3_F_can_realise_al_for_any_kE", lambda session: per_law(session, "lyapunov.eq30"))
 def decide_F_realises_al(cid: str, printed: ClaimResult, corrected: ClaimResult) -> ClaimResult:
     return restate(
         cid, (printed, corrected), printed.verdict == "holds", corrected.verdict in OK,

@@ -150,8 +150,8 @@ def decide_figure(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
         "possible. The suite's reproduction is in the simulate section.")
 
 
-FIGURES = {"prose.s4_fig2_state_evolution": ("bounded|well_posed", "avoids_singularity|well_posed",
-                                             "upright", "regulation"),
+FIGURES = {"prose.s4_fig2_state_evolution": ("bounded", "avoids_singularity", "upright",
+                                             "regulation"),
            "prose.s4_fig3_path_phase_energy": ("swing_up", "regulation")}
 """Figure claim -> the kinds of Section 4 claims its figure shows (:func:`decide_figure`)."""
 for _cid, _kinds in FIGURES.items():

@@ -48,8 +48,7 @@ def decide_pd_regulate(cid: str, s4: pc.Pair, damped: pc.Pair) -> ClaimResult:
         {"inconclusive": f"{dtxt}: the runs stop (bound or singular radius) before the claim "
                          "is decided, and none reaches the origin regulated", "fails": dtxt},
         open_=any(r.verdict == "inconclusive" for r in s4) or "inconclusive" in reg,
-        evidence=["simulated"], more={"fails": ["counterexample"]},
-        severity="changes-a-conclusion",
+        evidence=["simulated"], more={"fails": ["counterexample"]}, severity="changes-a-conclusion",
         severity_basis="no run with the paper's structure reaches the origin")
 
 
@@ -199,18 +198,17 @@ def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
 
 
 @claim("prose.s3_pd_gains_used_satisfy_condition",
-       lambda session: (rest(session, "lyapunov.pd_damping|simulate.pd_gains.damping"),
+       lambda session: (rest(session, "lyapunov.pd_damping"),
                         rest(session, S4_SINGULAR),
                         rest(session, "simulate.critically_damped.corrected.task")))
 def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: ClaimResult
                       ) -> ClaimResult:
     rests = (damping, s4, damped)
     n = damping.numbers
-    zeta = n.get("zeta_range") or [n.get("zeta_min"), (n.get("at_M") or {}).get("zeta")]
-    kv_req = n.get("k_v_for_critical_damping", n.get("k_v_required", float("nan")))
+    zeta = [n.get("zeta_min"), (n.get("at_M") or {}).get("zeta")]
+    kv_req = n.get("k_v_required", float("nan"))
     if damping.verdict == "holds":
-        return record(cid, "holds", f"zeta in {zeta} >= 1", evidence=["symbolic"],
-                      rests=rests)
+        return record(cid, "holds", f"zeta in {zeta} >= 1", evidence=["symbolic"], rests=rests)
     if damping.verdict == "inconclusive":
         return restate(cid, (damping,), False, False, {}, evidence=["symbolic"])
     s_st, d_st = s4.numbers.get("status"), damped.numbers.get("status")
@@ -220,8 +218,7 @@ def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: C
         f"{damping.id}: {damping.summary[:220]}; needs k_v >= "
         f"{kv_req:.4g} N s/m (paper: k_v = {n.get('k_v')})",
         evidence=["symbolic", "simulated"], numbers={"zeta_range": zeta, "k_v_required": kv_req},
-        rests=rests,
-        severity="changes-the-motion" if differ else "cosmetic",
+        rests=rests, severity="changes-the-motion" if differ else "cosmetic",
         severity_basis=(f"corrected law at the paper's gains: {s_st} ({s4.verdict}); with "
                         f"critical gains: {d_st} ({damped.verdict})"))
 
