@@ -2,14 +2,12 @@
 
 Every statement the paper makes in words (abstract, introduction, Sections 3-5; the paper
 has no conclusion section) that the suite can decide is a registered claim ``prose.*``
-whose statement is the paper's own words (quote, section, line).  A prose claim that
-restates claims of other topics decides from their results (called through the
-registry, named in ``numbers["rests_on"]``); the computations no study had are in
-:mod:`analysis.studies.prose` and :mod:`analysis.studies.prose_runs`.  The claims are
-defined here (abstract, introduction), in :mod:`analysis.claims.prose.energy`,
+whose statement is the paper's own words (quote, section, line), decided from the records
+it rests on (:mod:`analysis.claims.prose.common`) and the computations of
+:mod:`analysis.studies.prose` / :mod:`analysis.studies.prose_runs`.  The claims are defined
+here (abstract, introduction), in :mod:`analysis.claims.prose.energy`,
 :mod:`analysis.claims.prose.heading` (Section 3) and :mod:`analysis.claims.prose.experiment`
-(Sections 4-5).  Statements that are literature, opinion or an alias are listed in
-:data:`NOT_REGISTERED`.
+(Sections 4-5); literature, opinion and aliases are listed in :data:`NOT_REGISTERED`.
 """
 
 from __future__ import annotations
@@ -56,14 +54,14 @@ def run_claims(session: Session) -> list[ClaimResult]:
        lambda session: ({f"{law}.{k}": rest(session, f"simulate.section4.{law}.{k}")
                          for law in ("printed", "corrected") for k in ("upright", "regulation")},
                         rest(session, "roa.hybrid.critically_damped")))
-def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
-                                 hybrid_damped: ClaimResult) -> ClaimResult:
-    """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims."""
-    txt, h = pc.listing(s4.values(), lambda r: r.id), hybrid_damped
+def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult], h: ClaimResult
+                                 ) -> ClaimResult:
+    """``s4``: ``"<law>.<kind>"`` -> the Section 4 upright/regulation claims; ``h``: the
+    critically damped hybrid."""
+    txt = pc.listing(s4.values(), lambda r: r.id)
     return restate(
-        cid, (*s4.values(), h),
-        s4["printed.upright"].verdict == "holds" and s4["printed.regulation"].verdict == "holds",
-        h.verdict == "holds",
+        cid, (*s4.values(), h), pc.hold(s4["printed.upright"], s4["printed.regulation"]),
+        pc.hold(h),
         {"holds": "the printed law from the Section 4 start ends upright at the origin",
          HAC: f"{txt}; with the corrected law, critically damped PD gains and a linear catch: "
               f"{h.id} holds ({h.summary[:200]})",
@@ -81,21 +79,17 @@ def decide_swing_up_and_regulate(cid: str, s4: dict[str, ClaimResult],
 
 
 @claim("prose.abstract_nonholonomic_planar_base",
-       lambda session: (rest(session, "audit.eq9"),
-                        rest(session, "model.energy_conservation")))
+       lambda session: (rest(session, "audit.eq9"), rest(session, "model.energy_conservation")))
 def decide_planar_base(cid: str, eq9: ClaimResult, conservation: ClaimResult) -> ClaimResult:
-    rests = (eq9, conservation)
     lat = conservation.numbers.get("paper_max_lateral_velocity")
     txt = (f"{eq9.id}: {eq9.verdict} (the constraint (9) is the derived one); {conservation.id}: "
            f"{conservation.verdict}, max lateral velocity along the 8-state run {lat} m/s")
-    return restate(cid, rests, eq9.verdict == "holds" and conservation.verdict == "holds", False,
+    return restate(cid, (eq9, conservation), pc.hold(eq9, conservation), False,
                    {"holds": txt, "fails": txt}, evidence=["symbolic", "simulated"], terse=True,
-                   numbers={"max_lateral_velocity": lat},
-                   fallback="changes-the-motion")
+                   numbers={"max_lateral_velocity": lat}, fallback="changes-the-motion")
 
 
-@claim("prose.abstract_time_invariant_law",
-       lambda session: (pst.law_time_invariance("printed"),))
+@claim("prose.abstract_time_invariant_law", lambda session: (pst.law_time_invariance("printed"),))
 def decide_time_invariant(cid: str, ti: pst.TimeInvariance) -> ClaimResult:
     return record(
         cid, "holds" if ti.time_free else "fails",
@@ -135,9 +129,8 @@ def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
 
 
 @claim("prose.abstract_effectiveness_demonstrated",
-       lambda session: (pc.section4(session, (
-           "bounded|well_posed", "avoids_singularity|well_posed",
-           "heading_converges|well_posed", "swing_up", "upright", "regulation")),))
+       lambda session: (pc.section4(session, ("bounded", "avoids_singularity", "heading_converges",
+                                              "swing_up", "upright", "regulation")),))
 def decide_effectiveness(cid: str, s4: dict[str, list[ClaimResult]]) -> ClaimResult:
     """``s4``: law -> that law's Section 4 claims (the ones the statement needs)."""
     ends = {law: (rs[0].numbers.get("status"), rs[0].numbers.get("t_end"))
@@ -178,13 +171,10 @@ def decide_almost_all_ic(cid: str, basins: tuple[ClaimResult, ...],
         severity_basis="the basin of the paper's design is (nearly) empty on the sweep maps")
 
 
-def _linear_catch_inputs(session: Session) -> tuple:
-    has = paper_has_catch()
-    hybrid = "roa.hybrid.section4" if has else "roa.hybrid.critically_damped"
-    return has, rest(session, "lqr.linear_catch"), rest(session, hybrid)
-
-
-@claim("prose.intro_linear_catch", _linear_catch_inputs)
+@claim("prose.intro_linear_catch",
+       lambda session: (paper_has_catch(), rest(session, "lqr.linear_catch"),
+                        rest(session, "roa.hybrid.section4" if paper_has_catch()
+                             else "roa.hybrid.critically_damped")))
 def decide_linear_catch(cid: str, has_catch: bool, linear: ClaimResult, hybrid: ClaimResult
                         ) -> ClaimResult:
     """``hybrid``: the hybrid run of the paper's design if it has a catch
@@ -237,13 +227,12 @@ def decide_homoclinic(cid: str, sep: pst.SeparatrixTime, upright_eq: bool,
 @claim("prose.intro_energy_square_lyapunov",
        lambda session: (pc.per_law(session, "lyapunov.eq27"),
                         pc.per_law(session, "simulate.swing_up_only.{law}.energy")))
-def decide_energy_square(cid: str, eq27: tuple[ClaimResult, ClaimResult],
-                         runs_: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
-    """Pairs (printed, corrected): ``lyapunov.eq27`` and ``simulate.swing_up_only.*``."""
+def decide_energy_square(cid: str, eq27: pc.Pair, runs_: pc.Pair) -> ClaimResult:
+    """``lyapunov.eq27`` and ``simulate.swing_up_only.*`` per law."""
     txt = pc.listing((*eq27, *runs_), pc.tagged)
     return restate(
-        cid, (*eq27, *runs_), eq27[0].verdict == "holds" and runs_[0].verdict == "holds",
-        eq27[1].verdict in OK and runs_[1].verdict == "holds",
+        cid, (*eq27, *runs_), pc.hold(eq27[0], runs_[0]),
+        eq27[1].verdict in OK and pc.hold(runs_[1]),
         {"holds": txt, HAC: f"printed law fails, corrected holds: {txt}", "fails": txt},
         evidence=["sampled", "simulated"],
         more={HAC: ["counterexample"], "fails": ["counterexample"]},
@@ -251,13 +240,10 @@ def decide_energy_square(cid: str, eq27: tuple[ClaimResult, ClaimResult],
         only={HAC: {"notes": ["As a statement about [4] it is literature, not decided here."]}})
 
 
-def _not_stabilising_inputs(session: Session) -> tuple:
-    g = dict(session.config.gains, k_p=0.0, k_v=0.0)
-    return (pst.equilibrium_spectrum("corrected", session.config.params, g, "upright"),
-            runs.upright_escape(session.config, "corrected"))
-
-
-@claim("prose.intro_homoclinic_orbit_not_stabilising", _not_stabilising_inputs)
+@claim("prose.intro_homoclinic_orbit_not_stabilising",
+       lambda session: (pst.equilibrium_spectrum("corrected", session.config.params, dict(
+           session.config.gains, k_p=0.0, k_v=0.0), "upright"),
+                        runs.upright_escape(session.config, "corrected")))
 def decide_not_stabilising(cid: str, spec: pst.EquilibriumSpectrum, esc: runs.UprightEscape
                            ) -> ClaimResult:
     ok = spec.max_real > 0

@@ -25,8 +25,7 @@ def _track(session: Session, law: str) -> runs.HeadingTrack:
 @claim("prose.s3_pd_terms_regulate_to_origin",
        lambda session: (per_law(session, "simulate.section4.{law}.regulation"),
                         per_law(session, "simulate.critically_damped.{law}.task")))
-def decide_pd_regulate(cid: str, s4: tuple[ClaimResult, ClaimResult],
-                       damped: tuple[ClaimResult, ClaimResult]) -> ClaimResult:
+def decide_pd_regulate(cid: str, s4: pc.Pair, damped: pc.Pair) -> ClaimResult:
     """``s4`` = Section 4 regulation (printed, corrected); ``damped`` = critically damped."""
     rests = (*s4, *damped)
     if s4[0].verdict == "holds":
@@ -49,8 +48,7 @@ def decide_pd_regulate(cid: str, s4: tuple[ClaimResult, ClaimResult],
         {"inconclusive": f"{dtxt}: the runs stop (bound or singular radius) before the claim "
                          "is decided, and none reaches the origin regulated", "fails": dtxt},
         open_=any(r.verdict == "inconclusive" for r in s4) or "inconclusive" in reg,
-        evidence=["simulated"], more={"fails": ["counterexample"]},
-        severity="changes-a-conclusion",
+        evidence=["simulated"], more={"fails": ["counterexample"]}, severity="changes-a-conclusion",
         severity_basis="no run with the paper's structure reaches the origin")
 
 
@@ -71,22 +69,15 @@ def decide_F_alone(cid: str, chk: pst.SymbolicCheck, catch: ClaimResult) -> Clai
         "motivated by this statement")
 
 
-AIM_EXPR = sp.cos(s.psi - sp.atan2(s.y, s.x))
-"""``cos(psi - atan2(y, x))``: positive when the robot is aimed away from the origin."""
-
-
-def _aims_away_inputs(session: Session) -> tuple:
-    x8 = session.config.initial_state_dict()
-    return (_track(session, "corrected"), {k: x8[k] for k in ("x", "y", "psi")},
-            rest(session, "lyapunov.eq34_35", "corrected"))
-
-
-@claim("prose.s3_heading_aims_away_from_origin", _aims_away_inputs)
+@claim("prose.s3_heading_aims_away_from_origin",
+       lambda session: (_track(session, "corrected"), {k: session.config.initial_state_dict()[k]
+                                                        for k in ("x", "y", "psi")},
+                        rest(session, "lyapunov.eq34_35", "corrected")))
 def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
                      eq35: ClaimResult) -> ClaimResult:
-    hp = reevaluate(AIM_EXPR, {s.psi: x0["psi"], s.x: x0["x"], s.y: x0["y"]},
-                    double=track.aimed_away_t0)
-    rec = hp.record(">=0")  # "always aiming away": cos(psi - atan2) >= 0
+    # "always aiming away": cos(psi - atan2(y, x)) >= 0 (50 digits)
+    rec = reevaluate(sp.cos(s.psi - sp.atan2(s.y, s.x)), {s.psi: x0["psi"], s.x: x0["x"],
+                     s.y: x0["y"]}, double=track.aimed_away_t0).record(">=0")
     return restate(
         cid, (eq35,), track.aimed_away_t0 >= 0 and track.aimed_away_share == 1.0, False,
         {"holds": "the robot is aimed away from the origin at every sample",
@@ -114,13 +105,10 @@ def decide_aims_away(cid: str, track: runs.HeadingTrack, x0: dict[str, float],
 @claim("prose.s3_heading_converges_asymptotically",
        lambda session: (per_law(session, "lyapunov.eq39"), per_law(session, "lyapunov.eq38"),
                         _track(session, "corrected")))
-def decide_heading(cid: str, eq39: tuple[ClaimResult, ClaimResult],
-                   eq38: tuple[ClaimResult, ClaimResult],
-                   track: runs.HeadingTrack) -> ClaimResult:
+def decide_heading(cid: str, eq39: pc.Pair, eq38: pc.Pair, track: runs.HeadingTrack) -> ClaimResult:
     rests, exact = (*eq39, *eq38), track.closed_form_max_dev <= HEADING_TOL
     return restate(
-        cid, rests, eq39[0].verdict == "holds" and eq38[0].verdict == "holds",
-        eq39[1].verdict in OK and exact,
+        cid, rests, pc.hold(eq39[0], eq38[0]), eq39[1].verdict in OK and exact,
         {"holds": "V_psi dot <= 0 and LaSalle hold for the printed law",
          HAC: f"printed law: {eq38[0].id} {eq38[0].verdict}, {eq39[0].id} {eq39[0].verdict}; "
               f"corrected law: the heading error follows e'' + k_psidot e' + k_psi e = 0 "
@@ -144,14 +132,11 @@ def decide_heading(cid: str, eq39: tuple[ClaimResult, ClaimResult],
                "orientation asymptotically converges'); it is judged here once."])
 
 
-def _vpsi_inputs(session: Session) -> tuple:
-    rests = (rest(session, "lyapunov.eq36_37", "corrected"),
-             rest(session, "lyapunov.eq38", "corrected"))
-    return (pst.heading_lyapunov_rate(session.config.gains, "k_psidot"),
-            pst.heading_lyapunov_rate(session.config.gains, "1"), rests)
-
-
-@claim("prose.s3_Vpsi_for_positive_gains", _vpsi_inputs)
+@claim("prose.s3_Vpsi_for_positive_gains",
+       lambda session: (pst.heading_lyapunov_rate(session.config.gains, "k_psidot"),
+                        pst.heading_lyapunov_rate(session.config.gains, "1"),
+                        (rest(session, "lyapunov.eq36_37", "corrected"),
+                         rest(session, "lyapunov.eq38", "corrected"))))
 def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
                 rests: tuple[ClaimResult, ...]) -> ClaimResult:
     num = {"vdot_with_36": printed_w.vdot, "vdot_unit_weight": unit_w.vdot,
@@ -159,10 +144,9 @@ def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
     if printed_w.nsd and printed_w.positive_definite_V:
         return record(cid, "holds", f"with (36) V dot = {printed_w.vdot} <= 0",
                       evidence=["symbolic"], numbers=num, rests=rests)
-    hp, w = None, printed_w.witness
-    if w:
-        e, ed = pst.HEADING_SYMBOLS
-        hp = reevaluate(printed_w.expr, {e: w["e"], ed: 1.0}, double=w["vdot"]).record("<=0")
+    w = printed_w.witness
+    hp = reevaluate(printed_w.expr, dict(zip(pst.HEADING_SYMBOLS, (w["e"], 1.0), strict=True)),
+                    double=w["vdot"]).record("<=0") if w else None
     return restate(
         cid, rests, False, unit_w.nsd,
         {HAC: f"V_psi > 0 for positive gains, but with (36) as printed and the closed heading "
@@ -191,9 +175,8 @@ def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
     if crossing is None:
         return record(cid, "holds", "no critically damped start crosses the origin",
                       evidence=["symbolic"], numbers=num, rests=(damped, s4))
-    t, lam, s0, s0d = pst.CROSS_SYMBOLS
-    hp = reevaluate(cc.speed_expr, {t: crossing["t_cross"], lam: cc.lam, s0: crossing["s0"],
-                                    s0d: crossing["s0_dot"]},
+    at = (crossing["t_cross"], cc.lam, crossing["s0"], crossing["s0_dot"])  # (t, lam, s0, s0')
+    hp = reevaluate(cc.speed_expr, dict(zip(pst.CROSS_SYMBOLS, at, strict=True)),
                     double=crossing["speed_at_cross"]).record("==0")
     return restate(
         cid, (damped, s4), False, False,
@@ -215,18 +198,17 @@ def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
 
 
 @claim("prose.s3_pd_gains_used_satisfy_condition",
-       lambda session: (rest(session, "lyapunov.pd_damping|simulate.pd_gains.damping"),
+       lambda session: (rest(session, "lyapunov.pd_damping"),
                         rest(session, S4_SINGULAR),
                         rest(session, "simulate.critically_damped.corrected.task")))
 def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: ClaimResult
                       ) -> ClaimResult:
     rests = (damping, s4, damped)
     n = damping.numbers
-    zeta = n.get("zeta_range") or [n.get("zeta_min"), (n.get("at_M") or {}).get("zeta")]
-    kv_req = n.get("k_v_for_critical_damping", n.get("k_v_required", float("nan")))
+    zeta = [n.get("zeta_min"), (n.get("at_M") or {}).get("zeta")]
+    kv_req = n.get("k_v_required", float("nan"))
     if damping.verdict == "holds":
-        return record(cid, "holds", f"zeta in {zeta} >= 1", evidence=["symbolic"],
-                      rests=rests)
+        return record(cid, "holds", f"zeta in {zeta} >= 1", evidence=["symbolic"], rests=rests)
     if damping.verdict == "inconclusive":
         return restate(cid, (damping,), False, False, {}, evidence=["symbolic"])
     s_st, d_st = s4.numbers.get("status"), damped.numbers.get("status")
@@ -236,8 +218,7 @@ def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: C
         f"{damping.id}: {damping.summary[:220]}; needs k_v >= "
         f"{kv_req:.4g} N s/m (paper: k_v = {n.get('k_v')})",
         evidence=["symbolic", "simulated"], numbers={"zeta_range": zeta, "k_v_required": kv_req},
-        rests=rests,
-        severity="changes-the-motion" if differ else "cosmetic",
+        rests=rests, severity="changes-the-motion" if differ else "cosmetic",
         severity_basis=(f"corrected law at the paper's gains: {s_st} ({s4.verdict}); with "
                         f"critical gains: {d_st} ({damped.verdict})"))
 
