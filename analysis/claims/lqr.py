@@ -11,18 +11,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.claims.registry import ClaimResult, Session, record, register
+from analysis.claims.registry import ClaimResult, record, register
 from analysis.config import Config, reproduce_command
 from analysis.numerics.exact import lyapunov_certificate
 from analysis.studies.lqr import LQRAnalysis, analyse
 from models.dynamics import MINIMAL_STATE
 
-SECTION_KEY = "lqr"
 LINEAR_CATCH_ID = "lqr.linear_catch"
 ALIGNMENT_TOL = 1e-9
 """The uncontrollable direction counts as sideways if ``|u . lateral| > 1 - ALIGNMENT_TOL``."""
 UNSTABLE_TOL = 1e-9
 """A closed-loop eigenvalue with real part above this is unstable."""
+LYAPUNOV_FIELDS = ("ok", "method", "min_pivot_P", "min_pivot_Q", "reason")
+"""The fields of a :class:`~analysis.numerics.exact.LyapunovCertificate` in a record."""
 REASONS: dict[str, str] = {
     "summary": "Linearised at the upright equilibrium the plant has controllability rank "
                "{rank} of {n} (every heading checked: {ranks}){sideways}; {why}.{restricted}",
@@ -52,25 +53,13 @@ NOTES = ("The Brockett gap is computed by bounded least squares on |f(x,u) - tar
 """The notes of every ``lqr.linear_catch`` record."""
 
 
-@register(LINEAR_CATCH_ID, ("16", "17", "18", "19"), "Once the states come close to the "
-          "desired (upright, at the origin) states, a linear controller takes over and "
-          "stabilises the system (Introduction).", SECTION_KEY)
-def check_linear_catch(session: Session) -> ClaimResult:
-    """``lqr.linear_catch`` for the session's config (the study is the same in quick mode)."""
-    return decide_linear_catch(analyse(session.config), session.config)
-
-
 def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
-    """Verdict of ``lqr.linear_catch`` from the LQR study ``an`` of ``config``.
-
-    * fully controllable (rank ``n`` at the reported heading and at every heading checked):
-      ``holds`` if the closed loop ``A - B K7`` of the design is certified Hurwitz (exact
-      Lyapunov inequality), ``fails`` if it has an eigenvalue with positive real part;
-    * rank ``< n`` with every uncontrollable direction the sideways offset:
-      ``holds-after-correction`` (restricted claim) if the closed loop of the controllable
-      coordinates ``Ac - Bc K`` is certified Hurwitz, ``fails`` if it is unstable;
-    * otherwise ``inconclusive``, with the reason.
-    """
+    """Verdict of ``lqr.linear_catch`` from the LQR study ``an`` of ``config``: ``fails`` if
+    the closed loop is unstable; if fully controllable (rank ``n`` at the reported heading and
+    at every heading checked) ``holds`` when ``A - B K7`` is certified Hurwitz (exact Lyapunov
+    inequality); with every uncontrollable direction the sideways offset,
+    ``holds-after-correction`` (restricted claim) when ``Ac - Bc K`` of the controllable
+    coordinates is; else ``inconclusive`` with the reason."""
     n = int(an.lin.A.shape[0])
     unc = an.uncontrollable_directions[0] if an.uncontrollable_directions else None
     full = an.ctrb.rank == n and all(h.rank == n for h in an.headings)
@@ -91,8 +80,7 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
     numbers = {"controllability_rank": an.ctrb.rank, "n": n, "fully_controllable": full,
                "fd_error": an.lin.fd_error, "riccati_residual": an.design.riccati_residual,
                "max_real_closed_loop": max_re, "closed_loop_dimension": int(Acl.shape[0]),
-               "lyapunov_certificate": {k: getattr(lyap, k) for k in (
-                   "ok", "method", "min_pivot_P", "min_pivot_Q", "reason")},
+               "lyapunov_certificate": {k: getattr(lyap, k) for k in LYAPUNOV_FIELDS},
                "headings_checked": [h.heading for h in an.headings],
                "heading_ranks": [h.rank for h in an.headings]}
     severity = correction = None
@@ -135,3 +123,9 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
 def decide(an: LQRAnalysis, config: Config) -> list[ClaimResult]:
     """Every claim of the ``lqr`` topic from one study result (report and CLI use this)."""
     return [decide_linear_catch(an, config)]
+
+
+register(LINEAR_CATCH_ID, ("16", "17", "18", "19"), "Once the states come close to the desired "
+         "(upright, at the origin) states, a linear controller takes over and stabilises the "
+         "system (Introduction).", "lqr")(
+    lambda s: decide_linear_catch(analyse(s.config), s.config))  # quick mode: the same study

@@ -6,7 +6,7 @@
   for the plant with ``M, m, J, l`` off by up to ``[roa] robust_box`` (sampled);
 * ``roa.hybrid.section4`` / ``roa.hybrid.critically_damped`` -- swing-up plus the linear catch
   ends upright at the origin from the Section 4 start with the paper's gains / with ``k_v``
-  critically damped (decided by the run outcomes: :func:`_run_verdict`).
+  critically damped (decided by the run outcomes: :func:`_hybrid_record`).
 
 Each claim is a row of :data:`CLAIMS`; a study that raises one of :data:`CHECK_ERRORS` makes
 its claims ``inconclusive`` with the error as the reason (no traceback reaches the user).
@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
+from analysis.claims.lqr import LYAPUNOV_FIELDS, UNSTABLE_TOL
 from analysis.claims.registry import ClaimResult, Session, record, register
 from analysis.config import Config, reproduce_command
 from analysis.config.sections.hybrid import HybridSettings
@@ -29,13 +30,10 @@ from analysis.studies import roa as roa_study
 from analysis.studies.roa import HybridRun, ROAAnalysis
 from analysis.studies.roa.robust import ROBUST_PARAMS, Robustness
 
-SECTION_KEY = "roa"
 CATCH_REGION_ID = "roa.catch_region"
 ROBUST_ID = "roa.catch_robustness"
 SECTION4_ID = "roa.hybrid.section4"
 DAMPED_ID = "roa.hybrid.critically_damped"
-UNSTABLE_TOL = 1e-9
-"""A linearised closed-loop eigenvalue with real part above this is unstable."""
 CHECK_ERRORS = (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError)
 """Failures of a method (solver, singular factor) that make a check ``inconclusive``."""
 
@@ -117,7 +115,7 @@ REASONS: dict[str, str] = {
     "robust.forward": " The forward certificate (level {rho:.4g}, {ratio:.3g} x the coupled "
                       "one) shows no sampled violation up to +-{clean:g} %{first}.",
     "robust.forward.first": ", the first on {label}",
-    # roa.hybrid.*: the verdict of the runs (:func:`_run_verdict`), then each run
+    # roa.hybrid.*: the verdict of the runs (:func:`_hybrid_record`), then each run
     "run.escaped": "a run escapes in finite time ({message})",
     "run.off_goal": "a run decided at its end state does not end upright at the origin",
     "run.stopped": "the run stopped ({status}: {message}) at t = {t_end:.4g} s for a numerical "
@@ -133,8 +131,8 @@ REASONS: dict[str, str] = {
     "damped.run": "{label}: {status}, {caught}, final distance {final_distance_to_origin:.3g} m, "
                   "sideways offset {sideways_offset:.3g} m",
 }
-"""Reason code -> the template of a summary or of one of its parts (the values come with the
-code; a part that may be left out is a template of its own)."""
+"""Reason code -> the template of a summary or of one of its parts (an optional part has one
+of its own)."""
 
 
 def _say(code: str, **values: Any) -> str:
@@ -161,16 +159,11 @@ def _sos_text(cert, err: str) -> str:
 
 
 def decide_catch_region(an: ROAAnalysis | BaseException, config: Config) -> ClaimResult:
-    """``roa.catch_region`` from the ROA study (an existence claim).
-
-    ``holds`` if the closed loop of the full ``z`` linearised at the upright equilibrium is
-    certified Hurwitz (exact Lyapunov inequality: by Lyapunov's indirect method a region of
-    attraction exists), no simulated start inside an SOS-certified set diverged and some
-    simulated level converged; ``fails`` if the linearisation has an eigenvalue with positive
-    real part (the equilibrium is unstable) and no simulated level converged (the diverging
-    start is the counterexample); otherwise, and when the study raised (``an`` is then the
-    exception), ``inconclusive`` with the reason.
-    """
+    """``roa.catch_region`` from the ROA study (an existence claim) or the exception it raised
+    (``inconclusive``): ``holds`` if the linearised closed loop of the full ``z`` is certified
+    Hurwitz (a region exists by Lyapunov's indirect method), some simulated level converged
+    and no simulated start inside an SOS-certified set diverged; ``fails`` if the equilibrium
+    is unstable and no simulated level converged; else ``inconclusive`` with the reasons."""
     repro = reproduce_command("roa", config, "--json")
     if isinstance(an, BaseException):
         return record(CATCH_REGION_ID, verdict="inconclusive",
@@ -185,8 +178,7 @@ def decide_catch_region(an: ROAAnalysis | BaseException, config: Config) -> Clai
     slices = [sl.summary() for sl in an.slices]
     slice_div = sum(sm["certified_diverged"] for sm in slices)
     sim_levels = [r.simulated.rho for r in (fw, co)]
-    sim_ok = any(math.isfinite(x) and x > 0 for x in sim_levels) or any(
-        math.isinf(x) for x in sim_levels)
+    sim_ok = any(x > 0 or math.isinf(x) for x in sim_levels)
     evidence = ["sampled", "simulated"]
     if unstable and not sim_ok:
         verdict = "fails"
@@ -223,8 +215,7 @@ def decide_catch_region(an: ROAAnalysis | BaseException, config: Config) -> Clai
                "coupled_rho_sampled": co.sampled.rho, "coupled_rho_simulated": co.simulated.rho,
                "n_samples": fw.sampled.n_samples, "n_simulated_starts": fw.simulated.n_starts,
                "linear_max_real": lin_max, "linear_certificate": None if lin is None else {
-                   "ok": lin.ok, "method": lin.method, "min_pivot_P": lin.min_pivot_P,
-                   "min_pivot_Q": lin.min_pivot_Q, "reason": lin.reason},
+                   k: getattr(lin, k) for k in LYAPUNOV_FIELDS},
                "inside_certified_diverged": inside_div,
                "slices": slices, "slice_certified_diverged": slice_div,
                "run_outcomes": {r.sub.name: r.run_outcomes for r in (fw, co)}
@@ -252,14 +243,11 @@ def decide_catch_region(an: ROAAnalysis | BaseException, config: Config) -> Clai
 
 def decide_catch_robustness(rob: dict[str, Robustness] | BaseException, config: Config,
                             box: float | None = None) -> ClaimResult:
-    """``roa.catch_robustness`` from :func:`analysis.studies.roa.robustness_study`.
-
-    ``holds`` (sampled) if no sample of the coupled certified set shows ``Vdot >= 0`` on any
-    perturbed plant up to ``+-box`` (``[roa] robust_box`` unless given; one at a time and the
-    corners); ``fails`` with the violating state (the smallest scaling's, smallest ``V``) if
-    one does; ``inconclusive`` without a coupled certificate or when the study raised.  The
-    forward certificate's measurement is reported alongside.
-    """
+    """``roa.catch_robustness`` from :func:`analysis.studies.roa.robustness_study` or the
+    exception it raised (``inconclusive``): ``holds`` (sampled) if no sample of the coupled
+    certified set shows ``Vdot >= 0`` on a plant perturbed up to ``+-box`` (``[roa]
+    robust_box`` unless given); ``fails`` with the first violation (smallest scaling, then
+    smallest ``V``) if one does; ``inconclusive`` without a coupled certificate."""
     repro = reproduce_command("roa", config, "--json")
     if isinstance(rob, BaseException):
         return record(ROBUST_ID, verdict="inconclusive", **_failed(rob, repro, "sampled", "lqr"))
@@ -315,83 +303,66 @@ def _outcome_of(o: dict) -> str:
     return (o.get("run") or {}).get("outcome", "numerical")
 
 
-def _fails(o: dict) -> bool:
-    """A run that fails the claim: an escape, or decided at its end state off the goal."""
-    return _outcome_of(o) == "escaped" or (
-        _outcome_of(o) in ("horizon", "reached") and not o["ends_upright_at_origin"])
-
-
-class RunVerdict(NamedTuple):
-    """The verdict of hybrid runs (:func:`_run_verdict`) and its words."""
-
-    verdict: str
-    why: str
-
-
-def _run_verdict(outcomes: list[dict]) -> RunVerdict:
-    """The verdict of hybrid runs and its words (:data:`REASONS` ``run.*``) by the outcomes of
-    :mod:`analysis.simulation.outcome`: ``fails`` if a run escapes in finite time (a bound or
-    the heading singularity at speed, confirmed past the stop) or a run decided at its end
-    state (horizon, or reached early) does not end upright at the origin; else
-    ``inconclusive`` if a run stopped for a numerical reason (step size, budget, the switch
-    cap, an unconfirmed escape candidate); else ``holds``."""
+def _hybrid_record(cid: str, outcomes: list[dict], summary: Callable[[str], str],
+                   **fields: Any) -> ClaimResult:
+    """The record of a ``roa.hybrid.*`` claim, decided by its runs' ``outcomes`` (of
+    :mod:`analysis.simulation.outcome`; ``summary`` of the verdict's words, :data:`REASONS`
+    ``run.*``): ``fails`` if a run escapes in finite time (a bound or the heading singularity
+    at speed, confirmed past the stop) or a run decided at its end state (horizon, or reached
+    early) does not end upright at the origin, ``changes-the-motion`` with the first such run
+    as its basis; else ``inconclusive`` if a run stopped for a numerical reason (step size,
+    budget, the switch cap, an unconfirmed escape candidate); else ``holds``."""
     escaped = [o for o in outcomes if _outcome_of(o) == "escaped"]
-    if escaped:
-        return RunVerdict("fails", _say("run.escaped", message=escaped[0]["run"]["message"]))
-    if any(_fails(o) for o in outcomes):
-        return RunVerdict("fails", _say("run.off_goal"))
+    failing = [o for o in outcomes if _outcome_of(o) == "escaped" or (
+        _outcome_of(o) in ("horizon", "reached") and not o["ends_upright_at_origin"])]
     stopped = [o for o in outcomes if _outcome_of(o) == "numerical"]
-    if stopped:
+    if escaped:
+        verdict = "fails"
+        why = _say("run.escaped", message=escaped[0]["run"]["message"])
+    elif failing:
+        verdict = "fails"
+        why = _say("run.off_goal")
+    elif stopped:
         o = stopped[0]
-        return RunVerdict("inconclusive", _say(
-            "run.stopped", status=o["status"], message=o["message"], t_end=o["t_end"],
-            why=o["run"]["message"] if o.get("run") else "no outcome"))
-    return RunVerdict("holds", _say("run.holds"))
-
-
-def _hybrid_record(cid: str, outcomes: list[dict], *, verdict: str, **fields: Any
-                   ) -> ClaimResult:
-    """The record of a ``roa.hybrid.*`` claim whose runs' ``outcomes`` gave ``verdict``
-    (:func:`_run_verdict`): a ``fails`` is ``changes-the-motion`` with the first failing run as
-    its basis and ``counterexample`` evidence."""
-    fails = verdict == "fails"
-    if fails:
-        o = next(o for o in outcomes if _fails(o))
+        verdict = "inconclusive"
+        why = _say("run.stopped", status=o["status"], message=o["message"], t_end=o["t_end"],
+                   why=o["run"]["message"] if o.get("run") else "no outcome")
+    else:
+        verdict = "holds"
+        why = _say("run.holds")
+    if failing:
+        o = failing[0]
         fields["numbers"]["severity_basis"] = {
             "final_distance_to_origin": o["final_distance_to_origin"],
             "ends_upright_at_origin": o["ends_upright_at_origin"],
             "switch_time": o["switch_time"], "run_outcome": _outcome_of(o),
             "effect": "the simulated motion does not end upright at the origin"}
-    return record(cid, verdict=verdict, severity="changes-the-motion" if fails else None,
-                  evidence=["simulated"] + (["counterexample"] if fails else []), **fields)
+    return record(cid, verdict=verdict, summary=summary(why),
+                  severity="changes-the-motion" if failing else None,
+                  evidence=["simulated"] + (["counterexample"] if failing else []), **fields)
 
 
 def decide_hybrid_section4(runs: list[HybridRun] | BaseException, config: Config
                            ) -> ClaimResult:
     """``roa.hybrid.section4`` from the paper-gains runs of
-    :func:`analysis.studies.roa.section4_runs` (:func:`_run_verdict`), or the exception of
+    :func:`analysis.studies.roa.section4_runs` (:func:`_hybrid_record`), or the exception of
     computing them (``inconclusive``)."""
     repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, BaseException):
-        verdict = "inconclusive"
-        return record(SECTION4_ID, verdict=verdict, **_failed(runs, repro, "simulated"))
+        return record(SECTION4_ID, verdict="inconclusive", **_failed(runs, repro, "simulated"))
     paper = [r for r in runs if r.gains_label == "paper"]
     main = paper[0]
     lv = main.result.levels
-    outcomes = [r.outcome for r in paper]
-    decided = _run_verdict(outcomes)
-    verdict = decided.verdict
-    why = decided.why
     numbers = {"rho_in": lv.rho_in, "rho_out": lv.rho_out, "levels_source": lv.source,
                "runs": {r.label: {k: r.outcome[k] for k in (
                    "status", "t_end", "switch_time", "n_switches", "sideways_offset",
                    "final_distance_to_origin", "final_heading")} | {
                    "peak_tau_l": r.outcome["peak_tau_l"]["abs"],
                    "peak_tau_r": r.outcome["peak_tau_r"]["abs"]} for r in paper},
-               "run": [o["run"] for o in outcomes]}
+               "run": [r.outcome["run"] for r in paper]}
     return _hybrid_record(
-        SECTION4_ID, outcomes, verdict=verdict, numbers=numbers, reproduce=repro,
-        summary=_say("section4", why=why[0].upper() + why[1:], runs="; ".join(
+        SECTION4_ID, [r.outcome for r in paper], numbers=numbers, reproduce=repro,
+        summary=lambda why: _say("section4", why=why[0].upper() + why[1:], runs="; ".join(
             _say("section4.run", label=r.label, caught=_caught(r.outcome),
                  ends=_say("ends" if r.outcome["ends_upright_at_origin"] else "ends.not"),
                  **r.outcome) for r in paper)),
@@ -403,24 +374,20 @@ def decide_hybrid_critically_damped(runs: list[HybridRun] | BaseException, confi
                                     ) -> ClaimResult:
     """``roa.hybrid.critically_damped`` from the first non-paper-gains run of
     :func:`analysis.studies.roa.section4_runs` (the configured swing-up law;
-    :func:`_run_verdict`), the other law's run reported; or the exception of computing them
+    :func:`_hybrid_record`), the other law's run reported; or the exception of computing them
     (``inconclusive``)."""
     repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, BaseException):
-        verdict = "inconclusive"
-        return record(DAMPED_ID, verdict=verdict, **_failed(runs, repro, "simulated"))
+        return record(DAMPED_ID, verdict="inconclusive", **_failed(runs, repro, "simulated"))
     damped = [r for r in runs if r.gains_label != "paper"]
     dm = damped[0]
-    decided = _run_verdict([dm.outcome])
-    verdict = decided.verdict
-    why = decided.why
     numbers = {r.label: {k: r.outcome[k] for k in (
         "status", "switch_time", "final_distance_to_origin", "sideways_offset",
         "final_heading", "ends_upright_at_origin")} for r in damped}
     numbers["run"] = [r.outcome["run"] for r in damped]
     return _hybrid_record(
-        DAMPED_ID, [dm.outcome], verdict=verdict, numbers=numbers,
-        summary=_say("damped", label=dm.label, why=why, runs="; ".join(
+        DAMPED_ID, [dm.outcome], numbers=numbers,
+        summary=lambda why: _say("damped", label=dm.label, why=why, runs="; ".join(
             _say("damped.run", label=r.label, caught=_caught(r.outcome), **r.outcome)
             for r in damped)),
         witness={"final_state": dm.outcome["final_state"]},
@@ -486,5 +453,5 @@ def _study(study: Callable[[Config, bool], Any], session: Session) -> Any:
 
 
 for _cid, _eqs, _kind, _stmt, _run_study, _decide in CLAIMS:
-    register(_cid, _eqs, _stmt, SECTION_KEY, kind=_kind)(
+    register(_cid, _eqs, _stmt, "roa", kind=_kind)(
         lambda s, st=_run_study, d=_decide: d(_study(st, s), s.config))

@@ -24,7 +24,6 @@ from analysis.config.names import GAIN_NAMES, STATE_NAMES
 from analysis.studies.sweep import SweepStudy, report_study
 from analysis.studies.sweep.basins import TIGHT, Recheck
 
-SECTION = "sweep"
 SUCCESS_THRESHOLD = 0.95
 """Success rate at or above which 'from almost all initial conditions' counts as holding."""
 REASONS: dict[str, str] = {
@@ -110,13 +109,12 @@ def _run(r: Recheck | None) -> list[dict[str, Any]]:
 
 def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: bool,
                   corrected: bool, threshold: float = SUCCESS_THRESHOLD) -> tuple[str, str]:
-    """Verdict of a basin claim from its counts (``n`` starts, ``n_success`` successes,
-    ``n_undecided`` runs the simulation did not decide), and the reason: ``inconclusive`` on
-    an empty map; ``holds`` (``holds-after-correction`` if ``corrected``: the law is not the
-    printed one) when at least ``threshold`` of the starts are a success; ``inconclusive``
-    when the undecided runs counted as successes would reach it, or when the witness does
-    not keep its outcome under the tight integrator (not ``witness_consistent``); else
-    ``fails``."""
+    """Verdict of a basin claim and its reason from the counts (``n`` starts, ``n_success``
+    successes, ``n_undecided`` runs not decided): ``holds`` (``holds-after-correction`` if
+    ``corrected``: not the printed law) when at least ``threshold`` of the starts succeed;
+    ``inconclusive`` on an empty map, when the undecided runs counted as successes would reach
+    it, or when the witness changes its outcome under the tight integrator (not
+    ``witness_consistent``); else ``fails``."""
     if n == 0:
         return "inconclusive", _say("basin.empty")
     if n_success / n >= threshold:
@@ -131,9 +129,8 @@ def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: 
 def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
     """Verdict of ``sweep.basin.<controller>`` from the study's map and its re-checks
     (:func:`basin_verdict`; undecided: not caught within the horizon, and every numerical stop
-    of :mod:`analysis.simulation.outcome`, an unconfirmed escape too).  A ``fails`` is
-    ``changes-the-motion`` when the base start (the Section 4 experiment) is no success under
-    the tight integrator, else ``changes-a-conclusion``.  ``KeyError`` if the study has no
+    of :mod:`analysis.simulation.outcome`, an unconfirmed escape too; the severity of a
+    ``fails``: the ``rule`` of its ``severity_basis``).  ``KeyError`` if the study has no
     ``theta`` map of ``controller`` with the paper's gains."""
     ctx, m, chk = study.ctx, study.basin_maps()[controller], study.map_checks[controller]
     s, oc = m.summary, chk.outcome_counts()
@@ -304,5 +301,5 @@ CLAIMS = (
 each is checked on the report's sweep study (:func:`report_study`)."""
 
 for _cid, _eqs, _kind, _stmt, _decide in CLAIMS:
-    register(_cid, _eqs, _stmt, SECTION, kind=_kind)(
+    register(_cid, _eqs, _stmt, "sweep", kind=_kind)(
         lambda s, d=_decide: d(report_study(s.config, s.quick), reproduce(s.config, s.quick)))
