@@ -373,9 +373,8 @@ def decide_hybrid_section4(runs: list[HybridRun] | BaseException, config: Config
 def decide_hybrid_critically_damped(runs: list[HybridRun] | BaseException, config: Config
                                     ) -> ClaimResult:
     """``roa.hybrid.critically_damped`` from the first non-paper-gains run of
-    :func:`analysis.studies.roa.section4_runs` (the configured swing-up law;
-    :func:`_hybrid_record`), the other law's run reported; or the exception of computing them
-    (``inconclusive``)."""
+    :func:`analysis.studies.roa.section4_runs` (the configured swing-up law; the other law's
+    run reported; :func:`_hybrid_record`) or the exception of computing them (``inconclusive``)."""
     repro = reproduce_command("simulate", config, "--law hybrid")
     if isinstance(runs, BaseException):
         return record(DAMPED_ID, verdict="inconclusive", **_failed(runs, repro, "simulated"))

@@ -227,10 +227,9 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                    "peak_wheel_torque": res.peak_wheel_torque[i].tolist(),
                    "integrator": _tolerances(st),
                    "tight_recheck": {**rc.as_dict(), "success_within_torque_bound": tight_ok}}
-    rate = v.rate
     n_validate = int(v.starts.shape[0])
     paper = t.validation["paper"]["success_within_torque_bound"]
-    verdict, reason = tuned_verdict(n_validate, paper, rate)
+    verdict, reason = tuned_verdict(n_validate, paper, v.rate)
     correction = None
     if verdict == "holds-after-correction":
         correction = {"kind": "tuned gains", "text": _say(
@@ -242,12 +241,12 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
     return record(
         "sweep.tuned_hybrid", verdict=verdict,
         summary=_say("tuned", law=ctx.swing_law, n_starts=t.settings.get("n_starts"),
-                     pct=100 * rate, n=n_validate, t_final=st.t_final,
+                     pct=100 * v.rate, n=n_validate, t_final=st.t_final,
                      torque_bound=st.torque_bound, paper=100 * paper, reason=reason,
                      robust=_say("tuned.robust", error=100 * rob["error"],
                                  success=100 * rob["robust_success"], worst_set=rob["worst_set"],
                                  worst=100 * rob["worst"]) if rob else ""),
-        numbers={"validation_success_within_torque_bound": rate, "paper_gains_rate": paper,
+        numbers={"validation_success_within_torque_bound": v.rate, "paper_gains_rate": paper,
                  "n_validate": n_validate, "tuned_gains": t.gains, "rho_in": t.rho_in,
                  "rho_out": ctx.hysteresis * t.rho_in, "threshold": SUCCESS_THRESHOLD,
                  "torque_bound": st.torque_bound, "objective": t.objective,
@@ -297,8 +296,7 @@ CLAIMS = (
      "system upright at the origin from almost all initial conditions -- with gains chosen "
      "for it.", decide_tuned),
 )
-"""Id, equations, kind, statement and decide ``(report study, reproduce)`` of every claim;
-each is checked on the report's sweep study (:func:`report_study`)."""
+"""Id, equations, kind, statement and decide ``(report study, reproduce)`` of every claim."""
 
 for _cid, _eqs, _kind, _stmt, _decide in CLAIMS:
     register(_cid, _eqs, _stmt, "sweep", kind=_kind)(
