@@ -245,9 +245,9 @@ def decide_catch_robustness(rob: dict[str, Robustness] | BaseException, config: 
                             box: float | None = None) -> ClaimResult:
     """``roa.catch_robustness`` from :func:`analysis.studies.roa.robustness_study` or the
     exception it raised (``inconclusive``): ``holds`` (sampled) if no sample of the coupled
-    certified set shows ``Vdot >= 0`` on a plant perturbed up to ``+-box`` (``[roa]
-    robust_box`` unless given); ``fails`` with the first violation (smallest scaling, then
-    smallest ``V``) if one does; ``inconclusive`` without a coupled certificate."""
+    certified set shows ``Vdot >= 0`` on a plant perturbed up to ``+-box`` (by default
+    ``[roa] robust_box``); ``fails`` with the first violation (smallest scaling, then smallest
+    ``V``) if one does; ``inconclusive`` without a coupled certificate."""
     repro = reproduce_command("roa", config, "--json")
     if isinstance(rob, BaseException):
         return record(ROBUST_ID, verdict="inconclusive", **_failed(rob, repro, "sampled", "lqr"))
