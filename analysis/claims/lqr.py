@@ -86,23 +86,27 @@ def decide_linear_catch(an: LQRAnalysis, config: Config) -> ClaimResult:
     severity = correction = None
     evidence = ["certificate"] if lyap.ok else ["sampled"]
     if unstable:
-        verdict, code, severity = "fails", "unstable", "changes-the-motion"
-        evidence = ["counterexample"]
+        verdict = "fails"
+        code, severity, evidence = "unstable", "changes-the-motion", ["counterexample"]
         numbers["severity_basis"] = {"max_real_closed_loop": max_re, "unstable_eigenvalue": bad,
                                      "effect": "the linear catch diverges from the upright "
                                                "equilibrium along this mode"}
     elif lyap.ok and full:
-        verdict, code = "holds", "hurwitz"
+        verdict = "holds"
+        code = "hurwitz"
     elif lyap.ok and align_ok:
-        verdict, code = "holds-after-correction", "hurwitz"
+        verdict = "holds-after-correction"
+        code = "hurwitz"
         correction = {"kind": "restricted claim", "record": "roa.catch_region",
                       "text": "restricted to the six controllable coordinates z = (p, e_psi, "
                               "theta, v, psid, thetad); the sideways offset is an "
                               "uncontrollable mode (rank 6 of 7) and stays constant"}
     elif not (full or align_ok):
-        verdict, code = "inconclusive", "not_sideways"
+        verdict = "inconclusive"
+        code = "not_sideways"
     else:
-        verdict, code = "inconclusive", "lyapunov"
+        verdict = "inconclusive"
+        code = "lyapunov"
     summary = REASONS["summary"].format(
         **v, why=REASONS[code].format(**v),
         sideways="" if full else REASONS["sideways"].format(**v),
