@@ -14,7 +14,7 @@ checks (:data:`CLAIMS`) decide on the report's study (:func:`report_study`).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -102,13 +102,20 @@ def _state(x) -> dict[str, float]:
     return dict(zip(STATE_NAMES, np.asarray(x).tolist(), strict=True))
 
 
+class Decision(NamedTuple):
+    """A verdict of :func:`basin_verdict` or :func:`tuned_verdict` and the words of its reason."""
+
+    verdict: str
+    reason: str
+
+
 def _run(r: Recheck | None) -> list[dict[str, Any]]:
     """The outcome record of a re-simulated start (``[]`` without one)."""
     return [] if r is None or r.outcome is None else [r.outcome.as_record()]
 
 
 def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: bool,
-                  corrected: bool, threshold: float = SUCCESS_THRESHOLD) -> tuple[str, str]:
+                  corrected: bool, threshold: float = SUCCESS_THRESHOLD) -> Decision:
     """Verdict of a basin claim and its reason from the counts (``n`` starts, ``n_success``
     successes, ``n_undecided`` runs not decided): ``holds`` (``holds-after-correction`` if
     ``corrected``: not the printed law) when at least ``threshold`` of the starts succeed;
@@ -116,14 +123,24 @@ def basin_verdict(n: int, n_success: int, n_undecided: int, witness_consistent: 
     it, or when the witness changes its outcome under the tight integrator (not
     ``witness_consistent``); else ``fails``."""
     if n == 0:
-        return "inconclusive", _say("basin.empty")
-    if n_success / n >= threshold:
-        return ("holds-after-correction" if corrected else "holds"), _say("basin.holds")
-    if (n_success + n_undecided) / n >= threshold:
-        return "inconclusive", _say("basin.undecided", n_undecided=n_undecided)
-    if not witness_consistent:
-        return "inconclusive", _say("basin.witness")
-    return "fails", _say("basin.fails")
+        verdict = "inconclusive"
+        reason = _say("basin.empty")
+    elif n_success / n >= threshold and corrected:
+        verdict = "holds-after-correction"
+        reason = _say("basin.holds")
+    elif n_success / n >= threshold:
+        verdict = "holds"
+        reason = _say("basin.holds")
+    elif (n_success + n_undecided) / n >= threshold:
+        verdict = "inconclusive"
+        reason = _say("basin.undecided", n_undecided=n_undecided)
+    elif not witness_consistent:
+        verdict = "inconclusive"
+        reason = _say("basin.witness")
+    else:
+        verdict = "fails"
+        reason = _say("basin.fails")
+    return Decision(verdict=verdict, reason=reason)
 
 
 def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
@@ -146,15 +163,14 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
                    "peak_wheel_torque": m.result.peak_wheel_torque[i].tolist(),
                    "integrator": _tolerances(ctx.settings), "tight_recheck": rc.as_dict()}
         consistent = rc.status == status and not rc.success
-    verdict, reason = basin_verdict(n, n_success, n_undecided, consistent,
-                                    controller != "printed")
+    d = basin_verdict(n, n_success, n_undecided, consistent, controller != "printed")
     counterexample = witness is not None and not chk.recheck.success
     base = chk.base
     n_switched = int(np.sum(np.asarray(m.result.n_switches) > 0))
     numbers = {"success_rate": s["success_rate"], "n": n, "n_success": n_success,
                "n_undecided": n_undecided, "status_counts": cnt, "outcome_counts": oc,
                "run": _run(base), "threshold": SUCCESS_THRESHOLD, "horizon": ctx.settings.t_final,
-               "integrator": _integrator(ctx), "verdict_reason": reason,
+               "integrator": _integrator(ctx), "verdict_reason": d.reason,
                "median_peak_wheel_torque": s["peak_wheel_torque"]["median"],
                "mean_time_to_catch": s["time_to_catch"]["mean"], "rho_in": m.rho_in,
                "catch_level": ctx.catch.catch_level, "n_switched_to_catch": n_switched,
@@ -165,7 +181,7 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
                               {"state": _state(ctx.settings.resolved_base_state),
                                **base.as_dict()})}
     severity = correction = None
-    if verdict == "fails":
+    if d.verdict == "fails":
         base_ok = bool(base is not None and base.success)
         severity = "changes-a-conclusion" if base_ok else "changes-the-motion"
         numbers["severity_basis"] = {
@@ -174,15 +190,15 @@ def decide_basin(study: SweepStudy, controller: str, repro: str) -> ClaimResult:
             "rule": "changes-the-motion when the base start (the Section 4 experiment) is no "
                     "success under the tight integrator, else changes-a-conclusion ('almost "
                     "all initial conditions' is wrong, the experiment stands)"}
-    elif verdict == "holds-after-correction":
+    elif d.verdict == "holds-after-correction":
         correction = {"kind": "law change", "text": _say(
             f"correction.{controller}", law=ctx.swing_law, rho_in=m.rho_in,
             rho_out=m.rho_in * ctx.catch.rho_out / ctx.catch.rho_in)}
     return record(
-        f"sweep.basin.{controller}", verdict=verdict,
+        f"sweep.basin.{controller}", verdict=d.verdict,
         summary=_say("basin", controller=controller, pct=100 * s["success_rate"], n=n,
                      t_final=ctx.settings.t_final, threshold=100 * SUCCESS_THRESHOLD, cnt=cnt,
-                     oc=oc, n_undecided=n_undecided, reason=reason),
+                     oc=oc, n_undecided=n_undecided, reason=d.reason),
         numbers=numbers, witness=witness, severity=severity, correction=correction,
         notes=(["No run of this map switched to the LQR catch: the runs are those of the "
                 "corrected law (sweep.basin.corrected has the same counts), not an independent "
@@ -197,18 +213,24 @@ def _gains(items) -> str:
 
 
 def tuned_verdict(n_validate: int, paper_rate: float, tuned_rate: float,
-                  threshold: float = SUCCESS_THRESHOLD) -> tuple[str, str]:
+                  threshold: float = SUCCESS_THRESHOLD) -> Decision:
     """Verdict of the tuned-hybrid claim from the validation rates, and the reason: ``holds``
     if the paper's gains reach ``threshold``, ``holds-after-correction`` (a gain change) if the
     tuned ones do; ``inconclusive`` without validation starts and when the search found no
     such gains (no proof that none exist; never ``fails``)."""
     if n_validate == 0:
-        return "inconclusive", _say("tuned.empty")
-    if paper_rate >= threshold:
-        return "holds", _say("tuned.paper")
-    if tuned_rate >= threshold:
-        return "holds-after-correction", _say("tuned.tuned")
-    return "inconclusive", _say("tuned.none")
+        verdict = "inconclusive"
+        reason = _say("tuned.empty")
+    elif paper_rate >= threshold:
+        verdict = "holds"
+        reason = _say("tuned.paper")
+    elif tuned_rate >= threshold:
+        verdict = "holds-after-correction"
+        reason = _say("tuned.tuned")
+    else:
+        verdict = "inconclusive"
+        reason = _say("tuned.none")
+    return Decision(verdict=verdict, reason=reason)
 
 
 def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
@@ -229,9 +251,9 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                    "tight_recheck": {**rc.as_dict(), "success_within_torque_bound": tight_ok}}
     n_validate = int(v.starts.shape[0])
     paper = t.validation["paper"]["success_within_torque_bound"]
-    verdict, reason = tuned_verdict(n_validate, paper, v.rate)
+    d = tuned_verdict(n_validate, paper, v.rate)
     correction = None
-    if verdict == "holds-after-correction":
+    if d.verdict == "holds-after-correction":
         correction = {"kind": "tuned gains", "text": _say(
             "correction.tuned", tuned=_gains(t.gains.items()), rho_in=t.rho_in,
             rho_out=ctx.hysteresis * t.rho_in, paper_rho_in=ctx.catch.rho_in,
@@ -239,10 +261,10 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
     rob = t.robust.get("tuned", {}) if t.robust else {}
     damp = t.damping.get("tuned", {}) if t.damping else {}
     return record(
-        "sweep.tuned_hybrid", verdict=verdict,
+        "sweep.tuned_hybrid", verdict=d.verdict,
         summary=_say("tuned", law=ctx.swing_law, n_starts=t.settings.get("n_starts"),
                      pct=100 * v.rate, n=n_validate, t_final=st.t_final,
-                     torque_bound=st.torque_bound, paper=100 * paper, reason=reason,
+                     torque_bound=st.torque_bound, paper=100 * paper, reason=d.reason,
                      robust=_say("tuned.robust", error=100 * rob["error"],
                                  success=100 * rob["robust_success"], worst_set=rob["worst_set"],
                                  worst=100 * rob["worst"]) if rob else ""),
@@ -250,7 +272,7 @@ def decide_tuned(study: SweepStudy, repro: str) -> ClaimResult:
                  "n_validate": n_validate, "tuned_gains": t.gains, "rho_in": t.rho_in,
                  "rho_out": ctx.hysteresis * t.rho_in, "threshold": SUCCESS_THRESHOLD,
                  "torque_bound": st.torque_bound, "objective": t.objective,
-                 "integrator": _integrator(ctx), "verdict_reason": reason,
+                 "integrator": _integrator(ctx), "verdict_reason": d.reason,
                  "sample": {"n": n_validate, "seed": st.validation_seed,
                             "box": f"x, y in [-{st.start_xy:g}, {st.start_xy:g}] m, psi, theta "
                                    f"in [-pi, pi], v, psid, thetad in [-{st.start_rate:g}, "
