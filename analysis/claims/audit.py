@@ -3,25 +3,21 @@ self-checks (``model.*``).
 
 Each ``decide_*`` function turns a study result of :mod:`analysis.studies.audit`,
 :mod:`analysis.studies.section2` or :mod:`analysis.studies.model_checks` into a
-:class:`ClaimResult` (through :func:`_result`, which adds what every ``fails`` carries).
-Every claim is a row of :data:`CLAIMS` (with the study it needs and its decide function),
+:class:`ClaimResult` (through :func:`_result`); every claim is a row of :data:`CLAIMS`,
 registered by one loop; the report section and the ``audit`` command call
 :func:`audit_claims` on one :class:`~analysis.studies.audit.AuditStudy`.
 
-Verdicts of a printed equation: ``holds`` (identical to the derivation, up to what
-cannot matter: an additive constant in an energy or a position; evidence ``symbolic``),
-``holds-after-correction`` (a listed typo hypothesis makes it identical; ``correction``
-says which), ``fails`` (a symbolic difference, with the worst sample as a
-``counterexample`` whose printed-minus-derived residual is re-evaluated in 50 digits),
-``inconclusive`` (symbolic and numeric evidence disagree, or the residual at the witness
-vanishes in high precision).  The severity of a ``fails`` is decided from the audit's
-computed effect on the motion (:func:`equation_severity`).  The words of every summary
-come from the reason templates :data:`REASONS`.
+Verdicts of a printed equation: ``holds`` (identical to the derivation up to an additive
+constant in an energy or a position; evidence ``symbolic``), ``holds-after-correction`` (a
+listed typo hypothesis makes it identical), ``fails`` (a symbolic difference, with the worst
+sample as a ``counterexample`` re-evaluated in 50 digits), ``inconclusive`` (symbolic and
+numeric evidence disagree, or the residual at the witness vanishes in high precision).  The
+severity of a ``fails`` follows from its effect on the motion (:func:`equation_severity`);
+the words of every summary come from the templates :data:`REASONS`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import asdict
 from typing import Any
 
@@ -106,10 +102,9 @@ REASONS: dict[str, str] = {
     "lda.fails": "the printed form does not eliminate the constraint forces: P A*^T = "
                  "{residual} (rank {rank}, forces only in r: {forces_only_in_r})",
 }
-"""Reason code -> the template of a summary or of one of its parts (``eq.*``, ``motion.*``:
-a printed equation; ``eq22.*``, ``sign.*``: the pair claims; ``mass.*``, ``dimension*``,
-``lda.*``: the Section 2 statements; the self-checks by name) or (``effect.*``: per equation
-kind) of why a difference matters."""
+"""Reason code -> the template of a summary or of a part of one (``eq.*``, ``motion.*``: a
+printed equation; ``eq22.*``, ``sign.*``: the pair claims; the others: the Section 2
+statements and the self-checks), or (``effect.*``) of why an equation's difference matters."""
 _WITNESS_MEANINGS = {
     "residual": {"printed_value_meaning": "printed residual LHS - RHS at the derived motion",
                  "derived_value_meaning": "derived residual (zero along the motion)"},
@@ -141,15 +136,26 @@ def _hp(hp, quantity: str, **extra: Any) -> dict[str, Any] | None:
                                     **extra}
 
 
-def _result(cid: str, verdict: str, config: Config, keys: tuple[str, ...] = (), *,
-            numbers: dict[str, Any], evidence: list[str], severity: str,
-            on_fail: dict[str, Any], **fields: Any) -> ClaimResult:
+def _verdict(exact: bool, numeric_ok: bool, hp) -> str:
+    """holds (exact and numeric comparison agree on zero), fails (both say nonzero and the
+    50-digit value ``hp`` at the witness is nonzero), inconclusive otherwise."""
+    if exact and numeric_ok:
+        return "holds"
+    if not exact and not numeric_ok and hp is not None and hp.violates("==0"):
+        return "fails"
+    return "inconclusive"
+
+
+def _result(cid: str, config: Config, keys: tuple[str, ...] = (), *, verdict: str,
+            numbers: dict[str, Any], evidence: list[str], severity: str, basis: dict[str, Any],
+            on_fail: dict[str, Any] | None = None, **fields: Any) -> ClaimResult:
     """The record of ``cid`` with the ``verdict`` its decide function chose; on a ``fails``
-    the evidence gains ``counterexample``, the numbers ``on_fail`` (the ``severity_basis``...)
-    and the record ``severity``.  ``keys``: the ``--equation`` keys of ``reproduce``."""
+    the evidence gains ``counterexample``, the numbers the ``severity_basis`` ``basis`` and
+    ``on_fail``, the record ``severity``.  ``keys``: the ``--equation`` keys of ``reproduce``."""
     fails = verdict == "fails"
     return record(
-        cid, verdict=verdict, numbers={**numbers, **on_fail} if fails else numbers,
+        cid, verdict=verdict,
+        numbers={**numbers, "severity_basis": basis, **(on_fail or {})} if fails else numbers,
         evidence=[*evidence, "counterexample"] if fails else evidence,
         severity=severity if fails else None, **fields,
         reproduce=reproduce_command("audit", config, "--json",
@@ -222,30 +228,6 @@ def _motion(a: aud.EquationAudit, effect: dict) -> str:
     return "motion.unchanged"
 
 
-def _equation_verdict(a: aud.EquationAudit, effect: dict) -> tuple[str, str]:
-    cmp_ = a.comparison
-    numeric_ok = a.numeric_agreement
-    if cmp_.zero and numeric_ok:
-        if not a.dimensions["consistent"]:
-            return "inconclusive", _say("eq.inconsistent")
-        return "holds", _say("eq.holds_constant" if a.allow_constant else "eq.holds")
-    if cmp_.zero != numeric_ok:
-        return "inconclusive", _say("eq.disagree", zero=cmp_.zero,
-                                    residual=cmp_.max_rel_residual)
-    fix = next((c.description for c in a.corrections if c.holds), None)
-    if fix is not None:
-        return "holds-after-correction", _say("eq.corrected", fix=fix)
-    hp = a.witness_residual
-    if hp is None or not hp.value.violates("==0"):
-        return "inconclusive", _say("eq.vanishes")
-    uncorrected = "" if not a.corrections else _say("eq.uncorrected", after=_say(
-        "eq.after", correction=a.corrections[0].description)
-        if _after_correction(a) is False else "")
-    return "fails", _say("eq.fails", residual=cmp_.max_rel_residual,
-                         at_witness=float(hp.value.value), motion=_say(_motion(a, effect)),
-                         uncorrected=uncorrected)
-
-
 _SEVERITY_RULES: dict[str, tuple[str, str]] = {
     "typo": ("cosmetic", "dimensionally inconsistent as printed (a typo); after the typo "
                          "correction the remaining difference leaves T and V unchanged"),
@@ -255,52 +237,69 @@ _SEVERITY_RULES: dict[str, tuple[str, str]] = {
     "other": ("changes-a-conclusion", "the motion is unchanged, but the quantity the equation "
                                       "states is wrong at the witness"),
 }
-"""Kind of a failing equation's difference -> its severity and the rule in words
-(:func:`equation_severity`)."""
+"""Kind of a failing equation's difference -> its severity and the rule in words."""
 
 
 def equation_severity(a: aud.EquationAudit, effect: dict) -> tuple[str, dict[str, Any]]:
-    """Severity of a failing printed equation and its basis (the computed facts and the rule
-    applied), by the first kind of :data:`_SEVERITY_RULES` that fits its difference: it
-    changes the motion only read literally (:func:`_typo`); it changes the equations of
-    motion (``effect["changes_motion"]``); a body vector (a labelling or axis convention);
-    other (the quantity the equation states, e.g. the lateral constraint force, is wrong)."""
-    moves = bool(effect.get("changes_motion"))
-    basis: dict[str, Any] = {
-        "changes_motion_as_printed": moves,
-        "dimensionally_consistent": a.dimensions["consistent"],
-        "changes_motion_after_typo_correction": _after_correction(a),
-        "equation_kind": a.counterpart.mode}
-    if a.witness_residual is not None:
-        # residual forms: the derived motion violates the printed equation by this much
-        basis["printed_minus_derived_at_witness_50_digits"] = a.witness_residual.value.value
+    """Severity of a failing printed equation and its basis (the computed facts and the rule),
+    by the first kind of :data:`_SEVERITY_RULES` that fits its difference: it changes the
+    motion only read literally (:func:`_typo`); it changes the equations of motion; a body
+    vector; other (the quantity the equation states, e.g. the constraint force, is wrong)."""
+    moves, hp = bool(effect.get("changes_motion")), a.witness_residual
     kind = ("typo" if _typo(a, effect) else "moves" if moves else
             "vector" if a.counterpart.mode == "vector" else "other")
     severity, rule = _SEVERITY_RULES[kind]
-    return severity, {**basis, "rule": rule}
+    return severity, {
+        "changes_motion_as_printed": moves,
+        "dimensionally_consistent": a.dimensions["consistent"],
+        "changes_motion_after_typo_correction": _after_correction(a),
+        "equation_kind": a.counterpart.mode,
+        # residual forms: the derived motion violates the printed equation by this much
+        **({} if hp is None else {"printed_minus_derived_at_witness_50_digits": hp.value.value}),
+        "rule": rule}
 
 
 def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
     """The claim ``audit.eq<key>`` of one audited printed equation
     (:func:`analysis.studies.audit.audit_equation`; ``config`` only for ``reproduce``): the
-    symbolic difference, the terms only one form has, the worst numeric residual and witness
-    (re-evaluated in 50 digits), the effect on the motion and the severity decided from it,
-    the dimension check and the decided typo hypotheses."""
+    symbolic difference and differing terms, the worst residual and witness (in 50 digits),
+    the effect on the motion and the severity from it, dimensions and typo hypotheses."""
     cmp_, hp, key = a.comparison, a.witness_residual, a.equation.key
     effect = _effect(a)
-    verdict, summary = _equation_verdict(a, effect)
-    severity, basis = equation_severity(a, effect)
     fix = next((c.description for c in a.corrections if c.holds), None)
+    if cmp_.zero and a.numeric_agreement and not a.dimensions["consistent"]:
+        verdict = "inconclusive"
+        summary = _say("eq.inconsistent")
+    elif cmp_.zero and a.numeric_agreement:
+        verdict = "holds"
+        summary = _say("eq.holds_constant" if a.allow_constant else "eq.holds")
+    elif cmp_.zero != a.numeric_agreement:
+        verdict = "inconclusive"
+        summary = _say("eq.disagree", zero=cmp_.zero, residual=cmp_.max_rel_residual)
+    elif fix is not None:
+        verdict = "holds-after-correction"
+        summary = _say("eq.corrected", fix=fix)
+    elif hp is None or not hp.value.violates("==0"):
+        verdict = "inconclusive"
+        summary = _say("eq.vanishes")
+    else:
+        verdict = "fails"
+        after = _say("eq.after", correction=a.corrections[0].description) \
+            if _after_correction(a) is False else ""
+        summary = _say("eq.fails", residual=cmp_.max_rel_residual,
+                       at_witness=float(hp.value.value), motion=_say(_motion(a, effect)),
+                       uncorrected=_say("eq.uncorrected", after=after) if a.corrections else "")
+    severity, basis = equation_severity(a, effect)
     disagree = verdict == "inconclusive" and cmp_.zero != a.numeric_agreement
     return _result(
-        claim_id(key), verdict, config, (key,), summary=summary,
+        claim_id(key), config, (key,), verdict=verdict, summary=summary,
         numbers={"max_relative_residual": cmp_.max_rel_residual, "tolerance": a.tolerance,
                  "n_samples": a.n_samples, "seed": a.seed, "symbolically_identical": cmp_.zero,
                  "dimensions": a.dimensions, "effect_on_motion": effect,
                  "corrections": [{_CORRECTION_KEYS.get(k, k): v for k, v in asdict(c).items()
                                   if v is not None} for c in a.corrections]},
         evidence=["symbolic", "sampled"] if disagree else ["symbolic"], severity=severity,
-        on_fail={"severity_basis": basis},
+        basis=basis,
         witness={**a.witness, **_WITNESS_MEANINGS.get(a.counterpart.mode, {}),
                  **({} if hp is None else {"high_precision_point": hp.point})},
         differing_terms=[{"side": "printed only", "term": t} for t in cmp_.only_printed]
@@ -316,25 +315,20 @@ def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
 def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
     """``audit.eq22_from_16_17``: does the printed (22) follow from the printed (16)-(17)?
 
-    ``holds`` iff the difference is identically zero (exact normal form); ``fails`` when its
-    value at the worst sample survives 50-digit re-evaluation (else ``inconclusive``), the
-    severity by whether it vanishes at the paper's parameters (the same motion there, but a
-    wrong derivation step) or not (the motion of the paper's own example differs).
-    """
+    ``holds`` iff the difference is identically zero (exact normal form), else by
+    :func:`_verdict`; the severity by whether it vanishes at the paper's parameters (the same
+    motion there, but a wrong derivation step) or not (the paper's own example differs)."""
     d, same = r.difference, r.zero_at_paper_parameters
-    survives = r.high_precision is not None and r.high_precision.violates("==0")
-    verdict = "holds" if r.zero else ("fails" if survives else "inconclusive")
+    verdict = _verdict(r.zero, r.zero, r.high_precision)
     return _result(
-        "audit.eq22_from_16_17", verdict, config, ("22",),
+        "audit.eq22_from_16_17", config, ("22",), verdict=verdict,
         summary=_say(f"eq22.{verdict}", difference=d,
                      effect=_say("eq22.same_motion" if same else "eq22.other_motion")),
         numbers={"difference": str(d), "max_abs_difference": r.max_abs_difference,
                  "difference_at_paper_parameters": str(r.difference_at_paper_parameters)},
         evidence=["symbolic"], severity="changes-a-conclusion" if same else "changes-the-motion",
-        on_fail={"severity_basis": {
-            "zero_at_paper_parameters": same,
-            "rule": "changes-a-conclusion if the difference vanishes at the paper's "
-                    "parameters, else changes-the-motion"}},
+        basis={"zero_at_paper_parameters": same, "rule": "changes-a-conclusion if the "
+               "difference vanishes at the paper's parameters, else changes-the-motion"},
         witness=r.witness,
         differing_terms=[{"side": "(16)cos+(17)sin minus (22)", "term": str(t)}
                          for t in sp.Add.make_args(d) if t != 0],
@@ -344,14 +338,13 @@ def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
 def decide_sign_convention(r: aud.SignConventionCheck, config: Config) -> ClaimResult:
     """``audit.eq4_eq13_sign_convention``: ``holds`` iff (13) is ``-m_p g z_bob(4)`` up to a
     constant, and that equals both the derived potential and the potential part of (20) up to
-    constants (exact differences); else ``fails`` if the theta-derivative of the offending
-    difference is nonzero at the witness in 50 digits, else ``inconclusive``."""
-    survives = r.high_precision is not None and r.high_precision.violates("==0")
-    verdict = "holds" if r.holds else ("fails" if survives else "inconclusive")
+    constants (exact differences); else by :func:`_verdict` on the theta-derivative of the
+    offending difference at the witness."""
+    verdict = _verdict(r.holds, r.holds, r.high_precision)
     model_ok = r.errors_cancel and r.potential_sign_of_13 == -1
     fail_code = "sign.not_20" if model_ok else "sign.not_derived"
     return _result(
-        "audit.eq4_eq13_sign_convention", verdict, config, ("4", "13"),
+        "audit.eq4_eq13_sign_convention", config, ("4", "13"), verdict=verdict,
         summary=_say(fail_code if verdict == "fails" else f"sign.{verdict}",
                      with_printed_sign=r.with_printed_sign, minus_20=r.minus_20),
         numbers={"V_minus_derived_with_printed_sign": str(r.with_printed_sign),
@@ -362,10 +355,9 @@ def decide_sign_convention(r: aud.SignConventionCheck, config: Config) -> ClaimR
                  "consistent_with_20": r.consistent_with_20},
         evidence=["symbolic"],
         severity="changes-a-conclusion" if model_ok else "changes-the-motion",
-        on_fail={"severity_basis": {
-            "model_potential_right": model_ok, "consistent_with_20": r.consistent_with_20,
-            "rule": "changes-the-motion if the model's potential is wrong, else "
-                    "changes-a-conclusion (only the energy (20) disagrees)"}},
+        basis={"model_potential_right": model_ok, "consistent_with_20": r.consistent_with_20,
+               "rule": "changes-the-motion if the model's potential is wrong, else "
+                       "changes-a-conclusion (only the energy (20) disagrees)"},
         witness=r.witness,
         high_precision=_hp(r.high_precision, "d/dtheta of the offending potential difference"))
 
@@ -376,15 +368,15 @@ def decide_total_mass(r: s2.TotalMassCheck, config: Config) -> ClaimResult:
     not (the difference, exact, and its value at a wheel-level robot)."""
     verdict = "holds" if r.equal else "fails"
     return _result(
-        "audit.M_total_mass", verdict, config,
+        "audit.M_total_mass", config, verdict=verdict,
         summary=_say("mass.holds", derived=r.derived) if r.equal else _say(
             "mass.fails", derived=r.derived, printed=r.printed, difference=r.difference,
             value=r.value, percent=100 * r.value / r.printed_value, total=r.printed_value),
         numbers={"derived_M": r.derived, "printed_M": r.printed, "difference": r.difference,
                  "difference_at_example": r.value, "example_wheel_params": r.params},
         evidence=["symbolic"], severity="cosmetic",
-        on_fail={"severity_basis": {"rule": "a parameter reading: the simulated motion with "
-                                            "the paper's M = 1 kg is unchanged"}},
+        basis={"rule": "a parameter reading: the simulated motion with the paper's M = 1 kg "
+                       "is unchanged"},
         witness=None if r.equal else {"wheel_params": r.params, "difference_kg": r.value})
 
 
@@ -400,11 +392,11 @@ def decide_dimensions(r: s2.DimensionsCheck, config: Config) -> ClaimResult:
              if not isinstance(v["printed"], list) or k != "state_vector"}
     verdict = "fails" if bad else "holds"
     return _result(
-        "audit.dimensions", verdict, config,
+        "audit.dimensions", config, verdict=verdict,
         summary=_dimension_words(bad) if bad else _say("dimensions.holds",
                                                        items=_dimension_words(shown)),
         numbers={"items": r.items}, evidence=["symbolic"], severity="cosmetic",
-        on_fail={"severity_basis": {"rule": "a dimension count"}}, witness=bad or None)
+        basis={"rule": "a dimension count"}, witness=bad or None)
 
 
 def decide_lagrange_dalembert(r: s2.LagrangeDAlembertCheck, config: Config) -> ClaimResult:
@@ -412,33 +404,23 @@ def decide_lagrange_dalembert(r: s2.LagrangeDAlembertCheck, config: Config) -> C
     exactly, has full rank and the forces enter only through r."""
     verdict = "holds" if r.holds else "fails"
     return _result(
-        "audit.lagrange_dalembert", verdict, config,
+        "audit.lagrange_dalembert", config, verdict=verdict,
         summary=_say(f"lda.{verdict}", A=r.A, rank=r.rank, residual=r.residual,
                      forces_only_in_r=r.forces_only_in_r),
         numbers={"sign": r.sign, "P_times_A_star_T": r.residual, "rank": r.rank,
                  "forces_only_in_r": r.forces_only_in_r, "A": r.A},
         evidence=["symbolic"], severity="changes-the-motion",
-        on_fail={"severity_basis": {"rule": "the printed form keeps constraint forces"}},
+        basis={"rule": "the printed form keeps constraint forces"},
         witness=None if r.holds else {"P_times_A_star_T": r.residual})
 
 
 # ------------------------------------------------------------------ model self-checks
-def _self_check_verdict(symbolic_zero: bool, numeric_ok: bool, hp) -> str:
-    """holds (both agree on zero), fails (both disagree and the witness survives 50 digits),
-    inconclusive otherwise."""
-    if symbolic_zero and numeric_ok:
-        return "holds"
-    if not symbolic_zero and not numeric_ok and hp is not None and hp.violates("==0"):
-        return "fails"
-    return "inconclusive"
-
-
 def decide_reduction(r: mc.ReductionCheck, config: Config) -> ClaimResult:
     """``model.reduction``: the reduced model's accelerations against the full model's (exact
-    difference, random states, the witness in 50 digits: :func:`_self_check_verdict`)."""
-    verdict = _self_check_verdict(r.symbolic_zero, r.max_err < r.tolerance, r.high_precision)
+    difference, random states, the witness in 50 digits: :func:`_verdict`)."""
+    verdict = _verdict(r.symbolic_zero, r.max_err < r.tolerance, r.high_precision)
     return _result(
-        "model.reduction", verdict, config,
+        "model.reduction", config, verdict=verdict,
         summary=_say("reduction", err=r.max_err, n=r.n, tol=r.tolerance, symbolic=_say(
             "reduction.exact" if r.symbolic_zero else "reduction.nonzero")),
         numbers={"symbolic_zero": r.symbolic_zero, "max_relative_acceleration_error": r.max_err,
@@ -447,11 +429,9 @@ def decide_reduction(r: mc.ReductionCheck, config: Config) -> ClaimResult:
                  "effective_M": str(r.M), "effective_J": str(r.J),
                  "F_from_wheel_torques": str(r.F), "tau_from_wheel_torques": str(r.tau)},
         evidence=["symbolic", "sampled"], severity="changes-the-motion",
-        on_fail={"severity_basis": {"max_relative_acceleration_error": r.max_err,
-                                    "tolerance": r.tolerance,
-                                    "rule": "the reduced accelerations differ from the full "
-                                            "model's"},
-                 "symbolic_difference": list(r.difference)},
+        basis={"max_relative_acceleration_error": r.max_err, "tolerance": r.tolerance,
+               "rule": "the reduced accelerations differ from the full model's"},
+        on_fail={"symbolic_difference": list(r.difference)},
         witness=r.witness if verdict != "holds" else None,
         notes=[f"derived parameter map: M = {r.M}, J = {r.J}, m = m_p",
                f"derived input map: F = {r.F}, tau = {r.tau}"],
@@ -466,9 +446,10 @@ def decide_energy_conservation(r: mc.EnergyCheck, config: Config) -> ClaimResult
     runs, tol = r.runs, r.tolerance
     paper = next(d for d in runs if d.form == "paper")
     ok = all(d.max_rel_drift < tol for d in runs) and paper.max_lateral < tol
+    verdict = "holds" if ok else "fails"
     bad = [d.form for d in runs if d.max_rel_drift >= tol]
     return _result(
-        "model.energy_conservation", "holds" if ok else "fails", config,
+        "model.energy_conservation", config, verdict=verdict,
         summary=_say("energy", runs=", ".join(_say("energy.run", form=d.form,
                                                    drift=d.max_rel_drift) for d in runs),
                      lateral=paper.max_lateral, tol=tol, method=r.method, rtol=r.rtol),
@@ -478,20 +459,19 @@ def decide_energy_conservation(r: mc.EnergyCheck, config: Config) -> ClaimResult
                  **{f"{d.form}_nfev": d.nfev for d in runs},
                  "paper_max_lateral_velocity": paper.max_lateral},
         evidence=["simulated"], severity="changes-the-motion",
-        on_fail={"severity_basis": {"drifting_runs": bad,
-                                    "rule": "the unforced motion does not conserve energy "
-                                            "(or the constraint)"}},
+        basis={"drifting_runs": bad,
+               "rule": "the unforced motion does not conserve energy (or the constraint)"},
         witness=None if ok else {"drifting_runs": bad,
                                  "lateral_drift": paper.max_lateral >= tol})
 
 
 def decide_cartpole(r: mc.CartpoleCheck, config: Config) -> ClaimResult:
     """``model.cartpole_limit``: exact match with the yaw decoupled, and numeric agreement
-    (:func:`_self_check_verdict`)."""
-    verdict = _self_check_verdict(r.symbolic_zero and r.yaw_decoupled, r.max_err < r.tolerance,
-                                  r.high_precision)
+    (:func:`_verdict`)."""
+    verdict = _verdict(r.symbolic_zero and r.yaw_decoupled, r.max_err < r.tolerance,
+                       r.high_precision)
     return _result(
-        "model.cartpole_limit", verdict, config,
+        "model.cartpole_limit", config, verdict=verdict,
         summary=_say("cartpole", symbolic_zero=r.symbolic_zero,
                      yaw_decoupled=r.yaw_decoupled, err=r.max_err, n=r.n, tol=r.tolerance),
         numbers={"symbolic_zero": r.symbolic_zero,
@@ -499,8 +479,8 @@ def decide_cartpole(r: mc.CartpoleCheck, config: Config) -> ClaimResult:
                  "max_relative_error": r.max_err, "n_states": r.n, "seed": r.seed,
                  "tolerance": r.tolerance},
         evidence=["symbolic", "sampled"], severity="changes-the-motion",
-        on_fail={"severity_basis": {"max_relative_error": r.max_err, "tolerance": r.tolerance,
-                                    "rule": "the accelerations differ from the cart-pole's"}},
+        basis={"max_relative_error": r.max_err, "tolerance": r.tolerance,
+               "rule": "the accelerations differ from the cart-pole's"},
         witness=r.witness if verdict != "holds" else None,
         high_precision=_hp(r.high_precision,
                            "largest entry of (cart-pole - model) equations at the witness"))
@@ -513,10 +493,7 @@ def _audit(config: Config, quick: bool, key: str) -> aud.AuditStudy:
                          self_checks=False)
 
 
-Row = tuple[str, tuple[str, ...], str, Callable[[Config, bool], Any],
-            Callable[[Any, Config], ClaimResult]]
-
-SECTION2: tuple[Row, ...] = (
+SECTION2 = (
     ("audit.M_total_mass", ("16", "17"),
      "M is the total mass of the WMR (Sec. 2): the M of (16)-(19) is m_c + 2 m_w",
      lambda *_: s2.total_mass_check(), decide_total_mass),
@@ -533,7 +510,7 @@ SECTION2: tuple[Row, ...] = (
 )
 """The rows of Section 2's statements (listed after the model self-checks)."""
 
-CLAIMS: tuple[Row, ...] = (
+CLAIMS = (
     *((claim_id(eq.key), eq.equations, f"{eq.title}: {eq.text}",
        lambda config, quick, key=eq.key: _audit(config, quick, key).equations[0],
        decide_equation) for eq in printed.ALL),
@@ -571,12 +548,10 @@ def audit_claims(study: aud.AuditStudy, config: Config) -> list[ClaimResult]:
     """Every claim of an audit run, in report order (equations, consistency, self-checks;
     with the energy self-check, the Section 2 statements)."""
     out = [decide_equation(a, config) for a in study.equations]
-    for check, decide in ((study.eq22, decide_eq22),
-                          (study.sign_convention, decide_sign_convention),
-                          (study.reduction, decide_reduction), (study.cartpole, decide_cartpole),
-                          (study.energy, decide_energy_conservation)):
-        if check is not None:
-            out.append(decide(check, config))
+    out += [decide(check, config) for check, decide in (
+        (study.eq22, decide_eq22), (study.sign_convention, decide_sign_convention),
+        (study.reduction, decide_reduction), (study.cartpole, decide_cartpole),
+        (study.energy, decide_energy_conservation)) if check is not None]
     if study.energy is not None:
         out += [decide(check(config, False), config) for *_, check, decide in SECTION2]
     return out

@@ -1,13 +1,11 @@
 """The paper's root defects: each distinct error counted once, whatever records it breaks.
 
 A :class:`Defect` is a row of :data:`DEFECTS`; :data:`RECORD_DEFECTS` maps record id
-patterns (``fnmatch.fnmatchcase``) to the defects a record follows from, whatever its verdict.
-Severity belongs to the defect and is decided by one rule (:func:`severity_rule`) from its
-computed effect (:func:`effect`), read from the records the suite produced; a record's
-severity is the strongest among its defects' (:func:`record_severity`).  :func:`assess`
-applies both rules to a list of records and returns the defect rows.  The inputs of the
-rule are the records :func:`motion_sources` names, so a section command run alone computes
-those few records and gets the report's severities (:func:`analysis.claims.severity.settle`).
+patterns to the defects a record follows from, whatever its verdict.  A defect's severity is
+decided by one rule (:func:`severity_rule`) from its effect (:func:`effect`), read from the
+records :func:`motion_sources` names (so a section command run alone computes those and gets
+the report's severities: :func:`analysis.claims.severity.settle`); a record's severity is
+the strongest among its defects' (:func:`record_severity`); :func:`assess` applies both.
 """
 
 from __future__ import annotations
@@ -205,23 +203,19 @@ def defects_of(record_id: str, fallback: bool = True) -> list[str]:
     return [f"{UNLISTED}{record_id}"] if fallback else []
 
 
-def defect(defect_id: str) -> Defect:
-    """The registered defect ``defect_id``, or the unlisted one of a record."""
-    if defect_id in BY_ID:
-        return BY_ID[defect_id]
-    if defect_id.startswith(UNLISTED):
-        rid = defect_id[len(UNLISTED):]
-        return Defect(defect_id, f"the statement of {rid}", (), "not in the defect registry: "
-                      "the record's own statement as printed")
-    raise KeyError(defect_id)
+def _unlisted(defect_id: str) -> Defect:
+    """The unlisted defect ``defect_id`` of a record (:data:`UNLISTED`; else KeyError)."""
+    if not defect_id.startswith(UNLISTED):
+        raise KeyError(defect_id)
+    return Defect(defect_id, f"the statement of {defect_id.removeprefix(UNLISTED)}", (),
+                  "not in the defect registry: the record's own statement as printed")
 
 
 def conclusions_of(defect_id: str) -> list[str]:
     """The paper's conclusions (``prose.*`` records) that depend on ``defect_id``: the ones
     :data:`RECORD_DEFECTS` maps to it (an unlisted defect of a prose record: that record)."""
     if defect_id.startswith(UNLISTED):
-        rid = defect_id[len(UNLISTED):]
-        return [rid] if rid.startswith("prose.") else []
+        return [r for r in [defect_id.removeprefix(UNLISTED)] if r.startswith("prose.")]
     return sorted({p for p, ids in RECORD_DEFECTS if p.startswith("prose.") and defect_id in ids})
 
 
@@ -303,9 +297,7 @@ def severity_rule(eff: dict[str, Any]) -> str:
     """The severity of a defect from its computed effect (:func:`effect`): the one rule.
 
     ``changes-the-motion`` if correcting that defect alone changes a simulated or derived
-    motion: a motion source says so (the printed law's residual in the corrected law's
-    identity exceeds its tolerance; the audit's effect on the equations of motion; the run
-    with the corrected gains ends otherwise than the run with the paper's); otherwise
+    motion (a motion source of :data:`MOTION_EFFECTS` says so); otherwise
     ``changes-a-conclusion`` if a conclusion the paper draws (a ``prose.*`` paper claim)
     depends on it (:func:`conclusions_of`, the same data whatever ran); else ``cosmetic``.
     """
@@ -323,16 +315,13 @@ def record_severity(defect_ids: Iterable[str], severity_of: dict[str, str]) -> s
 
 
 def assess(records: list[ClaimResult], *, apply: bool = True) -> list[DefectRow]:
-    """Decide every defect's severity from ``records``; with ``apply``, set each record's
-    defects and, on a ``fails``, its severity (in place; idempotent).  Returns the defects
-    that at least one record follows from, strongest first."""
-    if apply:
-        for r in records:
-            if r.verdict in ("fails", "holds-after-correction") and not r.defects:
-                r.defects = defects_of(r.id, r.kind == "paper-claim" and r.verdict == "fails")
+    """Decide every defect's severity from ``records`` (their ``defects`` are set when they
+    are built: :func:`analysis.claims.registry.apply_rules`); with ``apply``, set each
+    ``fails``'s severity (in place; idempotent).  Returns the defects that at least one
+    record follows from (an unlisted one: :data:`UNLISTED`), strongest first."""
     rows = []
     unlisted = sorted({i for r in records for i in r.defects if i not in BY_ID})
-    for d in (*DEFECTS, *map(defect, unlisted)):
+    for d in (*DEFECTS, *map(_unlisted, unlisted)):
         named = list(dict.fromkeys(r.id for r in records if d.id in r.defects))
         if not named:
             continue
