@@ -1,19 +1,15 @@
 """Claims of the equation audit (``audit.*``), of Section 2's statements and of the model
-self-checks (``model.*``).
+self-checks (``model.*``): the ``decide_*`` functions turn a study result of
+:mod:`analysis.studies.audit`, :mod:`analysis.studies.section2` or
+:mod:`analysis.studies.model_checks` into a record (:func:`_result`); every claim is a row
+of :data:`CLAIMS`; :func:`audit_claims` gives the records of one audit run (report, command).
 
-Each ``decide_*`` function turns a study result of :mod:`analysis.studies.audit`,
-:mod:`analysis.studies.section2` or :mod:`analysis.studies.model_checks` into a
-:class:`ClaimResult` (through :func:`_result`); every claim is a row of :data:`CLAIMS`,
-registered by one loop; the report section and the ``audit`` command call
-:func:`audit_claims` on one :class:`~analysis.studies.audit.AuditStudy`.
-
-Verdicts of a printed equation: ``holds`` (identical to the derivation up to an additive
-constant in an energy or a position; evidence ``symbolic``), ``holds-after-correction`` (a
-listed typo hypothesis makes it identical), ``fails`` (a symbolic difference, with the worst
-sample as a ``counterexample`` re-evaluated in 50 digits), ``inconclusive`` (symbolic and
-numeric evidence disagree, or the residual at the witness vanishes in high precision).  The
-severity of a ``fails`` follows from its effect on the motion (:func:`equation_severity`);
-the words of every summary come from the templates :data:`REASONS`.
+A printed equation ``holds`` (identical to the derivation up to an additive constant in an
+energy or a position), ``holds-after-correction`` (a listed typo hypothesis makes it
+identical), ``fails`` (a symbolic difference, its worst sample a ``counterexample``
+re-evaluated in 50 digits; the severity from its effect on the motion:
+:func:`equation_severity`) or is ``inconclusive`` (symbolic and numeric evidence disagree,
+or the residual at the witness vanishes in high precision).  Summaries: :data:`REASONS`.
 """
 
 from __future__ import annotations
@@ -147,8 +143,9 @@ def _verdict(exact: bool, numeric_ok: bool, hp) -> str:
 
 
 def _result(cid: str, config: Config, keys: tuple[str, ...] = (), *, verdict: str,
-            numbers: dict[str, Any], evidence: list[str], severity: str, basis: dict[str, Any],
-            on_fail: dict[str, Any] | None = None, **fields: Any) -> ClaimResult:
+            numbers: dict[str, Any], severity: str, basis: dict[str, Any],
+            evidence: tuple[str, ...] = ("symbolic",), on_fail: dict[str, Any] | None = None,
+            **fields: Any) -> ClaimResult:
     """The record of ``cid`` with the ``verdict`` its decide function chose; on a ``fails``
     the evidence gains ``counterexample``, the numbers the ``severity_basis`` ``basis`` and
     ``on_fail``, the record ``severity``.  ``keys``: the ``--equation`` keys of ``reproduce``."""
@@ -156,7 +153,7 @@ def _result(cid: str, config: Config, keys: tuple[str, ...] = (), *, verdict: st
     return record(
         cid, verdict=verdict,
         numbers={**numbers, "severity_basis": basis, **(on_fail or {})} if fails else numbers,
-        evidence=[*evidence, "counterexample"] if fails else evidence,
+        evidence=[*evidence, "counterexample"] if fails else list(evidence),
         severity=severity if fails else None, **fields,
         reproduce=reproduce_command("audit", config, "--json",
                                     *(f"--equation {key}" for key in keys)))
@@ -208,8 +205,8 @@ def _after_correction(a: aud.EquationAudit) -> bool | None:
 
 
 def _typo(a: aud.EquationAudit, effect: dict) -> bool:
-    """Changes the motion only read literally: dimensionally inconsistent as printed, and
-    the difference left by the typo correction does not change the motion."""
+    """Changes the motion only read literally: a dimensional typo, whose correction leaves
+    a difference that does not change the motion."""
     return bool(effect.get("changes_motion")) and not a.dimensions["consistent"] \
         and _after_correction(a) is False
 
@@ -241,10 +238,9 @@ _SEVERITY_RULES: dict[str, tuple[str, str]] = {
 
 
 def equation_severity(a: aud.EquationAudit, effect: dict) -> tuple[str, dict[str, Any]]:
-    """Severity of a failing printed equation and its basis (the computed facts and the rule),
-    by the first kind of :data:`_SEVERITY_RULES` that fits its difference: it changes the
-    motion only read literally (:func:`_typo`); it changes the equations of motion; a body
-    vector; other (the quantity the equation states, e.g. the constraint force, is wrong)."""
+    """Severity of a failing printed equation and its basis (the computed facts and the rule):
+    the first kind of :data:`_SEVERITY_RULES` that fits its difference (:func:`_typo`; it
+    changes the equations of motion; a body vector; other: the stated quantity is wrong)."""
     moves, hp = bool(effect.get("changes_motion")), a.witness_residual
     kind = ("typo" if _typo(a, effect) else "moves" if moves else
             "vector" if a.counterpart.mode == "vector" else "other")
@@ -298,7 +294,7 @@ def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
                  "dimensions": a.dimensions, "effect_on_motion": effect,
                  "corrections": [{_CORRECTION_KEYS.get(k, k): v for k, v in asdict(c).items()
                                   if v is not None} for c in a.corrections]},
-        evidence=["symbolic", "sampled"] if disagree else ["symbolic"], severity=severity,
+        evidence=("symbolic", "sampled") if disagree else ("symbolic",), severity=severity,
         basis=basis,
         witness={**a.witness, **_WITNESS_MEANINGS.get(a.counterpart.mode, {}),
                  **({} if hp is None else {"high_precision_point": hp.point})},
@@ -326,7 +322,7 @@ def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
                      effect=_say("eq22.same_motion" if same else "eq22.other_motion")),
         numbers={"difference": str(d), "max_abs_difference": r.max_abs_difference,
                  "difference_at_paper_parameters": str(r.difference_at_paper_parameters)},
-        evidence=["symbolic"], severity="changes-a-conclusion" if same else "changes-the-motion",
+        severity="changes-a-conclusion" if same else "changes-the-motion",
         basis={"zero_at_paper_parameters": same, "rule": "changes-a-conclusion if the "
                "difference vanishes at the paper's parameters, else changes-the-motion"},
         witness=r.witness,
@@ -337,9 +333,8 @@ def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
 
 def decide_sign_convention(r: aud.SignConventionCheck, config: Config) -> ClaimResult:
     """``audit.eq4_eq13_sign_convention``: ``holds`` iff (13) is ``-m_p g z_bob(4)`` up to a
-    constant, and that equals both the derived potential and the potential part of (20) up to
-    constants (exact differences); else by :func:`_verdict` on the theta-derivative of the
-    offending difference at the witness."""
+    constant, and that equals the derived potential and the potential part of (20) up to
+    constants (exact differences); else by :func:`_verdict` (on the difference's d/dtheta)."""
     verdict = _verdict(r.holds, r.holds, r.high_precision)
     model_ok = r.errors_cancel and r.potential_sign_of_13 == -1
     fail_code = "sign.not_20" if model_ok else "sign.not_derived"
@@ -353,7 +348,6 @@ def decide_sign_convention(r: aud.SignConventionCheck, config: Config) -> ClaimR
                  "potential_sign_of_13": r.potential_sign_of_13,
                  "minus_m_p_g_z4_minus_potential_of_20": str(r.minus_20),
                  "consistent_with_20": r.consistent_with_20},
-        evidence=["symbolic"],
         severity="changes-a-conclusion" if model_ok else "changes-the-motion",
         basis={"model_potential_right": model_ok, "consistent_with_20": r.consistent_with_20,
                "rule": "changes-the-motion if the model's potential is wrong, else "
@@ -374,9 +368,8 @@ def decide_total_mass(r: s2.TotalMassCheck, config: Config) -> ClaimResult:
             value=r.value, percent=100 * r.value / r.printed_value, total=r.printed_value),
         numbers={"derived_M": r.derived, "printed_M": r.printed, "difference": r.difference,
                  "difference_at_example": r.value, "example_wheel_params": r.params},
-        evidence=["symbolic"], severity="cosmetic",
-        basis={"rule": "a parameter reading: the simulated motion with the paper's M = 1 kg "
-                       "is unchanged"},
+        severity="cosmetic", basis={"rule": "a parameter reading: the simulated motion with "
+                                            "the paper's M = 1 kg is unchanged"},
         witness=None if r.equal else {"wheel_params": r.params, "difference_kg": r.value})
 
 
@@ -395,8 +388,8 @@ def decide_dimensions(r: s2.DimensionsCheck, config: Config) -> ClaimResult:
         "audit.dimensions", config, verdict=verdict,
         summary=_dimension_words(bad) if bad else _say("dimensions.holds",
                                                        items=_dimension_words(shown)),
-        numbers={"items": r.items}, evidence=["symbolic"], severity="cosmetic",
-        basis={"rule": "a dimension count"}, witness=bad or None)
+        numbers={"items": r.items}, severity="cosmetic", basis={"rule": "a dimension count"},
+        witness=bad or None)
 
 
 def decide_lagrange_dalembert(r: s2.LagrangeDAlembertCheck, config: Config) -> ClaimResult:
@@ -409,8 +402,7 @@ def decide_lagrange_dalembert(r: s2.LagrangeDAlembertCheck, config: Config) -> C
                      forces_only_in_r=r.forces_only_in_r),
         numbers={"sign": r.sign, "P_times_A_star_T": r.residual, "rank": r.rank,
                  "forces_only_in_r": r.forces_only_in_r, "A": r.A},
-        evidence=["symbolic"], severity="changes-the-motion",
-        basis={"rule": "the printed form keeps constraint forces"},
+        severity="changes-the-motion", basis={"rule": "the printed form keeps constraint forces"},
         witness=None if r.holds else {"P_times_A_star_T": r.residual})
 
 
@@ -428,7 +420,7 @@ def decide_reduction(r: mc.ReductionCheck, config: Config) -> ClaimResult:
                  "n_states": r.n, "seed": r.seed, "tolerance": r.tolerance,
                  "effective_M": str(r.M), "effective_J": str(r.J),
                  "F_from_wheel_torques": str(r.F), "tau_from_wheel_torques": str(r.tau)},
-        evidence=["symbolic", "sampled"], severity="changes-the-motion",
+        evidence=("symbolic", "sampled"), severity="changes-the-motion",
         basis={"max_relative_acceleration_error": r.max_err, "tolerance": r.tolerance,
                "rule": "the reduced accelerations differ from the full model's"},
         on_fail={"symbolic_difference": list(r.difference)},
@@ -441,8 +433,7 @@ def decide_reduction(r: mc.ReductionCheck, config: Config) -> ClaimResult:
 
 def decide_energy_conservation(r: mc.EnergyCheck, config: Config) -> ClaimResult:
     """``model.energy_conservation``: ``holds`` if every run's relative energy drift and the
-    paper form's lateral velocity stay below the tolerance, else ``fails`` (the drifting runs
-    are the counterexample)."""
+    paper form's lateral velocity stay below the tolerance, else ``fails``."""
     runs, tol = r.runs, r.tolerance
     paper = next(d for d in runs if d.form == "paper")
     ok = all(d.max_rel_drift < tol for d in runs) and paper.max_lateral < tol
@@ -458,7 +449,7 @@ def decide_energy_conservation(r: mc.EnergyCheck, config: Config) -> ClaimResult
                  **{f"{d.form}_max_rel_energy_drift": d.max_rel_drift for d in runs},
                  **{f"{d.form}_nfev": d.nfev for d in runs},
                  "paper_max_lateral_velocity": paper.max_lateral},
-        evidence=["simulated"], severity="changes-the-motion",
+        evidence=("simulated",), severity="changes-the-motion",
         basis={"drifting_runs": bad,
                "rule": "the unforced motion does not conserve energy (or the constraint)"},
         witness=None if ok else {"drifting_runs": bad,
@@ -478,7 +469,7 @@ def decide_cartpole(r: mc.CartpoleCheck, config: Config) -> ClaimResult:
                  "yaw_decoupled_in_mass_matrix": r.yaw_decoupled,
                  "max_relative_error": r.max_err, "n_states": r.n, "seed": r.seed,
                  "tolerance": r.tolerance},
-        evidence=["symbolic", "sampled"], severity="changes-the-motion",
+        evidence=("symbolic", "sampled"), severity="changes-the-motion",
         basis={"max_relative_error": r.max_err, "tolerance": r.tolerance,
                "rule": "the accelerations differ from the cart-pole's"},
         witness=r.witness if verdict != "holds" else None,

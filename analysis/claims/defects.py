@@ -25,10 +25,9 @@ rule is :func:`severity_rule`."""
 
 @dataclass(frozen=True)
 class Defect:
-    """One distinct defect of the paper: id, name, the paper's equation numbers it is in,
-    what is ``wrong`` in words, and the records whose numbers say whether correcting it alone
-    changes a motion (``motion``: ``(record id, or two joined by "|", extractor key of
-    MOTION_EFFECTS)``)."""
+    """One distinct defect of the paper: id, name, its equation numbers, what is ``wrong``,
+    and the records whose numbers say whether correcting it alone changes a motion
+    (``motion``: ``(record id, or two joined by "|", extractor key of MOTION_EFFECTS)``)."""
 
     id: str
     name: str
@@ -188,9 +187,8 @@ a printed equation's audit record follows from the defect whose motion effect it
 
 
 UNLISTED = "D-unlisted:"
-"""Prefix of the defect a failing record names when its id maps to no registered defect
-(``D-unlisted:<record id>``: the statement itself, e.g. under a mutated config).  The
-report's records never need it (a test over the report checks that)."""
+"""Prefix of the defect a failing paper claim names when its id maps to no registered defect
+(``D-unlisted:<record id>``, e.g. under a mutated config; a test checks the report needs none)."""
 
 
 def defects_of(record_id: str, fallback: bool = True) -> list[str]:
@@ -221,11 +219,8 @@ def conclusions_of(defect_id: str) -> list[str]:
 
 def motion_sources(defect_ids: Iterable[str]) -> list[str]:
     """The ids of the records whose numbers give the motion effect of ``defect_ids``."""
-    out: list[str] = []
-    for d in defect_ids:
-        for source, _ in BY_ID[d].motion if d in BY_ID else ():
-            out += source.split("|")
-    return list(dict.fromkeys(out))
+    return list(dict.fromkeys(i for d in defect_ids if d in BY_ID
+                              for source, _ in BY_ID[d].motion for i in source.split("|")))
 
 
 # ---------------------------------------------------------------- effects
@@ -241,12 +236,11 @@ def _audit(r: ClaimResult) -> dict[str, Any] | None:
     b = r.numbers.get("severity_basis")
     if not isinstance(b, dict) or "changes_motion_as_printed" not in b:
         return None
+    moves = bool(b["changes_motion_as_printed"])
     typo_only = (b.get("dimensionally_consistent") is False
                  and b.get("changes_motion_after_typo_correction") is False)
     return {"quantity": "the printed equation changes the equations of motion",
-            "value": bool(b["changes_motion_as_printed"]),
-            "typo_only": typo_only,
-            "changed": bool(b["changes_motion_as_printed"]) and not typo_only}
+            "value": moves, "typo_only": typo_only, "changed": moves and not typo_only}
 
 
 def _runs_differ(a: ClaimResult, b: ClaimResult) -> dict[str, Any] | None:
