@@ -193,8 +193,7 @@ def _notes(a: aud.EquationAudit) -> list[str]:
     return notes
 
 
-# a CorrectionCheck's fields renamed in the record (the others keep their names; a None,
-# not evaluated, is left out)
+# a CorrectionCheck's fields renamed in the record (a None, not evaluated, is left out)
 _CORRECTION_KEYS = {"description": "correction", "holds": "makes_it_hold",
                     "max_rel_residual": "max_relative_residual"}
 
@@ -256,10 +255,8 @@ def equation_severity(a: aud.EquationAudit, effect: dict) -> tuple[str, dict[str
 
 
 def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
-    """The claim ``audit.eq<key>`` of one audited printed equation
-    (:func:`analysis.studies.audit.audit_equation`; ``config`` only for ``reproduce``): the
-    symbolic difference and differing terms, the worst residual and witness (in 50 digits),
-    the effect on the motion and the severity from it, dimensions and typo hypotheses."""
+    """The claim ``audit.eq<key>`` of one printed equation's audit
+    (:func:`analysis.studies.audit.audit_equation`; ``config`` only for ``reproduce``)."""
     cmp_, hp, key = a.comparison, a.witness_residual, a.equation.key
     effect = _effect(a)
     fix = next((c.description for c in a.corrections if c.holds), None)
@@ -309,11 +306,9 @@ def decide_equation(a: aud.EquationAudit, config: Config) -> ClaimResult:
 
 # ------------------------------------------------------------------ consistency of the paper
 def decide_eq22(r: aud.Eq22Check, config: Config) -> ClaimResult:
-    """``audit.eq22_from_16_17``: does the printed (22) follow from the printed (16)-(17)?
-
-    ``holds`` iff the difference is identically zero (exact normal form), else by
-    :func:`_verdict`; the severity by whether it vanishes at the paper's parameters (the same
-    motion there, but a wrong derivation step) or not (the paper's own example differs)."""
+    """``audit.eq22_from_16_17``: ``holds`` iff the printed (22) follows exactly from the
+    printed (16)-(17), else by :func:`_verdict`; the severity by whether the difference
+    vanishes at the paper's parameters (a wrong derivation step, the same motion) or not."""
     d, same = r.difference, r.zero_at_paper_parameters
     verdict = _verdict(r.zero, r.zero, r.high_precision)
     return _result(

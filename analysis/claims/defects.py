@@ -288,13 +288,11 @@ def effect(defect: Defect, records: Iterable[ClaimResult]) -> dict[str, Any]:
 
 
 def severity_rule(eff: dict[str, Any]) -> str:
-    """The severity of a defect from its computed effect (:func:`effect`): the one rule.
-
-    ``changes-the-motion`` if correcting that defect alone changes a simulated or derived
-    motion (a motion source of :data:`MOTION_EFFECTS` says so); otherwise
-    ``changes-a-conclusion`` if a conclusion the paper draws (a ``prose.*`` paper claim)
-    depends on it (:func:`conclusions_of`, the same data whatever ran); else ``cosmetic``.
-    """
+    """The one rule, on a defect's computed effect ``eff`` (:func:`effect`):
+    ``changes-the-motion`` if correcting the defect alone changes a simulated or derived
+    motion (a motion source of :data:`MOTION_EFFECTS` says so); else ``changes-a-conclusion``
+    if a conclusion the paper draws (a ``prose.*`` paper claim) depends on it
+    (:func:`conclusions_of`, the same data whatever ran); else ``cosmetic``."""
     if any(m.get("changed") for m in eff.get("motion", ())):
         return "changes-the-motion"
     if eff.get("conclusions"):

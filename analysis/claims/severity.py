@@ -1,9 +1,7 @@
-"""The severities of a section's records when the section runs alone, by the report's rule.
-
-A section command (``python -m analysis lyapunov --json``...) computes the records that
-measure its defects' effects on the motion (:func:`~analysis.claims.defects.motion_sources`)
-and it does not have, in one :class:`~analysis.claims.registry.Session`, and applies the
-rule of :mod:`analysis.claims.defects`, so its records carry the severities the report gives.
+"""The severities of a section's records when the section runs alone, by the report's rule:
+a section command computes, in one :class:`~analysis.claims.registry.Session`, the records
+it lacks that measure its defects' effects on the motion
+(:func:`~analysis.claims.defects.motion_sources`) and applies :mod:`analysis.claims.defects`.
 """
 
 from __future__ import annotations
