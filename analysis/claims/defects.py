@@ -1,13 +1,11 @@
 """The paper's root defects: each distinct error counted once, whatever records it breaks.
 
 A :class:`Defect` is a row of :data:`DEFECTS`; :data:`RECORD_DEFECTS` maps record id
-patterns (``fnmatch.fnmatchcase``) to the defects a record follows from, whatever its verdict.
-Severity belongs to the defect and is decided by one rule (:func:`severity_rule`) from its
-computed effect (:func:`effect`), read from the records the suite produced; a record's
-severity is the strongest among its defects' (:func:`record_severity`).  :func:`assess`
-applies both rules to a list of records and returns the defect rows.  The inputs of the
-rule are the records :func:`motion_sources` names, so a section command run alone computes
-those few records and gets the report's severities (:func:`analysis.claims.severity.settle`).
+patterns to the defects a record follows from, whatever its verdict.  A defect's severity is
+decided by one rule (:func:`severity_rule`) from its effect (:func:`effect`), read from the
+records :func:`motion_sources` names (so a section command run alone computes those and gets
+the report's severities: :func:`analysis.claims.severity.settle`); a record's severity is
+the strongest among its defects' (:func:`record_severity`); :func:`assess` applies both.
 """
 
 from __future__ import annotations
@@ -27,10 +25,9 @@ rule is :func:`severity_rule`."""
 
 @dataclass(frozen=True)
 class Defect:
-    """One distinct defect of the paper: id, name, the paper's equation numbers it is in,
-    what is ``wrong`` in words, and the records whose numbers say whether correcting it alone
-    changes a motion (``motion``: ``(record id, or two joined by "|", extractor key of
-    MOTION_EFFECTS)``)."""
+    """One distinct defect of the paper: id, name, its equation numbers, what is ``wrong``,
+    and the records whose numbers say whether correcting it alone changes a motion
+    (``motion``: ``(record id, or two joined by "|", extractor key of MOTION_EFFECTS)``)."""
 
     id: str
     name: str
@@ -190,9 +187,8 @@ a printed equation's audit record follows from the defect whose motion effect it
 
 
 UNLISTED = "D-unlisted:"
-"""Prefix of the defect a failing record names when its id maps to no registered defect
-(``D-unlisted:<record id>``: the statement itself, e.g. under a mutated config).  The
-report's records never need it (a test over the report checks that)."""
+"""Prefix of the defect a failing paper claim names when its id maps to no registered defect
+(``D-unlisted:<record id>``, e.g. under a mutated config; a test checks the report needs none)."""
 
 
 def defects_of(record_id: str, fallback: bool = True) -> list[str]:
@@ -205,33 +201,26 @@ def defects_of(record_id: str, fallback: bool = True) -> list[str]:
     return [f"{UNLISTED}{record_id}"] if fallback else []
 
 
-def defect(defect_id: str) -> Defect:
-    """The registered defect ``defect_id``, or the unlisted one of a record."""
-    if defect_id in BY_ID:
-        return BY_ID[defect_id]
-    if defect_id.startswith(UNLISTED):
-        rid = defect_id[len(UNLISTED):]
-        return Defect(defect_id, f"the statement of {rid}", (), "not in the defect registry: "
-                      "the record's own statement as printed")
-    raise KeyError(defect_id)
+def _unlisted(defect_id: str) -> Defect:
+    """The unlisted defect ``defect_id`` of a record (:data:`UNLISTED`; else KeyError)."""
+    if not defect_id.startswith(UNLISTED):
+        raise KeyError(defect_id)
+    return Defect(defect_id, f"the statement of {defect_id.removeprefix(UNLISTED)}", (),
+                  "not in the defect registry: the record's own statement as printed")
 
 
 def conclusions_of(defect_id: str) -> list[str]:
     """The paper's conclusions (``prose.*`` records) that depend on ``defect_id``: the ones
     :data:`RECORD_DEFECTS` maps to it (an unlisted defect of a prose record: that record)."""
     if defect_id.startswith(UNLISTED):
-        rid = defect_id[len(UNLISTED):]
-        return [rid] if rid.startswith("prose.") else []
+        return [r for r in [defect_id.removeprefix(UNLISTED)] if r.startswith("prose.")]
     return sorted({p for p, ids in RECORD_DEFECTS if p.startswith("prose.") and defect_id in ids})
 
 
 def motion_sources(defect_ids: Iterable[str]) -> list[str]:
     """The ids of the records whose numbers give the motion effect of ``defect_ids``."""
-    out: list[str] = []
-    for d in defect_ids:
-        for source, _ in BY_ID[d].motion if d in BY_ID else ():
-            out += source.split("|")
-    return list(dict.fromkeys(out))
+    return list(dict.fromkeys(i for d in defect_ids if d in BY_ID
+                              for source, _ in BY_ID[d].motion for i in source.split("|")))
 
 
 # ---------------------------------------------------------------- effects
@@ -247,12 +236,11 @@ def _audit(r: ClaimResult) -> dict[str, Any] | None:
     b = r.numbers.get("severity_basis")
     if not isinstance(b, dict) or "changes_motion_as_printed" not in b:
         return None
+    moves = bool(b["changes_motion_as_printed"])
     typo_only = (b.get("dimensionally_consistent") is False
                  and b.get("changes_motion_after_typo_correction") is False)
     return {"quantity": "the printed equation changes the equations of motion",
-            "value": bool(b["changes_motion_as_printed"]),
-            "typo_only": typo_only,
-            "changed": bool(b["changes_motion_as_printed"]) and not typo_only}
+            "value": moves, "typo_only": typo_only, "changed": moves and not typo_only}
 
 
 def _runs_differ(a: ClaimResult, b: ClaimResult) -> dict[str, Any] | None:
@@ -300,15 +288,11 @@ def effect(defect: Defect, records: Iterable[ClaimResult]) -> dict[str, Any]:
 
 
 def severity_rule(eff: dict[str, Any]) -> str:
-    """The severity of a defect from its computed effect (:func:`effect`): the one rule.
-
-    ``changes-the-motion`` if correcting that defect alone changes a simulated or derived
-    motion: a motion source says so (the printed law's residual in the corrected law's
-    identity exceeds its tolerance; the audit's effect on the equations of motion; the run
-    with the corrected gains ends otherwise than the run with the paper's); otherwise
-    ``changes-a-conclusion`` if a conclusion the paper draws (a ``prose.*`` paper claim)
-    depends on it (:func:`conclusions_of`, the same data whatever ran); else ``cosmetic``.
-    """
+    """The one rule, on a defect's computed effect ``eff`` (:func:`effect`):
+    ``changes-the-motion`` if correcting the defect alone changes a simulated or derived
+    motion (a motion source of :data:`MOTION_EFFECTS` says so); else ``changes-a-conclusion``
+    if a conclusion the paper draws (a ``prose.*`` paper claim) depends on it
+    (:func:`conclusions_of`, the same data whatever ran); else ``cosmetic``."""
     if any(m.get("changed") for m in eff.get("motion", ())):
         return "changes-the-motion"
     if eff.get("conclusions"):
@@ -323,16 +307,13 @@ def record_severity(defect_ids: Iterable[str], severity_of: dict[str, str]) -> s
 
 
 def assess(records: list[ClaimResult], *, apply: bool = True) -> list[DefectRow]:
-    """Decide every defect's severity from ``records``; with ``apply``, set each record's
-    defects and, on a ``fails``, its severity (in place; idempotent).  Returns the defects
-    that at least one record follows from, strongest first."""
-    if apply:
-        for r in records:
-            if r.verdict in ("fails", "holds-after-correction") and not r.defects:
-                r.defects = defects_of(r.id, r.kind == "paper-claim" and r.verdict == "fails")
+    """Decide every defect's severity from ``records`` (their ``defects`` are set when they
+    are built: :func:`analysis.claims.registry.apply_rules`); with ``apply``, set each
+    ``fails``'s severity (in place; idempotent).  Returns the defects that at least one
+    record follows from (an unlisted one: :data:`UNLISTED`), strongest first."""
     rows = []
     unlisted = sorted({i for r in records for i in r.defects if i not in BY_ID})
-    for d in (*DEFECTS, *map(defect, unlisted)):
+    for d in (*DEFECTS, *map(_unlisted, unlisted)):
         named = list(dict.fromkeys(r.id for r in records if d.id in r.defects))
         if not named:
             continue
