@@ -185,7 +185,7 @@ def fail_or_inconclusive(h: dict[str, Any] | None) -> str:
     return "fails" if survives(h) else "inconclusive"
 
 
-def result(ctx: Context, key: str, verdict: str, summary: str, numbers: dict, *,
+def result(ctx: Context, key: str, *, verdict: str, summary: str, numbers: dict,
            witness: dict | None = None, primary: SignCheckResult | None = None,
            severity: tuple[str, Any] | None = None, correction: tuple[str, str] | None = None,
            **fields: Any) -> ClaimResult:
@@ -250,8 +250,8 @@ def identity_claim(ctx: Context, key: str, ident: sym.Identity, h: dict | None, 
     """The record of an identity: ``holds`` if ``ident`` is proved, else as its 50-digit
     residual ``h`` decides; a fail's severity defaults to :func:`energy_severity`."""
     verdict = "holds" if ident.proved else fail_or_inconclusive(h)
-    return result(ctx, key, verdict, summary, numbers, high_precision=h, **kw,
-                  evidence=["symbolic"] + ([] if ident.proved else ["counterexample"]),
+    return result(ctx, key, verdict=verdict, summary=summary, numbers=numbers, high_precision=h,
+                  **kw, evidence=["symbolic"] + ([] if ident.proved else ["counterexample"]),
                   severity=(severity or energy_severity(ctx)) if verdict == "fails" else None)
 
 
@@ -320,14 +320,15 @@ def decide_eq25(ctx: Context, res: est.Eq25Study, ids: Pair) -> ClaimResult:
         "typo", pr.STABILITY_CORRECTIONS["25"][0].description
         + (" (under the corrected law's F)" if corrected else ""))
     return result(
-        ctx, "eq25", verdict,
-        _say("eq25", law=ctx.law, proof=proof_text(printed), r=r, proof_E=proof_text(factor_E),
-             rc=rc, rs=rs, E0=res.E_initial),
-        {"identity_25": identity_json(printed), "identity_with_factor_E": identity_json(factor_E),
-         "residual_check": check_json(r), "with_factor_E": check_json(rc),
-         "sign_Edot_nonpositive": check_json(rs),
-         "sign_Edot_high_precision": _swing_hp(ctx, rs) if rs.verdict == FAILS else None,
-         "E_initial": res.E_initial, "gains": dict(res.gains)},
+        ctx, "eq25", verdict=verdict,
+        summary=_say("eq25", law=ctx.law, proof=proof_text(printed), r=r,
+                     proof_E=proof_text(factor_E), rc=rc, rs=rs, E0=res.E_initial),
+        numbers={"identity_25": identity_json(printed),
+                 "identity_with_factor_E": identity_json(factor_E),
+                 "residual_check": check_json(r), "with_factor_E": check_json(rc),
+                 "sign_Edot_nonpositive": check_json(rs),
+                 "sign_Edot_high_precision": _swing_hp(ctx, rs) if rs.verdict == FAILS else None,
+                 "E_initial": res.E_initial, "gains": dict(res.gains)},
         evidence=["symbolic"] + ([] if printed.proved or factor_E.proved else ["counterexample"]),
         primary=rc if verdict == "holds-after-correction" else r, high_precision=h,
         severity=energy_severity(ctx) if verdict == "fails" else None, correction=corr,
@@ -343,11 +344,11 @@ def decide_eq30(ctx: Context, res: est.ResidualStudy, ident: sym.Identity) -> Cl
     verdict = fail_or_inconclusive(h) if not ident.proved else (
         "holds-after-correction" if ctx.law == "corrected" else "holds")
     return result(
-        ctx, "eq30", verdict,
-        _say("eq30", proof=proof_text(ident), r=r,
-             gap="" if ident.proved else _say("eq30.gap", rc=rc)),
-        {"identity": identity_json(ident), "residual_check": check_json(r),
-         "gap_explained": check_json(rc)},
+        ctx, "eq30", verdict=verdict,
+        summary=_say("eq30", proof=proof_text(ident), r=r,
+                     gap="" if ident.proved else _say("eq30.gap", rc=rc)),
+        numbers={"identity": identity_json(ident), "residual_check": check_json(r),
+                 "gap_explained": check_json(rc)},
         evidence=["symbolic"] + ([] if ident.proved else ["counterexample"]), primary=r,
         severity=("changes-the-motion", {
             "max_abs_vdot_minus_a_d": r.max_vdot,
@@ -364,9 +365,10 @@ def decide_eq26(ctx: Context, res: est.Eq26Study) -> ClaimResult:
     verdict = "fails" if zero else "inconclusive"
     exact = {k: str(v) for k, v in w.items()}
     return result(
-        ctx, "eq26", verdict, _say("eq26.zero" if zero else "eq26.none", w=w, r=res),
-        {"exact_witness": exact, "exact_zero": zero, "zeros_checked": res.n_zeros,
-         "max_V_E_on_curve": res.max_abs_V_E, "m": res.m, "l": res.l, "g": res.g},
+        ctx, "eq26", verdict=verdict,
+        summary=_say("eq26.zero" if zero else "eq26.none", w=w, r=res),
+        numbers={"exact_witness": exact, "exact_zero": zero, "zeros_checked": res.n_zeros,
+                 "max_V_E_on_curve": res.max_abs_V_E, "m": res.m, "l": res.l, "g": res.g},
         evidence=["symbolic", "counterexample"] if zero else ["symbolic"], witness=dict(exact),
         severity=("changes-a-conclusion", {
             "exact_zero_off_upright": zero, "zeros_on_sampled_curve": res.n_zeros,
@@ -395,12 +397,12 @@ def decide_eq27(ctx: Context, res: est.Eq27Study, ident: sym.Identity) -> ClaimR
     worst = _say("eq27.worst", state=format_state(r.counterexample),
                  terms=", ".join(r.positive_terms)) if sampled_fail else ""
     return result(
-        ctx, "eq27", verdict,
-        _say("eq27", law=ctx.law, proof=proof_text(ident), sign=sign, pd=rpd,
-             pd_pct=100 * rpd.violation_fraction, worst=worst),
-        {"identity": identity_json(ident), "sign_coefficient_m_l_k_E": c_val,
-         "sign_check": check_json(r), "closed_form_check": check_json(res.closed_form),
-         "with_pd_terms": check_json(rpd), "with_pd_terms_high_precision": h_pd},
+        ctx, "eq27", verdict=verdict,
+        summary=_say("eq27", law=ctx.law, proof=proof_text(ident), sign=sign, pd=rpd,
+                     pd_pct=100 * rpd.violation_fraction, worst=worst),
+        numbers={"identity": identity_json(ident), "sign_coefficient_m_l_k_E": c_val,
+                 "sign_check": check_json(r), "closed_form_check": check_json(res.closed_form),
+                 "with_pd_terms": check_json(rpd), "with_pd_terms_high_precision": h_pd},
         evidence=["symbolic", "sampled"] if ident.proved else ["sampled", "counterexample"],
         primary=r, high_precision=h,
         severity=("changes-a-conclusion" if ident.proved or r.verdict == FAILS else "cosmetic",
@@ -426,12 +428,12 @@ def decide_eq28(ctx: Context, res: est.Eq28Study) -> ClaimResult:
     th0, thd0, in_D = res.theta0, res.thetad0, res.in_D
     runs = "; ".join(_say("eq28.run", law=law, r=r) for law, r in res.swing_up_runs.items())
     return result(
-        ctx, "eq28", "holds" if in_D else "fails",
-        _say("eq28", theta=th0, thetad=thd0, where=_say("eq28.in" if in_D else "eq28.out"),
-             D=pr.STAB28.text, runs=runs),
-        {"initial_theta": th0, "initial_thetadot": thd0, "initial_in_D": in_D,
-         "swing_up_runs": {k: dict(v) for k, v in res.swing_up_runs.items()},
-         "D": pr.STAB28.text},
+        ctx, "eq28", verdict="holds" if in_D else "fails",
+        summary=_say("eq28", theta=th0, thetad=thd0, where=_say("eq28.in" if in_D else "eq28.out"),
+                     D=pr.STAB28.text, runs=runs),
+        numbers={"initial_theta": th0, "initial_thetadot": thd0, "initial_in_D": in_D,
+                 "swing_up_runs": {k: dict(v) for k, v in res.swing_up_runs.items()},
+                 "D": pr.STAB28.text},
         evidence=["symbolic", "simulated"],
         witness={"theta": th0, "thetadot": thd0, "in_D": in_D},
         severity=("changes-a-conclusion", {
@@ -449,12 +451,12 @@ def decide_eq29(ctx: Context, res: est.Eq29Study) -> ClaimResult:
     parts = [_say(code, p=pts[0]) for code, pts in
              (("eq29.not_in_D", a), ("eq29.missed", b), ("eq29.extra", c)) if pts]
     return result(
-        ctx, "eq29", "fails" if bad else "holds",
-        _say("eq29.bad", parts="; ".join(parts)) if bad else _say("eq29", n=res.n_points),
-        {"points": res.points, "S_not_in_D": a, "zeros_of_VE_dot_outside_S": b,
-         "S_points_with_nonzero_VE_dot": c, "n_points": res.n_points,
-         "S_not_subset_of_D": bool(a), "correction_hypothesis":
-             pr.STAB29.corrections[0].description},
+        ctx, "eq29", verdict="fails" if bad else "holds",
+        summary=_say("eq29.bad", parts="; ".join(parts)) if bad else _say("eq29", n=res.n_points),
+        numbers={"points": res.points, "S_not_in_D": a, "zeros_of_VE_dot_outside_S": b,
+                 "S_points_with_nonzero_VE_dot": c, "n_points": res.n_points,
+                 "S_not_subset_of_D": bool(a), "correction_hypothesis":
+                     pr.STAB29.corrections[0].description},
         evidence=["symbolic", "counterexample"] if bad else ["sampled"],
         witness={"in_S_not_in_D": a[0] if a else None,
                  "VE_dot_zero_not_in_S": b[0] if b else None} if bad else None,
@@ -489,15 +491,15 @@ def decide_eq29_lasalle(ctx: Context, res: est.Eq29LaSalleStudy,
         verdict = ("holds-after-correction" if ctx.law == "corrected" else "holds") \
             if max(E_st) < 1e-3 else "fails"
     return result(
-        ctx, "eq29_lasalle", verdict,
-        _say("eq29_lasalle", premise=prereq, law=ctx.law, L=lres,
-             E=max(E_st) if E_st else float("nan"), eq=res.equilibrium_theta_abs, why=why),
-        {"lasalle": lasalle_json(lres), "stayed_abs_E": E_st,
-         "stayed_on_E0": bool(E_st) and max(E_st) < 1e-3,
-         "prerequisite_VE_dot_nonpositive": prereq, "n_left": res.n_left,
-         "equilibrium_theta_abs": res.equilibrium_theta_abs, "max_vdot": sign.max_vdot,
-         "violation_fraction": sign.violation_fraction,
-         "counterexample": sign.counterexample if sign.verdict == FAILS else None},
+        ctx, "eq29_lasalle", verdict=verdict,
+        summary=_say("eq29_lasalle", premise=prereq, law=ctx.law, L=lres,
+                     E=max(E_st) if E_st else float("nan"), eq=res.equilibrium_theta_abs, why=why),
+        numbers={"lasalle": lasalle_json(lres), "stayed_abs_E": E_st,
+                 "stayed_on_E0": bool(E_st) and max(E_st) < 1e-3,
+                 "prerequisite_VE_dot_nonpositive": prereq, "n_left": res.n_left,
+                 "equilibrium_theta_abs": res.equilibrium_theta_abs, "max_vdot": sign.max_vdot,
+                 "violation_fraction": sign.violation_fraction,
+                 "counterexample": sign.counterexample if sign.verdict == FAILS else None},
         evidence=(["symbolic", "simulated"] if proved else
                   ["sampled", "simulated"] + (["counterexample"] if h else [])),
         witness=({"stayed_state": lres.stayed[0]} if lres.stayed else None) if h is None

@@ -130,9 +130,10 @@ def decide_eq34_35(ctx: Context, res: hst.Eq35Study, ident: sym.Identity) -> Cla
     else:
         verdict = "holds" if frac == 0.0 else "holds-after-correction"
     return ecl.result(
-        ctx, "eq34_35", verdict, _say("eq34_35", proof=ecl.proof_text(ident), r=r, pct=100 * frac),
-        {"identity": ecl.identity_json(ident), "rate_check": ecl.check_json(r),
-         "fraction_towards_origin_with_arctan": frac},
+        ctx, "eq34_35", verdict=verdict,
+        summary=_say("eq34_35", proof=ecl.proof_text(ident), r=r, pct=100 * frac),
+        numbers={"identity": ecl.identity_json(ident), "rate_check": ecl.check_json(r),
+                 "fraction_towards_origin_with_arctan": frac},
         evidence=["symbolic", "sampled" if ident.proved else "counterexample"], high_precision=h,
         primary=r, severity=_identity_severity(r, "the heading Lyapunov function (36)"),
         correction=("typo", "(31) read as psi_d = atan2(y, x) (the heading away from the origin, "
@@ -158,12 +159,13 @@ def decide_eq36_37(ctx: Context, res: hst.Eq37Study, ids: ecl.Pair) -> ClaimResu
         h = sym.high_precision(i36.residual, r.counterexample, ctx.p, ctx.k, "==0", extra=atoms)
         verdict = ecl.fail_or_inconclusive(h)
     return ecl.result(
-        ctx, "eq36_37", verdict,
-        _say("eq36_37", p36=ecl.proof_text(i36), k_psidot=res.k_psidot,
-             residual=sp.sstr(sp.factor(i36.residual)), r=r, pu=ecl.proof_text(iu), ru=ru),
-        {"identity_36": ecl.identity_json(i36), "identity_unit_weight": ecl.identity_json(iu),
-         "vs_36": ecl.check_json(r), "vs_unit_weight": ecl.check_json(ru),
-         "k_psidot": res.k_psidot},
+        ctx, "eq36_37", verdict=verdict,
+        summary=_say("eq36_37", p36=ecl.proof_text(i36), k_psidot=res.k_psidot,
+                     residual=sp.sstr(sp.factor(i36.residual)), r=r, pu=ecl.proof_text(iu), ru=ru),
+        numbers={"identity_36": ecl.identity_json(i36),
+                 "identity_unit_weight": ecl.identity_json(iu),
+                 "vs_36": ecl.check_json(r), "vs_unit_weight": ecl.check_json(ru),
+                 "k_psidot": res.k_psidot},
         evidence=["symbolic"] + (["counterexample"] if h else []),
         primary=ru if verdict == "holds-after-correction" else r,
         witness=ecl.witness_of(r) if not i36.proved else None,
@@ -198,10 +200,11 @@ def decide_eq38(ctx: Context, res: hst.Eq38Study, iu: sym.Identity) -> ClaimResu
     worst = "" if ok_u else _say("eq38.worst", state=ecl.format_state(ru.counterexample),
                                  terms=", ".join(ru.positive_terms[:2]))
     return ecl.result(
-        ctx, "eq38", verdict, _say("eq38", r=r36, pct=100 * r36.violation_fraction,
-                                   digits=_digits(h36), premise=utext, worst=worst),
-        {"identity_unit_weight": ecl.identity_json(iu), "V36": ecl.check_json(r36),
-         "V_unit_weight": ecl.check_json(ru), "V36_high_precision": h36},
+        ctx, "eq38", verdict=verdict,
+        summary=_say("eq38", r=r36, pct=100 * r36.violation_fraction, digits=_digits(h36),
+                     premise=utext, worst=worst),
+        numbers={"identity_unit_weight": ecl.identity_json(iu), "V36": ecl.check_json(r36),
+                 "V_unit_weight": ecl.check_json(ru), "V36_high_precision": h36},
         evidence=(["symbolic", "sampled"] if iu.proved else ["sampled"])
         + (["counterexample"] if (h_u or h36) else []),
         primary=ru if verdict != "holds" else r36, high_precision=h_u,
@@ -246,13 +249,14 @@ def decide_eq39(ctx: Context, res: hst.Eq39Study, iu: sym.Identity) -> ClaimResu
                    n_extra=len(extra), n_on_set=r_vdot.n_on_set,
                    disc=0.5 * ctx.st.min_radius, why=why)
     return ecl.result(
-        ctx, "eq39", verdict, summary,
-        {"lasalle_S1": ecl.lasalle_json(r_set), "lasalle_Vdot_zero": ecl.lasalle_json(r_vdot),
-         "stayed_abs_e_psi": stayed_e, "aligned_starts": res.n_aligned,
-         "aligned_starts_that_left": res.n_aligned_left, "aligned_exit_times": exits,
-         "zeros_outside_S1": len(extra), "prerequisite": utext,
-         "max_vdot": ru.max_vdot, "violation_fraction": ru.violation_fraction,
-         "counterexample": ru.counterexample if not ok_u else None},
+        ctx, "eq39", verdict=verdict, summary=summary,
+        numbers={"lasalle_S1": ecl.lasalle_json(r_set),
+                 "lasalle_Vdot_zero": ecl.lasalle_json(r_vdot),
+                 "stayed_abs_e_psi": stayed_e, "aligned_starts": res.n_aligned,
+                 "aligned_starts_that_left": res.n_aligned_left, "aligned_exit_times": exits,
+                 "zeros_outside_S1": len(extra), "prerequisite": utext,
+                 "max_vdot": ru.max_vdot, "violation_fraction": ru.violation_fraction,
+                 "counterexample": ru.counterexample if not ok_u else None},
         evidence=(["symbolic", "simulated"] if iu.proved else ["sampled", "simulated"])
         + (["counterexample"] if h else []),
         witness={"zero_of_Vdot_outside_S1": extra[0], "e_psidot": res.first_outside_e_psidot}
@@ -276,15 +280,15 @@ def decide_pd_damping(ctx: Context, res: hst.PDStudy) -> ClaimResult:
     disc = q_v**2 - 4 * q_p * (q_M + q_m)
     ok = bool(disc >= 0)
     return ecl.result(
-        ctx, "pd_damping", "holds" if ok else "fails",
-        _say("pd_damping", hi=hi["zeta"], lo=lo["zeta"], M=M_, Mm=M_ + m_,
-             ad=res.M_eff_AD_max_error, disc=float(disc),
-             damping=_say("pd_damping.over" if ok else "pd_damping.under"),
-             k_v_req=res.k_v_required, k_v=res.k_v),
-        {"k_p": res.k_p, "k_v": res.k_v, "at_M": lo, "at_M_plus_m": hi,
-         "zeta_min": res.zeta_min, "k_v_required": res.k_v_required,
-         "discriminant_exact": str(disc), "M_eff_AD_range": list(res.M_eff_AD_range),
-         "M_eff_AD_max_error": res.M_eff_AD_max_error},
+        ctx, "pd_damping", verdict="holds" if ok else "fails",
+        summary=_say("pd_damping", hi=hi["zeta"], lo=lo["zeta"], M=M_, Mm=M_ + m_,
+                     ad=res.M_eff_AD_max_error, disc=float(disc),
+                     damping=_say("pd_damping.over" if ok else "pd_damping.under"),
+                     k_v_req=res.k_v_required, k_v=res.k_v),
+        numbers={"k_p": res.k_p, "k_v": res.k_v, "at_M": lo, "at_M_plus_m": hi,
+                 "zeta_min": res.zeta_min, "k_v_required": res.k_v_required,
+                 "discriminant_exact": str(disc), "M_eff_AD_range": list(res.M_eff_AD_range),
+                 "M_eff_AD_max_error": res.M_eff_AD_max_error},
         evidence=["symbolic"],
         witness={"k_p": res.k_p, "k_v": res.k_v, "M_eff": M_ + m_, "zeta": hi["zeta"]},
         severity=("changes-the-motion", {
@@ -322,14 +326,17 @@ def decide_eq43_46(ctx: Context, res: hst.Eq43Study) -> ClaimResult:
     run = "" if traj is None else _say("eq43_46.run", law=ctx.law, final=traj.final,
                                        t=traj.t[-1], stop=traj.stop)
     return ecl.result(
-        ctx, "eq43_46", verdict,
-        _say("eq43_46", proofs=", ".join(_say("eq43_46.proof", key=k, proof=ecl.proof_text(i))
-                                         for k, i in ids.items()), r=res, rates=rates, run=run),
-        {"identities": {k: ecl.identity_json(i) for k, i in ids.items()},
-         **{f: getattr(res, f) for f in ("residual_43", "residual_44", "residual_46",
-                                          "max_psi_d_dot", "max_psi_d_ddot", "max_psiddot_on_ray",
-                                          "max_psi_d_ddot_off_ray", "n_states", "tolerance")},
-         "section4_final": dict(traj.final) if traj is not None else None},
+        ctx, "eq43_46", verdict=verdict,
+        summary=_say("eq43_46", proofs=", ".join(
+            _say("eq43_46.proof", key=k, proof=ecl.proof_text(i)) for k, i in ids.items()),
+            r=res, rates=rates, run=run),
+        numbers={"identities": {k: ecl.identity_json(i) for k, i in ids.items()},
+                 **{f: getattr(res, f) for f in ("residual_43", "residual_44", "residual_46",
+                                                  "max_psi_d_dot", "max_psi_d_ddot",
+                                                  "max_psiddot_on_ray",
+                                                  "max_psi_d_ddot_off_ray", "n_states",
+                                                  "tolerance")},
+                 "section4_final": dict(traj.final) if traj is not None else None},
         evidence=["symbolic", "sampled"] + (["counterexample"] if h else []), high_precision=h,
         severity=("changes-a-conclusion", {
             "not_identities": bad, "max_rate_on_ray": rates,
@@ -349,12 +356,13 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
                                            res.witness["state"], ctx.p, ctx.k, "==0")
     verdict = "holds" if ok else ecl.fail_or_inconclusive(h)
     return ecl.result(
-        ctx, "eq51", verdict, _say("eq51", r=res, digits=_digits(h), hypothesis=cdesc,
-                                   follows=min(res.max_abs_residual_corrections)),
-        {"max_abs_residual_printed": res.max_abs_residual_printed,
-         "max_abs_residual_corrections": list(res.max_abs_residual_corrections),
-         "matching_correction": cdesc, "n_states": res.n_states,
-         "M_eff_range": list(res.M_eff_range)},
+        ctx, "eq51", verdict=verdict,
+        summary=_say("eq51", r=res, digits=_digits(h), hypothesis=cdesc,
+                     follows=min(res.max_abs_residual_corrections)),
+        numbers={"max_abs_residual_printed": res.max_abs_residual_printed,
+                 "max_abs_residual_corrections": list(res.max_abs_residual_corrections),
+                 "matching_correction": cdesc, "n_states": res.n_states,
+                 "M_eff_range": list(res.M_eff_range)},
         evidence=["sampled"] + (["counterexample"] if h else []),
         witness=dict(res.witness), high_precision=h,
         severity=("changes-a-conclusion", {
@@ -379,19 +387,21 @@ def decide_eq51(ctx: Context, res: hst.Eq51Study) -> ClaimResult:
 def decide_trajectory(ctx: Context, tr: TrajectoryStudy | None) -> ClaimResult:
     """Holds if AD Vdot and the central differences agree along the run for every V."""
     if tr is None:
-        return ecl.result(ctx, "trajectory", "inconclusive", _say("trajectory.none"), {},
+        return ecl.result(ctx, "trajectory", verdict="inconclusive",
+                          summary=_say("trajectory.none"), numbers={},
                           evidence=["simulated"])
     errs = {k: tr.series[k].max_rel_error for k in ("V_E", "Vunit", "V36")}
     ok = all(tr.series[k].agrees for k in errs)
     return ecl.result(
-        ctx, "trajectory", "holds" if ok else "fails",
-        _say("trajectory", errors=", ".join(_say("trajectory.error", name=k, value=v)
-                                            for k, v in errs.items()),
-             tol=TRAJ_TOL, stop=tr.stop),
-        {"max_rel_error": errs, "method": tr.series["V_E"].method, "t_final": float(tr.t[-1]),
-         "source": tr.source, "final": dict(tr.final), "stop": tr.stop,
-         "reintegration_max_rel_difference": tr.reintegration_max_rel_difference,
-         "min_radius_along": tr.min_radius_along},
+        ctx, "trajectory", verdict="holds" if ok else "fails",
+        summary=_say("trajectory", errors=", ".join(_say("trajectory.error", name=k, value=v)
+                                                    for k, v in errs.items()),
+                     tol=TRAJ_TOL, stop=tr.stop),
+        numbers={"max_rel_error": errs, "method": tr.series["V_E"].method,
+                 "t_final": float(tr.t[-1]),
+                 "source": tr.source, "final": dict(tr.final), "stop": tr.stop,
+                 "reintegration_max_rel_difference": tr.reintegration_max_rel_difference,
+                 "min_radius_along": tr.min_radius_along},
         evidence=["simulated"],
         severity=("changes-a-conclusion", {
             "max_rel_error": errs, "tolerance": TRAJ_TOL,
