@@ -92,11 +92,12 @@ def decide_planar_base(cid: str, eq9: ClaimResult, conservation: ClaimResult) ->
 @claim("prose.abstract_time_invariant_law", lambda session: (pst.law_time_invariance("printed"),))
 def decide_time_invariant(cid: str, ti: pst.TimeInvariance) -> ClaimResult:
     return record(
-        cid, "holds" if ti.time_free else "fails",
-        (f"every equation of the {ti.law} law ((20), (30)-(35), (38), (40)-(42)) is a function "
-         f"of the state, the parameters and the gains only (free symbols: "
-         f"{', '.join(ti.symbols)}): no time, no clock" if ti.time_free else
-         f"the {ti.law} law contains time explicitly ({ti.symbols})"),
+        cid, verdict="holds" if ti.time_free else "fails",
+        summary=(
+            f"every equation of the {ti.law} law ((20), (30)-(35), (38), (40)-(42)) is a function "
+            f"of the state, the parameters and the gains only (free symbols: "
+            f"{', '.join(ti.symbols)}): no time, no clock" if ti.time_free else
+            f"the {ti.law} law contains time explicitly ({ti.symbols})"),
         evidence=["symbolic"], numbers={"symbols": ti.symbols},
         severity="changes-a-conclusion", severity_basis="the abstract contrasts the law with "
         "time-varying designs",
@@ -112,14 +113,15 @@ def decide_static_regulates(cid: str, ti: pst.TimeInvariance, gap,
                             well_posed: ClaimResult) -> ClaimResult:
     ok = ti.continuous_at_goal and gap.min_distance <= 0
     return record(
-        cid, "holds" if ok else "fails",
-        "the law is continuous at the goal and Brockett's condition is not violated" if ok else
-        f"psi_d = atan2(y, x) has no limit at the goal (0 along +x, "
-        f"{ti.psi_d_limits['along +y']:.4g} along +y), so the law is discontinuous exactly "
-        f"there; and no continuous time-invariant law can stabilise the goal: the image of "
-        f"f(x, u) near it misses a sideways velocity of size {gap.eta:g} by at least "
-        f"{gap.min_distance:.3g} (analytic bound {gap.bound:.3g}); the paper's law reaches the "
-        f"goal region only through its singularity ({well_posed.id}: {well_posed.verdict})",
+        cid, verdict="holds" if ok else "fails",
+        summary=(
+            "the law is continuous at the goal and Brockett's condition is not violated" if ok else
+            f"psi_d = atan2(y, x) has no limit at the goal (0 along +x, "
+            f"{ti.psi_d_limits['along +y']:.4g} along +y), so the law is discontinuous exactly "
+            f"there; and no continuous time-invariant law can stabilise the goal: the image of "
+            f"f(x, u) near it misses a sideways velocity of size {gap.eta:g} by at least "
+            f"{gap.min_distance:.3g} (analytic bound {gap.bound:.3g}); the paper's law reaches the "
+            f"goal region only through its singularity ({well_posed.id}: {well_posed.verdict})"),
         evidence=["symbolic", "sampled"], rests=(well_posed,),
         numbers={"psi_d_limits_at_goal": ti.psi_d_limits, **pc.attrs(
             gap, "brockett_min_distance=min_distance brockett_bound=bound eta radius n_starts")},
@@ -248,14 +250,14 @@ def decide_not_stabilising(cid: str, spec: pst.EquilibriumSpectrum, esc: runs.Up
                            ) -> ClaimResult:
     ok = spec.max_real > 0
     return record(
-        cid, "holds" if ok else "fails",
-        (f"with the energy law alone ({spec.law}, k_p = k_v = 0) the exact Jacobian of "
-         f"(theta, thetadot) at upright is {spec.jacobian} (the k_E term is cubic there), "
-         f"eigenvalues {', '.join(f'{e.real:.4g}' for e in spec.eigenvalues)}: a saddle, "
-         f"not stable; from {esc.start} the pendulum leaves |theta| < {esc.radius:g} at "
-         f"t = {esc.t_leave} s and " + ("completes a full revolution" if esc.revolution
-                                         else f"reaches |theta| = {esc.max_abs_theta:.3g}"))
-        if ok else f"the equilibrium is {spec.kind} (max Re {spec.max_real:.3g})",
+        cid, verdict="holds" if ok else "fails",
+        summary=(f"with the energy law alone ({spec.law}, k_p = k_v = 0) the exact Jacobian of "
+                 f"(theta, thetadot) at upright is {spec.jacobian} (the k_E term is cubic there), "
+                 f"eigenvalues {', '.join(f'{e.real:.4g}' for e in spec.eigenvalues)}: a saddle, "
+                 f"not stable; from {esc.start} the pendulum leaves |theta| < {esc.radius:g} at "
+                 f"t = {esc.t_leave} s and " + ("completes a full revolution" if esc.revolution
+                                                 else f"reaches |theta| = {esc.max_abs_theta:.3g}"))
+                if ok else f"the equilibrium is {spec.kind} (max Re {spec.max_real:.3g})",
         evidence=["symbolic", "simulated"],
         numbers={"jacobian": spec.jacobian, "eigenvalues": [str(e) for e in spec.eigenvalues],
                  "kind": spec.kind, "decoupled": spec.coupling_zero, "escape": pc.attrs(

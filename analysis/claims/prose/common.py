@@ -263,7 +263,7 @@ def listing(rests: Iterable[ClaimResult], name: Callable[[ClaimResult], str] = r
     return "; ".join(f"{name(r)}: {r.verdict}" for r in rests)
 
 
-def record(cid: str, verdict: str, summary: str, *, evidence: list[str],
+def record(cid: str, *, verdict: str, summary: str, evidence: list[str],
            numbers: dict[str, Any] | None = None, rests: tuple[ClaimResult, ...] = (),
            severity: str | None = None, severity_basis: str | None = None,
            correction: dict[str, str] | None = None, notes: list[str] | None = None,
@@ -325,7 +325,8 @@ def restate(cid: str, rests: tuple[ClaimResult, ...], as_printed: bool, correcte
     summary = words.get(verdict) or f"the claims it rests on do not decide it: {listing(rests)}"
     if terse and verdict == "inconclusive":
         kw = {}
-    return record(cid, verdict, summary, evidence=evidence + (more or {}).get(verdict, []),
+    return record(cid, verdict=verdict, summary=summary,
+                  evidence=evidence + (more or {}).get(verdict, []),
                   rests=rests, severity=severity or worst_severity(rests, fallback),
                   severity_basis=severity_basis, **kw, **(only or {}).get(verdict, {}))
 

@@ -32,12 +32,13 @@ def _basin(session: Session) -> runs.PendulumBasin:
 @claim("prose.s3_goal_at_origin_wlog", lambda session: (pst.translation_equivariance(),))
 def decide_goal_wlog(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
     return record(
-        cid, "holds" if chk.holds else "fails",
-        ("the projected equations of motion (16)-(19) contain x and y only through their "
-         "rates (d/dx, d/dy of mass and right-hand side are exactly 0), and the law uses x, y "
-         "only in psi_d (31) and e_p (42): shifting (x, y) by the goal maps solutions to "
-         "solutions, so the origin is no loss of generality" if chk.holds else
-         "the equations of motion depend on the position itself: " + str(chk.residuals)),
+        cid, verdict="holds" if chk.holds else "fails",
+        summary=(
+            "the projected equations of motion (16)-(19) contain x and y only through their "
+            "rates (d/dx, d/dy of mass and right-hand side are exactly 0), and the law uses x, y "
+            "only in psi_d (31) and e_p (42): shifting (x, y) by the goal maps solutions to "
+            "solutions, so the origin is no loss of generality" if chk.holds else
+            "the equations of motion depend on the position itself: " + str(chk.residuals)),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, "zero": chk.zero},
         severity="changes-a-conclusion",
         severity_basis="the results at the origin would not carry over to other goals",
@@ -51,10 +52,10 @@ def decide_E_zero_upright(cid: str, energy: sp.Expr) -> ClaimResult:
     val = sp.simplify(energy.subs({s.theta: 0, s.thetad: 0}))
     ok = val == 0
     return record(
-        cid, "holds" if ok else "fails",
-        f"E(theta = 0, thetadot = 0) = {sp.sstr(val)} exactly"
-        + ("; but E also vanishes on the whole homoclinic curve, so E = 0 does not single "
-           "out the upright state (see lyapunov.eq26)" if ok else ""),
+        cid, verdict="holds" if ok else "fails",
+        summary=f"E(theta = 0, thetadot = 0) = {sp.sstr(val)} exactly"
+                + ("; but E also vanishes on the whole homoclinic curve, so E = 0 does not single "
+                   "out the upright state (see lyapunov.eq26)" if ok else ""),
         evidence=["symbolic"], numbers={"E_at_upright_rest": sp.sstr(val),
                                         "energy": sp.sstr(energy)},
         severity="changes-a-conclusion",
@@ -102,12 +103,12 @@ def paper_has_catch() -> bool:
        lambda session: (pst.forward_acceleration_identity(),))
 def decide_al(cid: str, chk: pst.SymbolicCheck) -> ClaimResult:
     return record(
-        cid, "holds" if chk.holds else "fails",
-        ("d/dt (xdot cos psi + ydot sin psi) = xddot cos psi + yddot sin psi + psidot "
-         "(-xdot sin psi + ydot cos psi), and the bracket is the constraint (9): exactly "
-         "a_l = vdot on the constraint manifold (off it the difference is "
-         f"{chk.facts.get('off_manifold')})" if chk.holds else
-         f"vdot - a_l is not a multiple of the constraint: {chk.residuals}"),
+        cid, verdict="holds" if chk.holds else "fails",
+        summary=("d/dt (xdot cos psi + ydot sin psi) = xddot cos psi + yddot sin psi + psidot "
+                 "(-xdot sin psi + ydot cos psi), and the bracket is the constraint (9): exactly "
+                 "a_l = vdot on the constraint manifold (off it the difference is "
+                 f"{chk.facts.get('off_manifold')})" if chk.holds else
+                 f"vdot - a_l is not a multiple of the constraint: {chk.residuals}"),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, **chk.facts},
         severity="changes-a-conclusion",
         severity_basis="(23)-(30) identify a_l with the forward acceleration")
@@ -150,8 +151,9 @@ def decide_exponential(cid: str, pr_run: ClaimResult, decay: runs.EnergyDecay,
            "tolerances": {"rtol": decay.rtol, "atol": decay.atol},
            **attrs(decay, "e_ref energy_final run")}
     if decay.rate_ratio is None:
-        return record(cid, "inconclusive", f"fewer than two windows of {decay.window:g} s above "
-                      f"the floor {decay.floor:.2g} J (run {decay.status})",
+        return record(cid, verdict="inconclusive",
+                      summary=f"fewer than two windows of {decay.window:g} s above "
+                              f"the floor {decay.floor:.2g} J (run {decay.status})",
                       evidence=["fit"], numbers=num, rests=(pr_run,))
     expo = decay.rate_ratio >= RATE_RATIO and all(w["rate"] < 0 for w in decay.windows)
     rtxt = ", ".join(f"{-w['rate']:.3g}" for w in decay.windows)
@@ -283,7 +285,8 @@ def decide_lasalle_D(cid: str, printed: ClaimResult, corrected: ClaimResult,
     nD, cD = basin.in_D["n"], basin.in_D["n_converged"]
     num = {"grid_starts_in_D": nD, "converged_in_D": cD}
     if nD == 0:
-        return record(cid, "inconclusive", "no grid start lies in D", evidence=["sampled"],
+        return record(cid, verdict="inconclusive", summary="no grid start lies in D",
+                      evidence=["sampled"],
                       numbers=num, rests=rests)
     return restate(
         cid, rests, printed.verdict == "holds", corrected.verdict in OK and cD == nD,

@@ -115,10 +115,11 @@ def decide_initial_state(cid: str, x8: dict[str, float], params) -> ClaimResult:
                f"swing-up); the start is {'inside' if inside else 'outside'} the paper's D (28); "
                f"e_psi(0) = {e_psi0:.4g} rad and e_p(0) = {e_p0:.4g} m (heading not aimed away)")
     return record(
-        cid, "holds" if ok else "fails",
-        f"lateral velocity -xdot sin psi + ydot cos psi = {lat:.3g} m/s at the start (50 "
-        f"digits, the float pi), within {CONSTRAINT_TOL:g}: a state of the constrained system"
-        f"{'' if ok else ' -- NOT'}; {caveats}",
+        cid, verdict="holds" if ok else "fails",
+        summary=(
+            f"lateral velocity -xdot sin psi + ydot cos psi = {lat:.3g} m/s at the start (50 "
+            f"digits, the float pi), within {CONSTRAINT_TOL:g}: a state of the constrained system"
+            f"{'' if ok else ' -- NOT'}; {caveats}"),
         evidence=["symbolic"], numbers=num, severity="changes-the-motion",
         severity_basis="the start would violate (9), the runs would not be of the model")
 
@@ -167,7 +168,7 @@ def decide_pd_break(cid: str, eq27: Pair) -> ClaimResult:
                                        "n_samples", "terms")} for law, v in pd.items()}
     frac = [v.get("violation_fraction") for v in pd.values()]
     if any(f is None for f in frac):
-        return record(cid, "inconclusive", "no with-PD sign check in lyapunov.eq27",
+        return record(cid, verdict="inconclusive", summary="no with-PD sign check in lyapunov.eq27",
                       evidence=["sampled"], numbers=num, rests=eq27)
     return restate(
         cid, eq27, any(f > 0 for f in frac), False,
@@ -188,7 +189,8 @@ def decide_heading_constant(cid: str, eq43: ClaimResult, hybrid: ClaimResult) ->
     off = eq43.numbers.get("max_psi_d_ddot_off_ray")
     num = {"max_psi_d_ddot_aligned_not_on_ray": off, "tolerance": PSI_D_DDOT_TOL}
     if off is None:
-        return record(cid, "inconclusive", "lyapunov.eq43_46 has no off-ray psi_d ddot",
+        return record(cid, verdict="inconclusive",
+                      summary="lyapunov.eq43_46 has no off-ray psi_d ddot",
                       evidence=["sampled"], numbers=num, rests=(eq43, hybrid))
     works = hybrid.verdict == "holds"
     return restate(

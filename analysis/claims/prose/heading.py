@@ -29,15 +29,16 @@ def decide_pd_regulate(cid: str, s4: pc.Pair, damped: pc.Pair) -> ClaimResult:
     """``s4`` = Section 4 regulation (printed, corrected); ``damped`` = critically damped."""
     rests = (*s4, *damped)
     if s4[0].verdict == "holds":
-        return record(cid, "holds", f"{s4[0].id} holds", evidence=["simulated"], rests=rests)
+        return record(cid, verdict="holds", summary=f"{s4[0].id} holds", evidence=["simulated"],
+                      rests=rests)
     txt = f"at the paper's gains: {s4[0].id} {s4[0].verdict}, {s4[1].id} {s4[1].verdict}"
     for r, kind, text in ((damped[0], "gain change", "k_v raised to critical damping"),
                           (damped[1], "law change", "the corrected law with k_v raised to "
                                                     "critical damping")):
         # the claim is regulation to the origin: the regulation part of the damped task
         if (r.numbers.get("parts") or {}).get("regulation", r.verdict) == "holds":
-            return record(cid, "holds-after-correction",
-                          f"{txt}; with {text}: {r.id} holds ({r.summary[:200]})",
+            return record(cid, verdict="holds-after-correction",
+                          summary=f"{txt}; with {text}: {r.id} holds ({r.summary[:200]})",
                           evidence=["simulated"], rests=rests,
                           correction={"kind": kind, "text": text + "; only the distance is "
                                       "regulated (the final heading is free)"})
@@ -57,13 +58,14 @@ def decide_pd_regulate(cid: str, s4: pc.Pair, damped: pc.Pair) -> ClaimResult:
 def decide_F_alone(cid: str, chk: pst.SymbolicCheck, catch: ClaimResult) -> ClaimResult:
     ok = chk.holds and chk.facts.get("F_in_rate") == "False"
     return record(
-        cid, "holds" if ok else "fails",
-        ("on the constraint (9), d/dt(-x sin psi + y cos psi) = -psidot (x cos psi + y sin psi) "
-         "exactly, with no F in it: with psidot = 0 the sideways offset of the heading line "
-         "from the origin is constant, so F alone regulates only the measure-zero set of "
-         f"starts whose heading line passes through the origin; consistent with {catch.id} "
-         f"({catch.verdict}: the sideways offset is the uncontrollable direction)" if ok else
-         f"the sideways offset rate is not -psidot e_p on the constraint: {chk.residuals}"),
+        cid, verdict="holds" if ok else "fails",
+        summary=(
+            "on the constraint (9), d/dt(-x sin psi + y cos psi) = -psidot (x cos psi + y sin psi) "
+            "exactly, with no F in it: with psidot = 0 the sideways offset of the heading line "
+            "from the origin is constant, so F alone regulates only the measure-zero set of "
+            f"starts whose heading line passes through the origin; consistent with {catch.id} "
+            f"({catch.verdict}: the sideways offset is the uncontrollable direction)" if ok else
+            f"the sideways offset rate is not -psidot e_p on the constraint: {chk.residuals}"),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, **chk.facts}, rests=(catch,),
         severity="changes-a-conclusion", severity_basis="the steering design (31)-(38) is "
         "motivated by this statement")
@@ -142,7 +144,7 @@ def decide_vpsi(cid: str, printed_w: pst.HeadingRate, unit_w: pst.HeadingRate,
     num = {"vdot_with_36": printed_w.vdot, "vdot_unit_weight": unit_w.vdot,
            "positive_definite_V": printed_w.positive_definite_V}
     if printed_w.nsd and printed_w.positive_definite_V:
-        return record(cid, "holds", f"with (36) V dot = {printed_w.vdot} <= 0",
+        return record(cid, verdict="holds", summary=f"with (36) V dot = {printed_w.vdot} <= 0",
                       evidence=["symbolic"], numbers=num, rests=rests)
     w = printed_w.witness
     hp = reevaluate(printed_w.expr, dict(zip(pst.HEADING_SYMBOLS, (w["e"], 1.0), strict=True)),
@@ -173,7 +175,7 @@ def decide_critical(cid: str, cc: pst.CriticalCrossing, damped: ClaimResult,
     crossing = next((c for c in cc.crossings if c["t_cross"] is not None), None)
     num = {"lambda": cc.lam, "solution_verified": cc.solution_ok, "starts": cc.crossings}
     if crossing is None:
-        return record(cid, "holds", "no critically damped start crosses the origin",
+        return record(cid, verdict="holds", summary="no critically damped start crosses the origin",
                       evidence=["symbolic"], numbers=num, rests=(damped, s4))
     at = (crossing["t_cross"], cc.lam, crossing["s0"], crossing["s0_dot"])  # (t, lam, s0, s0')
     hp = reevaluate(cc.speed_expr, dict(zip(pst.CROSS_SYMBOLS, at, strict=True)),
@@ -208,15 +210,16 @@ def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: C
     zeta = [n.get("zeta_min"), (n.get("at_M") or {}).get("zeta")]
     kv_req = n.get("k_v_required", float("nan"))
     if damping.verdict == "holds":
-        return record(cid, "holds", f"zeta in {zeta} >= 1", evidence=["symbolic"], rests=rests)
+        return record(cid, verdict="holds", summary=f"zeta in {zeta} >= 1", evidence=["symbolic"],
+                      rests=rests)
     if damping.verdict == "inconclusive":
         return restate(cid, (damping,), False, False, {}, evidence=["symbolic"])
     s_st, d_st = s4.numbers.get("status"), damped.numbers.get("status")
     differ = s4.verdict != damped.verdict or s_st != d_st
     return record(
-        cid, "fails",
-        f"{damping.id}: {damping.summary[:220]}; needs k_v >= "
-        f"{kv_req:.4g} N s/m (paper: k_v = {n.get('k_v')})",
+        cid, verdict="fails",
+        summary=f"{damping.id}: {damping.summary[:220]}; needs k_v >= "
+                f"{kv_req:.4g} N s/m (paper: k_v = {n.get('k_v')})",
         evidence=["symbolic", "simulated"], numbers={"zeta_range": zeta, "k_v_required": kv_req},
         rests=rests, severity="changes-the-motion" if differ else "cosmetic",
         severity_basis=(f"corrected law at the paper's gains: {s_st} ({s4.verdict}); with "
@@ -227,12 +230,13 @@ def decide_gains_used(cid: str, damping: ClaimResult, s4: ClaimResult, damped: C
        lambda session: (pst.radial_error_terms(), rest(session, "floquet.eq51_reduction")))
 def decide_radial(cid: str, chk: pst.SymbolicCheck, ray: ClaimResult) -> ClaimResult:
     return record(
-        cid, "holds" if chk.holds else "fails",
-        ("exactly: e_p = r cos(psi - phi), e_v = v on the constraint, rdot = v cos(psi - phi); "
-         "so on the aligned ray psi = phi = atan2(y, x) e_p = r and e_v = rdot (the PD terms "
-         f"act on the radial motion); on the arctan branch psi = phi + pi, e_p = -r ({ray.id}: "
-         f"{ray.verdict}); 'the next section' is Section 5" if chk.holds else
-         f"a residual is not zero: {chk.residuals}"),
+        cid, verdict="holds" if chk.holds else "fails",
+        summary=(
+            "exactly: e_p = r cos(psi - phi), e_v = v on the constraint, rdot = v cos(psi - phi); "
+            "so on the aligned ray psi = phi = atan2(y, x) e_p = r and e_v = rdot (the PD terms "
+            f"act on the radial motion); on the arctan branch psi = phi + pi, e_p = -r ({ray.id}: "
+            f"{ray.verdict}); 'the next section' is Section 5" if chk.holds else
+            f"a residual is not zero: {chk.residuals}"),
         evidence=["symbolic"], numbers={"residuals": chk.residuals, **chk.facts}, rests=(ray,),
         severity="changes-a-conclusion", severity_basis="(51) uses e_p, e_v as radial terms")
 
