@@ -77,8 +77,9 @@ def _say(code: str, **values: Any) -> str:
     return REASONS[code].format(**values)
 
 
-def _record(cid: str, config: Config, option: str, verdict: str, numbers: dict[str, Any],
-            severity: tuple[str, dict[str, Any] | None], **fields: Any) -> ClaimResult:
+def _record(cid: str, config: Config, option: str, numbers: dict[str, Any],
+            severity: tuple[str, dict[str, Any] | None], *, verdict: str,
+            **fields: Any) -> ClaimResult:
     """The record of claim ``cid`` with its reproducing ``floquet <option> --json`` command;
     ``severity = (kind, basis)`` is kept only on a ``fails`` (the basis into ``numbers``)."""
     if verdict == "fails":
@@ -123,7 +124,7 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
         symbolic=_say("eq51.proved" if proved else "eq51.unproved"),
         turns=_say("eq51.turns") if turns else "")
     return _record(
-        "floquet.eq51_reduction", config, "--check-reduction", verdict,
+        "floquet.eq51_reduction", config, "--check-reduction",
         {"n_states": n, "seed": red["seed"], "tolerance": red["tolerance"],
          "sampling": red["sampling"], "ray_invariance": inv, "symbolic": sym,
          "symbolic_proved": proved, "negative_s": negative,
@@ -136,7 +137,7 @@ def decide_eq51(study: ReductionStudy, config: Config) -> ClaimResult:
           "tolerance": CHECK_TOL,
           "rule": "changes-the-motion if the 1-D field's s_ddot or theta_ddot differ from the "
                   "full loop's (relative > tolerance), else changes-a-conclusion (only "
-                  "psi_ddot != 0: the ray is not invariant)"}),
+                  "psi_ddot != 0: the ray is not invariant)"}), verdict=verdict,
         summary=summary, witness=inv[bad[0]]["witness"] | {"law": bad[0]} if bad else None,
         notes=[
             "Reduction: the minimal state x7 = (s cos psi, s sin psi, psi, theta, s_dot, 0, "
@@ -208,7 +209,7 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
                if judged else _say("ch.no_orbit", law=law))
         summary = _say("ch.inconclusive", why=why, summary=summary)
     return _record(
-        "floquet.chung_hauser", config, f"--law {law}", verdict,
+        "floquet.chung_hauser", config, f"--law {law}",
         {"judged_law": law, "counts": counts,
          "judged": {"stable": n_s, "unstable": n_u, "inconclusive": n_i},
          "target": target, "settings": st.numerics(),
@@ -216,7 +217,7 @@ def decide_chung_hauser(study: fq.OrbitStudy, config: Config, *, law: str = "pri
                             "trivial_defect liouville_residual fd_error deflation_discrepancy "
                             "intended_orbit verdict reasons error",
                             intended_orbit=r.orbit_check.get("intended")) for r in orbits]},
-        ("changes-a-conclusion", basis), summary=summary,
+        ("changes-a-conclusion", basis), verdict=verdict, summary=summary,
         witness=None if worst is None else _fields(
             worst, "e_ref e_ref_mgl law model period multipliers orbit_point trivial_defect "
             "liouville_residual fd_error verdict", orbit_point={
@@ -259,7 +260,7 @@ def decide_homoclinic(study: fq.HomoclinicStudy, config: Config) -> ClaimResult:
     parts += [_say("hom.no_fit", side=k, **v) for k, v in slopes.items() if "slope" not in v]
     fit_max = next(iter(slopes.values()))["fit_max_mgl"] if slopes else float("nan")
     return _record(
-        "floquet.homoclinic_limit", config, "--e-ref 1e-4", verdict,
+        "floquet.homoclinic_limit", config, "--e-ref 1e-4",
         {"slopes": slopes, "slope_tolerance": SLOPE_TOL, "residual_tolerance": RESIDUAL_TOL,
          "max_relative_period_defect": maxdef,
          "periods": [{"e_ref_mgl": r.e_ref_mgl, "period": r.period,
@@ -270,7 +271,7 @@ def decide_homoclinic(study: fq.HomoclinicStudy, config: Config) -> ClaimResult:
             "max_relative_residuals": {k: v["max_relative_residual"] for k, v in slopes.items()},
             "rule": "the ln(1/|E_ref|) divergence is what makes the target's period infinite "
                     "(no Floquet theory, no finite-time arrival); a slope off the theory "
-                    "leaves those conclusions unconfirmed"}),
+                    "leaves those conclusions unconfirmed"}), verdict=verdict,
         summary=_say("hom", fit_max=fit_max, sides="; ".join(parts), maxdef=maxdef),
         notes=["Theory (closed form): T = 4 sqrt(l/g) K(k^2) (swinging), 2 sqrt(l/g) "
                "K(1/k^2)/k (rotating), k^2 = 1 + E_ref/(2 m g l); K(m) ~ ln(4/sqrt(1-m)) gives "
