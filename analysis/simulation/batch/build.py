@@ -5,14 +5,15 @@ is compiled with ``gcc -O3 -shared`` into a cache directory
 (``$WMR_AUDIT_CACHE`` or ``~/.cache/wmr-pendulum-audit``) under the SHA-256 of
 the source and the compiler flags; a fresh machine rebuilds it automatically
 (~10 s).  ``-ffp-contract=off`` and no ``-march=native``/``-ffast-math`` keep
-IEEE semantics; on a CPU with AVX2, ``-mavx2`` is added (:func:`isa_flags`: the lane
-code of :mod:`analysis.simulation.batch.vector` in one AVX2 register per operation; no
-fused multiply-add under ``-ffp-contract=off``) and, when glibc's ``libmvec`` is there,
-``-DWMR_MVEC=1 -lmvec`` (vector ``sin``/``cos``/``atan2``).  Results are bit-identical
-for any chunking, worker count or backend on machines with the same flags (the flags are
-part of the cache key); between an AVX2+libmvec machine and one without, they differ by
-the rounding of ``libmvec``.  :func:`run_chunk` is the unit of work of every backend
-(:mod:`analysis.simulation.batch.backends`).
+IEEE semantics (``-fno-math-errno`` only drops ``errno``: ``sqrt`` inline without its
+call for a negative argument, the same bits); on a CPU with AVX2, ``-mavx2`` is added
+(:func:`isa_flags`: the lane code of :mod:`analysis.simulation.batch.vector` in one AVX2
+register per operation; no fused multiply-add under ``-ffp-contract=off``) and, when
+glibc's ``libmvec`` is there, ``-DWMR_MVEC=1 -lmvec`` (vector ``sin``/``cos``/``atan2``).
+Results are bit-identical for any chunking, worker count or backend on machines with the
+same flags (the flags are part of the cache key); between an AVX2+libmvec machine and one
+without, they differ by the rounding of ``libmvec``.  :func:`run_chunk` is the unit of
+work of every backend (:mod:`analysis.simulation.batch.backends`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ import numpy as np
 from analysis.simulation.batch.codegen import generate_source
 from analysis.simulation.batch.layout import NOUT, NSMP, NSWL, OPT_FIELDS
 
-CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
+CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math",
+          "-fno-math-errno")
 """Compiler flags on every machine (plus :func:`isa_flags`)."""
 
 
