@@ -114,3 +114,12 @@ def test_last_stage_functions_give_the_plain_bits():
     for key, parts in (("sw_corrected", ("sw_corrected", "catch_vc")),
                        ("lqr_rhs", ("lqr_rhs", "catch_vc", "catch_v"))):
         assert last[key].n_instructions() < sum(fns[p].n_instructions() for p in parts)
+
+
+def test_floor_and_ceil_take_the_vector_form():
+    """floor/ceil are one vector rounding (V_FLOOR/V_CEIL), not a loop over the lanes."""
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [ca.vertcat(ca.floor(x[0]), ca.ceil(x[1] / x[0]))])
+    src, _, _ = vector.vector_function(f, "vec_f")
+    assert "V_FLOOR(" in src and "V_CEIL(" in src
+    assert "for (int l" not in src

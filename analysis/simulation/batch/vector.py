@@ -21,10 +21,11 @@ _BIN = {"OP_ADD": "({a}+{b})", "OP_SUB": "({a}-{b})", "OP_MUL": "({a}*{b})",
         "OP_DIV": "({a}/{b})"}
 _UN = {"OP_NEG": "(-{a})", "OP_SQ": "({a}*{a})", "OP_TWICE": "(2.*{a})", "OP_INV": "(1./{a})",
        "OP_ASSIGN": "{a}"}
-_VEC = {"OP_SIN": "V_SIN({a})", "OP_COS": "V_COS({a})", "OP_ATAN2": "V_ATAN2({a}, {b})"}
+_VEC = {"OP_SIN": "V_SIN({a})", "OP_COS": "V_COS({a})", "OP_ATAN2": "V_ATAN2({a}, {b})",
+        "OP_FLOOR": "V_FLOOR({a})", "OP_CEIL": "V_CEIL({a})"}
 _LANE1 = {"OP_SQRT": "sqrt", "OP_FABS": "fabs", "OP_EXP": "exp", "OP_LOG": "log",
           "OP_TAN": "tan", "OP_ATAN": "atan", "OP_ASIN": "asin", "OP_ACOS": "acos",
-          "OP_TANH": "tanh", "OP_FLOOR": "floor", "OP_CEIL": "ceil"}
+          "OP_TANH": "tanh"}
 _LANE2 = {"OP_POW": "pow", "OP_CONSTPOW": "pow", "OP_FMOD": "fmod", "OP_FMIN": "fmin",
           "OP_FMAX": "fmax", "OP_COPYSIGN": "copysign", "OP_HYPOT": "hypot"}
 _LANEX = {"OP_SIGN": "({a}<0?-1.:({a}>0?1.:{a}))", "OP_LT": "({a}<{b}?1.:0.)",
@@ -93,7 +94,8 @@ def vector_function(f: ca.Function, name: str) -> tuple[str, list[int], list[int
 
 def vector_prelude() -> str:
     """``WMR_W``, the vector type ``vd``, ``vbcast`` and ``V_SIN``/``V_COS``/``V_ATAN2``/
-    ``V_POW`` (libmvec's AVX2 functions under ``WMR_MVEC``, else lane loops over libm)."""
+    ``V_POW`` (libmvec's AVX2 functions under ``WMR_MVEC``, else lane loops over libm),
+    ``V_FLOOR``/``V_CEIL`` (one ``vroundpd`` with AVX, else lane loops; exact either way)."""
     w = LANES
     return f"""
 #define WMR_W {w}
@@ -117,5 +119,17 @@ static inline vd v_pow(vd a, vd b) {{
 #define V_SIN(a) v_sin(a)
 #define V_COS(a) v_cos(a)
 #define V_ATAN2(a, b) v_atan2(a, b)
+#endif
+#if defined(__AVX__) && WMR_W == 4
+/* vroundpd: each lane rounded as floor()/ceil() round it (exact, no inexact flag) */
+#define V_FLOOR(a) __builtin_ia32_roundpd256(a, 0x09)
+#define V_CEIL(a) __builtin_ia32_roundpd256(a, 0x0a)
+#else
+static inline vd v_floor(vd a) {{
+  vd r; for (int l = 0; l < WMR_W; l++) r[l] = floor(a[l]); return r; }}
+static inline vd v_ceil(vd a) {{
+  vd r; for (int l = 0; l < WMR_W; l++) r[l] = ceil(a[l]); return r; }}
+#define V_FLOOR(a) v_floor(a)
+#define V_CEIL(a) v_ceil(a)
 #endif
 """
