@@ -123,3 +123,16 @@ def test_floor_and_ceil_take_the_vector_form():
     src, _, _ = vector.vector_function(f, "vec_f")
     assert "V_FLOOR(" in src and "V_CEIL(" in src
     assert "for (int l" not in src
+
+
+def test_split_form_reads_and_writes_the_callers_rows():
+    """split: the first input from x, the outputs to o0, o1 and (the rest, concatenated)
+    o2; the offsets as in the plain form."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    f = ca.Function("f", [x, p], [x * p, p + 1.0, x[0] - p, x[1]])
+    src, off_in, off_out = vector.vector_function(f, "vec_f", split=True)
+    plain = vector.vector_function(f, "vec_f")
+    assert (off_in, off_out) == (plain[1], plain[2])
+    for token in ("= x[0];", "= x[1];", "= in[2];", "o0[1] =", "o1[0] =", "o2[0] =", "o2[1] ="):
+        assert token in src, token
+    assert "out[" not in src and "in[0]" not in src

@@ -208,11 +208,11 @@ def vector_source(fns: dict[str, Any], last: dict[str, Any]) -> str:
     parts = [vector_prelude()]
     offs = {}
     for key, name in VECTOR_FUNCTIONS.items():
-        src, off_in, off_out = vector_function(fns[key], name)
+        src, off_in, off_out = vector_function(fns[key], name, split=True)
         parts.append(src)
         offs[key] = (fns[key], off_in, off_out)
     for key, f in last.items():
-        src, off_in, off_out = vector_function(f, f"vec_{key}_c")
+        src, off_in, off_out = vector_function(f, f"vec_{key}_c", split=True)
         parts.append(src)
         plain = offs[key]
         if off_in[:len(plain[1])] != plain[1] or off_out[:len(plain[2])] != plain[2]:

@@ -587,7 +587,9 @@ static int tr_post(traj_t* T, double en, double pw, unsigned have_v, double vc, 
 /* ---- the lanes: stage evaluations of up to WMR_W trajectories at once ---- */
 typedef struct {
   /* the inputs of the closed loops, with P after them for the last-stage functions
-     (vec_*_c: the catch values at the same state); their outputs */
+     (vec_*_c: the catch values at the same state; the lane functions read the state from
+     the caller's rows, its rows here are unused but by wmr_rhs_bench_lanes); their outputs
+     in mixed modes */
   vd in_sw[VIN_SWC], in_lqr[VIN_LQRC], out[VOUT_LQRC];
   /* the step attempt in lane form (row i: component i of each lane): y, h and K[0] gathered
      from the trajectories, the stages K[1..ns], ynew and unew computed here; K[ns], ynew and
@@ -674,32 +676,31 @@ static void lanes_pack(traj_t* const* L, const int* act, lanes_t* V) {
 /* the closed-loop RHS at the lane states ys (idle lanes: the values of an active one) of
    the active lanes, parameters packed by lanes_pack: the derivatives into kd, the inputs
    into ud (0: not wanted), the catch values into cv as V->cv (0: not wanted; else by the
-   last-stage functions, P packed) */
+   last-stage functions, P packed).  In one mode the lane function reads ys and writes kd,
+   ud, cv itself (no copies in and out; the state rows of V->in_* unused); in mixed modes
+   each function reads a copy of ys with the other mode's lanes replaced by their donor's
+   state, writes V->out, and each lane takes its own function's rows from there */
 static void lanes_rhs(const int* act, const vd* ys, vd* kd, vd* ud, vd* cv, lanes_t* V) {
-  /* the states, whole rows: in one mode only that function's inputs, mixed both, then the
-     other function's state of each lane that of its donor */
   const int mixed = V->any_sw && V->any_lqr;
-  if (V->any_sw) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i] = ys[i];
-  if (V->any_lqr) for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i] = ys[i];
-  if (mixed)
-    for (int l = 0; l < WMR_W; l++) {
-      const int d = V->donor[l];
-      if (V->lqr[l]) for (int i = 0; i < NX; i++) V->in_sw[VIN_SW_x + i][l] = ys[i][d];
-      else for (int i = 0; i < NX; i++) V->in_lqr[VIN_LQR_x + i][l] = ys[i][d];
-    }
   for (int pass = 0; pass < 2; pass++) {
     int mode = pass == 0 ? MODE_SWING : MODE_LQR;
     if (mode == MODE_SWING && !V->any_sw) continue;
     if (mode == MODE_LQR && !V->any_lqr) continue;
-    if (mode == MODE_LQR) (cv ? vec_lqr_rhs_c : vec_lqr_rhs)(V->in_lqr, V->out);
-    else if (V->swing == 0) (cv ? vec_sw_printed_c : vec_sw_printed)(V->in_sw, V->out);
-    else (cv ? vec_sw_corrected_c : vec_sw_corrected)(V->in_sw, V->out);
-    const int nv = !cv ? 0 : mode == MODE_LQR ? 2 : 1;  /* V_c; in the LQR also V */
-    if (!mixed) {  /* every lane in this mode: whole rows */
-      for (int i = 0; i < NX; i++) kd[i] = V->out[i];
-      if (ud) { ud[0] = V->out[NX]; ud[1] = V->out[NX + 1]; }
-      for (int j = 0; j < nv; j++) cv[j] = V->out[VOUT_V_c + j];
-    } else {
+    vd xs[NX];
+    const vd* x = ys;
+    vd *o0 = kd, *o1 = ud ? ud : V->out + NX, *o2 = cv ? cv : V->out + VOUT_V_c;
+    if (mixed) {
+      for (int i = 0; i < NX; i++) xs[i] = ys[i];
+      for (int l = 0; l < WMR_W; l++)
+        if (V->lqr[l] != (mode == MODE_LQR))
+          for (int i = 0; i < NX; i++) xs[i][l] = ys[i][V->donor[l]];
+      x = xs; o0 = V->out; o1 = V->out + NX; o2 = V->out + VOUT_V_c;
+    }
+    if (mode == MODE_LQR) (cv ? vec_lqr_rhs_c : vec_lqr_rhs)(x, V->in_lqr, o0, o1, o2);
+    else if (V->swing == 0) (cv ? vec_sw_printed_c : vec_sw_printed)(x, V->in_sw, o0, o1, o2);
+    else (cv ? vec_sw_corrected_c : vec_sw_corrected)(x, V->in_sw, o0, o1, o2);
+    if (mixed) {
+      const int nv = !cv ? 0 : mode == MODE_LQR ? 2 : 1;  /* V_c; in the LQR also V */
       for (int l = 0; l < WMR_W; l++) {
         if (!act[l] || V->lqr[l] != (mode == MODE_LQR)) continue;
         for (int i = 0; i < NX; i++) kd[i][l] = V->out[i][l];
@@ -995,8 +996,9 @@ double wmr_rhs_bench_lanes(long long reps, long long m, const double* X, const d
         for (int i = 0; i < 5; i++) V.in_sw[VIN_SW_k + i][l] = prm[PRM_k + i];
         V.in_sw[VIN_SW_e_ref][l] = prm[PRM_e_ref];
       }
-      if (swing == 0) vec_sw_printed(V.in_sw, V.out);
-      else vec_sw_corrected(V.in_sw, V.out);
+      vd* o = V.out;
+      if (swing == 0) vec_sw_printed(V.in_sw + VIN_SW_x, V.in_sw, o, o + NX, o + VOUT_V_c);
+      else vec_sw_corrected(V.in_sw + VIN_SW_x, V.in_sw, o, o + NX, o + VOUT_V_c);
       sum += V.out[4][0];
     }
   return sum;

@@ -45,12 +45,17 @@ def _op_table() -> dict[int, tuple[str, str]]:
     return out
 
 
-def vector_function(f: ca.Function, name: str) -> tuple[str, list[int], list[int]]:
+def vector_function(f: ca.Function, name: str, split: bool = False
+                    ) -> tuple[str, list[int], list[int]]:
     """C of ``f`` over the lanes: ``static void name(const vd* in, vd* out)``.
 
     ``in`` holds the nonzeros of all inputs, ``out`` of all outputs, concatenated in
     order (CasADi's column-major order inside a matrix).  Returns the source and the
     offsets of each input and output in ``in`` / ``out`` (last entry: the total).
+    ``split``: ``name(const vd* x, const vd* in, vd* o0, vd* o1, vd* o2)`` instead, the
+    first input read from ``x`` (its rows in ``in`` unused), the first output written to
+    ``o0``, the second to ``o1`` and the others, concatenated, to ``o2`` (the caller's
+    arrays themselves: no copies in and out).
     """
     if not f.is_a("SXFunction"):
         f = f.expand()
@@ -60,15 +65,25 @@ def vector_function(f: ca.Function, name: str) -> tuple[str, list[int], list[int
         off_in.append(off_in[-1] + f.nnz_in(i))
     for i in range(f.n_out()):
         off_out.append(off_out[-1] + f.nnz_out(i))
-    lines = [f"static void {name}(const vd* restrict in, vd* restrict out) {{",
-             f"  vd w[{max(1, f.sz_w())}];"]
+    head = ("const vd* restrict x, const vd* restrict in, vd* restrict o0, vd* restrict o1, "
+            "vd* restrict o2" if split else "const vd* restrict in, vd* restrict out")
+    lines = [f"static void {name}({head}) {{", f"  vd w[{max(1, f.sz_w())}];"]
+
+    def src(i: int, nz: int) -> str:
+        return f"x[{nz}]" if split and i == 0 else f"in[{off_in[i] + nz}]"
+
+    def dst(i: int, nz: int) -> str:
+        if not split:
+            return f"out[{off_out[i] + nz}]"
+        return f"o{i}[{nz}]" if i < 2 else f"o2[{off_out[i] - off_out[2] + nz}]"
+
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
         ins, outs = list(f.instruction_input(k)), list(f.instruction_output(k))
         if op == ca.OP_INPUT:
-            lines.append(f"  w[{outs[0]}] = in[{off_in[ins[0]] + ins[1]}];")
+            lines.append(f"  w[{outs[0]}] = {src(ins[0], ins[1])};")
         elif op == ca.OP_OUTPUT:
-            lines.append(f"  out[{off_out[outs[0]] + outs[1]}] = w[{ins[0]}];")
+            lines.append(f"  {dst(outs[0], outs[1])} = w[{ins[0]}];")
         elif op == ca.OP_CONST:
             lines.append(f"  w[{outs[0]}] = vbcast({float(f.instruction_constant(k)).hex()});")
         else:
