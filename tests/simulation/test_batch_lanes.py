@@ -114,3 +114,25 @@ def test_last_stage_functions_give_the_plain_bits():
     for key, parts in (("sw_corrected", ("sw_corrected", "catch_vc")),
                        ("lqr_rhs", ("lqr_rhs", "catch_vc", "catch_v"))):
         assert last[key].n_instructions() < sum(fns[p].n_instructions() for p in parts)
+
+
+def test_floor_and_ceil_take_the_vector_form():
+    """floor/ceil are one vector rounding (V_FLOOR/V_CEIL), not a loop over the lanes."""
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f", [x], [ca.vertcat(ca.floor(x[0]), ca.ceil(x[1] / x[0]))])
+    src, _, _ = vector.vector_function(f, "vec_f")
+    assert "V_FLOOR(" in src and "V_CEIL(" in src
+    assert "for (int l" not in src
+
+
+def test_split_form_reads_and_writes_the_callers_rows():
+    """split: the first input from x, the outputs to o0, o1 and (the rest, concatenated)
+    o2; the offsets as in the plain form."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    f = ca.Function("f", [x, p], [x * p, p + 1.0, x[0] - p, x[1]])
+    src, off_in, off_out = vector.vector_function(f, "vec_f", split=True)
+    plain = vector.vector_function(f, "vec_f")
+    assert (off_in, off_out) == (plain[1], plain[2])
+    for token in ("= x[0];", "= x[1];", "= in[2];", "o0[1] =", "o1[0] =", "o2[0] =", "o2[1] ="):
+        assert token in src, token
+    assert "out[" not in src and "in[0]" not in src
