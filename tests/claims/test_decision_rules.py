@@ -179,11 +179,11 @@ def test_a_restatement_inherits_evidence_and_cites_the_weakest_link():
     sym = rec("lyapunov.corrected.eq27", "holds-after-correction", evidence=("symbolic",),
               correction={"kind": "law change", "text": "x"})
     run = rec("simulate.swing_up_only.corrected.energy", "holds", evidence=("simulated",))
-    r = prose_common.record("prose.intro_energy_square_lyapunov", "holds", "s",
+    r = prose_common.record("prose.intro_energy_square_lyapunov", verdict="holds", summary="s",
                             evidence=["sampled"], rests=(sym, run))
     assert r.evidence == ["symbolic", "sampled", "simulated"]
     assert r.numbers["rests_on_evidence"] == {sym.id: ["symbolic"], run.id: ["simulated"]}
     assert r.numbers["weakest_link"]["record"] == run.id and run.id in r.summary
-    r2 = prose_common.record("prose.intro_energy_square_lyapunov", "holds", "s",
+    r2 = prose_common.record("prose.intro_energy_square_lyapunov", verdict="holds", summary="s",
                              evidence=["sampled"], rests=(sym,))
     assert r2.numbers["weakest_link"]["record"] == sym.id
