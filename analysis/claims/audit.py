@@ -1,8 +1,10 @@
 """Claims of the equation audit (``audit.*``), of Section 2's statements and of the model
-self-checks (``model.*``): the ``decide_*`` functions turn a study result of
-:mod:`analysis.studies.audit`, :mod:`analysis.studies.section2` or
-:mod:`analysis.studies.model_checks` into a record (:func:`_result`); every claim is a row
-of :data:`CLAIMS`; :func:`audit_claims` gives the records of one audit run (report, command).
+self-checks (``model.*``).
+
+The ``decide_*`` functions turn a study result of :mod:`analysis.studies.audit`,
+:mod:`analysis.studies.section2` or :mod:`analysis.studies.model_checks` into a record
+(:func:`_result`); every claim is a row of :data:`CLAIMS`; :func:`audit_claims` gives the
+records of one audit run (report, command).
 
 A printed equation ``holds`` (identical to the derivation up to an additive constant in an
 energy or a position), ``holds-after-correction`` (a listed typo hypothesis makes it
